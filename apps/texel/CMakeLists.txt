@@ -1,0 +1,8 @@
+add_executable(texel_cli
+  main.cpp
+  commands.h
+  cmd_info.cpp
+  cmd_convert.cpp
+  cmd_export.cpp)
+set_target_properties(texel_cli PROPERTIES OUTPUT_NAME texel)
+target_link_libraries(texel_cli PRIVATE texel CLI11::CLI11)

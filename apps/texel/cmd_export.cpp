@@ -1,0 +1,28 @@
+#include <cstdio>
+
+#include "commands.h"
+#include "texel/io/dataset.h"
+#include "texel/io/ply_export.h"
+
+namespace texel::app {
+
+Runner add_export(CLI::App& app, Global&) {
+  struct Opts {
+    std::string dataset, ply, trajectory;
+    bool per_scan = false;
+  };
+  auto o = std::make_shared<Opts>();
+  app.add_option("DATASET", o->dataset, "Dataset folder or transforms.json")->required();
+  app.add_option("--ply", o->ply, "Output PLY file (merged), or the stem of per-scan files")->required();
+  app.add_flag("--per-scan", o->per_scan, "One PLY per scan: OUT's stem + _<scan>.ply");
+  app.add_option("--trajectory", o->trajectory, "Redwood: the trajectory .log to use");
+  return [o] {
+    LoadOptions lo;
+    if (!o->trajectory.empty()) lo.trajectory = o->trajectory;
+    const TexelModel m = load_dataset(o->dataset, lo);
+    for (const auto& p : export_ply(m, o->ply, {o->per_scan})) std::fprintf(stderr, "wrote %s\n", p.c_str());
+    return 0;
+  };
+}
+
+}  // namespace texel::app

@@ -1,0 +1,29 @@
+#include <cstdio>
+
+#include "commands.h"
+#include "texel/io/dataset.h"
+#include "texel/io/dataset_info.h"
+
+namespace texel::app {
+
+Runner add_info(CLI::App& app, Global&) {
+  struct Opts {
+    std::string dataset, trajectory;
+    bool json = false;
+  };
+  auto o = std::make_shared<Opts>();
+  app.add_option("DATASET", o->dataset, "Dataset folder or transforms.json")->required();
+  app.add_flag("--json", o->json, "Print a JSON object on stdout (scans, test_views, bounds)");
+  app.add_option("--trajectory", o->trajectory, "Redwood: the trajectory .log to use");
+  return [o] {
+    LoadOptions lo;
+    if (!o->trajectory.empty()) lo.trajectory = o->trajectory;
+    const TexelModel m = load_dataset(o->dataset, lo);
+    const auto info = describe_model(m);
+    if (o->json) std::printf("%s\n", info.dump(2).c_str());
+    else std::fputs(format_model_description(info).c_str(), stdout);
+    return 0;
+  };
+}
+
+}  // namespace texel::app

@@ -1,0 +1,20 @@
+#pragma once
+// Each subcommand registers its options on the app and returns the function that runs it.
+// Subcommands only parse options and call the library.
+#include <functional>
+
+#include <CLI/CLI.hpp>
+
+namespace texel::app {
+
+struct Global {
+  int verbosity = 0;
+};
+
+using Runner = std::function<int()>;
+
+Runner add_info(CLI::App& app, Global& g);
+Runner add_convert(CLI::App& app, Global& g);
+Runner add_export(CLI::App& app, Global& g);
+
+}  // namespace texel::app

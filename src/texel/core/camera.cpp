@@ -1,0 +1,102 @@
+#include "texel/core/camera.h"
+
+#include <cmath>
+
+namespace texel {
+
+Vec2d Distortion::apply(const Vec2d& xy) const {
+  const double x = xy.x(), y = xy.y();
+  const double r2 = x * x + y * y;
+  const double radial = 1 + r2 * (k1 + r2 * (k2 + r2 * (k3 + r2 * k4)));
+  return {x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x),
+          y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y};
+}
+
+Intrinsics Intrinsics::scaled_to(int new_w, int new_h) const {
+  Intrinsics k = *this;
+  const double sx = static_cast<double>(new_w) / w, sy = static_cast<double>(new_h) / h;
+  k.fx *= sx;
+  k.cx *= sx;
+  k.fy *= sy;
+  k.cy *= sy;
+  k.w = new_w;
+  k.h = new_h;
+  return k;
+}
+
+Intrinsics Intrinsics::resized_keep_vfov(int new_w, int new_h) const {
+  Intrinsics k = *this;
+  const double s = static_cast<double>(new_h) / h;
+  k.fx = fx * s;
+  k.fy = fy * s;
+  k.cx = cx * s + (new_w - w * s) / 2.0;
+  k.cy = cy * s;
+  k.w = new_w;
+  k.h = new_h;
+  return k;
+}
+
+Vec3d Intrinsics::ray(double pu, double pv) const {
+  return {(pu - cx) / fx, -(pv - cy) / fy, -1.0};
+}
+
+std::optional<Vec2d> Intrinsics::project(const Vec3d& p) const {
+  const double depth = -p.z();
+  if (!(depth > 1e-12)) return std::nullopt;
+  Vec2d xy(p.x() / depth, -p.y() / depth);
+  if (distortion.any()) xy = distortion.apply(xy);
+  return Vec2d(fx * xy.x() + cx, fy * xy.y() + cy);
+}
+
+const char* to_string(DepthModel m) {
+  switch (m) {
+    case DepthModel::Pinhole: return "pinhole";
+    case DepthModel::Spherical: return "spherical";
+    case DepthModel::Xyz: return "xyz";
+  }
+  return "?";
+}
+
+const char* to_string(DepthType t) { return t == DepthType::Z ? "z" : "range"; }
+
+Vec3d DepthGrid::unit_ray(int u, int v) const {
+  if (model == DepthModel::Spherical) {
+    const double az = sphere.az_min + (u + 0.5) * (sphere.az_max - sphere.az_min) / w;
+    const double el = sphere.el_max - (v + 0.5) * (sphere.el_max - sphere.el_min) / h;
+    return {std::sin(az) * std::cos(el), std::sin(el), -std::cos(az) * std::cos(el)};
+  }
+  return pinhole.ray(u + 0.5, v + 0.5).normalized();
+}
+
+double DepthGrid::angular_pitch() const {
+  if (model == DepthModel::Spherical) return (sphere.el_max - sphere.el_min) / h;
+  return 1.0 / pinhole.fy;
+}
+
+double z_to_range(const Intrinsics& k, int u, int v, double z) {
+  const double xn = (u + 0.5 - k.cx) / k.fx, yn = (v + 0.5 - k.cy) / k.fy;
+  return z * std::sqrt(1 + xn * xn + yn * yn);
+}
+
+double range_to_z(const Intrinsics& k, int u, int v, double range) {
+  const double xn = (u + 0.5 - k.cx) / k.fx, yn = (v + 0.5 - k.cy) / k.fy;
+  return range / std::sqrt(1 + xn * xn + yn * yn);
+}
+
+Vec3d backproject_pinhole(const Intrinsics& k, int u, int v, double d, DepthType type) {
+  const double z = type == DepthType::Z ? d : range_to_z(k, u, v, d);
+  const double xn = (u + 0.5 - k.cx) / k.fx, yn = (v + 0.5 - k.cy) / k.fy;
+  return {xn * z, -yn * z, -z};
+}
+
+bool is_rigid(const Mat4d& m, double tol) {
+  if (!m.allFinite()) return false;
+  if (std::abs(m(3, 0)) > tol || std::abs(m(3, 1)) > tol || std::abs(m(3, 2)) > tol ||
+      std::abs(m(3, 3) - 1) > tol)
+    return false;
+  const Mat3d r = m.block<3, 3>(0, 0);
+  if ((r * r.transpose() - Mat3d::Identity()).cwiseAbs().maxCoeff() > tol) return false;
+  return r.determinant() > 0;
+}
+
+}  // namespace texel

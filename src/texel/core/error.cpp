@@ -1,0 +1,14 @@
+#include "texel/core/error.h"
+
+namespace texel {
+
+void fail(const std::filesystem::path& file, const std::string& message) {
+  if (file.empty()) throw Error(message);
+  throw Error(fmt::format("{}: {}", file.string(), message));
+}
+
+void internal_error(const char* file, int line, const std::string& message) {
+  throw InternalError(fmt::format("internal error at {}:{}: {}", file, line, message));
+}
+
+}  // namespace texel

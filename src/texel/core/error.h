@@ -1,0 +1,36 @@
+#pragma once
+// Two kinds of failure (STYLE.md): bad user input throws texel::Error with a one-line message
+// that names the file; broken invariants throw texel::InternalError with their location.
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+
+#include <fmt/format.h>
+
+namespace texel {
+
+class Error : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+class InternalError : public std::logic_error {
+ public:
+  using std::logic_error::logic_error;
+};
+
+// "FILE: message" as one line.
+[[noreturn]] void fail(const std::filesystem::path& file, const std::string& message);
+
+template <typename... Args>
+[[noreturn]] void failf(const std::filesystem::path& file, fmt::format_string<Args...> f, Args&&... args) {
+  fail(file, fmt::format(f, std::forward<Args>(args)...));
+}
+
+[[noreturn]] void internal_error(const char* file, int line, const std::string& message);
+#define TEXEL_CHECK(cond, msg)                                     \
+  do {                                                             \
+    if (!(cond)) ::texel::internal_error(__FILE__, __LINE__, msg); \
+  } while (0)
+
+}  // namespace texel

@@ -1,0 +1,42 @@
+#pragma once
+// Logging goes to stderr (stdout is kept for --json output); a progress bar for long loops.
+#include <chrono>
+#include <string>
+
+#include <spdlog/spdlog.h>
+
+namespace texel {
+
+// verbosity: 0 = warnings and errors only, 1 = info, 2 = debug.
+void init_logging(int verbosity);
+
+// Prints "label [#####     ] k/n" on stderr when it is a terminal; silent otherwise.
+class Progress {
+ public:
+  Progress(std::string label, size_t total);
+  ~Progress();
+  void step(size_t n = 1);
+  Progress(const Progress&) = delete;
+  Progress& operator=(const Progress&) = delete;
+
+ private:
+  void draw(bool final);
+  std::string label_;
+  size_t total_, done_ = 0;
+  bool tty_;
+  std::chrono::steady_clock::time_point last_draw_;
+};
+
+// Logs "stage: N ms" at info level when it goes out of scope.
+class StageTimer {
+ public:
+  explicit StageTimer(std::string stage) : stage_(std::move(stage)), start_(std::chrono::steady_clock::now()) {}
+  ~StageTimer();
+  double elapsed_ms() const;
+
+ private:
+  std::string stage_;
+  std::chrono::steady_clock::time_point start_;
+};
+
+}  // namespace texel

@@ -1,0 +1,4 @@
+target_sources(texel PRIVATE
+  texel/core/camera.cpp
+  texel/core/error.cpp
+  texel/core/log.cpp)

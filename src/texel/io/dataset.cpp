@@ -1,0 +1,61 @@
+#include "texel/io/dataset.h"
+
+#include "texel/core/error.h"
+
+namespace fs = std::filesystem;
+
+namespace texel {
+
+const std::vector<Importer>& importers() {
+  // Native first; source layouts after it. Each importer lives in io/import_<name>.cpp.
+  static const std::vector<Importer> table = {
+      {"native", detect_native, load_native},
+  };
+  return table;
+}
+
+std::string detect_format(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) fail(path, "no such file or folder");
+  if (fs::is_regular_file(path, ec)) {
+    if (path.extension() == ".json") return "native";
+    fail(path, "expected a dataset folder or a transforms.json file");
+  }
+  for (const auto& imp : importers())
+    if (imp.detect(path)) return imp.name;
+  fail(path, "no dataset found (expected transforms.json, or a Redwood, 7-Scenes, TUM, Stanford or KITTI layout)");
+}
+
+TexelModel load_dataset(const fs::path& path, const LoadOptions& opts) {
+  const std::string fmt = detect_format(path);
+  for (const auto& imp : importers())
+    if (imp.name == fmt) {
+      TexelModel m = imp.load(path, opts);
+      m.source_format = fmt;
+      if (m.scans.empty()) fail(path, "dataset has no scans");
+      m.finalize();
+      return m;
+    }
+  fail(path, "unknown format " + fmt);
+}
+
+void fill_pinhole_scan(TexelImage& scan, const ImageF& depth, DepthType type, const Intrinsics& k) {
+  scan.grid.model = DepthModel::Pinhole;
+  scan.grid.w = depth.w;
+  scan.grid.h = depth.h;
+  scan.grid.pinhole = k;
+  scan.grid.pinhole.w = depth.w;
+  scan.grid.pinhole.h = depth.h;
+  scan.source_depth_type = type;
+  scan.range.assign(static_cast<size_t>(depth.w) * depth.h, 0.0f);
+  for (int v = 0; v < depth.h; ++v)
+    for (int u = 0; u < depth.w; ++u) {
+      const float d = depth.at(u, v);
+      if (!is_return(d)) continue;
+      scan.range[scan.index(u, v)] =
+          type == DepthType::Z ? static_cast<float>(z_to_range(scan.grid.pinhole, u, v, d)) : d;
+    }
+  scan.finalize();
+}
+
+}  // namespace texel

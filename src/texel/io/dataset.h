@@ -1,0 +1,45 @@
+#pragma once
+// Loading any supported dataset (native transforms.json or an importer's source layout,
+// auto-detected from the folder) and writing the native format.
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "texel/model/texel_image.h"
+
+namespace texel {
+
+struct LoadOptions {
+  bool load_test_views = true;                      // read transforms_test.json when present
+  std::optional<std::filesystem::path> trajectory;  // Redwood: which .log (default trajectory.log)
+};
+
+// One importer: a name, a detector for a folder, and the loader.
+struct Importer {
+  std::string name;
+  bool (*detect)(const std::filesystem::path& dir);
+  TexelModel (*load)(const std::filesystem::path& dir, const LoadOptions& opts);
+};
+const std::vector<Importer>& importers();
+
+// The name of the format found at `path` ("native", "redwood", ...); throws when none fits.
+std::string detect_format(const std::filesystem::path& path);
+
+// Loads a dataset folder (or a transforms*.json file), validating every file it names.
+TexelModel load_dataset(const std::filesystem::path& path, const LoadOptions& opts = {});
+
+// Writes a native dataset into `out` (atomically: a temporary folder renamed into place).
+// Depth is float32 EXR in the scan's source depth type (xyz: 3-channel), colour PNG;
+// test views' ground-truth files are copied.
+void write_native_dataset(const TexelModel& model, const std::filesystem::path& out);
+
+// Native format (transforms.json).
+bool detect_native(const std::filesystem::path& dir);
+TexelModel load_native(const std::filesystem::path& path, const LoadOptions& opts);
+
+// Shared by importers: a scan from a colour file, a depth image in metres, a pose.
+// Fills a pinhole scan whose depth is z (DepthType::Z) or range.
+void fill_pinhole_scan(TexelImage& scan, const ImageF& depth_m, DepthType type, const Intrinsics& depth_k);
+
+}  // namespace texel

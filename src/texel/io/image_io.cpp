@@ -1,0 +1,172 @@
+#include "texel/io/image_io.h"
+
+#include <cmath>
+#include <cstdlib>
+#include <mutex>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "texel/core/error.h"
+#include "texel/io/atomic_file.h"
+
+namespace fs = std::filesystem;
+
+namespace texel {
+
+namespace {
+
+// OpenCV reads these once, on first use.
+void configure_opencv() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    setenv("OPENCV_IO_ENABLE_OPENEXR", "1", 0);
+    setenv("OPENCV_IO_MAX_IMAGE_PIXELS", std::to_string(max_image_pixels()).c_str(), 0);
+  });
+}
+
+struct Loaded {
+  std::string bytes;
+  ImageHeader header;
+};
+
+Loaded read_and_probe(const fs::path& p) {
+  configure_opencv();
+  Loaded l;
+  l.bytes = read_file(p);
+  std::string err;
+  l.header = probe_image(l.bytes, err);
+  if (!err.empty()) fail(p, err);
+  return l;
+}
+
+cv::Mat decode(const fs::path& p, const Loaded& l, int flags) {
+  cv::Mat buf(1, static_cast<int>(l.bytes.size()), CV_8U, const_cast<char*>(l.bytes.data()));
+  cv::Mat m;
+  try {
+    m = cv::imdecode(buf, flags);
+  } catch (const cv::Exception& e) {
+    fail(p, std::string("cannot decode ") + to_string(l.header.format) + ": " + e.what());
+  }
+  if (m.empty()) fail(p, std::string("cannot decode ") + to_string(l.header.format) + " image (corrupt or unsupported)");
+  if (m.cols != l.header.w || m.rows != l.header.h)
+    failf(p, "decoded size {}x{} differs from the header's {}x{}", m.cols, m.rows, l.header.w, l.header.h);
+  return m;
+}
+
+}  // namespace
+
+ImageHeader probe_image_file(const fs::path& p) { return read_and_probe(p).header; }
+
+ImageU8 load_color(const fs::path& p, bool rgba) {
+  Loaded l = read_and_probe(p);
+  if (l.header.format != ImageFormat::Png && l.header.format != ImageFormat::Jpeg && l.header.format != ImageFormat::Tiff)
+    failf(p, "colour images must be PNG, JPEG or TIFF, not {}", to_string(l.header.format));
+  cv::Mat m = decode(p, l, cv::IMREAD_UNCHANGED);
+  if (m.depth() == CV_16U) m.convertTo(m, CV_8U, 1.0 / 257.0);
+  if (m.depth() != CV_8U) fail(p, "colour image must be 8 or 16 bit");
+  cv::Mat out;
+  const int c = m.channels();
+  if (rgba) {
+    if (c == 1) cv::cvtColor(m, out, cv::COLOR_GRAY2RGBA);
+    else if (c == 3) cv::cvtColor(m, out, cv::COLOR_BGR2RGBA);
+    else if (c == 4) cv::cvtColor(m, out, cv::COLOR_BGRA2RGBA);
+    else failf(p, "colour image with {} channels", c);
+  } else {
+    if (c == 1) cv::cvtColor(m, out, cv::COLOR_GRAY2RGB);
+    else if (c == 3) cv::cvtColor(m, out, cv::COLOR_BGR2RGB);
+    else if (c == 4) cv::cvtColor(m, out, cv::COLOR_BGRA2RGB);
+    else failf(p, "colour image with {} channels", c);
+  }
+  ImageU8 img(out.cols, out.rows, out.channels());
+  for (int y = 0; y < out.rows; ++y) std::memcpy(img.row(y), out.ptr(y), static_cast<size_t>(out.cols) * out.channels());
+  return img;
+}
+
+DepthImage load_depth(const fs::path& p, std::optional<double> scale, int channels) {
+  Loaded l = read_and_probe(p);
+  const ImageHeader& h = l.header;
+  if (h.format == ImageFormat::Jpeg) fail(p, "depth cannot be JPEG (lossy, 8-bit); use 16-bit PNG, EXR, PFM or TIFF");
+  if (!h.is_float && h.bit_depth != 16)
+    failf(p, "{}-bit depth image; depth must be 16-bit integer or 32-bit float", h.bit_depth);
+  if (h.format == ImageFormat::Png && h.channels != channels)
+    failf(p, "depth image has {} channels, expected {}", h.channels, channels);
+  if (scale && !(std::isfinite(*scale) && *scale > 0)) failf(p, "depth scale must be finite and > 0, got {}", *scale);
+  cv::Mat m = decode(p, l, cv::IMREAD_UNCHANGED);
+  if (m.channels() != channels) failf(p, "depth image has {} channels, expected {}", m.channels(), channels);
+  DepthImage d;
+  d.format = h.format;
+  double s;
+  if (m.depth() == CV_16U) {
+    d.integer = true;
+    s = scale.value_or(0.001);
+  } else if (m.depth() == CV_32F || m.depth() == CV_64F) {
+    s = scale.value_or(1.0);
+    if (m.depth() == CV_64F) m.convertTo(m, CV_32F);
+  } else {
+    fail(p, "depth must be 16-bit integer or 32-bit float");
+  }
+  if (channels == 3) cv::cvtColor(m, m, cv::COLOR_BGR2RGB);  // OpenCV decodes EXR as BGR
+  d.values = ImageF(m.cols, m.rows, channels);
+  for (int y = 0; y < m.rows; ++y) {
+    float* dst = d.values.row(y);
+    const int n = m.cols * channels;
+    if (d.integer) {
+      const uint16_t* src = m.ptr<uint16_t>(y);
+      for (int i = 0; i < n; ++i) dst[i] = (src[i] == 0 || src[i] == 65535) ? 0.0f : static_cast<float>(src[i] * s);
+    } else {
+      const float* src = m.ptr<float>(y);
+      for (int i = 0; i < n; ++i) {
+        const float v = src[i];
+        if (channels == 1) dst[i] = (std::isfinite(v) && v > 0) ? static_cast<float>(v * s) : 0.0f;
+        else dst[i] = std::isfinite(v) ? static_cast<float>(v * s) : std::numeric_limits<float>::quiet_NaN();
+      }
+    }
+  }
+  return d;
+}
+
+ImageU8 load_mask(const fs::path& p) {
+  Loaded l = read_and_probe(p);
+  cv::Mat m = decode(p, l, cv::IMREAD_GRAYSCALE);
+  ImageU8 img(m.cols, m.rows, 1);
+  for (int y = 0; y < m.rows; ++y) std::memcpy(img.row(y), m.ptr(y), static_cast<size_t>(m.cols));
+  return img;
+}
+
+std::string encode_png(const ImageU8& img) {
+  configure_opencv();
+  const int type = img.c == 1 ? CV_8UC1 : img.c == 3 ? CV_8UC3 : CV_8UC4;
+  cv::Mat m(img.h, img.w, type, const_cast<uint8_t*>(img.data.data()));
+  cv::Mat bgr;
+  if (img.c == 3) cv::cvtColor(m, bgr, cv::COLOR_RGB2BGR);
+  else if (img.c == 4) cv::cvtColor(m, bgr, cv::COLOR_RGBA2BGRA);
+  else bgr = m;
+  std::vector<uchar> buf;
+  if (!cv::imencode(".png", bgr, buf)) throw Error("PNG encoding failed");
+  return {reinterpret_cast<const char*>(buf.data()), buf.size()};
+}
+
+void save_png(const fs::path& p, const ImageU8& img) { write_file_atomic(p, encode_png(img)); }
+
+void save_png16(const fs::path& p, const ImageU16& img) {
+  configure_opencv();
+  cv::Mat m(img.h, img.w, img.c == 1 ? CV_16UC1 : CV_16UC3, const_cast<uint16_t*>(img.data.data()));
+  std::vector<uchar> buf;
+  if (!cv::imencode(".png", m, buf)) fail(p, "PNG encoding failed");
+  write_file_atomic(p, {reinterpret_cast<const char*>(buf.data()), buf.size()});
+}
+
+void save_exr(const fs::path& p, const ImageF& img) {
+  configure_opencv();
+  cv::Mat m(img.h, img.w, img.c == 1 ? CV_32FC1 : CV_32FC3, const_cast<float*>(img.data.data()));
+  cv::Mat out;
+  if (img.c == 3) cv::cvtColor(m, out, cv::COLOR_RGB2BGR);
+  else out = m;
+  std::vector<uchar> buf;
+  const std::vector<int> params = {cv::IMWRITE_EXR_TYPE, cv::IMWRITE_EXR_TYPE_FLOAT};
+  if (!cv::imencode(".exr", out, buf, params)) fail(p, "EXR encoding failed");
+  write_file_atomic(p, {reinterpret_cast<const char*>(buf.data()), buf.size()});
+}
+
+}  // namespace texel

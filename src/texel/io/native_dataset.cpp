@@ -1,0 +1,455 @@
+// The native format: nerfstudio transforms.json plus texel keys (FORMAT.md).
+#include <cmath>
+#include <set>
+
+#include "texel/core/error.h"
+#include "texel/core/log.h"
+#include "texel/io/atomic_file.h"
+#include "texel/io/dataset.h"
+#include "texel/io/image_io.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace texel {
+
+namespace {
+
+const std::set<std::string> kFrameKeys = {
+    "file_path", "depth_file_path", "transform_matrix", "mask_path", "fl_x", "fl_y", "cx", "cy", "w", "h",
+    "camera_angle_x", "camera_angle_y", "camera_model", "k1", "k2", "k3", "k4", "p1", "p2",
+    "depth_unit_scale_factor", "depth_type", "depth_model", "depth_intrinsics", "depth_to_color", "range_noise"};
+
+// Key lookup with per-frame precedence over the top level (and then a fallback object).
+struct Keys {
+  const json& frame;
+  const json& top;
+  const json* fallback;
+  const fs::path& file;
+  std::string where;  // "frame 3 (images/003.png)"
+
+  const json* find(const char* key) const {
+    if (frame.is_object() && frame.contains(key)) return &frame.at(key);
+    if (top.is_object() && top.contains(key)) return &top.at(key);
+    if (fallback && fallback->is_object() && fallback->contains(key)) return &fallback->at(key);
+    return nullptr;
+  }
+  [[noreturn]] void bad(const std::string& msg) const { fail(file, where.empty() ? msg : where + ": " + msg); }
+  std::optional<double> number(const char* key) const {
+    const json* j = find(key);
+    if (!j) return std::nullopt;
+    if (!j->is_number()) bad(fmt::format("'{}' must be a number, got {}", key, j->type_name()));
+    const double v = j->get<double>();
+    if (!std::isfinite(v)) bad(fmt::format("'{}' is not finite", key));
+    return v;
+  }
+  std::optional<std::string> string(const char* key) const {
+    const json* j = find(key);
+    if (!j) return std::nullopt;
+    if (!j->is_string()) bad(fmt::format("'{}' must be a string, got {}", key, j->type_name()));
+    return j->get<std::string>();
+  }
+};
+
+json parse_json_file(const fs::path& p) {
+  const std::string text = read_file(p, size_t(256) << 20);
+  try {
+    json j = json::parse(text);
+    if (!j.is_object()) fail(p, "expected a JSON object at top level");
+    return j;
+  } catch (const json::parse_error& e) {
+    // e.what() reads "[json.exception.parse_error.101] parse error at line 3, column 5: ..."
+    std::string what = e.what();
+    const auto pos = what.find("] ");
+    fail(p, "malformed JSON: " + (pos == std::string::npos ? what : what.substr(pos + 2)));
+  }
+}
+
+Mat4d parse_matrix(const json& j, const Keys& k, const char* key) {
+  auto bad = [&](const std::string& m) { k.bad(fmt::format("'{}' {}", key, m)); };
+  if (!j.is_array() || (j.size() != 4 && j.size() != 3)) bad("must be a 4x4 array of rows");
+  Mat4d m = Mat4d::Identity();
+  for (size_t r = 0; r < j.size(); ++r) {
+    if (!j[r].is_array() || j[r].size() != 4) bad("must be a 4x4 array of rows");
+    for (size_t c = 0; c < 4; ++c) {
+      if (!j[r][c].is_number()) bad("holds a non-number");
+      m(static_cast<int>(r), static_cast<int>(c)) = j[r][c].get<double>();
+    }
+  }
+  if (!m.allFinite()) bad("holds NaN or infinite values");
+  if (std::abs(m.block<3, 3>(0, 0).determinant()) < 1e-9) bad("is singular");
+  if (!is_rigid(m, 1e-3)) bad("is not a rigid transform (rotation must be orthonormal with det +1, last row 0 0 0 1)");
+  // Re-orthonormalise the rotation so small rounding in files does not accumulate.
+  Eigen::JacobiSVD<Mat3d> svd(m.block<3, 3>(0, 0), Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Mat3d r = svd.matrixU() * svd.matrixV().transpose();
+  if ((r - m.block<3, 3>(0, 0)).cwiseAbs().maxCoeff() > 1e-6) m.block<3, 3>(0, 0) = r;
+  return m;
+}
+
+fs::path resolve(const fs::path& base, const std::string& rel, const Keys& k, const char* key) {
+  if (rel.empty()) k.bad(fmt::format("'{}' is empty", key));
+  fs::path p = fs::path(rel).is_absolute() ? fs::path(rel) : base / fs::path(rel);
+  std::error_code ec;
+  if (!fs::exists(p, ec) && !p.has_extension()) {
+    fs::path with_png = p;
+    with_png += ".png";
+    if (fs::exists(with_png, ec)) return with_png;
+  }
+  return p;
+}
+
+Intrinsics color_intrinsics(const Keys& k, int img_w, int img_h) {
+  Intrinsics in;
+  const auto w = k.number("w"), h = k.number("h");
+  if (w && h && img_w > 0 && (static_cast<int>(*w) != img_w || static_cast<int>(*h) != img_h))
+    k.bad(fmt::format("'w' x 'h' is {}x{} but the colour image is {}x{}", *w, *h, img_w, img_h));
+  in.w = img_w > 0 ? img_w : static_cast<int>(w.value_or(0));
+  in.h = img_h > 0 ? img_h : static_cast<int>(h.value_or(0));
+  if (in.w <= 0 || in.h <= 0) k.bad("image size unknown (give 'w' and 'h')");
+  if (auto fx = k.number("fl_x")) {
+    in.fx = *fx;
+    in.fy = k.number("fl_y").value_or(*fx);
+    in.cx = k.number("cx").value_or(in.w / 2.0);
+    in.cy = k.number("cy").value_or(in.h / 2.0);
+  } else if (auto a = k.number("camera_angle_x")) {
+    if (!(*a > 0 && *a < M_PI)) k.bad(fmt::format("'camera_angle_x' must be in (0, pi), got {}", *a));
+    in.fx = in.fy = in.w / (2 * std::tan(*a / 2));
+    if (auto ay = k.number("camera_angle_y")) in.fy = in.h / (2 * std::tan(*ay / 2));
+    in.cx = in.w / 2.0;
+    in.cy = in.h / 2.0;
+  } else {
+    k.bad("no camera intrinsics ('fl_x' or 'camera_angle_x')");
+  }
+  if (!(in.fx > 0) || !(in.fy > 0)) k.bad(fmt::format("focal length must be > 0 (fl_x {}, fl_y {})", in.fx, in.fy));
+  const std::string model = k.string("camera_model").value_or("PINHOLE");
+  if (model == "OPENCV") {
+    in.distortion.k1 = k.number("k1").value_or(0);
+    in.distortion.k2 = k.number("k2").value_or(0);
+    in.distortion.k3 = k.number("k3").value_or(0);
+    in.distortion.k4 = k.number("k4").value_or(0);
+    in.distortion.p1 = k.number("p1").value_or(0);
+    in.distortion.p2 = k.number("p2").value_or(0);
+  } else if (model != "PINHOLE") {
+    k.bad(fmt::format("unsupported camera_model '{}' (PINHOLE or OPENCV)", model));
+  }
+  return in;
+}
+
+RangeNoise range_noise(const Keys& k) {
+  RangeNoise n;
+  if (const json* j = k.find("range_noise")) {
+    if (!j->is_object()) k.bad("'range_noise' must be an object {sigma0, sigma1}");
+    auto get = [&](const char* key, double def) {
+      if (!j->contains(key)) return def;
+      const json& v = j->at(key);
+      if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0)
+        k.bad(fmt::format("'range_noise.{}' must be a finite number >= 0", key));
+      return v.get<double>();
+    };
+    n.sigma0 = get("sigma0", n.sigma0);
+    n.sigma1 = get("sigma1", n.sigma1);
+  }
+  return n;
+}
+
+void load_depth_into(TexelImage& s, const Keys& k, const fs::path& base, const json& frame) {
+  const auto rel = k.string("depth_file_path");
+  if (!rel) k.bad("missing 'depth_file_path'");
+  s.depth_path = resolve(base, *rel, k, "depth_file_path");
+  const std::string model = k.string("depth_model").value_or("pinhole");
+  const std::string type = k.string("depth_type").value_or("z");
+  if (type != "z" && type != "range") k.bad(fmt::format("unknown depth_type '{}' (z or range)", type));
+  const auto scale = k.number("depth_unit_scale_factor");
+  if (scale && !(*scale > 0)) k.bad(fmt::format("'depth_unit_scale_factor' must be > 0, got {}", *scale));
+  const json* dk = k.find("depth_intrinsics");
+  if (dk && !dk->is_object()) k.bad("'depth_intrinsics' must be an object");
+  const json empty = json::object();
+  Keys dkeys{dk ? *dk : empty, empty, nullptr, k.file, k.where + (k.where.empty() ? "" : " ") + "depth_intrinsics"};
+
+  if (model == "xyz") {
+    DepthImage d = load_depth(s.depth_path, scale, 3);
+    s.grid.model = DepthModel::Xyz;
+    s.grid.w = d.values.w;
+    s.grid.h = d.values.h;
+    s.source_depth_type = DepthType::Range;
+    s.range.assign(static_cast<size_t>(d.values.w) * d.values.h, 0.0f);
+    s.xyz_rays.assign(s.range.size(), Vec3f::Zero());
+    for (size_t i = 0; i < s.range.size(); ++i) {
+      const Vec3f p(d.values.data[3 * i], d.values.data[3 * i + 1], d.values.data[3 * i + 2]);
+      const float r = p.allFinite() ? p.norm() : 0.0f;
+      if (r > 0) {
+        s.range[i] = r;
+        s.xyz_rays[i] = p / r;
+      }
+    }
+  } else {
+    DepthImage d = load_depth(s.depth_path, scale, 1);
+    if (model == "spherical") {
+      s.grid.model = DepthModel::Spherical;
+      s.grid.w = d.values.w;
+      s.grid.h = d.values.h;
+      if (!dk) k.bad("depth_model 'spherical' needs 'depth_intrinsics' with az_min, az_max, el_min, el_max");
+      for (const char* key : {"az_min", "az_max", "el_min", "el_max"})
+        if (!dkeys.number(key)) dkeys.bad(fmt::format("missing '{}'", key));
+      s.grid.sphere = {*dkeys.number("az_min"), *dkeys.number("az_max"), *dkeys.number("el_min"), *dkeys.number("el_max")};
+      if (!(s.grid.sphere.az_max > s.grid.sphere.az_min) || !(s.grid.sphere.el_max > s.grid.sphere.el_min))
+        dkeys.bad("needs az_max > az_min and el_max > el_min");
+      s.source_depth_type = DepthType::Range;
+      s.range = std::move(d.values.data);
+    } else if (model == "pinhole") {
+      Intrinsics dkn;
+      if (dk) {
+        dkn = color_intrinsics(dkeys, d.values.w, d.values.h);
+      } else {
+        dkn = s.color_intrinsics.scaled_to(d.values.w, d.values.h);
+        dkn.distortion = {};
+      }
+      fill_pinhole_scan(s, d.values, type == "z" ? DepthType::Z : DepthType::Range, dkn);
+    } else {
+      k.bad(fmt::format("unknown depth_model '{}' (pinhole, spherical or xyz)", model));
+    }
+  }
+  if (frame.contains("mask_path")) {
+    const auto mrel = k.string("mask_path");
+    const fs::path mp = resolve(base, *mrel, k, "mask_path");
+    ImageU8 mask = load_mask(mp);
+    const bool depth_size = mask.w == s.grid.w && mask.h == s.grid.h;
+    const bool color_size = mask.w == s.color.w && mask.h == s.color.h;
+    if (!depth_size && !color_size)
+      fail(mp, fmt::format("mask is {}x{}, neither the depth ({}x{}) nor the colour size", mask.w, mask.h, s.grid.w, s.grid.h));
+    for (int v = 0; v < s.grid.h; ++v)
+      for (int u = 0; u < s.grid.w; ++u) {
+        const int mu = depth_size ? u : u * mask.w / s.grid.w, mv = depth_size ? v : v * mask.h / s.grid.h;
+        if (mask.at(mu, mv) == 0) s.range[s.index(u, v)] = 0.0f;
+      }
+  }
+  s.finalize();
+}
+
+json frames_of(const json& j, const fs::path& file) {
+  if (!j.contains("frames")) fail(file, "missing 'frames'");
+  if (!j.at("frames").is_array()) fail(file, "'frames' must be an array");
+  return j.at("frames");
+}
+
+fs::path find_scans_json(const fs::path& path) {
+  std::error_code ec;
+  if (fs::is_regular_file(path, ec)) return path;
+  for (const char* n : {"transforms.json", "transforms_train.json"})
+    if (fs::exists(path / n, ec)) return path / n;
+  fail(path, "no transforms.json");
+}
+
+}  // namespace
+
+bool detect_native(const fs::path& dir) {
+  std::error_code ec;
+  return fs::exists(dir / "transforms.json", ec) || fs::exists(dir / "transforms_train.json", ec);
+}
+
+TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
+  const fs::path file = find_scans_json(path);
+  const fs::path base = file.parent_path();
+  const json top = parse_json_file(file);
+  const json frames = frames_of(top, file);
+  TexelModel model;
+  model.root = base;
+  for (auto it = top.begin(); it != top.end(); ++it)
+    if (it.key() != "frames" && !kFrameKeys.count(it.key())) model.metadata[it.key()] = it.value();
+  const Keys top_keys{json::object(), top, nullptr, file, ""};
+  (void)top_keys;
+  model.scans.reserve(frames.size());
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const json& f = frames[i];
+    if (!f.is_object()) fail(file, fmt::format("frame {}: must be an object", i));
+    Keys k{f, top, nullptr, file, fmt::format("frame {}", i)};
+    const auto rel = k.string("file_path");
+    if (!rel) k.bad("missing 'file_path'");
+    k.where = fmt::format("frame {} ({})", i, *rel);
+    if (!f.contains("transform_matrix")) k.bad("missing 'transform_matrix'");
+    TexelImage s;
+    s.name = fs::path(*rel).stem().string();
+    s.world_from_color = parse_matrix(f.at("transform_matrix"), k, "transform_matrix");
+    s.color_path = resolve(base, *rel, k, "file_path");
+    s.color = load_color(s.color_path);
+    s.color_intrinsics = color_intrinsics(k, s.color.w, s.color.h);
+    if (const json* d2c = k.find("depth_to_color")) s.color_from_depth = parse_matrix(*d2c, k, "depth_to_color");
+    s.noise = range_noise(k);
+    for (auto e = f.begin(); e != f.end(); ++e)
+      if (!kFrameKeys.count(e.key())) s.extra[e.key()] = e.value();
+    load_depth_into(s, k, base, f);
+    model.scans.push_back(std::move(s));
+  }
+
+  const fs::path test_file = base / "transforms_test.json";
+  std::error_code ec;
+  if (opts.load_test_views && fs::exists(test_file, ec)) {
+    const json ttop = parse_json_file(test_file);
+    const json tframes = frames_of(ttop, test_file);
+    for (size_t i = 0; i < tframes.size(); ++i) {
+      const json& f = tframes[i];
+      if (!f.is_object()) fail(test_file, fmt::format("frame {}: must be an object", i));
+      Keys k{f, ttop, &top, test_file, fmt::format("frame {}", i)};
+      const auto rel = k.string("file_path");
+      if (!rel) k.bad("missing 'file_path'");
+      k.where = fmt::format("frame {} ({})", i, *rel);
+      if (!f.contains("transform_matrix")) k.bad("missing 'transform_matrix'");
+      CameraView v;
+      v.name = fs::path(*rel).stem().string();
+      v.world_from_camera = parse_matrix(f.at("transform_matrix"), k, "transform_matrix");
+      v.color_path = resolve(base, *rel, k, "file_path");
+      const ImageHeader hd = probe_image_file(v.color_path);
+      v.intrinsics = color_intrinsics(k, static_cast<int>(hd.w), static_cast<int>(hd.h));
+      if (const auto drel = k.string("depth_file_path")) {
+        v.depth_path = resolve(base, *drel, k, "depth_file_path");
+        const ImageHeader dh = probe_image_file(v.depth_path);
+        if (!dh.is_float && dh.bit_depth != 16) fail(v.depth_path, fmt::format("{}-bit depth image; depth must be 16-bit or float", dh.bit_depth));
+        const auto scale = k.number("depth_unit_scale_factor");
+        if (scale && !(*scale > 0)) k.bad(fmt::format("'depth_unit_scale_factor' must be > 0, got {}", *scale));
+        v.depth_scale = scale.value_or(dh.is_float ? 1.0 : 0.001);
+        const std::string type = k.string("depth_type").value_or("z");
+        if (type != "z" && type != "range") k.bad(fmt::format("unknown depth_type '{}' (z or range)", type));
+        v.depth_type = type == "z" ? DepthType::Z : DepthType::Range;
+      }
+      for (auto e = f.begin(); e != f.end(); ++e)
+        if (!kFrameKeys.count(e.key())) v.extra[e.key()] = e.value();
+      model.test_views.push_back(std::move(v));
+    }
+  }
+  return model;
+}
+
+namespace {
+
+json matrix_json(const Mat4d& m) {
+  json rows = json::array();
+  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
+  return rows;
+}
+
+void put_intrinsics(json& f, const Intrinsics& k) {
+  f["fl_x"] = k.fx;
+  f["fl_y"] = k.fy;
+  f["cx"] = k.cx;
+  f["cy"] = k.cy;
+  f["w"] = k.w;
+  f["h"] = k.h;
+  if (k.distortion.any()) {
+    f["camera_model"] = "OPENCV";
+    f["k1"] = k.distortion.k1;
+    f["k2"] = k.distortion.k2;
+    f["k3"] = k.distortion.k3;
+    f["k4"] = k.distortion.k4;
+    f["p1"] = k.distortion.p1;
+    f["p2"] = k.distortion.p2;
+  }
+}
+
+std::string safe_name(const std::string& name) {
+  std::string s;
+  for (char c : name) s += (c == '/' || c == '\\' || c == '\0') ? '_' : c;
+  return s.empty() ? "scan" : s;
+}
+
+void copy_file_to(const fs::path& from, const fs::path& to) {
+  std::error_code ec;
+  fs::copy_file(from, to, fs::copy_options::overwrite_existing, ec);
+  if (ec) fail(from, "cannot copy to " + to.string() + ": " + ec.message());
+}
+
+}  // namespace
+
+void write_native_dataset(const TexelModel& model, const fs::path& out) {
+  AtomicDir dir(out);
+  const fs::path root = dir.path();
+  fs::create_directories(root / "images");
+  fs::create_directories(root / "depth");
+  json top = model.metadata;
+  top["texel_version"] = TEXEL_VERSION;
+  top["frames"] = json::array();
+  std::set<std::string> used;
+  auto unique = [&](std::string n) {
+    n = safe_name(n);
+    std::string u = n;
+    for (int k = 1; used.count(u); ++k) u = fmt::format("{}_{}", n, k);
+    used.insert(u);
+    return u;
+  };
+  Progress progress("convert", model.scans.size());
+  for (const TexelImage& s : model.scans) {
+    const std::string name = unique(s.name);
+    json f = s.extra;
+    f["file_path"] = "images/" + name + ".png";
+    f["depth_file_path"] = "depth/" + name + ".exr";
+    f["transform_matrix"] = matrix_json(s.world_from_color);
+    put_intrinsics(f, s.color_intrinsics);
+    f["depth_unit_scale_factor"] = 1.0;
+    f["depth_model"] = to_string(s.grid.model);
+    if (!s.color_from_depth.isIdentity(0)) f["depth_to_color"] = matrix_json(s.color_from_depth);
+    f["range_noise"] = {{"sigma0", s.noise.sigma0}, {"sigma1", s.noise.sigma1}};
+    save_png(root / "images" / (name + ".png"), s.color);
+    if (s.grid.model == DepthModel::Xyz) {
+      ImageF d(s.grid.w, s.grid.h, 3, std::numeric_limits<float>::quiet_NaN());
+      for (int v = 0; v < s.grid.h; ++v)
+        for (int u = 0; u < s.grid.w; ++u)
+          if (s.valid(u, v)) {
+            const Vec3d p = s.point_sensor(u, v);
+            for (int c = 0; c < 3; ++c) d.at(u, v, c) = static_cast<float>(p[c]);
+          }
+      save_exr(root / "depth" / (name + ".exr"), d);
+    } else {
+      ImageF d(s.grid.w, s.grid.h, 1, 0.0f);
+      const bool z = s.grid.model == DepthModel::Pinhole && s.source_depth_type == DepthType::Z;
+      for (int v = 0; v < s.grid.h; ++v)
+        for (int u = 0; u < s.grid.w; ++u) {
+          const float r = s.range[s.index(u, v)];
+          if (!is_return(r)) continue;
+          d.at(u, v) = z ? static_cast<float>(range_to_z(s.grid.pinhole, u, v, r)) : r;
+        }
+      save_exr(root / "depth" / (name + ".exr"), d);
+      f["depth_type"] = z ? "z" : "range";
+      if (s.grid.model == DepthModel::Pinhole) {
+        json dk;
+        put_intrinsics(dk, s.grid.pinhole);
+        f["depth_intrinsics"] = dk;
+      } else {
+        f["depth_intrinsics"] = {{"az_min", s.grid.sphere.az_min}, {"az_max", s.grid.sphere.az_max},
+                                 {"el_min", s.grid.sphere.el_min}, {"el_max", s.grid.sphere.el_max}};
+      }
+    }
+    top["frames"].push_back(f);
+    progress.step();
+  }
+  write_file_atomic(root / "transforms.json", top.dump(2));
+
+  if (!model.test_views.empty()) {
+    fs::create_directories(root / "images_test");
+    json tt = json::object();
+    tt["frames"] = json::array();
+    std::set<std::string> tused;
+    for (const CameraView& v : model.test_views) {
+      std::string name = safe_name(v.name);
+      for (int k = 1; tused.count(name); ++k) name = fmt::format("{}_{}", safe_name(v.name), k);
+      tused.insert(name);
+      json f = v.extra;
+      const std::string cext = v.color_path.extension().string();
+      f["file_path"] = "images_test/" + name + cext;
+      copy_file_to(v.color_path, root / "images_test" / (name + cext));
+      if (!v.depth_path.empty()) {
+        fs::create_directories(root / "depth_test");
+        const std::string dext = v.depth_path.extension().string();
+        f["depth_file_path"] = "depth_test/" + name + dext;
+        copy_file_to(v.depth_path, root / "depth_test" / (name + dext));
+        f["depth_unit_scale_factor"] = v.depth_scale;
+        f["depth_type"] = to_string(v.depth_type);
+      }
+      f["transform_matrix"] = matrix_json(v.world_from_camera);
+      put_intrinsics(f, v.intrinsics);
+      tt["frames"].push_back(f);
+    }
+    write_file_atomic(root / "transforms_test.json", tt.dump(2));
+  }
+  dir.commit();
+}
+
+}  // namespace texel

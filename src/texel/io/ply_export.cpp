@@ -1,0 +1,101 @@
+#include "texel/io/ply_export.h"
+
+#include <cstring>
+
+#include "texel/core/error.h"
+#include "texel/io/atomic_file.h"
+#include "texel/model/tessellate.h"
+
+namespace fs = std::filesystem;
+
+namespace texel {
+
+namespace {
+
+struct MeshBuffer {
+  std::vector<float> xyz, nrm;
+  std::vector<uint8_t> rgb;
+  std::vector<uint32_t> tris;
+};
+
+// Bilinear sample of the sRGB colour image at a normalised texture coordinate.
+void sample_color(const ImageU8& img, float s, float t, uint8_t out[3]) {
+  if (img.empty()) {
+    out[0] = out[1] = out[2] = 180;
+    return;
+  }
+  const float x = std::clamp(s * img.w - 0.5f, 0.0f, img.w - 1.0f), y = std::clamp(t * img.h - 0.5f, 0.0f, img.h - 1.0f);
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+  const int x1 = std::min(x0 + 1, img.w - 1), y1 = std::min(y0 + 1, img.h - 1);
+  const float fx = x - x0, fy = y - y0;
+  for (int c = 0; c < 3; ++c) {
+    const float v = (1 - fy) * ((1 - fx) * img.at(x0, y0, c) + fx * img.at(x1, y0, c)) +
+                    fy * ((1 - fx) * img.at(x0, y1, c) + fx * img.at(x1, y1, c));
+    out[c] = static_cast<uint8_t>(std::clamp(v + 0.5f, 0.0f, 255.0f));
+  }
+}
+
+void append_scan(MeshBuffer& b, const TexelImage& s) {
+  const ScanMesh m = tessellate(s);
+  std::vector<int64_t> remap(m.positions.size(), -1);
+  for (uint32_t i : m.indices) {
+    if (remap[i] >= 0) continue;
+    remap[i] = static_cast<int64_t>(b.xyz.size() / 3);
+    for (int c = 0; c < 3; ++c) {
+      b.xyz.push_back(m.positions[i][c]);
+      b.nrm.push_back(m.normals[i][c]);
+    }
+    uint8_t rgb[3];
+    sample_color(s.color, m.texcoords[i].x(), m.texcoords[i].y(), rgb);
+    b.rgb.insert(b.rgb.end(), rgb, rgb + 3);
+  }
+  for (uint32_t i : m.indices) b.tris.push_back(static_cast<uint32_t>(remap[i]));
+}
+
+void write_ply(const fs::path& out, const MeshBuffer& b, const std::string& comment) {
+  const size_t nv = b.xyz.size() / 3, nf = b.tris.size() / 3;
+  std::string data = fmt::format(
+      "ply\nformat binary_little_endian 1.0\ncomment {}\nelement vertex {}\nproperty float x\nproperty float y\n"
+      "property float z\nproperty float nx\nproperty float ny\nproperty float nz\nproperty uchar red\n"
+      "property uchar green\nproperty uchar blue\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n",
+      comment, nv, nf);
+  data.reserve(data.size() + nv * 27 + nf * 13);
+  auto put = [&](const void* p, size_t n) { data.append(static_cast<const char*>(p), n); };
+  for (size_t i = 0; i < nv; ++i) {
+    put(&b.xyz[3 * i], 12);
+    put(&b.nrm[3 * i], 12);
+    put(&b.rgb[3 * i], 3);
+  }
+  const uint8_t three = 3;
+  for (size_t f = 0; f < nf; ++f) {
+    put(&three, 1);
+    for (int k = 0; k < 3; ++k) {
+      const int32_t idx = static_cast<int32_t>(b.tris[3 * f + k]);
+      put(&idx, 4);
+    }
+  }
+  write_file_atomic(out, data);
+}
+
+}  // namespace
+
+std::vector<fs::path> export_ply(const TexelModel& model, const fs::path& out, const PlyExportOptions& opts) {
+  std::vector<fs::path> written;
+  if (opts.per_scan) {
+    for (const TexelImage& s : model.scans) {
+      MeshBuffer b;
+      append_scan(b, s);
+      fs::path p = out.parent_path() / (out.stem().string() + "_" + s.name + ".ply");
+      write_ply(p, b, "texel scan " + s.name);
+      written.push_back(p);
+    }
+  } else {
+    MeshBuffer b;
+    for (const TexelImage& s : model.scans) append_scan(b, s);
+    write_ply(out, b, fmt::format("texel model, {} scans", model.scans.size()));
+    written.push_back(out);
+  }
+  return written;
+}
+
+}  // namespace texel

@@ -1,0 +1,19 @@
+#pragma once
+// Export of tessellated scans as binary PLY meshes with vertex colours and normals
+// (MeshLab and Blender open them).
+#include <filesystem>
+#include <vector>
+
+#include "texel/model/texel_image.h"
+
+namespace texel {
+
+struct PlyExportOptions {
+  bool per_scan = false;  // one file per scan (OUT's stem + "_<scan>.ply") instead of one merged file
+};
+
+// Returns the files written.
+std::vector<std::filesystem::path> export_ply(const TexelModel& model, const std::filesystem::path& out,
+                                              const PlyExportOptions& opts = {});
+
+}  // namespace texel

@@ -1,0 +1,3 @@
+target_sources(texel PRIVATE
+  texel/model/texel_image.cpp
+  texel/model/tessellate.cpp)

@@ -1,0 +1,31 @@
+#pragma once
+// CPU tessellation reference (DESIGN.md §4): row-by-column triangles per scan, samples
+// without a return skipped, triangles across depth jumps (rho >= 6) rejected, normals from
+// the range grid smoothed over a 3x3 window and oriented towards the sensor.
+#include <cstdint>
+#include <vector>
+
+#include "texel/model/texel_image.h"
+
+namespace texel {
+
+// Per-sample normals in sensor axes (zero where no return or no usable neighbours).
+std::vector<Vec3f> estimate_normals(const TexelImage& scan);
+
+struct ScanMesh {
+  std::vector<Vec3f> positions;          // world frame, one per grid sample (grid order)
+  std::vector<Vec3f> normals;            // world frame
+  std::vector<Eigen::Vector2f> texcoords;  // colour image, normalised [0,1], v down
+  std::vector<uint32_t> indices;         // kept triangles, 3 per triangle
+  std::vector<float> triangle_reliability;  // a_t per kept triangle
+  size_t rejected = 0;                   // triangles dropped by the discontinuity test
+};
+
+// Cell (u, v) is split into (u,v)-(u,v+1)-(u+1,v) and (u+1,v)-(u,v+1)-(u+1,v+1); the GPU uses
+// the same index order, so one index buffer serves every scan of a grid size.
+ScanMesh tessellate(const TexelImage& scan);
+
+// rho of the triangle with grid samples a, b, c (all valid), DESIGN.md §4.
+double triangle_rho_of(const TexelImage& scan, uint32_t a, uint32_t b, uint32_t c);
+
+}  // namespace texel

@@ -1,0 +1,1 @@
+texel_test(core_test core/camera_test.cpp core/tessellate_test.cpp)
