@@ -16,3 +16,4 @@ endfunction()
 
 include(core/tests.cmake)
 include(io/tests.cmake)
+include(gpu/tests.cmake)

@@ -1,0 +1,1 @@
+texel_test(gpu_gltest gpu/context_gltest.cpp)
