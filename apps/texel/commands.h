@@ -16,5 +16,10 @@ using Runner = std::function<int()>;
 Runner add_info(CLI::App& app, Global& g);
 Runner add_convert(CLI::App& app, Global& g);
 Runner add_export(CLI::App& app, Global& g);
+Runner add_render(CLI::App& app, Global& g);
+Runner add_synth(CLI::App& app, Global& g);
+Runner add_eval(CLI::App& app, Global& g);
+Runner add_bench(CLI::App& app, Global& g);
+Runner add_view(CLI::App& app, Global& g);
 
 }  // namespace texel::app

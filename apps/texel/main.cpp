@@ -1,6 +1,8 @@
 // texel: the command-line program. One subcommand per task; see `texel --help`.
 #include <cstdio>
 #include <map>
+#include <new>
+#include <string>
 
 #include "commands.h"
 #include "texel/core/error.h"
@@ -22,6 +24,11 @@ int main(int argc, char** argv) {
   add("info", "Summarise and validate a dataset", texel::app::add_info);
   add("convert", "Convert any supported dataset into the native format", texel::app::add_convert);
   add("export", "Export the tessellated scans as PLY meshes", texel::app::add_export);
+  add("render", "Render a view of a model (best / blend reliability ranking) to PNG", texel::app::add_render);
+  add("synth", "Synthesise texel images of a scene, with ground-truth views", texel::app::add_synth);
+  add("eval", "Measure renders against ground truth (PSNR, SSIM, coverage) and write a report", texel::app::add_eval);
+  add("bench", "Time loading, upload and frames per mode and compositor", texel::app::add_bench);
+  add("view", "Interactive viewer (GLFW window, Dear ImGui panel)", texel::app::add_view);
 
   try {
     app.parse(argc, argv);
@@ -31,13 +38,30 @@ int main(int argc, char** argv) {
   texel::init_logging(g.verbosity);
   for (auto& [sub, run] : runners) {
     if (!sub->parsed()) continue;
+    // Bad input exits 1 with its one-line message; anything else is texel's fault and exits 2.
+    // Messages end at their first line break, so a library's multi-line text stays one line.
+    const std::string cmd = sub->get_name();
+    auto report = [&](const char* kind, const char* what) {
+      std::string msg(what);
+      if (const auto nl = msg.find_first_of("\r\n"); nl != std::string::npos) msg.resize(nl);
+      std::fprintf(stderr, "texel %s: %s%s\n", cmd.c_str(), kind, msg.c_str());
+    };
     try {
       return run();
     } catch (const texel::Error& e) {
-      std::fprintf(stderr, "texel %s: error: %s\n", sub->get_name().c_str(), e.what());
+      report("error: ", e.what());
       return 1;
+    } catch (const texel::InternalError& e) {
+      report("", e.what());  // already reads "internal error at FILE:LINE: ..."
+      return 2;
+    } catch (const std::bad_alloc&) {
+      report("error: ", "out of memory");
+      return 2;
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "texel %s: error: %s\n", sub->get_name().c_str(), e.what());
+      report("internal error: ", e.what());
+      return 2;
+    } catch (...) {
+      report("internal error: ", "unknown exception");
       return 2;
     }
   }

@@ -151,3 +151,16 @@ TEST(TexelImage, DepthToColorOffsetsTextureCoordinate) {
   ASSERT_TRUE(px);
   EXPECT_NEAR(px->x(), 10.5 + 60 * 0.1 / 2.0, 1e-4);
 }
+
+TEST(Camera, ClipFromCameraMatchesProjection) {
+  const Intrinsics k = test_k();
+  const Mat4d m = clip_from_camera(k, 0.1, 100);
+  const Vec3d p(0.3, -0.2, -2.5);
+  const Vec4d c = m * p.homogeneous();
+  const auto px = k.project(p);
+  ASSERT_TRUE(px);
+  EXPECT_NEAR((c.x() / c.w() + 1) / 2 * k.w, px->x(), 1e-9);
+  EXPECT_NEAR((1 - c.y() / c.w()) / 2 * k.h, px->y(), 1e-9);
+  EXPECT_NEAR((m * Vec4d(0, 0, -0.1, 1)).z() / 0.1, -1, 1e-9);
+  EXPECT_NEAR((m * Vec4d(0, 0, -100, 1)).z() / 100, 1, 1e-9);
+}

@@ -100,3 +100,18 @@ bool is_rigid(const Mat4d& m, double tol) {
 }
 
 }  // namespace texel
+
+namespace texel {
+Mat4d clip_from_camera(const Intrinsics& k, double n, double f) {
+  // x_ndc = 2 (fx x / -z + cx) / W - 1 and y_ndc = 1 - 2 (fy (-y) / -z + cy) / H, with w_clip = -z.
+  Mat4d m = Mat4d::Zero();
+  m(0, 0) = 2 * k.fx / k.w;
+  m(0, 2) = 1 - 2 * k.cx / k.w;
+  m(1, 1) = 2 * k.fy / k.h;
+  m(1, 2) = -(1 - 2 * k.cy / k.h);
+  m(2, 2) = -(f + n) / (f - n);
+  m(2, 3) = -2 * f * n / (f - n);
+  m(3, 2) = -1;
+  return m;
+}
+}  // namespace texel

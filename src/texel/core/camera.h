@@ -74,3 +74,9 @@ inline bool is_return(float r) { return r > 0.0f && r < std::numeric_limits<floa
 bool is_rigid(const Mat4d& m, double tol = 1e-4);
 
 }  // namespace texel
+
+namespace texel {
+// OpenGL clip-from-camera matrix of a pinhole view (pixel centres at u + 0.5, v down in the image,
+// OpenGL camera axes), with depth range [near, far]. Distortion is not representable and ignored.
+Mat4d clip_from_camera(const Intrinsics& k, double near, double far);
+}  // namespace texel

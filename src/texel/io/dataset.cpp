@@ -1,6 +1,7 @@
 #include "texel/io/dataset.h"
 
 #include "texel/core/error.h"
+#include "texel/io/importers.h"
 
 namespace fs = std::filesystem;
 
@@ -10,6 +11,11 @@ const std::vector<Importer>& importers() {
   // Native first; source layouts after it. Each importer lives in io/import_<name>.cpp.
   static const std::vector<Importer> table = {
       {"native", detect_native, load_native},
+      {"redwood", detect_redwood, load_redwood},
+      {"7scenes", detect_7scenes, load_7scenes},
+      {"tum", detect_tum, load_tum},
+      {"stanford", detect_stanford, load_stanford},
+      {"kitti", detect_kitti, load_kitti},
   };
   return table;
 }

@@ -42,4 +42,9 @@ TexelModel load_native(const std::filesystem::path& path, const LoadOptions& opt
 // Fills a pinhole scan whose depth is z (DepthType::Z) or range.
 void fill_pinhole_scan(TexelImage& scan, const ImageF& depth_m, DepthType type, const Intrinsics& depth_k);
 
+// A camera view from a JSON file holding one frame object of the dataset format
+// (`transform_matrix` plus the intrinsics keys: fl_x / camera_angle_x, w, h, cx, cy, ...);
+// `file_path`, when present, names a ground-truth image (it then also fixes w x h).
+CameraView load_camera_json(const std::filesystem::path& file);
+
 }  // namespace texel

@@ -2,8 +2,11 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
+#include <limits>
 #include <mutex>
 
+#include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -22,6 +25,9 @@ void configure_opencv() {
   std::call_once(once, [] {
     setenv("OPENCV_IO_ENABLE_OPENEXR", "1", 0);
     setenv("OPENCV_IO_MAX_IMAGE_PIXELS", std::to_string(max_image_pixels()).c_str(), 0);
+    // A corrupt file is reported once, by us, naming the file; OpenCV's own warnings (and the
+    // codec messages it forwards) would add unnamed lines to stderr.
+    cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
   });
 }
 
@@ -33,7 +39,7 @@ struct Loaded {
 Loaded read_and_probe(const fs::path& p) {
   configure_opencv();
   Loaded l;
-  l.bytes = read_file(p);
+  l.bytes = read_file(p, static_cast<size_t>(std::numeric_limits<int>::max()));  // cv::Mat sizes are int
   std::string err;
   l.header = probe_image(l.bytes, err);
   if (!err.empty()) fail(p, err);
@@ -46,7 +52,8 @@ cv::Mat decode(const fs::path& p, const Loaded& l, int flags) {
   try {
     m = cv::imdecode(buf, flags);
   } catch (const cv::Exception& e) {
-    fail(p, std::string("cannot decode ") + to_string(l.header.format) + ": " + e.what());
+    // e.what() spans lines and names OpenCV's sources; e.err is the one-line reason.
+    fail(p, std::string("cannot decode ") + to_string(l.header.format) + " image (corrupt?): " + e.err);
   }
   if (m.empty()) fail(p, std::string("cannot decode ") + to_string(l.header.format) + " image (corrupt or unsupported)");
   if (m.cols != l.header.w || m.rows != l.header.h)
@@ -58,10 +65,20 @@ cv::Mat decode(const fs::path& p, const Loaded& l, int flags) {
 
 ImageHeader probe_image_file(const fs::path& p) { return read_and_probe(p).header; }
 
+static void check_color_header(const fs::path& p, const ImageHeader& h) {
+  if (h.format != ImageFormat::Png && h.format != ImageFormat::Jpeg && h.format != ImageFormat::Tiff)
+    failf(p, "colour images must be PNG, JPEG or TIFF, not {}", to_string(h.format));
+}
+
+ImageHeader probe_color_file(const fs::path& p) {
+  const ImageHeader h = probe_image_file(p);
+  check_color_header(p, h);
+  return h;
+}
+
 ImageU8 load_color(const fs::path& p, bool rgba) {
   Loaded l = read_and_probe(p);
-  if (l.header.format != ImageFormat::Png && l.header.format != ImageFormat::Jpeg && l.header.format != ImageFormat::Tiff)
-    failf(p, "colour images must be PNG, JPEG or TIFF, not {}", to_string(l.header.format));
+  check_color_header(p, l.header);
   cv::Mat m = decode(p, l, cv::IMREAD_UNCHANGED);
   if (m.depth() == CV_16U) m.convertTo(m, CV_8U, 1.0 / 257.0);
   if (m.depth() != CV_8U) fail(p, "colour image must be 8 or 16 bit");
@@ -83,14 +100,25 @@ ImageU8 load_color(const fs::path& p, bool rgba) {
   return img;
 }
 
-DepthImage load_depth(const fs::path& p, std::optional<double> scale, int channels) {
-  Loaded l = read_and_probe(p);
-  const ImageHeader& h = l.header;
+static void check_depth_header(const fs::path& p, const ImageHeader& h, int channels) {
   if (h.format == ImageFormat::Jpeg) fail(p, "depth cannot be JPEG (lossy, 8-bit); use 16-bit PNG, EXR, PFM or TIFF");
   if (!h.is_float && h.bit_depth != 16)
     failf(p, "{}-bit depth image; depth must be 16-bit integer or 32-bit float", h.bit_depth);
-  if (h.format == ImageFormat::Png && h.channels != channels)
+  // Checked on the header (0 = the header does not say) so nothing is decoded in vain.
+  if (h.channels != 0 && h.channels != channels)
     failf(p, "depth image has {} channels, expected {}", h.channels, channels);
+}
+
+ImageHeader probe_depth_file(const fs::path& p, int channels) {
+  const ImageHeader h = probe_image_file(p);
+  check_depth_header(p, h, channels);
+  return h;
+}
+
+DepthImage load_depth(const fs::path& p, std::optional<double> scale, int channels) {
+  Loaded l = read_and_probe(p);
+  const ImageHeader& h = l.header;
+  check_depth_header(p, h, channels);
   if (scale && !(std::isfinite(*scale) && *scale > 0)) failf(p, "depth scale must be finite and > 0, got {}", *scale);
   cv::Mat m = decode(p, l, cv::IMREAD_UNCHANGED);
   if (m.channels() != channels) failf(p, "depth image has {} channels, expected {}", m.channels(), channels);

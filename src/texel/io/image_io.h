@@ -28,6 +28,10 @@ ImageU8 load_mask(const std::filesystem::path& p);
 
 // Header only (size checks, no decode).
 ImageHeader probe_image_file(const std::filesystem::path& p);
+// Header only, plus the rules load_color / load_depth apply to the header (format, bit depth,
+// channels): for files that are validated but not decoded (ground-truth views).
+ImageHeader probe_color_file(const std::filesystem::path& p);
+ImageHeader probe_depth_file(const std::filesystem::path& p, int channels = 1);
 
 // Atomic writers (temp name + rename).
 void save_png(const std::filesystem::path& p, const ImageU8& img);

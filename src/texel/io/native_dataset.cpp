@@ -43,6 +43,14 @@ struct Keys {
     if (!std::isfinite(v)) bad(fmt::format("'{}' is not finite", key));
     return v;
   }
+  // An image dimension: a whole number of pixels in 1..65536 (the limit image headers get).
+  std::optional<int> size(const char* key) const {
+    const auto v = number(key);
+    if (!v) return std::nullopt;
+    if (!(*v >= 1 && *v <= 65536 && *v == std::floor(*v)))
+      bad(fmt::format("'{}' must be a whole number of pixels in 1..65536, got {}", key, *v));
+    return static_cast<int>(*v);
+  }
   std::optional<std::string> string(const char* key) const {
     const json* j = find(key);
     if (!j) return std::nullopt;
@@ -53,36 +61,59 @@ struct Keys {
 
 json parse_json_file(const fs::path& p) {
   const std::string text = read_file(p, size_t(256) << 20);
+  if (text.empty()) fail(p, "empty file (0 bytes), expected a JSON object");
+  json j;
   try {
-    json j = json::parse(text);
-    if (!j.is_object()) fail(p, "expected a JSON object at top level");
-    return j;
+    j = json::parse(text);
   } catch (const json::parse_error& e) {
     // e.what() reads "[json.exception.parse_error.101] parse error at line 3, column 5: ..."
     std::string what = e.what();
     const auto pos = what.find("] ");
-    fail(p, "malformed JSON: " + (pos == std::string::npos ? what : what.substr(pos + 2)));
+    what = pos == std::string::npos ? what : what.substr(pos + 2);
+    // The parser stopping at the very end means the text is cut short rather than mistyped.
+    if (e.byte >= text.size() && text.find_first_not_of(" \t\r\n") != std::string::npos)
+      fail(p, "truncated JSON (ends inside an unfinished value): " + what);
+    fail(p, "malformed JSON: " + what);
+  } catch (const json::exception& e) {  // e.g. nesting too deep for the parser
+    fail(p, std::string("malformed JSON: ") + e.what());
   }
+  if (!j.is_object()) failf(p, "expected a JSON object at top level, got {}", j.type_name());
+  return j;
 }
 
 Mat4d parse_matrix(const json& j, const Keys& k, const char* key) {
   auto bad = [&](const std::string& m) { k.bad(fmt::format("'{}' {}", key, m)); };
-  if (!j.is_array() || (j.size() != 4 && j.size() != 3)) bad("must be a 4x4 array of rows");
+  if (!j.is_array() || (j.size() != 4 && j.size() != 3))
+    bad(fmt::format("must be a 4x4 array of rows, got {}", j.is_array() ? fmt::format("{} rows", j.size()) : j.type_name()));
   Mat4d m = Mat4d::Identity();
   for (size_t r = 0; r < j.size(); ++r) {
-    if (!j[r].is_array() || j[r].size() != 4) bad("must be a 4x4 array of rows");
+    if (!j[r].is_array() || j[r].size() != 4) bad(fmt::format("must be a 4x4 array of rows (row {} is not 4 numbers)", r));
     for (size_t c = 0; c < 4; ++c) {
-      if (!j[r][c].is_number()) bad("holds a non-number");
+      if (!j[r][c].is_number()) bad(fmt::format("must hold numbers, got {} at [{}][{}]", j[r][c].type_name(), r, c));
       m(static_cast<int>(r), static_cast<int>(c)) = j[r][c].get<double>();
     }
   }
-  if (!m.allFinite()) bad("holds NaN or infinite values");
-  if (std::abs(m.block<3, 3>(0, 0).determinant()) < 1e-9) bad("is singular");
-  if (!is_rigid(m, 1e-3)) bad("is not a rigid transform (rotation must be orthonormal with det +1, last row 0 0 0 1)");
+  if (!m.allFinite()) bad("holds NaN or infinite values (not finite)");
+  // The most specific reason first, so the message says what is wrong with the matrix.
+  constexpr double tol = 1e-3;
+  const Mat3d r = m.block<3, 3>(0, 0);
+  if (std::abs(m(3, 0)) > tol || std::abs(m(3, 1)) > tol || std::abs(m(3, 2)) > tol || std::abs(m(3, 3) - 1) > tol)
+    bad(fmt::format("last row must be 0 0 0 1, got {} {} {} {}", m(3, 0), m(3, 1), m(3, 2), m(3, 3)));
+  const double det = r.determinant();
+  if (std::abs(det) < 1e-9) bad("is singular (its rotation part has determinant 0)");
+  const Vec3d lengths = r.colwise().norm();
+  if ((lengths.array() - 1).abs().maxCoeff() > tol)
+    bad(fmt::format("is scaled (axis lengths {:.4g} {:.4g} {:.4g}, must be 1): not a rigid transform", lengths[0], lengths[1],
+                    lengths[2]));
+  if ((r.transpose() * r - Mat3d::Identity()).cwiseAbs().maxCoeff() > tol)
+    bad("is sheared (axes not perpendicular): not a rigid transform");
+  if (det < 0) bad("is a reflection (determinant -1), not a rotation: not a rigid transform");
+  TEXEL_CHECK(is_rigid(m, tol), "matrix checks disagree with is_rigid");
   // Re-orthonormalise the rotation so small rounding in files does not accumulate.
-  Eigen::JacobiSVD<Mat3d> svd(m.block<3, 3>(0, 0), Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Mat3d r = svd.matrixU() * svd.matrixV().transpose();
-  if ((r - m.block<3, 3>(0, 0)).cwiseAbs().maxCoeff() > 1e-6) m.block<3, 3>(0, 0) = r;
+  Eigen::JacobiSVD<Mat3d> svd(r, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Mat3d ortho = svd.matrixU() * svd.matrixV().transpose();
+  if ((ortho - r).cwiseAbs().maxCoeff() > 1e-6) m.block<3, 3>(0, 0) = ortho;
+  m.row(3) << 0, 0, 0, 1;
   return m;
 }
 
@@ -98,13 +129,16 @@ fs::path resolve(const fs::path& base, const std::string& rel, const Keys& k, co
   return p;
 }
 
-Intrinsics color_intrinsics(const Keys& k, int img_w, int img_h) {
+// Pinhole intrinsics from the keys, for an image of img_w x img_h pixels (the file `image`);
+// without an image (img_w = 0) the size comes from 'w' and 'h'.
+Intrinsics color_intrinsics(const Keys& k, int img_w, int img_h, const fs::path& image = {}) {
   Intrinsics in;
-  const auto w = k.number("w"), h = k.number("h");
-  if (w && h && img_w > 0 && (static_cast<int>(*w) != img_w || static_cast<int>(*h) != img_h))
-    k.bad(fmt::format("'w' x 'h' is {}x{} but the colour image is {}x{}", *w, *h, img_w, img_h));
-  in.w = img_w > 0 ? img_w : static_cast<int>(w.value_or(0));
-  in.h = img_h > 0 ? img_h : static_cast<int>(h.value_or(0));
+  const auto w = k.size("w"), h = k.size("h");
+  if (img_w > 0 && ((w && *w != img_w) || (h && *h != img_h)))
+    k.bad(fmt::format("'w' x 'h' is {}x{} but {} is {}x{}", w.value_or(img_w), h.value_or(img_h), image.filename().string(),
+                      img_w, img_h));
+  in.w = img_w > 0 ? img_w : w.value_or(0);
+  in.h = img_h > 0 ? img_h : h.value_or(0);
   if (in.w <= 0 || in.h <= 0) k.bad("image size unknown (give 'w' and 'h')");
   if (auto fx = k.number("fl_x")) {
     in.fx = *fx;
@@ -114,11 +148,14 @@ Intrinsics color_intrinsics(const Keys& k, int img_w, int img_h) {
   } else if (auto a = k.number("camera_angle_x")) {
     if (!(*a > 0 && *a < M_PI)) k.bad(fmt::format("'camera_angle_x' must be in (0, pi), got {}", *a));
     in.fx = in.fy = in.w / (2 * std::tan(*a / 2));
-    if (auto ay = k.number("camera_angle_y")) in.fy = in.h / (2 * std::tan(*ay / 2));
+    if (auto ay = k.number("camera_angle_y")) {
+      if (!(*ay > 0 && *ay < M_PI)) k.bad(fmt::format("'camera_angle_y' must be in (0, pi), got {}", *ay));
+      in.fy = in.h / (2 * std::tan(*ay / 2));
+    }
     in.cx = in.w / 2.0;
     in.cy = in.h / 2.0;
   } else {
-    k.bad("no camera intrinsics ('fl_x' or 'camera_angle_x')");
+    k.bad("missing camera intrinsics (give 'fl_x' or 'camera_angle_x')");
   }
   if (!(in.fx > 0) || !(in.fy > 0)) k.bad(fmt::format("focal length must be > 0 (fl_x {}, fl_y {})", in.fx, in.fy));
   const std::string model = k.string("camera_model").value_or("PINHOLE");
@@ -157,6 +194,8 @@ void load_depth_into(TexelImage& s, const Keys& k, const fs::path& base, const j
   if (!rel) k.bad("missing 'depth_file_path'");
   s.depth_path = resolve(base, *rel, k, "depth_file_path");
   const std::string model = k.string("depth_model").value_or("pinhole");
+  if (model != "pinhole" && model != "spherical" && model != "xyz")
+    k.bad(fmt::format("unknown depth_model '{}' (pinhole, spherical or xyz)", model));
   const std::string type = k.string("depth_type").value_or("z");
   if (type != "z" && type != "range") k.bad(fmt::format("unknown depth_type '{}' (z or range)", type));
   const auto scale = k.number("depth_unit_scale_factor");
@@ -199,20 +238,18 @@ void load_depth_into(TexelImage& s, const Keys& k, const fs::path& base, const j
     } else if (model == "pinhole") {
       Intrinsics dkn;
       if (dk) {
-        dkn = color_intrinsics(dkeys, d.values.w, d.values.h);
+        dkn = color_intrinsics(dkeys, d.values.w, d.values.h, s.depth_path);
       } else {
         dkn = s.color_intrinsics.scaled_to(d.values.w, d.values.h);
         dkn.distortion = {};
       }
       fill_pinhole_scan(s, d.values, type == "z" ? DepthType::Z : DepthType::Range, dkn);
-    } else {
-      k.bad(fmt::format("unknown depth_model '{}' (pinhole, spherical or xyz)", model));
     }
   }
   if (frame.contains("mask_path")) {
     const auto mrel = k.string("mask_path");
     const fs::path mp = resolve(base, *mrel, k, "mask_path");
-    ImageU8 mask = load_mask(mp);
+    const ImageU8 mask = load_mask(mp);
     const bool depth_size = mask.w == s.grid.w && mask.h == s.grid.h;
     const bool color_size = mask.w == s.color.w && mask.h == s.color.h;
     if (!depth_size && !color_size)
@@ -252,6 +289,8 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
   const fs::path base = file.parent_path();
   const json top = parse_json_file(file);
   const json frames = frames_of(top, file);
+  if (frames.empty()) fail(file, "no frames ('frames' is empty): a dataset needs at least one scan");
+  spdlog::info("{}: {} frames", file.string(), frames.size());
   TexelModel model;
   model.root = base;
   for (auto it = top.begin(); it != top.end(); ++it)
@@ -272,12 +311,14 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
     s.world_from_color = parse_matrix(f.at("transform_matrix"), k, "transform_matrix");
     s.color_path = resolve(base, *rel, k, "file_path");
     s.color = load_color(s.color_path);
-    s.color_intrinsics = color_intrinsics(k, s.color.w, s.color.h);
+    s.color_intrinsics = color_intrinsics(k, s.color.w, s.color.h, s.color_path);
     if (const json* d2c = k.find("depth_to_color")) s.color_from_depth = parse_matrix(*d2c, k, "depth_to_color");
     s.noise = range_noise(k);
     for (auto e = f.begin(); e != f.end(); ++e)
       if (!kFrameKeys.count(e.key())) s.extra[e.key()] = e.value();
     load_depth_into(s, k, base, f);
+    spdlog::debug("frame {}: {} ({}x{} colour, {}x{} depth, {} returns)", i, s.name, s.color.w, s.color.h, s.grid.w, s.grid.h,
+                  s.valid_count());
     model.scans.push_back(std::move(s));
   }
 
@@ -286,6 +327,7 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
   if (opts.load_test_views && fs::exists(test_file, ec)) {
     const json ttop = parse_json_file(test_file);
     const json tframes = frames_of(ttop, test_file);
+    spdlog::info("{}: {} test views", test_file.string(), tframes.size());
     for (size_t i = 0; i < tframes.size(); ++i) {
       const json& f = tframes[i];
       if (!f.is_object()) fail(test_file, fmt::format("frame {}: must be an object", i));
@@ -298,12 +340,16 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
       v.name = fs::path(*rel).stem().string();
       v.world_from_camera = parse_matrix(f.at("transform_matrix"), k, "transform_matrix");
       v.color_path = resolve(base, *rel, k, "file_path");
-      const ImageHeader hd = probe_image_file(v.color_path);
-      v.intrinsics = color_intrinsics(k, static_cast<int>(hd.w), static_cast<int>(hd.h));
+      // Ground truth is decoded only when evaluated; here the headers are checked (size limits,
+      // truncation, format, bit depth, channels) so a broken file is reported now.
+      const ImageHeader hd = probe_color_file(v.color_path);
+      v.intrinsics = color_intrinsics(k, static_cast<int>(hd.w), static_cast<int>(hd.h), v.color_path);
       if (const auto drel = k.string("depth_file_path")) {
         v.depth_path = resolve(base, *drel, k, "depth_file_path");
-        const ImageHeader dh = probe_image_file(v.depth_path);
-        if (!dh.is_float && dh.bit_depth != 16) fail(v.depth_path, fmt::format("{}-bit depth image; depth must be 16-bit or float", dh.bit_depth));
+        const ImageHeader dh = probe_depth_file(v.depth_path, 1);
+        if (dh.w != hd.w || dh.h != hd.h)
+          fail(v.depth_path, fmt::format("ground-truth depth is {}x{} but {} is {}x{}", dh.w, dh.h,
+                                         v.color_path.filename().string(), hd.w, hd.h));
         const auto scale = k.number("depth_unit_scale_factor");
         if (scale && !(*scale > 0)) k.bad(fmt::format("'depth_unit_scale_factor' must be > 0, got {}", *scale));
         v.depth_scale = scale.value_or(dh.is_float ? 1.0 : 0.001);
@@ -450,6 +496,25 @@ void write_native_dataset(const TexelModel& model, const fs::path& out) {
     write_file_atomic(root / "transforms_test.json", tt.dump(2));
   }
   dir.commit();
+}
+
+CameraView load_camera_json(const fs::path& file) {
+  const json f = parse_json_file(file);
+  const json empty = json::object();
+  Keys k{f, empty, nullptr, file, ""};
+  if (!f.contains("transform_matrix")) k.bad("missing 'transform_matrix'");
+  CameraView v;
+  v.name = file.stem().string();
+  v.world_from_camera = parse_matrix(f.at("transform_matrix"), k, "transform_matrix");
+  int w = 0, h = 0;
+  if (const auto rel = k.string("file_path")) {
+    v.color_path = resolve(file.parent_path(), *rel, k, "file_path");
+    const ImageHeader hd = probe_image_file(v.color_path);
+    w = static_cast<int>(hd.w);
+    h = static_cast<int>(hd.h);
+  }
+  v.intrinsics = color_intrinsics(k, w, h);
+  return v;
 }
 
 }  // namespace texel

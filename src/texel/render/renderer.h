@@ -20,6 +20,7 @@ enum class ReliabilityTerm { W, Normal, Pov, Range, Triangle };
 
 const char* to_string(Mode m);
 const char* to_string(Compositor c);
+const char* to_string(ReliabilityTerm t);
 std::optional<Mode> parse_mode(const std::string& s);
 std::optional<Compositor> parse_compositor(const std::string& s);
 std::optional<ReliabilityTerm> parse_reliability_term(const std::string& s);
@@ -32,10 +33,16 @@ struct RenderOptions {
   int samples = 4;                              // anti-aliasing samples per pixel (1 = off)
   Eigen::Vector3f background = Eigen::Vector3f::Zero();  // sRGB 0..1, alpha 0 where uncovered
   std::vector<int> exclude_scans;               // leave-one-out
-  bool lod = true;                              // screen-adaptive level of detail (issue 7)
+  // Screen-adaptive level of detail and top-K scan selection (issue 7): not in this build yet,
+  // so lod is off by default; check_options() refuses lod = true and max_scans > 0.
+  bool lod = false;
   int max_scans = 0;                            // 0 = all
   float xray_opacity = 0.35f;
 };
+
+// Throws texel::Error (one line) for values out of range and for features this build lacks
+// (the lists compositor, xray mode, level of detail, max_scans). Renderer::render calls it too.
+void check_options(const RenderOptions& opts);
 
 struct RenderResult {
   ImageU8 rgba;        // straight alpha, sRGB, row 0 at the top

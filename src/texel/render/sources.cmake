@@ -1,1 +1,9 @@
 # sources of texel/render
+target_sources(texel PRIVATE
+  texel/render/render_names.cpp
+  texel/render/gpu_scans.cpp
+  texel/render/frame.cpp
+  texel/render/compositor.cpp
+  texel/render/view_math.cpp
+  texel/render/view_select.cpp
+  texel/render/renderer.cpp)

@@ -1,0 +1,47 @@
+// texel bench: load / upload / tessellation times, GPU memory and frame times (texel/eval/bench.h).
+#include <cstdio>
+#include <sstream>
+
+#include "commands.h"
+#include "render_options.h"
+#include "texel/core/error.h"
+#include "texel/eval/bench.h"
+#include "texel/io/atomic_file.h"
+
+namespace texel::app {
+
+Runner add_bench(CLI::App& app, Global&) {
+  struct Opts {
+    std::string dataset, json, modes = "default,best,blend";
+    eval::BenchOptions b;
+  };
+  auto o = std::make_shared<Opts>();
+  app.add_option("DATASET", o->dataset, "Dataset folder or transforms.json")->required();
+  app.add_option("--view", o->b.view, "scan:K or test:K (default: test:0 when there are test views, else scan:0)");
+  app.add_option("--width", o->b.width, "Frame width (keeps the vertical field of view; 0 = the view's)");
+  app.add_option("--height", o->b.height, "Frame height (0 = the view's)");
+  app.add_option("--frames", o->b.frames, "Timed frames per mode and compositor (median reported)")
+      ->capture_default_str();
+  app.add_option("--warmup", o->b.warmup, "Untimed frames before timing")->capture_default_str();
+  app.add_option("--modes", o->modes, "Comma-separated modes to time")->capture_default_str();
+  app.add_option("--json", o->json, "Write the figures as JSON to FILE ('-' = stdout)");
+  auto args = add_render_options(app, {.with_mode = false});
+  return [o, args] {
+    o->b.render = render_options(*args);
+    o->b.modes.clear();
+    std::stringstream in(o->modes);
+    std::string item;
+    while (std::getline(in, item, ',')) {
+      const auto m = render::parse_mode(item);
+      if (!m) throw Error(fmt::format("--modes: unknown mode '{}'", item));
+      o->b.modes.push_back(*m);
+    }
+    const nlohmann::json j = eval::run_bench(o->dataset, o->b);
+    std::fputs(eval::format_bench(j).c_str(), stderr);
+    if (o->json == "-") std::printf("%s\n", j.dump(2).c_str());
+    else if (!o->json.empty()) write_file_atomic(o->json, j.dump(2) + "\n");
+    return 0;
+  };
+}
+
+}  // namespace texel::app

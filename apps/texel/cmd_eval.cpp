@@ -1,0 +1,68 @@
+// texel eval: fidelity of a model's renders against ground truth (texel/eval/evaluate.h).
+#include <cstdio>
+#include <sstream>
+
+#include "commands.h"
+#include "render_options.h"
+#include "texel/core/error.h"
+#include "texel/eval/evaluate.h"
+#include "texel/io/dataset.h"
+
+namespace texel::app {
+
+namespace {
+
+std::vector<render::Mode> parse_modes(const std::string& s) {
+  std::vector<render::Mode> modes;
+  std::stringstream in(s);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    const auto m = render::parse_mode(item);
+    if (!m) throw Error(fmt::format("--modes: unknown mode '{}' (default, scan-id, reliability, best, blend)", item));
+    modes.push_back(*m);
+  }
+  return modes;
+}
+
+}  // namespace
+
+Runner add_eval(CLI::App& app, Global&) {
+  struct Opts {
+    std::string dataset, modes = "default,best,blend", protocol, out = "eval";
+    int every = 1;
+    bool ablate = false, no_images = false, json = false;
+  };
+  auto o = std::make_shared<Opts>();
+  app.add_option("DATASET", o->dataset, "Dataset folder or transforms.json")->required();
+  app.add_option("--modes", o->modes, "Comma-separated modes to evaluate")->capture_default_str();
+  app.add_option("--protocol", o->protocol,
+                 "test-views (ground-truth views; default when transforms_test.json exists) | leave-one-out");
+  app.add_option("--every", o->every, "Evaluate every N-th view (or scan)")->capture_default_str();
+  app.add_option("--out", o->out, "Report folder (replaced atomically)")->capture_default_str();
+  app.add_flag("--ablate", o->ablate, "Re-run best/blend with each reliability term off in turn");
+  app.add_flag("--no-images", o->no_images, "Write report.json and report.md only");
+  app.add_flag("--json", o->json, "Also print report.json on stdout");
+  auto args = add_render_options(app, {.with_mode = false});
+  return [o, args] {
+    eval::EvalOptions e;
+    e.render = render_options(*args);
+    e.modes = parse_modes(o->modes);
+    if (!o->protocol.empty()) {
+      e.protocol = eval::parse_protocol(o->protocol);
+      if (!e.protocol) throw Error(fmt::format("--protocol: expected test-views or leave-one-out, got '{}'", o->protocol));
+    }
+    e.every = o->every;
+    e.ablate = o->ablate;
+    e.images = !o->no_images;
+    const TexelModel model = load_dataset(o->dataset);
+    const eval::EvalReport r = eval::evaluate_to_dir(model, e, o->out);
+    if (o->json) std::printf("%s\n", eval::report_json(r).dump(2).c_str());
+    for (const eval::ModeSummary& s : r.summary)
+      std::fprintf(stderr, "%-8s PSNR %6.2f dB  SSIM %.4f  coverage %.4f  (%zu views)\n", s.mode.c_str(), s.psnr, s.ssim,
+                   s.coverage, s.views);
+    std::fprintf(stderr, "wrote %s/report.md\n", o->out.c_str());
+    return 0;
+  };
+}
+
+}  // namespace texel::app

@@ -1,0 +1,124 @@
+// texel synth: synthetic texel images with ground-truth views (texel/synth/synthesize.h).
+#include <cstdio>
+#include <sstream>
+
+#include "commands.h"
+#include "texel/core/error.h"
+#include "texel/gpu/context.h"
+#include "texel/synth/synthesize.h"
+
+namespace texel::app {
+
+namespace {
+
+// "WxH" -> (w, h).
+void parse_size(const std::string& flag, const std::string& s, int& w, int& h) {
+  char x = 0, extra = 0;
+  std::istringstream in(s);
+  if (!(in >> w >> x >> h) || (x != 'x' && x != 'X') || (in >> extra))
+    throw Error(fmt::format("synth: {} expects WxH (e.g. 320x240), got '{}'", flag, s));
+}
+
+// "a,b,c" -> n numbers (n_min..n_max of them).
+std::vector<double> parse_numbers(const std::string& flag, const std::string& s, size_t n_min, size_t n_max,
+                                  const char* form) {
+  std::vector<double> v;
+  std::istringstream in(s);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    size_t used = 0;
+    double d = 0;
+    try {
+      d = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != item.size()) throw Error(fmt::format("synth: {} expects {}, got '{}'", flag, form, s));
+    v.push_back(d);
+  }
+  if (v.size() < n_min || v.size() > n_max) throw Error(fmt::format("synth: {} expects {}, got '{}'", flag, form, s));
+  return v;
+}
+
+}  // namespace
+
+Runner add_synth(CLI::App& app, Global&) {
+  struct Opts {
+    synth::SynthOptions s;
+    std::string out, scene, color_size, depth_size, depth_type = "range", depth_format = "exr", noise, pose_error,
+        poses = "ring", radius, look_at;
+    double height = 0;
+    bool has_height = false;
+  };
+  auto o = std::make_shared<Opts>();
+  const synth::SynthOptions d;
+  app.add_option("--out", o->out, "Output dataset folder (replaced atomically)")->required();
+  app.add_option("--scene", o->scene, "glTF / GLB / OBJ file or a folder holding one (default: built-in room corner)");
+  app.add_option("--seed", o->s.seed, "Random seed: noise, dropout, cap poses, pose error")->capture_default_str();
+  app.add_option("--scans", o->s.scans, "Number of texel images")->capture_default_str();
+  app.add_option("--test-views", o->s.test_views, "Number of ground-truth views between the scans")->capture_default_str();
+  app.add_option("--color-size", o->color_size, fmt::format("EO camera image size WxH [{}x{}]", d.color_w, d.color_h));
+  app.add_option("--fov", o->s.fov_x_deg, "EO camera horizontal field of view, degrees")->capture_default_str();
+  app.add_option("--supersample", o->s.supersample, "EO anti-aliasing: K x K samples per pixel")->capture_default_str();
+  app.add_option("--depth-size", o->depth_size, fmt::format("Ladar grid size WxH, co-axial [{}x{}]", d.depth_w, d.depth_h));
+  app.add_option("--depth-type", o->depth_type, "Depth files hold 'range' (along the ray) or 'z'")->capture_default_str();
+  app.add_option("--depth-format", o->depth_format, "Depth files: 'exr' (float metres) or 'png16'")->capture_default_str();
+  app.add_option("--depth-unit", o->s.depth_unit, "Metres per 16-bit PNG depth unit")->capture_default_str();
+  app.add_option("--noise", o->noise,
+                 fmt::format("Range noise SIGMA0,SIGMA1: sigma = SIGMA0 + SIGMA1 r^2, metres [{},{}]", d.ladar.sigma0, d.ladar.sigma1));
+  app.add_option("--beam", o->s.ladar.beam_sigma, "Gaussian beam footprint sigma, ladar pixels (0 = exact rays)")->capture_default_str();
+  app.add_option("--dropout", o->s.ladar.dropout, "Probability that a return is lost")->capture_default_str();
+  app.add_option("--max-range", o->s.ladar.max_range, "Maximum ladar range, metres (0 = no limit)")->capture_default_str();
+  app.add_option("--pose-error", o->pose_error, "Registration error DEG,M written into transforms.json [0,0]");
+  app.add_option("--poses", o->poses, "Pose generator: 'ring', 'cap' (random on a sphere cap) or a pose JSON file")
+      ->capture_default_str();
+  app.add_option("--radius", o->radius, "Camera distance R or range RMIN,RMAX from the look-at point (default: fit the scene)");
+  app.add_option("--height", o->height, "Ring: camera height above the look-at point (default: fit the scene)")
+      ->each([o](const std::string&) { o->has_height = true; });
+  app.add_option("--look-at", o->look_at, "Look-at point X,Y,Z (default: the scene's centre)");
+  return [o] {
+    synth::SynthOptions& s = o->s;
+    s.scene = o->scene;
+    if (!o->color_size.empty()) parse_size("--color-size", o->color_size, s.color_w, s.color_h);
+    if (!o->depth_size.empty()) parse_size("--depth-size", o->depth_size, s.depth_w, s.depth_h);
+    if (o->depth_type == "z") s.depth_type = DepthType::Z;
+    else if (o->depth_type == "range") s.depth_type = DepthType::Range;
+    else throw Error(fmt::format("synth: --depth-type must be 'z' or 'range', got '{}'", o->depth_type));
+    if (o->depth_format == "exr") s.depth_format = synth::DepthFormat::Exr;
+    else if (o->depth_format == "png16") s.depth_format = synth::DepthFormat::Png16;
+    else throw Error(fmt::format("synth: --depth-format must be 'exr' or 'png16', got '{}'", o->depth_format));
+    if (!o->noise.empty()) {
+      const auto v = parse_numbers("--noise", o->noise, 2, 2, "SIGMA0,SIGMA1");
+      s.ladar.sigma0 = v[0];
+      s.ladar.sigma1 = v[1];
+    }
+    if (!o->pose_error.empty()) {
+      const auto v = parse_numbers("--pose-error", o->pose_error, 2, 2, "DEG,M");
+      s.pose_error_deg = v[0];
+      s.pose_error_m = v[1];
+    }
+    if (o->poses == "ring") s.poses.kind = synth::PoseKind::Ring;
+    else if (o->poses == "cap") s.poses.kind = synth::PoseKind::Cap;
+    else {
+      s.poses.kind = synth::PoseKind::File;
+      s.poses.file = o->poses;
+    }
+    if (!o->radius.empty()) {
+      const auto v = parse_numbers("--radius", o->radius, 1, 2, "R or RMIN,RMAX");
+      s.poses.radius_min = v[0];
+      s.poses.radius_max = v.back();
+    }
+    if (o->has_height) s.poses.height = o->height;
+    if (!o->look_at.empty()) {
+      const auto v = parse_numbers("--look-at", o->look_at, 3, 3, "X,Y,Z");
+      s.poses.look_at = Vec3d(v[0], v[1], v[2]);
+    }
+    s.Check();
+    gpu::tune_allocator_for_rendering();
+    synth::synthesize(s, o->out);
+    std::fprintf(stderr, "wrote %s\n", o->out.c_str());
+    return 0;
+  };
+}
+
+}  // namespace texel::app

@@ -1,0 +1,41 @@
+// texel view: the interactive viewer (GLFW window + Dear ImGui panel) on the same renderer.
+#include "commands.h"
+#include "render_options.h"
+#include "texel/gpu/context.h"
+#include "texel/io/dataset.h"
+#include "texel/view/viewer.h"
+
+namespace texel::app {
+
+Runner add_view(CLI::App& app, Global&) {
+  struct Opts {
+    std::string dataset, screenshot, script, stats;
+    view::ViewerOptions v;
+  };
+  auto o = std::make_shared<Opts>();
+  app.add_option("DATASET", o->dataset, "Dataset folder or transforms.json")->required();
+  app.add_option("--view", o->v.initial_view, "Start at scan:K or test:K (0-based); default frames the whole model");
+  app.add_option("--width", o->v.width, "Window width")->capture_default_str()->check(CLI::Range(64, 16384));
+  app.add_option("--height", o->v.height, "Window height")->capture_default_str()->check(CLI::Range(64, 16384));
+  app.add_flag("--hide-ui", o->v.hide_ui, "Hide the panel (F1 toggles it)");
+  app.add_option("--screenshot", o->screenshot, "With --frames N: render N frames, save this PNG and exit");
+  app.add_option("--frames", o->v.frames, "Render this many frames, then exit (0 = until closed)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--script", o->script, "A JSON script of timed actions (camera moves, mode changes, screenshots)");
+  app.add_option("--moving-scale", o->v.moving_scale, "Resolution scale while the camera moves (1 = full)")
+      ->capture_default_str()->check(CLI::Range(0.1, 1.0));
+  app.add_option("--stats", o->stats, "Write frame times as JSON on exit");
+  auto args = add_render_options(app, {true, render::Mode::Blend});
+  return [o, args] {
+    gpu::tune_allocator_for_rendering();
+    o->v.render = render_options(*args);
+    o->v.screenshot = o->screenshot;
+    o->v.script = o->script;
+    o->v.stats = o->stats;
+    if (!o->screenshot.empty() && o->v.frames == 0) o->v.frames = 3;
+    const TexelModel model = load_dataset(o->dataset);
+    return view::run_viewer(model, o->v);
+  };
+}
+
+}  // namespace texel::app

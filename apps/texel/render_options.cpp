@@ -1,0 +1,89 @@
+#include "render_options.h"
+
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "texel/core/error.h"
+
+namespace texel::app {
+
+namespace {
+
+const char* onoff(bool b) { return b ? "on" : "off"; }
+
+}  // namespace
+
+std::shared_ptr<RenderArgs> add_render_options(CLI::App& app, const RenderArgsSpec& spec) {
+  auto a = std::make_shared<RenderArgs>();
+  render::RenderOptions& o = a->opts;
+  o.mode = spec.default_mode;
+  a->mode = render::to_string(o.mode);
+  a->compositor = render::to_string(o.compositor);
+  a->term = render::to_string(o.reliability_term);
+  a->background = fmt::format("{},{},{}", o.background.x(), o.background.y(), o.background.z());
+  a->lod = onoff(o.lod);
+  const ReliabilityParams& r = o.reliability;
+  if (spec.with_mode)
+    app.add_option("--mode", a->mode, "default | scan-id | reliability | best | blend (xray: issue 7)")
+        ->capture_default_str();
+  app.add_option("--compositor", a->compositor, "projective (one geometry pass) | passes (lists: issue 7)")
+      ->capture_default_str();
+  app.add_option("--samples", o.samples, "Anti-aliasing samples per pixel: 1, 4, 9 or 16 (supersampling)")
+      ->capture_default_str();
+  app.add_option("--background", a->background, "Background colour R,G,B (sRGB, 0..1 or 0..255); alpha is 0 there")
+      ->capture_default_str();
+  app.add_option("--exclude-scan", o.exclude_scans, "Leave scan K out (0-based; repeatable)");
+  app.add_option("--alpha", o.reliability.alpha, "Exponent of normal accuracy a_n (0 = off)")->default_val(r.alpha);
+  app.add_option("--beta", o.reliability.beta, "Exponent of point-of-view confidence a_p (0 = off)")->default_val(r.beta);
+  app.add_option("--gamma", o.reliability.gamma, "Exponent of range confidence a_r (0 = off)")->default_val(r.gamma);
+  app.add_option("--delta", o.reliability.delta, "Exponent of triangle reliability a_t (0 = off)")->default_val(r.delta);
+  app.add_option("--k-tau", o.reliability.k_tau, "Range compliance: multiple of the range noise")->default_val(r.k_tau);
+  app.add_option("--c-tau", o.reliability.c_tau, "Range compliance: multiple of the eye pixel footprint")
+      ->default_val(r.c_tau);
+  app.add_option("--reliability-term", a->term, "What --mode reliability shows: w | normal | pov | range | triangle")
+      ->capture_default_str();
+  app.add_option("--lod", a->lod, "Screen-adaptive level of detail: on | off")->capture_default_str();
+  app.add_option("--max-scans", o.max_scans, "Keep the K most reliable scans per view (0 = all)")->capture_default_str();
+  return a;
+}
+
+Eigen::Vector3f parse_background(const std::string& s) {
+  std::vector<float> v;
+  std::stringstream ss(s);
+  std::string part;
+  while (std::getline(ss, part, ',')) {
+    try {
+      size_t used = 0;
+      v.push_back(std::stof(part, &used));
+      if (used != part.size()) throw std::invalid_argument(part);
+    } catch (const std::exception&) {
+      throw Error(fmt::format("--background: '{}' is not R,G,B numbers", s));
+    }
+  }
+  if (v.size() != 3) throw Error(fmt::format("--background: '{}' needs three components R,G,B", s));
+  const bool bytes = v[0] > 1 || v[1] > 1 || v[2] > 1;
+  Eigen::Vector3f c(v[0], v[1], v[2]);
+  if (bytes) c /= 255.0f;
+  if (!(c.minCoeff() >= 0 && c.maxCoeff() <= 1))
+    throw Error(fmt::format("--background: '{}' is outside 0..1 (or 0..255)", s));
+  return c;
+}
+
+render::RenderOptions render_options(const RenderArgs& a) {
+  render::RenderOptions o = a.opts;
+  if (auto m = render::parse_mode(a.mode)) o.mode = *m;
+  else throw Error(fmt::format("--mode: unknown mode '{}' (default, scan-id, reliability, best, blend)", a.mode));
+  if (auto c = render::parse_compositor(a.compositor)) o.compositor = *c;
+  else throw Error(fmt::format("--compositor: unknown compositor '{}' (projective, passes)", a.compositor));
+  if (auto t = render::parse_reliability_term(a.term)) o.reliability_term = *t;
+  else throw Error(fmt::format("--reliability-term: unknown term '{}' (w, normal, pov, range, triangle)", a.term));
+  if (a.lod == "on") o.lod = true;
+  else if (a.lod == "off") o.lod = false;
+  else throw Error(fmt::format("--lod: expected on or off, got '{}'", a.lod));
+  o.background = parse_background(a.background);
+  render::check_options(o);
+  return o;
+}
+
+}  // namespace texel::app

@@ -1,0 +1,35 @@
+#pragma once
+// The renderer's options on the command line, registered once for every command that renders
+// (`render`, `eval`, `bench`, `view`): the help text and defaults come from RenderOptions.
+#include <memory>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "texel/render/renderer.h"
+
+namespace texel::app {
+
+// What CLI11 fills in; turned into RenderOptions by render_options() after parsing.
+struct RenderArgs {
+  render::RenderOptions opts;  // numeric fields are bound directly
+  std::string mode, compositor, term, background, lod;
+};
+
+struct RenderArgsSpec {
+  bool with_mode = true;  // eval may register its own (several) modes
+  render::Mode default_mode = render::RenderOptions{}.mode;
+};
+
+// Registers --mode, --compositor, --samples, --background, --exclude-scan, --alpha/--beta/
+// --gamma/--delta, --k-tau, --c-tau, --reliability-term, --lod, --max-scans on `app`.
+std::shared_ptr<RenderArgs> add_render_options(CLI::App& app, const RenderArgsSpec& spec = {});
+
+// Validates the parsed strings; throws texel::Error with a one-line message on bad input,
+// including options this build does not implement yet (lists, xray, lod, max-scans).
+render::RenderOptions render_options(const RenderArgs& args);
+
+// "R,G,B" in 0..1, or 0..255 when any component is above 1.
+Eigen::Vector3f parse_background(const std::string& s);
+
+}  // namespace texel::app

@@ -1,0 +1,48 @@
+// Range compliance and reliability of a scan's fragment against the front surface of a pixel
+// (DESIGN.md §4), shared by the passes and projective compositors so both rank alike.
+layout(binding = 4) uniform sampler2D u_g0;  // front point (world), z-depth t (0 = uncovered)
+layout(binding = 5) uniform sampler2D u_g1;  // front normal (world), scan index
+
+struct Front {
+  vec3 p;
+  float t;
+  vec3 n;
+  int scan;
+  float sigma;     // sigma_i(r) of the front fragment's scan
+  float n_dot_v;
+};
+
+bool read_front(ivec2 px, out Front f) {
+  vec4 g0 = texelFetch(u_g0, px, 0);
+  vec4 g1 = texelFetch(u_g1, px, 0);
+  f.p = g0.xyz;
+  f.t = g0.w;
+  f.n = g1.xyz;
+  f.scan = int(g1.w + 0.5);
+  if (!(f.t > 0.0)) return false;
+  f.sigma = scan_sigma(f.scan, distance(u_scans[f.scan].origin.xyz, f.p));
+  f.n_dot_v = dot(normalize(f.n), normalize(u_frame.eye.xyz - f.p));
+  return true;
+}
+
+// The terms of scan `id`'s fragment at world point q with unit normal n: (a_n, a_p, a_r, n.v).
+vec4 fragment_terms(int id, vec3 q, vec3 n) {
+  vec3 v = normalize(u_frame.eye.xyz - q);
+  vec3 o = u_scans[id].origin.xyz;
+  float r = distance(o, q);
+  vec3 s = (o - q) / r;
+  return vec4(normal_accuracy(dot(n, s)), pov_confidence(dot(s, v)),
+              range_confidence(u_frame.view.z, scan_sigma(id, r)), dot(n, v));
+}
+
+// w of scan `id`'s fragment at q (unit normal n, eye z-depth t_q, triangle reliability a_t) when it
+// competes with the front surface; -1 when it is back-facing or lies outside the tolerance tau.
+float competing_weight(Front f, int id, vec3 q, vec3 n, float t_q, float a_t) {
+  vec4 terms = fragment_terms(id, q, n);
+  if (terms.w <= 0.0) return -1.0;
+  ReliabilityParams p = frame_params();
+  float sigma = scan_sigma(id, distance(u_scans[id].origin.xyz, q));
+  float tau = range_tolerance(f.sigma, sigma, f.t, u_frame.view.x, f.n_dot_v, p);
+  if (abs(t_q - f.t) > tau) return -1.0;
+  return reliability(terms.x, terms.y, terms.z, a_t, p);
+}

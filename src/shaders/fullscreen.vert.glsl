@@ -1,0 +1,5 @@
+// A full-screen triangle (no vertex buffers): for the projective compositor and the resolve.
+void main() {
+  vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));
+  gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);
+}

@@ -1,0 +1,106 @@
+// The projective compositor (DESIGN.md §5): the front point p of each (sub)pixel is projected into
+// every scan of this group, as into a shadow map. Scan i competes at p when its own tessellated
+// surface there (the triangle of the same cell split that p falls in, drawable by the same
+// discontinuity test) crosses the eye ray within tau of the front. Its normal, colour coordinate
+// and a_t come from that triangle, interpolated as the rasterizer would (3D barycentrics).
+// Defines: BEST or BLEND. Pinhole and spherical grids (xyz groups use the passes path).
+#include "scan_common.glsl"
+#include "scan_textures.glsl"
+#include "composite.glsl"
+
+uniform int u_list_offset;
+uniform int u_list_count;
+
+layout(location = 0) out vec4 f_accum;  // best: (colour, w), depth = w; blend: (sum w c, sum w)
+
+// Scan `id`'s triangle under p: the cell split of tessellate.cpp, (u,v)-(u,v+1)-(u+1,v) and
+// (u+1,v)-(u,v+1)-(u+1,v+1). Returns false when there is none to draw there.
+bool scan_triangle(int id, vec3 p, out ivec2 c[3]) {
+  vec3 ps = (u_scans[id].sensor_from_world * vec4(p, 1.0)).xyz;
+  vec2 g = grid_position(id, ps) - 0.5;  // sample (u, v) sits at integer g
+  ivec2 size = u_scans[id].info.zw;
+  if (!(g.x >= 0.0 && g.y >= 0.0 && g.x <= float(size.x - 1) && g.y <= float(size.y - 1))) return false;
+  ivec2 cell = min(ivec2(floor(g)), size - 2);
+  vec2 f = g - vec2(cell);
+  if (f.x + f.y <= 1.0) {
+    c[0] = cell;
+    c[1] = cell + ivec2(0, 1);
+    c[2] = cell + ivec2(1, 0);
+  } else {
+    c[0] = cell + ivec2(1, 0);
+    c[1] = cell + ivec2(0, 1);
+    c[2] = cell + ivec2(1, 1);
+  }
+  return true;
+}
+
+void main() {
+  ivec2 px = ivec2(gl_FragCoord.xy);
+  Front front;
+  if (!read_front(px, front)) discard;
+  vec3 eye = u_frame.eye.xyz;
+  vec3 dir = normalize(front.p - eye);
+  // z-depth per metre along the eye ray, to turn a ray parameter into t.
+  float z_per_m = -(mat3(u_frame.view_from_world) * dir).z;
+  float best_w = 0.0, sum_w = 0.0;
+  vec3 best_c = vec3(0.0), sum_c = vec3(0.0);
+  for (int k = 0; k < u_list_count; ++k) {
+    int id = u_draw_list[u_list_offset + k];
+    ivec2 c[3];
+    if (!scan_triangle(id, front.p, c)) continue;
+    float r[3];
+    vec3 ps[3];
+    bool valid = true;
+    for (int j = 0; j < 3; ++j) {
+      r[j] = sample_range(id, c[j]);
+      valid = valid && r[j] > 0.0;
+      ps[j] = sample_ray(id, c[j]) * r[j];
+    }
+    if (!valid) continue;
+    float longest = max(max(distance(ps[0], ps[1]), distance(ps[1], ps[2])), distance(ps[2], ps[0]));
+    float rbar = (r[0] + r[1] + r[2]) / 3.0;
+    float rho = triangle_rho(longest, rbar, u_scans[id].origin.w, scan_sigma(id, rbar));
+    if (!(rho < kRhoDrop)) continue;
+    // Where the eye ray crosses the triangle's plane.
+    vec3 w0 = (u_scans[id].world_from_sensor * vec4(ps[0], 1.0)).xyz;
+    vec3 w1 = (u_scans[id].world_from_sensor * vec4(ps[1], 1.0)).xyz;
+    vec3 w2 = (u_scans[id].world_from_sensor * vec4(ps[2], 1.0)).xyz;
+    vec3 e1 = w1 - w0, e2 = w2 - w0;
+    vec3 nrm = cross(e1, e2);
+    float denom = dot(nrm, dir);
+    if (abs(denom) < 1e-20) continue;
+    float s = dot(nrm, w0 - eye) / denom;
+    vec3 q = eye + s * dir;
+    // Barycentrics of q (in the plane).
+    vec3 d = q - w0;
+    float d11 = dot(e1, e1), d12 = dot(e1, e2), d22 = dot(e2, e2);
+    float dq1 = dot(d, e1), dq2 = dot(d, e2);
+    float det = d11 * d22 - d12 * d12;
+    float b1 = (d22 * dq1 - d12 * dq2) / det, b2 = (d11 * dq2 - d12 * dq1) / det;
+    vec3 bary = vec3(1.0 - b1 - b2, b1, b2);
+    vec3 n = normalize(bary.x * sample_normal(id, c[0]) + bary.y * sample_normal(id, c[1]) +
+                       bary.z * sample_normal(id, c[2]));
+    float t_q = s * z_per_m;
+    float a_t = triangle_reliability(rho);
+    float w = competing_weight(front, id, q, n, t_q, a_t);
+    if (!(w > 0.0)) continue;
+#ifdef BEST
+    if (!(w > best_w)) continue;  // ties keep the lower scan index
+#endif
+    vec2 tc = bary.x * color_texcoord(id, ps[0]) + bary.y * color_texcoord(id, ps[1]) +
+              bary.z * color_texcoord(id, ps[2]);
+    vec3 col = scan_color(id, tc, q, t_q);
+    best_w = w;
+    best_c = col;
+    sum_w += w;
+    sum_c += w * col;
+  }
+#ifdef BEST
+  if (!(best_w > 0.0)) discard;
+  f_accum = vec4(best_c, best_w);
+  gl_FragDepth = best_w;
+#else
+  if (!(sum_w > 0.0)) discard;
+  f_accum = vec4(sum_c, sum_w);
+#endif
+}

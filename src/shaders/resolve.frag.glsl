@@ -1,0 +1,48 @@
+// The last pass: S x S supersamples per output pixel averaged in linear light over the covered
+// ones (alpha = coverage, straight), sRGB encoded; z-depth averaged over the covered samples.
+// Defines: COMPOSITE (best / blend: colour from the accumulation target) and BLEND.
+#include "common.glsl"
+
+layout(binding = 4) uniform sampler2D u_g0;     // front point, z-depth (0 = uncovered)
+layout(binding = 6) uniform sampler2D u_g2;     // direct colour / the front fragment's colour
+layout(binding = 7) uniform sampler2D u_accum;  // best: (colour, w); blend: (sum w c, sum w)
+
+uniform int u_ss;          // samples per axis
+uniform vec3 u_background; // linear rgb
+uniform int u_opaque;      // 1: composite over the background (a window), 0: straight alpha
+
+layout(location = 0) out vec4 f_color;
+layout(location = 1) out float f_depth;
+
+void main() {
+  ivec2 base = ivec2(gl_FragCoord.xy) * u_ss;
+  vec3 sum = vec3(0.0);
+  float depth = 0.0;
+  int covered = 0;
+  for (int y = 0; y < u_ss; ++y)
+    for (int x = 0; x < u_ss; ++x) {
+      ivec2 p = base + ivec2(x, y);
+      float t = texelFetch(u_g0, p, 0).w;
+      if (!(t > 0.0)) continue;
+      vec3 c = texelFetch(u_g2, p, 0).rgb;
+#ifdef COMPOSITE
+      vec4 a = texelFetch(u_accum, p, 0);
+#ifdef BLEND
+      if (a.w >= 1e-6) c = a.rgb / a.w;  // else: the front-most fragment's colour (DESIGN.md §4)
+#else
+      if (a.w > 0.0) c = a.rgb;
+#endif
+#endif
+      sum += c;
+      depth += t;
+      ++covered;
+    }
+  float alpha = float(covered) / float(u_ss * u_ss);
+  vec3 c = covered > 0 ? sum / float(covered) : u_background;
+  if (u_opaque == 1) {
+    c = mix(u_background, c, alpha);
+    alpha = 1.0;
+  }
+  f_color = vec4(linear_to_srgb(c), alpha);
+  f_depth = covered > 0 ? depth / float(covered) : 0.0;
+}

@@ -1,0 +1,71 @@
+// Fragments of the scans' triangles. One file, four passes chosen by #define:
+//   PASS_DIRECT (DIRECT_MODE 0 default, 1 scan-id, 2 reliability): a plain z-buffer writing colour;
+//   PASS_FRONT: the front surface for best / blend (back-facing fragments culled, DESIGN.md §4);
+//   PASS_ACCUM_BEST, PASS_ACCUM_BLEND: the passes compositor's second pass over the geometry.
+#include "scan_common.glsl"
+#include "scan_textures.glsl"
+#include "composite.glsl"
+
+in Fragment {
+  vec3 world;
+  vec3 normal;
+  vec2 tex;
+  flat float a_t;
+  flat int scan;
+} f_in;
+
+#if defined(PASS_ACCUM_BEST) || defined(PASS_ACCUM_BLEND)
+layout(location = 0) out vec4 f_accum;  // best: (colour, w), depth = w; blend: (sum w c, sum w)
+#else
+layout(location = 0) out vec4 f_g0;  // world point, z-depth
+layout(location = 1) out vec4 f_g1;  // unit normal, scan index
+layout(location = 2) out vec4 f_g2;  // linear colour of this fragment
+#endif
+
+// A perceptually ordered ramp (dark blue -> teal -> yellow) for reliability false colour, linear light.
+vec3 false_color(float x) {
+  const vec3 stops[5] = vec3[5](vec3(0.060, 0.004, 0.093), vec3(0.036, 0.106, 0.288), vec3(0.018, 0.319, 0.280),
+                                vec3(0.240, 0.620, 0.080), vec3(0.960, 0.840, 0.010));
+  float s = clamp(x, 0.0, 1.0) * 4.0;
+  int i = min(int(s), 3);
+  return mix(stops[i], stops[i + 1], s - float(i));
+}
+
+void main() {
+  int id = f_in.scan;
+  vec3 q = f_in.world;
+  vec3 n = normalize(f_in.normal);
+  float t = -(u_frame.view_from_world * vec4(q, 1.0)).z;
+#if defined(PASS_ACCUM_BEST) || defined(PASS_ACCUM_BLEND)
+  Front front;
+  if (!read_front(ivec2(gl_FragCoord.xy), front)) discard;
+  float w = competing_weight(front, id, q, n, t, f_in.a_t);
+  if (!(w > 0.0)) discard;
+  vec3 c = scan_color(id, f_in.tex, q, t);
+#ifdef PASS_ACCUM_BEST
+  f_accum = vec4(c, w);
+  gl_FragDepth = w;  // depth test GL_GREATER keeps the largest w; equal w keeps the earlier scan
+#else
+  f_accum = vec4(w * c, w);
+#endif
+#else
+#ifdef PASS_FRONT
+  if (dot(n, u_frame.eye.xyz - q) <= 0.0) discard;  // back-facing: n.v <= 0
+#endif
+  vec3 c;
+#if defined(PASS_DIRECT) && DIRECT_MODE == 1
+  c = u_scans[id].id_color.rgb;
+#elif defined(PASS_DIRECT) && DIRECT_MODE == 2
+  vec4 terms = fragment_terms(id, q, n);
+  int term = int(u_frame.rel_tau.z + 0.5);
+  float value = term == 1 ? terms.x : term == 2 ? terms.y : term == 3 ? terms.z : term == 4 ? f_in.a_t
+              : reliability(terms.x, terms.y, terms.z, f_in.a_t, frame_params());
+  c = false_color(value);
+#else
+  c = scan_color(id, f_in.tex, q, t);
+#endif
+  f_g0 = vec4(q, t);
+  f_g1 = vec4(n, float(id));
+  f_g2 = vec4(c, 1.0);
+#endif
+}

@@ -1,0 +1,98 @@
+// The scans on the GPU (src/texel/render/gpu_scans.h holds the C++ mirror of ScanGpu) and the
+// camera math of src/texel/core/camera.h: sample rays, projection into the colour image.
+#include "reliability.glsl"
+
+const int kPinhole = 0;
+const int kSpherical = 1;
+const int kXyz = 2;
+
+struct ScanGpu {
+  mat4 world_from_sensor;
+  mat4 sensor_from_world;
+  mat4 color_from_sensor;  // depth_to_color
+  mat4 color_from_world;
+  vec4 grid;      // pinhole: fx fy cx cy; spherical: az_min az_max el_min el_max
+  vec4 color_k;   // fx fy cx cy of the colour image
+  vec4 dist_k;    // k1 k2 k3 k4
+  vec4 dist_p;    // p1 p2 1/colour_w 1/colour_h
+  vec4 origin;    // depth sensor origin (world), theta
+  vec4 noise;     // sigma0 sigma1
+  vec4 id_color;  // scan-id mode colour (linear)
+  ivec4 info;     // depth model, layer in its group's texture arrays, grid w, grid h
+};
+
+layout(std430, binding = 0) readonly buffer Scans { ScanGpu u_scans[]; };
+// The scans drawn this frame, group by group (a group's slice starts at u_list_offset).
+layout(std430, binding = 1) readonly buffer DrawList { int u_draw_list[]; };
+
+// Everything a frame's passes share (std140; src/texel/render/frame_uniforms.h mirrors it).
+layout(std140, binding = 0) uniform Frame {
+  mat4 clip_from_world;    // at the supersampled size
+  mat4 view_from_world;
+  vec4 eye;                // world position of the viewer
+  vec4 view;               // f_eye (output pixels), f_eye (supersampled pixels), sigma_ref, samples per axis
+  vec4 rel_exp;            // alpha beta gamma delta
+  vec4 rel_tau;            // k_tau c_tau, reliability term, unused
+  vec4 background;         // linear rgb, 1 = composite over it (window), 0 = straight alpha
+} u_frame;
+
+ReliabilityParams frame_params() {
+  return ReliabilityParams(u_frame.rel_exp.x, u_frame.rel_exp.y, u_frame.rel_exp.z, u_frame.rel_exp.w,
+                           u_frame.rel_tau.x, u_frame.rel_tau.y);
+}
+
+// Unit ray of the sample whose centre is at continuous grid position pc = (u + 0.5, v + 0.5)
+// (DepthGrid::unit_ray); xyz grids read their rays from a texture instead.
+vec3 grid_ray(int id, vec2 pc) {
+  vec4 g = u_scans[id].grid;
+  if (u_scans[id].info.x == kSpherical) {
+    float az = g.x + pc.x * (g.y - g.x) / float(u_scans[id].info.z);
+    float el = g.w - pc.y * (g.w - g.z) / float(u_scans[id].info.w);
+    return vec3(sin(az) * cos(el), sin(el), -cos(az) * cos(el));
+  }
+  return normalize(vec3((pc.x - g.z) / g.x, -(pc.y - g.w) / g.y, -1.0));
+}
+
+// Inverse of grid_ray for pinhole and spherical grids: continuous grid position of a point in
+// sensor axes; x < -1e30 when it lies behind a pinhole sensor.
+vec2 grid_position(int id, vec3 ps) {
+  vec4 g = u_scans[id].grid;
+  if (u_scans[id].info.x == kSpherical) {
+    float r = length(ps);
+    float el = asin(clamp(ps.y / max(r, 1e-30), -1.0, 1.0));
+    float az = atan(ps.x, -ps.z);
+    return vec2((az - g.x) / (g.y - g.x) * float(u_scans[id].info.z),
+                (g.w - el) / (g.w - g.z) * float(u_scans[id].info.w));
+  }
+  if (!(-ps.z > 1e-12)) return vec2(-1e31);
+  return vec2(g.x * ps.x / -ps.z + g.z, g.y * -ps.y / -ps.z + g.w);
+}
+
+// Normalised colour texture coordinate of a point in sensor axes (TexelImage::color_pixel:
+// depth_to_color, OpenCV distortion, intrinsics); (0, 0) behind the colour camera, as tessellate.
+vec2 color_texcoord(int id, vec3 ps) {
+  vec3 pc = (u_scans[id].color_from_sensor * vec4(ps, 1.0)).xyz;
+  float depth = -pc.z;
+  if (!(depth > 1e-12)) return vec2(0.0);
+  vec2 xy = vec2(pc.x / depth, -pc.y / depth);
+  vec4 k = u_scans[id].dist_k;
+  vec2 p = u_scans[id].dist_p.xy;
+  float r2 = dot(xy, xy);
+  float radial = 1.0 + r2 * (k.x + r2 * (k.y + r2 * (k.z + r2 * k.w)));
+  xy = vec2(xy.x * radial + 2.0 * p.x * xy.x * xy.y + p.y * (r2 + 2.0 * xy.x * xy.x),
+            xy.y * radial + p.x * (r2 + 2.0 * xy.y * xy.y) + 2.0 * p.y * xy.x * xy.y);
+  vec4 c = u_scans[id].color_k;
+  return vec2(c.x * xy.x + c.z, c.y * xy.y + c.w) * u_scans[id].dist_p.zw;
+}
+
+// Mip level of the colour texture at world point q: colour texels per eye (sub)pixel. The same
+// analytic choice in every compositor, so they sample the same level.
+float color_lod(int id, vec3 q, float t_eye) {
+  float zc = max(-(u_scans[id].color_from_world * vec4(q, 1.0)).z, 1e-9);
+  float texels = (t_eye / u_frame.view.y) / (zc / u_scans[id].color_k.y);
+  return log2(max(texels, 1e-9));
+}
+
+float scan_sigma(int id, float r) {
+  return range_sigma(u_scans[id].noise.x, u_scans[id].noise.y, r, u_scans[id].origin.w);
+}

@@ -1,0 +1,39 @@
+#pragma once
+// `texel bench` (issue 5): where the time goes for one dataset on this machine: decoding,
+// CPU tessellation, upload, GPU memory per scan, and frame time per mode and compositor,
+// with each mode's ratio to `default` measured in the same run.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "texel/render/renderer.h"
+
+namespace texel::eval {
+
+struct BenchOptions {
+  std::string view;            // "scan:K" / "test:K"; empty = test:0 when there are test views, else scan:0
+  int width = 0, height = 0;   // frame size (0 = the view's; one given keeps the aspect ratio)
+  int frames = 20;             // timed frames per mode and compositor (the median is reported)
+  int warmup = 2;              // untimed frames first (shader compilation, allocation)
+  std::vector<render::Mode> modes{render::Mode::Default, render::Mode::Best, render::Mode::Blend};
+  render::RenderOptions render;  // everything but mode and compositor
+  void Check() const;
+};
+
+// Median of a non-empty sample.
+double median(std::vector<double> v);
+
+// Loads the dataset and measures. JSON:
+//   {dataset, texel_version, gl_renderer, view, width, height, frames, scans,
+//    load_ms, tessellate_ms, upload_ms, gpu_bytes: {total, per_scan: [..]},
+//    modes: {name: {frame_ms (the faster compositor), compositor (which), ratio_to_default,
+//                   compositors: {name: frame_ms}}}}
+// Modes other than best and blend draw without a compositor: their one figure is under "none".
+nlohmann::json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts);
+
+// The JSON as a short human-readable table.
+std::string format_bench(const nlohmann::json& j);
+
+}  // namespace texel::eval

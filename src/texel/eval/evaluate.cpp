@@ -1,0 +1,207 @@
+#include "texel/eval/evaluate.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+
+#include <fmt/format.h>
+
+#include "texel/core/error.h"
+#include "texel/core/log.h"
+#include "texel/eval/metrics.h"
+#include "texel/eval/report_images.h"
+#include "texel/io/atomic_file.h"
+#include "texel/io/image_io.h"
+
+namespace texel::eval {
+namespace fs = std::filesystem;
+using render::Mode;
+
+namespace {
+
+// The terms --ablate switches off, by the exponent that controls each.
+struct Term {
+  const char* name;
+  double ReliabilityParams::*exponent;
+};
+constexpr Term kTerms[] = {{"alpha (normal accuracy)", &ReliabilityParams::alpha},
+                           {"beta (point of view)", &ReliabilityParams::beta},
+                           {"gamma (range)", &ReliabilityParams::gamma},
+                           {"delta (triangle)", &ReliabilityParams::delta}};
+
+struct Measured {
+  double psnr, ssim, coverage;
+};
+
+Measured measure(const ImageU8& rendered, const GroundTruth& gt) {
+  return {psnr(rendered, gt.rgb, &gt.mask), ssim(rendered, gt.rgb, &gt.mask), coverage(rendered, &gt.mask)};
+}
+
+double mean_of(const std::vector<double>& v) {
+  double s = 0;
+  size_t n = 0;
+  for (double x : v)
+    if (std::isfinite(x)) s += x, ++n;
+  return n ? s / static_cast<double>(n) : std::numeric_limits<double>::quiet_NaN();
+}
+
+void check_options(const TexelModel& model, const EvalOptions& opts) {
+  if (opts.modes.empty()) throw Error("--modes: give at least one mode");
+  for (size_t i = 0; i < opts.modes.size(); ++i)
+    for (size_t j = 0; j < i; ++j)
+      if (opts.modes[i] == opts.modes[j])
+        throw Error(fmt::format("--modes: '{}' is listed twice", render::to_string(opts.modes[i])));
+  for (Mode m : opts.modes) {
+    render::RenderOptions ro = opts.render;
+    ro.mode = m;
+    render::check_options(ro);
+  }
+  for (int k : opts.render.exclude_scans)
+    if (k >= static_cast<int>(model.scans.size()))
+      throw Error(fmt::format("--exclude-scan {}: the model has {} scans", k, model.scans.size()));
+}
+
+}  // namespace
+
+double mean_psnr(const std::vector<double>& v) {
+  std::vector<double> capped;
+  for (double x : v) capped.push_back(std::isinf(x) && x > 0 ? kPsnrCapDb : x);
+  return mean_of(capped);
+}
+
+EvalReport evaluate(const TexelModel& model, const EvalOptions& opts, const fs::path& image_dir) {
+  check_options(model, opts);
+  EvalReport rep;
+  rep.dataset = model.root.string();
+  rep.protocol = opts.protocol.value_or(default_protocol(model));
+  rep.options = opts;
+  const std::vector<EvalCase> cases = make_cases(model, rep.protocol, opts.every);
+
+  // Ablation runs best and blend (those asked for; both when neither is).
+  std::vector<Mode> ablated;
+  if (opts.ablate) {
+    for (Mode m : opts.modes)
+      if (m == Mode::Best || m == Mode::Blend) ablated.push_back(m);
+    if (ablated.empty()) ablated = {Mode::Best, Mode::Blend};
+  }
+  auto in_modes = [&](Mode m) { return std::find(opts.modes.begin(), opts.modes.end(), m) != opts.modes.end(); };
+  size_t renders_per_case = opts.modes.size();
+  for (Mode m : ablated) renders_per_case += std::size(kTerms) + (in_modes(m) ? 0 : 1);
+
+  gpu::tune_allocator_for_rendering();
+  auto ctx = gpu::create_headless_context();
+  rep.gl_renderer = ctx->info().renderer;
+  rep.gl_version = ctx->info().version;
+  render::Renderer renderer(*ctx, model);
+  if (!image_dir.empty()) fs::create_directories(image_dir / "views");
+
+  auto options_for = [&](Mode m, const EvalCase& c) {
+    render::RenderOptions ro = opts.render;
+    ro.mode = m;
+    for (int k : c.exclude)
+      if (std::find(ro.exclude_scans.begin(), ro.exclude_scans.end(), k) == ro.exclude_scans.end())
+        ro.exclude_scans.push_back(k);
+    return ro;
+  };
+  auto render_checked = [&](const EvalCase& c, const render::RenderOptions& ro, const GroundTruth& gt) {
+    render::RenderResult r = renderer.render(c.view, ro);
+    TEXEL_CHECK(r.rgba.w == gt.rgb.w && r.rgba.h == gt.rgb.h && r.rgba.c == 4, "render size differs from the view");
+    return r;
+  };
+
+  // The first frame of each mode compiles shaders and allocates targets: render it once so
+  // render_ms measures steady frames.
+  if (!cases.empty()) {
+    const GroundTruth gt0 = load_ground_truth(model, rep.protocol, cases[0]);
+    for (Mode m : opts.modes) render_checked(cases[0], options_for(m, cases[0]), gt0);
+  }
+
+  // Per-mode accumulators for the ablation: key (mode, term index; -1 = all terms on).
+  std::map<std::pair<int, int>, std::vector<Measured>> abl;
+  Progress progress("eval", cases.size() * renders_per_case);
+  for (const EvalCase& c : cases) {
+    const GroundTruth gt = load_ground_truth(model, rep.protocol, c);
+    if (mask_count(&gt.mask, gt.mask.w, gt.mask.h) == 0)
+      spdlog::warn("eval: {} has an empty mask (no foreground / no valid depth): metrics are null", c.name);
+    const std::string slug = case_slug(c.name);
+    std::vector<std::pair<std::string, ImageU8>> panels{{"ground truth", gt.rgb}};
+    for (Mode m : opts.modes) {
+      const render::RenderResult r = render_checked(c, options_for(m, c), gt);
+      const Measured me = measure(r.rgba, gt);
+      ViewMetrics vm{c.name, render::to_string(m), me.psnr, me.ssim, me.coverage, r.gpu_ms, "", c.gt_path};
+      abl[{int(m), -1}].push_back(me);
+      if (!image_dir.empty()) {
+        const ImageU8 rgb = composite_on_black(r.rgba);
+        vm.image = fmt::format("views/{}_{}.png", slug, render::to_string(m));
+        save_png(image_dir / vm.image, r.rgba);
+        save_png(image_dir / fmt::format("views/{}_{}_error.png", slug, render::to_string(m)),
+                 error_heatmap(rgb, gt.rgb, gt.mask));
+        panels.emplace_back(fmt::format("{}  {:.2f} dB", render::to_string(m), me.psnr), rgb);
+      }
+      rep.views.push_back(std::move(vm));
+      progress.step();
+    }
+    if (!image_dir.empty()) save_png(image_dir / fmt::format("views/{}_compare.png", slug), side_by_side(panels));
+
+    for (Mode m : ablated) {
+      if (!in_modes(m)) {
+        abl[{int(m), -1}].push_back(measure(render_checked(c, options_for(m, c), gt).rgba, gt));
+        progress.step();
+      }
+      for (size_t t = 0; t < std::size(kTerms); ++t) {
+        render::RenderOptions ro = options_for(m, c);
+        ro.reliability.*kTerms[t].exponent = 0;
+        abl[{int(m), int(t)}].push_back(measure(render_checked(c, ro, gt).rgba, gt));
+        progress.step();
+      }
+    }
+  }
+
+  auto means = [](const std::vector<Measured>& v, double& p, double& s, double& cov) {
+    std::vector<double> ps, ss, cs;
+    for (const Measured& m : v) ps.push_back(m.psnr), ss.push_back(m.ssim), cs.push_back(m.coverage);
+    p = mean_psnr(ps);
+    s = mean_of(ss);
+    cov = mean_of(cs);
+  };
+  for (Mode m : opts.modes) {
+    ModeSummary s;
+    s.mode = render::to_string(m);
+    std::vector<double> ms;
+    for (const ViewMetrics& v : rep.views)
+      if (v.mode == s.mode && !std::isnan(v.psnr)) ms.push_back(v.render_ms), ++s.views;
+    means(abl[{int(m), -1}], s.psnr, s.ssim, s.coverage);
+    s.render_ms = mean_of(ms);
+    rep.summary.push_back(s);
+  }
+  for (Mode m : ablated) {
+    AblationRow full;
+    means(abl[{int(m), -1}], full.psnr, full.ssim, full.coverage);
+    full.mode = render::to_string(m);
+    full.term = "none (all terms on)";
+    rep.ablation.push_back(full);
+    for (size_t t = 0; t < std::size(kTerms); ++t) {
+      AblationRow row;
+      row.mode = full.mode;
+      row.term = std::string(kTerms[t].name) + " off";
+      means(abl[{int(m), int(t)}], row.psnr, row.ssim, row.coverage);
+      row.delta_psnr = row.psnr - full.psnr;
+      rep.ablation.push_back(row);
+    }
+  }
+  for (const ModeSummary& s : rep.summary)
+    spdlog::info("eval: {:<8} PSNR {:.2f} dB  SSIM {:.4f}  coverage {:.4f}  {:.1f} ms/frame ({} views)", s.mode, s.psnr,
+                 s.ssim, s.coverage, s.render_ms, s.views);
+  return rep;
+}
+
+EvalReport evaluate_to_dir(const TexelModel& model, const EvalOptions& opts, const fs::path& out) {
+  AtomicDir dir(out);
+  EvalReport rep = evaluate(model, opts, opts.images ? dir.path() : fs::path());
+  write_file_atomic(dir.path() / "report.json", report_json(rep).dump(2) + "\n");
+  write_file_atomic(dir.path() / "report.md", report_markdown(rep));
+  dir.commit();
+  return rep;
+}
+
+}  // namespace texel::eval

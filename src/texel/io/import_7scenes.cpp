@@ -1,0 +1,88 @@
+// Microsoft 7-Scenes layout: frame-NNNNNN.color.{png,jpg}, frame-NNNNNN.depth.png (16-bit mm,
+// 0 and 65535 = no return), frame-NNNNNN.pose.txt (4x4 camera-to-world, OpenCV axes) and, as
+// tsdf-fusion ships it, camera-intrinsics.txt (3x3 K). Conventions:
+// tests/data/7scenes-redkitchen-20/SOURCE.md.
+#include "texel/core/error.h"
+#include "texel/core/log.h"
+#include "texel/io/image_io.h"
+#include "texel/io/import_common.h"
+#include "texel/io/importers.h"
+
+namespace fs = std::filesystem;
+
+namespace texel {
+
+namespace {
+
+// The 7-Scenes documentation's Kinect values, for sequences without camera-intrinsics.txt.
+constexpr double kDefaultF = 585.0, kDefaultCx = 320.0, kDefaultCy = 240.0;
+constexpr std::string_view kPoseSuffix = ".pose.txt";
+
+// Frame ids ("frame-000200") of every pose file, sorted.
+std::vector<std::string> frame_ids(const fs::path& dir) {
+  std::vector<std::string> ids;
+  for (const fs::path& p : importer::list_files(dir, {".txt"})) {
+    const std::string n = p.filename().string();
+    if (n.rfind("frame-", 0) == 0 && n.size() > kPoseSuffix.size() && n.ends_with(kPoseSuffix))
+      ids.push_back(n.substr(0, n.size() - kPoseSuffix.size()));
+  }
+  return ids;
+}
+
+struct K3 {
+  double fx, fy, cx, cy;
+};
+
+K3 read_intrinsics(const fs::path& p) {
+  const auto rows = importer::read_text_rows(p, 1 << 16);
+  std::vector<double> v;
+  for (const auto& r : rows)
+    for (const auto& t : r.tokens) v.push_back(importer::parse_number(t, p, r.line, "3x3 camera matrix"));
+  if (v.size() != 9) failf(p, "expected a 3x3 camera matrix (9 numbers), found {}", v.size());
+  if (v[3] != 0 || v[6] != 0 || v[7] != 0 || v[8] != 1)
+    fail(p, "not a camera matrix (expected rows 'fx 0 cx', '0 fy cy', '0 0 1')");
+  if (!(v[0] > 0) || !(v[4] > 0)) failf(p, "focal lengths must be > 0 (fx {}, fy {})", v[0], v[4]);
+  return {v[0], v[4], v[2], v[5]};
+}
+
+}  // namespace
+
+bool detect_7scenes(const fs::path& dir) { return !frame_ids(dir).empty(); }
+
+TexelModel load_7scenes(const fs::path& dir, const LoadOptions&) {
+  const auto ids = frame_ids(dir);
+  if (ids.empty()) fail(dir, "no frame-NNNNNN.pose.txt files");
+  std::error_code ec;
+  const fs::path kfile = dir / "camera-intrinsics.txt";
+  K3 k{kDefaultF, kDefaultF, kDefaultCx, kDefaultCy};
+  if (fs::exists(kfile, ec)) k = read_intrinsics(kfile);
+  else spdlog::warn("{}: no camera-intrinsics.txt; assuming the 7-Scenes Kinect values (f 585, c 320 240)", dir.string());
+  spdlog::info("7scenes: {} frames", ids.size());
+
+  TexelModel model;
+  model.root = dir;
+  Progress progress("load", ids.size());
+  for (const std::string& id : ids) {
+    TexelImage s;
+    s.name = id;
+    s.color_path = dir / (id + ".color.png");
+    if (!fs::exists(s.color_path, ec)) s.color_path = dir / (id + ".color.jpg");
+    if (!fs::exists(s.color_path, ec)) fail(dir / (id + ".color.png"), "missing colour image (nor .color.jpg)");
+    s.depth_path = dir / (id + ".depth.png");
+    if (!fs::exists(s.depth_path, ec)) fail(s.depth_path, "missing depth image");
+    const fs::path pose_path = dir / (id + ".pose.txt");
+    s.world_from_color = importer::opengl_pose_from_opencv(importer::read_matrix4_file(pose_path), pose_path, "camera-to-world");
+    s.color = load_color(s.color_path);
+    s.color_intrinsics = importer::from_opencv_intrinsics(k.fx, k.fy, k.cx, k.cy, s.color.w, s.color.h);
+    const DepthImage d = load_depth(s.depth_path, 0.001);  // millimetres; 0 and 65535 = no return
+    if (!d.integer) fail(s.depth_path, "7-Scenes depth must be a 16-bit PNG in millimetres");
+    // The same K serves colour and depth (tsdf-fusion's convention; raw Kinect frames are not
+    // registered, so colour may sit a few pixels off the depth).
+    fill_pinhole_scan(s, d.values, DepthType::Z, s.color_intrinsics.scaled_to(d.values.w, d.values.h));
+    model.scans.push_back(std::move(s));
+    progress.step();
+  }
+  return model;
+}
+
+}  // namespace texel

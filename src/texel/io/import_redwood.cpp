@@ -1,0 +1,175 @@
+// Redwood / Open3D RGB-D layout: color/ + depth/ folders (paired by rgbd.match or by sorted
+// name), a trajectory .log (camera-to-world, 5 lines per frame) and an Open3D
+// PinholeCameraIntrinsic JSON. Conventions: tests/data/open3d-icl-livingroom-5/SOURCE.md.
+#include <nlohmann/json.hpp>
+
+#include "texel/core/error.h"
+#include "texel/core/log.h"
+#include "texel/io/atomic_file.h"
+#include "texel/io/image_io.h"
+#include "texel/io/import_common.h"
+#include "texel/io/importers.h"
+
+namespace fs = std::filesystem;
+
+namespace texel {
+
+namespace {
+
+using importer::TextRow;
+
+struct Pair {
+  fs::path color, depth;
+};
+
+// Open3D's PrimeSenseDefault, which Open3D's own examples assume for Redwood data.
+constexpr double kPrimeSenseF = 525.0, kPrimeSenseCx = 319.5, kPrimeSenseCy = 239.5;
+
+std::vector<fs::path> log_files(const fs::path& dir) { return importer::list_files(dir, {".log"}); }
+
+fs::path choose_trajectory(const fs::path& dir, const LoadOptions& opts) {
+  std::error_code ec;
+  if (opts.trajectory) {
+    const fs::path& t = *opts.trajectory;
+    if (fs::is_regular_file(t, ec)) return t;
+    if (t.is_relative() && fs::is_regular_file(dir / t, ec)) return dir / t;
+    fail(t, "trajectory file not found (given with --trajectory)");
+  }
+  if (fs::is_regular_file(dir / "trajectory.log", ec)) return dir / "trajectory.log";
+  const auto logs = log_files(dir);
+  if (logs.empty()) fail(dir, "no trajectory .log file");
+  if (logs.size() > 1) {
+    std::string names;
+    for (const auto& l : logs) names += (names.empty() ? "" : ", ") + l.filename().string();
+    fail(dir, "several trajectory files (" + names + ") and no trajectory.log: choose one with --trajectory");
+  }
+  return logs.front();
+}
+
+// Redwood .log: per frame a metadata line "i i i+1", then a 4x4 row-major camera-to-world matrix.
+std::vector<Mat4d> read_log(const fs::path& p) {
+  const auto rows = importer::read_text_rows(p);
+  if (rows.size() % 5 != 0)
+    failf(p, "expected 5 lines per frame (a metadata line and 4 matrix rows), found {} lines", rows.size());
+  std::vector<Mat4d> poses;
+  for (size_t f = 0; f < rows.size() / 5; ++f) {
+    const TextRow& meta = rows[5 * f];
+    if (meta.tokens.size() != 3)
+      failf(p.string() + ":" + std::to_string(meta.line), "frame {}: metadata line must hold 3 integers, found {} fields", f,
+            meta.tokens.size());
+    importer::row_numbers(meta, 0, 3, p, "metadata line");
+    Mat4d m;
+    for (int r = 0; r < 4; ++r) {
+      const TextRow& row = rows[5 * f + 1 + static_cast<size_t>(r)];
+      if (row.tokens.size() != 4)
+        failf(p.string() + ":" + std::to_string(row.line), "frame {}: matrix row must hold 4 numbers, found {}", f,
+              row.tokens.size());
+      const auto v = importer::row_numbers(row, 0, 4, p, "matrix row");
+      for (int c = 0; c < 4; ++c) m(r, c) = v[static_cast<size_t>(c)];
+    }
+    poses.push_back(m);
+  }
+  if (poses.empty()) fail(p, "trajectory holds no poses");
+  return poses;
+}
+
+// The first *.json in the folder that holds an "intrinsic_matrix" (Open3D PinholeCameraIntrinsic).
+std::optional<fs::path> find_intrinsics_json(const fs::path& dir) {
+  for (const auto& p : importer::list_files(dir, {".json"})) {
+    const std::string text = read_file(p, 1 << 20);
+    if (text.find("\"intrinsic_matrix\"") != std::string::npos) return p;
+  }
+  return std::nullopt;
+}
+
+Intrinsics read_intrinsics_json(const fs::path& p, int img_w, int img_h) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(read_file(p, 1 << 20));
+  } catch (const nlohmann::json::parse_error&) {
+    fail(p, "malformed JSON");
+  }
+  const auto& m = j["intrinsic_matrix"];
+  if (!m.is_array() || m.size() != 9) fail(p, "'intrinsic_matrix' must be an array of 9 numbers (column-major 3x3)");
+  double k[9];
+  for (size_t i = 0; i < 9; ++i) {
+    if (!m[i].is_number()) fail(p, "'intrinsic_matrix' holds a non-number");
+    k[i] = m[i].get<double>();
+    if (!std::isfinite(k[i])) fail(p, "'intrinsic_matrix' holds a non-finite value");
+  }
+  // Column-major: [fx, 0, 0,  s, fy, 0,  cx, cy, 1].
+  if (!(k[0] > 0) || !(k[4] > 0)) failf(p, "focal lengths must be > 0 (fx {}, fy {})", k[0], k[4]);
+  if (k[2] != 0 || k[5] != 0 || k[8] != 1)
+    fail(p, "'intrinsic_matrix' is not a column-major camera matrix (expected 0, 0, 1 in its last row)");
+  for (const char* key : {"width", "height"})
+    if (j.contains(key) && !j[key].is_number_integer()) failf(p, "'{}' must be an integer", key);
+  const int w = j.value("width", img_w), h = j.value("height", img_h);
+  if (w != img_w || h != img_h) failf(p, "intrinsics are for {}x{} but the colour images are {}x{}", w, h, img_w, img_h);
+  return importer::from_opencv_intrinsics(k[0], k[4], k[6], k[7], w, h);
+}
+
+std::vector<Pair> read_match(const fs::path& dir) {
+  const fs::path p = dir / "rgbd.match";
+  std::vector<Pair> pairs;
+  for (const TextRow& r : importer::read_text_rows(p)) {
+    if (r.tokens.size() != 2)
+      failf(p.string() + ":" + std::to_string(r.line), "expected 'depth/FILE color/FILE', found {} fields", r.tokens.size());
+    pairs.push_back({dir / r.tokens[1], dir / r.tokens[0]});
+  }
+  return pairs;
+}
+
+std::vector<Pair> sorted_pairs(const fs::path& dir) {
+  const auto colors = importer::list_files(dir / "color", {".jpg", ".jpeg", ".png"});
+  const auto depths = importer::list_files(dir / "depth", {".png", ".exr", ".pfm", ".tif", ".tiff"});
+  if (colors.size() != depths.size())
+    failf(dir, "color/ holds {} images but depth/ holds {} (add an rgbd.match to pair them)", colors.size(), depths.size());
+  std::vector<Pair> pairs;
+  for (size_t i = 0; i < colors.size(); ++i) pairs.push_back({colors[i], depths[i]});
+  return pairs;
+}
+
+}  // namespace
+
+bool detect_redwood(const fs::path& dir) {
+  std::error_code ec;
+  return fs::is_directory(dir / "color", ec) && fs::is_directory(dir / "depth", ec) && !log_files(dir).empty();
+}
+
+TexelModel load_redwood(const fs::path& dir, const LoadOptions& opts) {
+  std::error_code ec;
+  const std::vector<Pair> pairs = fs::exists(dir / "rgbd.match", ec) ? read_match(dir) : sorted_pairs(dir);
+  if (pairs.empty()) fail(dir, "no frames (color/ is empty)");
+  const fs::path traj = choose_trajectory(dir, opts);
+  const std::vector<Mat4d> poses = read_log(traj);
+  if (poses.size() != pairs.size())
+    failf(traj, "holds {} poses but the dataset has {} frames", poses.size(), pairs.size());
+  const std::optional<fs::path> kfile = find_intrinsics_json(dir);
+  if (!kfile) spdlog::warn("{}: no PinholeCameraIntrinsic JSON; assuming Open3D's PrimeSense default (f 525)", dir.string());
+  spdlog::info("redwood: {} frames, trajectory {}", pairs.size(), traj.filename().string());
+
+  TexelModel model;
+  model.root = dir;
+  Progress progress("load", pairs.size());
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    TexelImage s;
+    s.name = pairs[i].color.stem().string();
+    s.color_path = pairs[i].color;
+    s.depth_path = pairs[i].depth;
+    if (!fs::is_regular_file(s.color_path, ec)) fail(s.color_path, "missing colour image");
+    if (!fs::is_regular_file(s.depth_path, ec)) fail(s.depth_path, "missing depth image");
+    s.color = load_color(s.color_path);
+    s.color_intrinsics = kfile ? read_intrinsics_json(*kfile, s.color.w, s.color.h)
+                               : importer::from_opencv_intrinsics(kPrimeSenseF, kPrimeSenseF, kPrimeSenseCx,
+                                                                  kPrimeSenseCy, s.color.w, s.color.h);
+    s.world_from_color = importer::opengl_pose_from_opencv(poses[i], traj, fmt::format("frame {}", i));
+    const DepthImage d = load_depth(s.depth_path, std::nullopt);  // 16-bit PNG: millimetres
+    // Redwood depth is registered to the colour image (co-axial); scale if the sizes differ.
+    fill_pinhole_scan(s, d.values, DepthType::Z, s.color_intrinsics.scaled_to(d.values.w, d.values.h));
+    model.scans.push_back(std::move(s));
+    progress.step();
+  }
+  return model;
+}
+
+}  // namespace texel

@@ -1,0 +1,186 @@
+// TUM RGB-D benchmark layout: rgb.txt and depth.txt ("timestamp file" per line), groundtruth.txt
+// ("timestamp tx ty tz qx qy qz qw": the colour camera's optical centre, camera-to-world, OpenCV
+// axes), 16-bit depth PNGs at 5000 units per metre. Colour and depth are associated by nearest
+// timestamp (pairs more than 0.02 s apart are refused, each image used once, as TUM's
+// associate.py does); each pair takes the ground-truth pose nearest the colour timestamp.
+// TUM folders carry no intrinsics: an optional camera.txt holds "fx fy cx cy [k1 k2 p1 p2 k3]"
+// (OpenCV convention, as TUM publishes them); otherwise TUM's published values for the
+// freiburg1/2/3 camera named in the folder (freiburg1 when none is named).
+#include <algorithm>
+
+#include "texel/core/error.h"
+#include "texel/core/log.h"
+#include "texel/io/image_io.h"
+#include "texel/io/import_common.h"
+#include "texel/io/importers.h"
+
+namespace fs = std::filesystem;
+
+namespace texel {
+
+namespace {
+
+using importer::TextRow;
+
+constexpr double kMaxDt = 0.02;            // seconds between associated stamps
+constexpr double kTumDepthScale = 1 / 5000.0;  // metres per depth unit
+
+struct Stamped {
+  double t;
+  fs::path file;
+  int line;
+};
+
+struct Pose {
+  double t;
+  Mat4d m;
+  int line;
+};
+
+std::vector<Stamped> read_list(const fs::path& dir, const char* name) {
+  const fs::path p = dir / name;
+  std::vector<Stamped> out;
+  for (const TextRow& r : importer::read_text_rows(p)) {
+    if (r.tokens.size() < 2) failf(p.string() + ":" + std::to_string(r.line), "expected 'timestamp filename'");
+    out.push_back({importer::parse_number(r.tokens[0], p, r.line, "timestamp"), dir / r.tokens[1], r.line});
+  }
+  std::stable_sort(out.begin(), out.end(), [](const Stamped& a, const Stamped& b) { return a.t < b.t; });
+  return out;
+}
+
+std::vector<Pose> read_groundtruth(const fs::path& p) {
+  std::vector<Pose> out;
+  for (const TextRow& r : importer::read_text_rows(p)) {
+    const auto v = importer::row_numbers(r, 0, 8, p, "'timestamp tx ty tz qx qy qz qw'");
+    const Eigen::Quaterniond q(v[7], v[4], v[5], v[6]);
+    // Files print 4 decimals, so a unit quaternion is off by at most ~1e-4.
+    if (std::abs(q.norm() - 1) > 1e-3)
+      failf(p.string() + ":" + std::to_string(r.line), "quaternion has norm {:.6f}, not 1 (not a rotation)", q.norm());
+    Mat4d m = Mat4d::Identity();
+    m.block<3, 3>(0, 0) = q.normalized().toRotationMatrix();
+    m.block<3, 1>(0, 3) = Vec3d(v[1], v[2], v[3]);
+    out.push_back({v[0], m, r.line});
+  }
+  std::stable_sort(out.begin(), out.end(), [](const Pose& a, const Pose& b) { return a.t < b.t; });
+  return out;
+}
+
+// Greedy one-to-one association by smallest time difference (within kMaxDt), in colour order.
+std::vector<std::pair<size_t, size_t>> associate(const std::vector<Stamped>& rgb, const std::vector<Stamped>& depth) {
+  struct Cand {
+    double dt;
+    size_t i, j;
+  };
+  std::vector<Cand> cands;
+  for (size_t i = 0; i < rgb.size(); ++i) {
+    auto lo = std::lower_bound(depth.begin(), depth.end(), rgb[i].t - kMaxDt, [](const Stamped& s, double t) { return s.t < t; });
+    for (auto it = lo; it != depth.end() && it->t <= rgb[i].t + kMaxDt; ++it)
+      cands.push_back({std::abs(it->t - rgb[i].t), i, static_cast<size_t>(it - depth.begin())});
+  }
+  std::stable_sort(cands.begin(), cands.end(), [](const Cand& a, const Cand& b) { return a.dt < b.dt; });
+  std::vector<bool> used_r(rgb.size()), used_d(depth.size());
+  std::vector<std::pair<size_t, size_t>> pairs;
+  for (const Cand& c : cands) {
+    if (used_r[c.i] || used_d[c.j]) continue;
+    used_r[c.i] = used_d[c.j] = true;
+    pairs.emplace_back(c.i, c.j);
+  }
+  std::sort(pairs.begin(), pairs.end());
+  return pairs;
+}
+
+const Pose* nearest_pose(const std::vector<Pose>& gt, double t) {
+  auto it = std::lower_bound(gt.begin(), gt.end(), t, [](const Pose& p, double x) { return p.t < x; });
+  const Pose* best = nullptr;
+  if (it != gt.end()) best = &*it;
+  if (it != gt.begin() && (!best || t - std::prev(it)->t < best->t - t)) best = &*std::prev(it);
+  return best && std::abs(best->t - t) <= kMaxDt ? best : nullptr;
+}
+
+Intrinsics read_camera_txt(const fs::path& p, int w, int h) {
+  std::vector<double> v;
+  for (const TextRow& r : importer::read_text_rows(p, 1 << 16))
+    for (const auto& t : r.tokens) v.push_back(importer::parse_number(t, p, r.line, "intrinsics"));
+  if (v.size() != 4 && v.size() != 9)
+    failf(p, "expected 'fx fy cx cy' or 'fx fy cx cy k1 k2 p1 p2 k3' (4 or 9 numbers), found {}", v.size());
+  if (!(v[0] > 0) || !(v[1] > 0)) failf(p, "focal lengths must be > 0 (fx {}, fy {})", v[0], v[1]);
+  Intrinsics k = importer::from_opencv_intrinsics(v[0], v[1], v[2], v[3], w, h);
+  if (v.size() == 9) {
+    k.distortion.k1 = v[4];
+    k.distortion.k2 = v[5];
+    k.distortion.p1 = v[6];
+    k.distortion.p2 = v[7];
+    k.distortion.k3 = v[8];
+  }
+  return k;
+}
+
+// TUM's published colour intrinsics (OpenCV convention) by camera.
+Intrinsics default_intrinsics(const fs::path& dir, int w, int h) {
+  const std::string name = fs::absolute(dir).lexically_normal().string();
+  const bool fr2 = name.find("freiburg2") != std::string::npos, fr3 = name.find("freiburg3") != std::string::npos;
+  const char* which = fr2 ? "freiburg2" : fr3 ? "freiburg3" : "freiburg1";
+  spdlog::warn("{}: no camera.txt; assuming TUM's published {} intrinsics", dir.string(), which);
+  if (fr2) return importer::from_opencv_intrinsics(520.9, 521.0, 325.1, 249.7, w, h);
+  if (fr3) return importer::from_opencv_intrinsics(535.4, 539.2, 320.1, 247.6, w, h);
+  return importer::from_opencv_intrinsics(517.3, 516.5, 318.6, 255.3, w, h);
+}
+
+}  // namespace
+
+bool detect_tum(const fs::path& dir) {
+  std::error_code ec;
+  return fs::is_regular_file(dir / "rgb.txt", ec) && fs::is_regular_file(dir / "depth.txt", ec);
+}
+
+TexelModel load_tum(const fs::path& dir, const LoadOptions&) {
+  const auto rgb = read_list(dir, "rgb.txt");
+  const auto depth = read_list(dir, "depth.txt");
+  const fs::path gt_path = dir / "groundtruth.txt";
+  const auto gt = read_groundtruth(gt_path);
+  const auto pairs = associate(rgb, depth);
+  std::error_code ec;
+  const bool have_camera = fs::exists(dir / "camera.txt", ec);
+
+  TexelModel model;
+  model.root = dir;
+  size_t no_pose = 0;
+  std::optional<Intrinsics> k;
+  Progress progress("load", pairs.size());
+  for (const auto& [i, j] : pairs) {
+    progress.step();
+    const Pose* pose = nearest_pose(gt, rgb[i].t);
+    if (!pose) {
+      ++no_pose;
+      continue;
+    }
+    TexelImage s;
+    s.name = rgb[i].file.stem().string();
+    s.color_path = rgb[i].file;
+    s.depth_path = depth[j].file;
+    if (!fs::is_regular_file(s.color_path, ec))
+      fail(s.color_path, fmt::format("missing colour image (listed in rgb.txt line {})", rgb[i].line));
+    if (!fs::is_regular_file(s.depth_path, ec))
+      fail(s.depth_path, fmt::format("missing depth image (listed in depth.txt line {})", depth[j].line));
+    s.color = load_color(s.color_path);
+    if (!k || k->w != s.color.w || k->h != s.color.h)
+      k = have_camera ? read_camera_txt(dir / "camera.txt", s.color.w, s.color.h) : default_intrinsics(dir, s.color.w, s.color.h);
+    s.color_intrinsics = *k;
+    s.world_from_color =
+        importer::opengl_pose_from_opencv(pose->m, gt_path, fmt::format("line {}", pose->line));
+    const DepthImage d = load_depth(s.depth_path, kTumDepthScale);
+    if (!d.integer) fail(s.depth_path, "TUM depth must be a 16-bit PNG (5000 units per metre)");
+    Intrinsics dk = k->scaled_to(d.values.w, d.values.h);
+    dk.distortion = {};  // TUM depth is registered to the colour image's pixel grid
+    fill_pinhole_scan(s, d.values, DepthType::Z, dk);
+    model.scans.push_back(std::move(s));
+  }
+  spdlog::info("tum: {} colour, {} depth images, {} associated pairs, {} without a ground-truth pose within {} s",
+               rgb.size(), depth.size(), pairs.size(), no_pose, kMaxDt);
+  if (model.scans.empty())
+    failf(dir, "no frames: {} colour/depth pairs within {} s, {} of them without a ground-truth pose", pairs.size(), kMaxDt,
+          no_pose);
+  return model;
+}
+
+}  // namespace texel

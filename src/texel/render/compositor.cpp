@@ -1,0 +1,68 @@
+#include "texel/render/compositor.h"
+
+#include "texel/core/error.h"
+
+namespace texel::render {
+
+namespace {
+
+class PassesCompositor final : public CompositorPass {
+ public:
+  void accumulate(const Frame& f) override {
+    for (const GroupDraw& d : f.draws) accumulate_by_geometry(f, d);
+  }
+};
+
+class ProjectiveCompositor final : public CompositorPass {
+ public:
+  void accumulate(const Frame& f) override {
+    const bool best = f.opts.mode == Mode::Best;
+    const gpu::Program& p = f.shaders.get({"fullscreen.vert.glsl", "projective.frag.glsl"}, {best ? "BEST" : "BLEND"});
+    for (const GroupDraw& d : f.draws) {
+      if (d.count == 0) continue;
+      if (d.group->model == DepthModel::Xyz) {
+        accumulate_by_geometry(f, d);
+        continue;
+      }
+      f.scans.bind(*d.group);
+      p.use();
+      p.set("u_list_offset", d.offset);
+      p.set("u_list_count", d.count);
+      glBindVertexArray(f.vao);
+      glDrawArrays(GL_TRIANGLES, 0, 3);
+    }
+  }
+};
+
+}  // namespace
+
+void accumulation_state(Mode mode) {
+  if (mode == Mode::Best) {
+    glDisable(GL_BLEND);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_GREATER);
+    glDepthMask(GL_TRUE);
+  } else {
+    glEnable(GL_BLEND);
+    glBlendEquation(GL_FUNC_ADD);
+    glBlendFunc(GL_ONE, GL_ONE);
+    glDisable(GL_DEPTH_TEST);
+    glDepthMask(GL_FALSE);
+  }
+}
+
+void accumulate_by_geometry(const Frame& f, const GroupDraw& d) {
+  const bool best = f.opts.mode == Mode::Best;
+  draw_group(f, scan_program(f.shaders, best ? "PASS_ACCUM_BEST" : "PASS_ACCUM_BLEND"), d);
+}
+
+std::unique_ptr<CompositorPass> make_compositor(Compositor c) {
+  switch (c) {
+    case Compositor::Passes: return std::make_unique<PassesCompositor>();
+    case Compositor::Projective: return std::make_unique<ProjectiveCompositor>();
+    case Compositor::Lists: break;
+  }
+  throw Error(std::string("--compositor ") + to_string(c) + " is not available in this build");
+}
+
+}  // namespace texel::render

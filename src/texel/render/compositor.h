@@ -1,0 +1,30 @@
+#pragma once
+// Compositors (DESIGN.md §5): ways to find, for each pixel, the fragments of every scan that lie
+// on the front surface and rank them. Each one fills the accumulation target from the front
+// surface of the geometry pass; the resolve then turns it into best / blend colour. The `lists`
+// compositor (issue 7) is another implementation of this interface.
+#include <memory>
+
+#include "texel/render/frame.h"
+
+namespace texel::render {
+
+class CompositorPass {
+ public:
+  virtual ~CompositorPass() = default;
+  // Accumulates the competing fragments for opts.mode (Best or Blend) into f.targets.accumulation,
+  // which the caller has cleared and bound with the state that mode needs (see accumulation_state).
+  virtual void accumulate(const Frame& f) = 0;
+};
+
+// Blend adds (w c, w); best keeps the largest w with a depth test on w.
+void accumulation_state(Mode mode);
+
+// passes: a second pass over the geometry. projective: one full-screen pass per scan group
+// (xyz groups, which have no grid to project into, take the passes path).
+std::unique_ptr<CompositorPass> make_compositor(Compositor c);
+
+// The passes path for one group, shared by both compositors.
+void accumulate_by_geometry(const Frame& f, const GroupDraw& d);
+
+}  // namespace texel::render

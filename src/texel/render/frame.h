@@ -1,0 +1,62 @@
+#pragma once
+// What the passes of one frame share: render targets, the frame's uniform block, the scans
+// drawn per group, and the shader variants (compiled on first use).
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "texel/gpu/gl_objects.h"
+#include "texel/gpu/shader.h"
+#include "texel/render/gpu_scans.h"
+#include "texel/render/renderer.h"
+
+namespace texel::render {
+
+// Offscreen targets at the supersampled size (the geometry and accumulation passes) and at
+// the output size (the resolve).
+struct FrameTargets {
+  int w = 0, h = 0, ss = 0;  // output size, samples per axis
+  gpu::Texture g0, g1, g2, depth;  // front point + t, normal + scan, colour, depth (reverse z)
+  gpu::Texture accum, accum_depth; // best: (colour, w) with depth = w; blend: (sum w c, sum w)
+  gpu::Texture out_color, out_depth;
+  gpu::Framebuffer geometry, accumulation, output;
+  void ensure(int width, int height, int samples_per_axis);
+};
+
+// std140 mirror of the Frame block in scan_common.glsl.
+struct FrameUniforms {
+  float clip_from_world[16], view_from_world[16];
+  float eye[4], view[4], rel_exp[4], rel_tau[4], background[4];
+};
+
+struct GroupDraw {
+  const ScanGroup* group = nullptr;
+  int offset = 0, count = 0;  // slice of the draw list
+};
+
+class Shaders {
+ public:
+  // The program of these files and defines, compiled once.
+  const gpu::Program& get(const std::vector<std::string>& files, const std::vector<std::string>& defines = {});
+
+ private:
+  std::map<std::string, std::unique_ptr<gpu::Program>> cache_;
+};
+
+struct Frame {
+  const GpuScans& scans;
+  Shaders& shaders;
+  FrameTargets& targets;
+  const RenderOptions& opts;
+  std::vector<GroupDraw> draws;
+  GLuint vao = 0;
+};
+
+// The scan geometry program (vertex + discontinuity geometry shader + fragment) for a pass.
+const gpu::Program& scan_program(Shaders& shaders, const std::string& pass_define,
+                                 const std::vector<std::string>& extra = {});
+// One instanced draw of a group's scans with `program` (its textures bound).
+void draw_group(const Frame& f, const gpu::Program& program, const GroupDraw& d);
+
+}  // namespace texel::render

@@ -1,0 +1,204 @@
+#include "texel/render/gpu_scans.h"
+
+#include <algorithm>
+#include <cmath>
+#include <tuple>
+
+#include "texel/core/error.h"
+#include "texel/core/log.h"
+#include "texel/gpu/context.h"
+#include "texel/model/tessellate.h"
+
+namespace texel::render {
+
+namespace {
+
+void put(float* dst, const Mat4d& m) {
+  for (int c = 0; c < 4; ++c)
+    for (int r = 0; r < 4; ++r) dst[c * 4 + r] = static_cast<float>(m(r, c));  // column-major
+}
+
+// A well-spread colour per scan index (golden-ratio hues), linear light.
+void id_color(int index, float* out) {
+  const double h = std::fmod(index * 0.618033988749895, 1.0) * 6.0;
+  const double x = 1 - std::abs(std::fmod(h, 2.0) - 1);
+  double rgb[3] = {0, 0, 0};
+  const int sector = static_cast<int>(h);
+  const int order[6][3] = {{0, 1, 2}, {1, 0, 2}, {2, 0, 1}, {2, 1, 0}, {1, 2, 0}, {0, 2, 1}};
+  rgb[order[sector][0]] = 1.0;
+  rgb[order[sector][1]] = x;
+  for (int c = 0; c < 3; ++c) {
+    const double srgb = 0.25 + 0.7 * rgb[c];
+    out[c] = static_cast<float>(std::pow((srgb + 0.055) / 1.055, 2.4));
+  }
+  out[3] = 1;
+}
+
+// Cells in row order, two triangles each, as tessellate() splits them.
+std::vector<uint32_t> grid_indices(int w, int h) {
+  std::vector<uint32_t> idx;
+  idx.reserve(static_cast<size_t>(w - 1) * (h - 1) * 6);
+  for (int v = 0; v + 1 < h; ++v)
+    for (int u = 0; u + 1 < w; ++u) {
+      const uint32_t i00 = v * w + u, i10 = i00 + 1, i01 = i00 + w, i11 = i01 + 1;
+      idx.insert(idx.end(), {i00, i01, i10, i10, i01, i11});
+    }
+  return idx;
+}
+
+int mip_levels(int w, int h) { return 1 + static_cast<int>(std::floor(std::log2(std::max(w, h)))); }
+
+}  // namespace
+
+ScanGpu scan_params(const TexelImage& s, int layer, int index) {
+  ScanGpu p{};
+  const Mat4d wfs = s.world_from_sensor();
+  const Mat4d sfw = wfs.inverse();
+  put(p.world_from_sensor, wfs);
+  put(p.sensor_from_world, sfw);
+  put(p.color_from_sensor, s.color_from_depth);
+  put(p.color_from_world, s.color_from_depth * sfw);
+  if (s.grid.model == DepthModel::Spherical) {
+    const auto& g = s.grid.sphere;
+    const double v[4] = {g.az_min, g.az_max, g.el_min, g.el_max};
+    for (int i = 0; i < 4; ++i) p.grid[i] = static_cast<float>(v[i]);
+  } else {
+    const auto& k = s.grid.pinhole;
+    const double v[4] = {k.fx, k.fy, k.cx, k.cy};
+    for (int i = 0; i < 4; ++i) p.grid[i] = static_cast<float>(v[i]);
+  }
+  const Intrinsics& c = s.color_intrinsics;
+  const double ck[4] = {c.fx, c.fy, c.cx, c.cy};
+  const double dk[4] = {c.distortion.k1, c.distortion.k2, c.distortion.k3, c.distortion.k4};
+  for (int i = 0; i < 4; ++i) {
+    p.color_k[i] = static_cast<float>(ck[i]);
+    p.dist_k[i] = static_cast<float>(dk[i]);
+  }
+  p.dist_p[0] = static_cast<float>(c.distortion.p1);
+  p.dist_p[1] = static_cast<float>(c.distortion.p2);
+  p.dist_p[2] = 1.0f / static_cast<float>(std::max(1, s.color.w));
+  p.dist_p[3] = 1.0f / static_cast<float>(std::max(1, s.color.h));
+  const Vec3d o = s.sensor_origin();
+  for (int i = 0; i < 3; ++i) p.origin[i] = static_cast<float>(o[i]);
+  p.origin[3] = static_cast<float>(s.theta);
+  p.noise[0] = static_cast<float>(s.noise.sigma0);
+  p.noise[1] = static_cast<float>(s.noise.sigma1);
+  id_color(index, p.id_color);
+  p.info[0] = static_cast<int32_t>(s.grid.model);
+  p.info[1] = layer;
+  p.info[2] = s.grid.w;
+  p.info[3] = s.grid.h;
+  return p;
+}
+
+GpuScans::GpuScans(const TexelModel& model) {
+  StageTimer timer("upload scans");
+  const size_t n = model.scans.size();
+  static_assert(static_cast<int>(DepthModel::Pinhole) == 0 && static_cast<int>(DepthModel::Spherical) == 1 &&
+                static_cast<int>(DepthModel::Xyz) == 2, "scan_common.glsl codes depth models 0, 1, 2");
+  GLint max_layers = 256, max_size = 4096;
+  glGetIntegerv(GL_MAX_ARRAY_TEXTURE_LAYERS, &max_layers);
+  glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
+
+  // Group scans by what their texture arrays must share.
+  using Key = std::tuple<int, int, int, int, int>;
+  std::map<Key, std::vector<int>> by_key;
+  std::vector<Key> order;
+  for (size_t i = 0; i < n; ++i) {
+    const TexelImage& s = model.scans[i];
+    if (s.grid.w < 2 || s.grid.h < 2) fail(s.depth_path, fmt::format("range grid {}x{} is too small to tessellate", s.grid.w, s.grid.h));
+    if (s.color.empty()) fail(s.color_path, "scan has no colour image");
+    if (std::max({s.grid.w, s.grid.h, s.color.w, s.color.h}) > max_size)
+      fail(s.color_path, fmt::format("image larger than the GPU's texture limit {}", max_size));
+    const Key k{static_cast<int>(s.grid.model), s.grid.w, s.grid.h, s.color.w, s.color.h};
+    auto& list = by_key[k];
+    if (list.empty()) order.push_back(k);
+    list.push_back(static_cast<int>(i));
+  }
+
+  std::vector<ScanGpu> params(n);
+  bytes_.assign(n, 0);
+  double sigma_ref = std::numeric_limits<double>::infinity();
+  for (const Key& key : order) {
+    const std::vector<int>& all = by_key[key];
+    for (size_t first = 0; first < all.size(); first += static_cast<size_t>(max_layers)) {
+      ScanGroup g;
+      g.model = static_cast<DepthModel>(std::get<0>(key));
+      std::tie(std::ignore, g.grid_w, g.grid_h, g.color_w, g.color_h) = key;
+      g.scans.assign(all.begin() + first, all.begin() + std::min(all.size(), first + max_layers));
+      const GLsizei layers = static_cast<GLsizei>(g.scans.size());
+      g.range = gpu::make_texture(GL_TEXTURE_2D_ARRAY);
+      glTextureStorage3D(g.range.id(), 1, GL_R32F, g.grid_w, g.grid_h, layers);
+      g.normals = gpu::make_texture(GL_TEXTURE_2D_ARRAY);
+      glTextureStorage3D(g.normals.id(), 1, GL_RGBA8_SNORM, g.grid_w, g.grid_h, layers);
+      g.color = gpu::make_texture(GL_TEXTURE_2D_ARRAY);
+      const int levels = mip_levels(g.color_w, g.color_h);
+      glTextureStorage3D(g.color.id(), levels, GL_SRGB8_ALPHA8, g.color_w, g.color_h, layers);
+      if (g.model == DepthModel::Xyz) {
+        g.rays = gpu::make_texture(GL_TEXTURE_2D_ARRAY);
+        glTextureStorage3D(g.rays.id(), 1, GL_RGBA32F, g.grid_w, g.grid_h, layers);
+      }
+      for (GLuint t : {g.range.id(), g.normals.id(), g.rays.id()}) {
+        if (!t) continue;
+        glTextureParameteri(t, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+        glTextureParameteri(t, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+      }
+      glTextureParameteri(g.color.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+      glTextureParameteri(g.color.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+      glTextureParameteri(g.color.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+      glTextureParameteri(g.color.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+
+      const size_t samples = static_cast<size_t>(g.grid_w) * g.grid_h;
+      glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+      for (GLsizei layer = 0; layer < layers; ++layer) {
+        const int index = g.scans[layer];
+        const TexelImage& s = model.scans[index];
+        std::vector<float> range(samples);
+        for (size_t i = 0; i < samples; ++i) range[i] = is_return(s.range[i]) ? s.range[i] : 0.0f;
+        glTextureSubImage3D(g.range.id(), 0, 0, 0, layer, g.grid_w, g.grid_h, 1, GL_RED, GL_FLOAT, range.data());
+        const std::vector<Vec3f> normals = estimate_normals(s);
+        std::vector<int8_t> packed(samples * 4, 0);
+        for (size_t i = 0; i < samples; ++i)
+          for (int c = 0; c < 3; ++c) packed[4 * i + c] = static_cast<int8_t>(std::lround(normals[i][c] * 127.0f));
+        glTextureSubImage3D(g.normals.id(), 0, 0, 0, layer, g.grid_w, g.grid_h, 1, GL_RGBA, GL_BYTE, packed.data());
+        if (g.rays) {
+          std::vector<float> rays(samples * 4, 0.0f);
+          for (size_t i = 0; i < samples; ++i)
+            for (int c = 0; c < 3; ++c) rays[4 * i + c] = s.xyz_rays[i][c];
+          glTextureSubImage3D(g.rays.id(), 0, 0, 0, layer, g.grid_w, g.grid_h, 1, GL_RGBA, GL_FLOAT, rays.data());
+        }
+        const GLenum format = s.color.c == 4 ? GL_RGBA : s.color.c == 1 ? GL_RED : GL_RGB;
+        TEXEL_CHECK(s.color.c == 1 || s.color.c == 3 || s.color.c == 4, "colour must have 1, 3 or 4 channels");
+        glTextureSubImage3D(g.color.id(), 0, 0, 0, layer, g.color_w, g.color_h, 1, format, GL_UNSIGNED_BYTE,
+                            s.color.data.data());
+        params[index] = scan_params(s, layer, index);
+        bytes_[index] = samples * (4 + 4 + (g.rays ? 16 : 0)) +
+                        static_cast<size_t>(g.color_w) * g.color_h * 4 * 4 / 3 + sizeof(ScanGpu);
+        sigma_ref = std::min(sigma_ref, s.noise.total(model.r_1, s.theta));
+      }
+      glGenerateTextureMipmap(g.color.id());
+
+      auto& ib = index_buffers_[{g.grid_w, g.grid_h}];
+      if (!ib) {
+        const auto idx = grid_indices(g.grid_w, g.grid_h);
+        ib = gpu::make_buffer();
+        glNamedBufferStorage(ib.id(), static_cast<GLsizeiptr>(idx.size() * sizeof(uint32_t)), idx.data(), 0);
+      }
+      g.index_buffer = ib.id();
+      g.index_count = static_cast<GLsizei>(static_cast<size_t>(g.grid_w - 1) * (g.grid_h - 1) * 6);
+      groups_.push_back(std::move(g));
+    }
+  }
+  sigma_ref_ = std::isfinite(sigma_ref) ? sigma_ref : 1.0;
+  params_ = gpu::make_buffer();
+  glNamedBufferStorage(params_.id(), static_cast<GLsizeiptr>(std::max<size_t>(1, n) * sizeof(ScanGpu)), params.data(), 0);
+  gpu::check_gl("uploading scans");
+  spdlog::info("uploaded {} scans in {} groups", n, groups_.size());
+}
+
+void GpuScans::bind(const ScanGroup& g) const {
+  const GLuint units[4] = {g.range.id(), g.normals.id(), g.rays ? g.rays.id() : g.range.id(), g.color.id()};
+  glBindTextures(0, 4, units);
+}
+
+}  // namespace texel::render

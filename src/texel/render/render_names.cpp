@@ -1,0 +1,66 @@
+// Names of modes, compositors and reliability terms on the command line, and option checks.
+#include <cmath>
+#include <utility>
+
+#include "texel/core/error.h"
+#include "texel/render/renderer.h"
+
+namespace texel::render {
+
+namespace {
+
+constexpr std::pair<Mode, const char*> kModes[] = {
+    {Mode::Default, "default"}, {Mode::ScanId, "scan-id"}, {Mode::Reliability, "reliability"},
+    {Mode::Best, "best"},       {Mode::Blend, "blend"},    {Mode::Xray, "xray"}};
+constexpr std::pair<Compositor, const char*> kCompositors[] = {
+    {Compositor::Projective, "projective"}, {Compositor::Passes, "passes"}, {Compositor::Lists, "lists"}};
+constexpr std::pair<ReliabilityTerm, const char*> kTerms[] = {{ReliabilityTerm::W, "w"},
+                                                              {ReliabilityTerm::Normal, "normal"},
+                                                              {ReliabilityTerm::Pov, "pov"},
+                                                              {ReliabilityTerm::Range, "range"},
+                                                              {ReliabilityTerm::Triangle, "triangle"}};
+
+template <typename E, size_t N>
+const char* name_of(const std::pair<E, const char*> (&table)[N], E e) {
+  for (const auto& [v, n] : table)
+    if (v == e) return n;
+  return "?";
+}
+
+template <typename E, size_t N>
+std::optional<E> parse(const std::pair<E, const char*> (&table)[N], const std::string& s) {
+  for (const auto& [v, n] : table)
+    if (s == n) return v;
+  return std::nullopt;
+}
+
+}  // namespace
+
+const char* to_string(Mode m) { return name_of(kModes, m); }
+const char* to_string(Compositor c) { return name_of(kCompositors, c); }
+const char* to_string(ReliabilityTerm t) { return name_of(kTerms, t); }
+std::optional<Mode> parse_mode(const std::string& s) { return parse(kModes, s); }
+std::optional<Compositor> parse_compositor(const std::string& s) { return parse(kCompositors, s); }
+std::optional<ReliabilityTerm> parse_reliability_term(const std::string& s) { return parse(kTerms, s); }
+
+void check_options(const RenderOptions& o) {
+  // Extension points of issue 7: named here so asking for them is a clear error, not a crash.
+  if (o.mode == Mode::Xray) throw Error("--mode xray is not available in this build (needs the lists compositor)");
+  if (o.compositor == Compositor::Lists) throw Error("--compositor lists is not available in this build");
+  if (o.lod) throw Error("--lod on: level of detail is not available in this build (use --lod off)");
+  if (o.max_scans < 0) throw Error(fmt::format("--max-scans must be >= 0, got {}", o.max_scans));
+  if (o.max_scans > 0) throw Error("--max-scans: per-view scan selection is not available in this build (use 0)");
+  if (o.samples != 1 && o.samples != 4 && o.samples != 9 && o.samples != 16)
+    throw Error(fmt::format("--samples must be 1, 4, 9 or 16 (a square supersampling grid), got {}", o.samples));
+  const ReliabilityParams& p = o.reliability;
+  for (auto [name, v] : {std::pair{"--alpha", p.alpha}, {"--beta", p.beta}, {"--gamma", p.gamma}, {"--delta", p.delta}})
+    if (!(v >= 0 && std::isfinite(v))) throw Error(fmt::format("{} must be a finite exponent >= 0, got {}", name, v));
+  if (!(p.k_tau >= 0 && std::isfinite(p.k_tau))) throw Error(fmt::format("--k-tau must be >= 0, got {}", p.k_tau));
+  if (!(p.c_tau >= 0 && std::isfinite(p.c_tau))) throw Error(fmt::format("--c-tau must be >= 0, got {}", p.c_tau));
+  if (!(o.xray_opacity > 0 && o.xray_opacity <= 1))
+    throw Error(fmt::format("xray opacity must be in (0, 1], got {}", o.xray_opacity));
+  for (int k : o.exclude_scans)
+    if (k < 0) throw Error(fmt::format("--exclude-scan {}: scan indices are 0-based and >= 0", k));
+}
+
+}  // namespace texel::render

@@ -1,0 +1,192 @@
+// The frame: a geometry pass (front surface, or the colour of direct modes), for best / blend
+// the compositor's accumulation, then the resolve that downsamples the supersamples.
+#include "texel/render/renderer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <set>
+
+#include "texel/core/error.h"
+#include "texel/gpu/context.h"
+#include "texel/render/compositor.h"
+#include "texel/render/frame.h"
+#include "texel/render/view_math.h"
+
+namespace texel::render {
+
+struct Renderer::Impl {
+  gpu::Context& ctx;
+  const TexelModel& model;
+  GpuScans scans;
+  Shaders shaders;
+  FrameTargets targets;
+  gpu::VertexArray vao = gpu::make_vertex_array();
+  gpu::Buffer frame_ubo, draw_list;
+  size_t draw_list_capacity = 0;
+
+  Impl(gpu::Context& c, const TexelModel& m) : ctx(c), model(m), scans((c.make_current(), m)) {
+    frame_ubo = gpu::make_buffer();
+    glNamedBufferStorage(frame_ubo.id(), sizeof(FrameUniforms), nullptr, GL_DYNAMIC_STORAGE_BIT);
+  }
+
+  // The scans drawn this frame, group by group.
+  std::vector<GroupDraw> plan(const RenderOptions& opts) {
+    const std::set<int> excluded(opts.exclude_scans.begin(), opts.exclude_scans.end());
+    for (int k : excluded)
+      if (k >= static_cast<int>(model.scans.size()))
+        throw Error(fmt::format("--exclude-scan {}: the model has {} scans (0-based)", k, model.scans.size()));
+    std::vector<int> list;
+    std::vector<GroupDraw> draws;
+    for (const ScanGroup& g : scans.groups()) {
+      GroupDraw d{&g, static_cast<int>(list.size()), 0};
+      for (int s : g.scans)
+        if (!excluded.count(s)) list.push_back(s);
+      d.count = static_cast<int>(list.size()) - d.offset;
+      draws.push_back(d);
+    }
+    if (list.empty()) list.push_back(0);  // an SSBO may not be empty
+    if (list.size() > draw_list_capacity) {
+      draw_list = gpu::make_buffer();
+      draw_list_capacity = std::max<size_t>(list.size(), 64);
+      glNamedBufferStorage(draw_list.id(), static_cast<GLsizeiptr>(draw_list_capacity * sizeof(int)), nullptr,
+                           GL_DYNAMIC_STORAGE_BIT);
+    }
+    glNamedBufferSubData(draw_list.id(), 0, static_cast<GLsizeiptr>(list.size() * sizeof(int)), list.data());
+    return draws;
+  }
+
+  void upload_frame(const CameraView& view, const RenderOptions& opts, int ss) {
+    const Intrinsics k = view.intrinsics.scaled_to(view.intrinsics.w * ss, view.intrinsics.h * ss);
+    const Mat4d view_from_world = view.world_from_camera.inverse();
+    const Mat4d clip = clip_from_camera(k) * view_from_world;
+    FrameUniforms u{};
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r) {
+        u.clip_from_world[c * 4 + r] = static_cast<float>(clip(r, c));
+        u.view_from_world[c * 4 + r] = static_cast<float>(view_from_world(r, c));
+      }
+    const Vec3d eye = view.world_from_camera.block<3, 1>(0, 3);
+    for (int i = 0; i < 3; ++i) u.eye[i] = static_cast<float>(eye[i]);
+    u.view[0] = static_cast<float>(view.intrinsics.fy);
+    u.view[1] = static_cast<float>(k.fy);
+    u.view[2] = static_cast<float>(scans.sigma_ref());
+    u.view[3] = static_cast<float>(ss);
+    const ReliabilityParams& p = opts.reliability;
+    const double e[4] = {p.alpha, p.beta, p.gamma, p.delta};
+    for (int i = 0; i < 4; ++i) u.rel_exp[i] = static_cast<float>(e[i]);
+    u.rel_tau[0] = static_cast<float>(p.k_tau);
+    u.rel_tau[1] = static_cast<float>(p.c_tau);
+    u.rel_tau[2] = static_cast<float>(opts.reliability_term);
+    const Eigen::Vector3f bg = srgb_to_linear(opts.background);
+    for (int i = 0; i < 3; ++i) u.background[i] = bg[i];
+    glNamedBufferSubData(frame_ubo.id(), 0, sizeof u, &u);
+    glBindBufferBase(GL_UNIFORM_BUFFER, 0, frame_ubo.id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, scans.params());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, draw_list.id());
+  }
+
+  // Everything up to the resolve; returns the frame's passes' shared state.
+  void frame(const CameraView& view, const RenderOptions& opts, GLuint target_fbo, bool opaque) {
+    check_options(opts);
+    const int w = view.intrinsics.w, h = view.intrinsics.h;
+    if (w <= 0 || h <= 0) throw Error(fmt::format("view '{}' has no image size", view.name));
+    const int ss = static_cast<int>(std::lround(std::sqrt(opts.samples)));
+    ctx.make_current();
+    targets.ensure(w, h, ss);
+    Frame f{scans, shaders, targets, opts, plan(opts), vao.id()};
+    upload_frame(view, opts, ss);
+
+    // Reverse z (depth 1 at the near plane, 0 at infinity) keeps float depth precise far away.
+    glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
+    glDisable(GL_CULL_FACE);
+    glDisable(GL_BLEND);
+    glDisable(GL_SCISSOR_TEST);
+    glViewport(0, 0, w * ss, h * ss);
+    const float zero[4] = {0, 0, 0, 0};
+    const float depth_far = 0;
+    for (int i = 0; i < 3; ++i) glClearNamedFramebufferfv(targets.geometry.id(), GL_COLOR, i, zero);
+    glClearNamedFramebufferfv(targets.geometry.id(), GL_DEPTH, 0, &depth_far);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, targets.geometry.id());
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_GREATER);
+    glDepthMask(GL_TRUE);
+    const bool composite = opts.mode == Mode::Best || opts.mode == Mode::Blend;
+    const int direct = opts.mode == Mode::ScanId ? 1 : opts.mode == Mode::Reliability ? 2 : 0;
+    const gpu::Program& geometry = composite
+        ? scan_program(shaders, "PASS_FRONT")
+        : scan_program(shaders, "PASS_DIRECT", {fmt::format("DIRECT_MODE {}", direct)});
+    for (const GroupDraw& d : f.draws) draw_group(f, geometry, d);
+
+    if (composite) {
+      glClearNamedFramebufferfv(targets.accumulation.id(), GL_COLOR, 0, zero);
+      glClearNamedFramebufferfv(targets.accumulation.id(), GL_DEPTH, 0, &depth_far);
+      glBindFramebuffer(GL_DRAW_FRAMEBUFFER, targets.accumulation.id());
+      const GLuint front[2] = {targets.g0.id(), targets.g1.id()};
+      glBindTextures(4, 2, front);
+      accumulation_state(opts.mode);
+      make_compositor(opts.compositor)->accumulate(f);
+      glDisable(GL_BLEND);
+    }
+
+    // Resolve into the output size.
+    glDisable(GL_DEPTH_TEST);
+    glDepthMask(GL_TRUE);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, target_fbo ? target_fbo : targets.output.id());
+    glViewport(0, 0, w, h);
+    std::vector<std::string> defines;
+    if (composite) defines.push_back("COMPOSITE");
+    if (opts.mode == Mode::Blend) defines.push_back("BLEND");
+    const gpu::Program& resolve = shaders.get({"fullscreen.vert.glsl", "resolve.frag.glsl"}, defines);
+    const GLuint inputs[4] = {targets.g0.id(), targets.g1.id(), targets.g2.id(), targets.accum.id()};
+    glBindTextures(4, 4, inputs);
+    resolve.use();
+    resolve.set("u_ss", ss);
+    resolve.set("u_background", srgb_to_linear(opts.background));
+    resolve.set("u_opaque", opaque ? 1 : 0);
+    glBindVertexArray(vao.id());
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glBindTextures(0, 8, nullptr);
+    glClipControl(GL_LOWER_LEFT, GL_NEGATIVE_ONE_TO_ONE);
+    gpu::check_gl("rendering a frame");
+  }
+};
+
+Renderer::Renderer(gpu::Context& ctx, const TexelModel& model) : impl_(std::make_unique<Impl>(ctx, model)) {}
+Renderer::~Renderer() {
+  if (impl_) impl_->ctx.make_current();
+}
+
+RenderResult Renderer::render(const CameraView& view, const RenderOptions& opts) {
+  const auto start = std::chrono::steady_clock::now();
+  impl_->frame(view, opts, 0, false);
+  glFinish();
+  RenderResult r;
+  r.gpu_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  const int w = view.intrinsics.w, h = view.intrinsics.h;
+  ImageU8 rgba(w, h, 4);
+  ImageF depth(w, h, 1);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glGetTextureImage(impl_->targets.out_color.id(), 0, GL_RGBA, GL_UNSIGNED_BYTE, static_cast<GLsizei>(rgba.data.size()),
+                    rgba.data.data());
+  glGetTextureImage(impl_->targets.out_depth.id(), 0, GL_RED, GL_FLOAT,
+                    static_cast<GLsizei>(depth.data.size() * sizeof(float)), depth.data.data());
+  gpu::check_gl("reading the frame back");
+  // GL rows run bottom-up; images top-down.
+  r.rgba = ImageU8(w, h, 4);
+  r.depth = ImageF(w, h, 1);
+  for (int y = 0; y < h; ++y) {
+    std::copy_n(rgba.row(h - 1 - y), static_cast<size_t>(w) * 4, r.rgba.row(y));
+    std::copy_n(depth.row(h - 1 - y), static_cast<size_t>(w), r.depth.row(y));
+  }
+  return r;
+}
+
+void Renderer::draw(const CameraView& view, const RenderOptions& opts, unsigned target_fbo) {
+  impl_->frame(view, opts, target_fbo, true);
+}
+
+size_t Renderer::gpu_bytes(size_t scan) const { return impl_->scans.bytes(scan); }
+const TexelModel& Renderer::model() const { return impl_->model; }
+
+}  // namespace texel::render

@@ -1,0 +1,18 @@
+#pragma once
+// Which camera a command renders from: `scan:K` (scan K's colour camera), `test:K` (a view of
+// transforms_test.json), or a camera file; optionally at another size (DESIGN.md §3 rule).
+#include <filesystem>
+#include <string>
+
+#include "texel/model/texel_image.h"
+
+namespace texel::render {
+
+// "scan:K" or "test:K" (0-based); throws texel::Error naming the dataset when K is out of range.
+CameraView select_view(const TexelModel& model, const std::string& spec);
+
+// The view at width x height, keeping the vertical field of view (0 keeps that dimension;
+// only one given keeps the aspect ratio).
+CameraView resize_view(const CameraView& view, int width, int height);
+
+}  // namespace texel::render

@@ -1,0 +1,194 @@
+// Scenes from files (glTF, GLB, OBJ, ...) through assimp: triangles in world coordinates with
+// node transforms applied, base-colour factor and texture (embedded or beside the file).
+#include <algorithm>
+#include <map>
+
+#include <assimp/GltfMaterial.h>
+#include <assimp/Importer.hpp>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <spdlog/spdlog.h>
+
+#include "texel/core/error.h"
+#include "texel/io/image_io.h"
+#include "texel/synth/scene.h"
+
+namespace fs = std::filesystem;
+
+namespace texel::synth {
+
+namespace {
+
+constexpr double kDefaultFovRad = 60 * 3.14159265358979323846 / 180;
+
+// Scene files a folder may hold, in order of preference.
+int scene_file_rank(const fs::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (ext == ".gltf") return 0;
+  if (ext == ".glb") return 1;
+  if (ext == ".obj") return 2;
+  return -1;
+}
+
+fs::path find_scene_file(const fs::path& dir) {
+  std::vector<fs::path> found;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.is_regular_file() && scene_file_rank(e.path()) >= 0) found.push_back(e.path());
+  if (found.empty()) fail(dir, "no .gltf, .glb or .obj scene file in this folder");
+  std::sort(found.begin(), found.end(), [](const fs::path& a, const fs::path& b) {
+    return std::make_pair(scene_file_rank(a), a.filename()) < std::make_pair(scene_file_rank(b), b.filename());
+  });
+  if (found.size() > 1 && scene_file_rank(found[0]) == scene_file_rank(found[1]))
+    failf(dir, "several scene files ({}, {}, ...): name one", found[0].filename().string(), found[1].filename().string());
+  return found[0];
+}
+
+Mat4d to_eigen(const aiMatrix4x4& m) {
+  Mat4d r;
+  r << m.a1, m.a2, m.a3, m.a4, m.b1, m.b2, m.b3, m.b4, m.c1, m.c2, m.c3, m.c4, m.d1, m.d2, m.d3, m.d4;
+  return r;
+}
+
+// Decodes an embedded texture: compressed (PNG/JPEG bytes, mHeight == 0) or raw BGRA texels.
+ImageU8 decode_embedded(const aiTexture& t, const fs::path& file) {
+  ImageU8 img;
+  if (t.mHeight == 0) {
+    const cv::Mat bytes(1, static_cast<int>(t.mWidth), CV_8UC1, const_cast<aiTexel*>(t.pcData));
+    cv::Mat m = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
+    if (m.empty()) failf(file, "cannot decode embedded texture '{}'", t.mFilename.C_Str());
+    if (m.depth() != CV_8U) m.convertTo(m, CV_8U, m.depth() == CV_16U ? 1.0 / 257 : 1.0);
+    cv::Mat rgba;
+    if (m.channels() == 1) cv::cvtColor(m, rgba, cv::COLOR_GRAY2RGBA);
+    else if (m.channels() == 3) cv::cvtColor(m, rgba, cv::COLOR_BGR2RGBA);
+    else cv::cvtColor(m, rgba, cv::COLOR_BGRA2RGBA);
+    img = ImageU8(rgba.cols, rgba.rows, 4);
+    for (int y = 0; y < rgba.rows; ++y) std::copy_n(rgba.ptr<uint8_t>(y), rgba.cols * 4, img.row(y));
+  } else {
+    img = ImageU8(static_cast<int>(t.mWidth), static_cast<int>(t.mHeight), 4);
+    for (size_t i = 0; i < static_cast<size_t>(t.mWidth) * t.mHeight; ++i) {
+      const aiTexel& p = t.pcData[i];
+      img.data[4 * i] = p.r;
+      img.data[4 * i + 1] = p.g;
+      img.data[4 * i + 2] = p.b;
+      img.data[4 * i + 3] = p.a;
+    }
+  }
+  return img;
+}
+
+class SceneBuilder {
+ public:
+  SceneBuilder(const aiScene& ai, fs::path file) : ai_(ai), file_(std::move(file)) {}
+
+  Scene build() {
+    for (unsigned i = 0; i < ai_.mNumMaterials; ++i) scene_.materials.push_back(material(*ai_.mMaterials[i]));
+    if (scene_.materials.empty()) scene_.materials.emplace_back();
+    add_node(*ai_.mRootNode, Mat4d::Identity());
+    if (scene_.triangle_count() == 0) fail(file_, "the scene has no triangles");
+    scene_.name = file_.filename().string();
+    scene_.hint = object_view_hint(scene_.bounds(), kDefaultFovRad);
+    return std::move(scene_);
+  }
+
+ private:
+  Material material(const aiMaterial& am) {
+    Material m;
+    aiColor4D c;
+    if (aiGetMaterialColor(&am, AI_MATKEY_BASE_COLOR, &c) == AI_SUCCESS ||
+        aiGetMaterialColor(&am, AI_MATKEY_COLOR_DIFFUSE, &c) == AI_SUCCESS)
+      m.base_color = Eigen::Vector4f(c.r, c.g, c.b, c.a);
+    aiString mode;
+    if (aiGetMaterialString(&am, AI_MATKEY_GLTF_ALPHAMODE, &mode) == AI_SUCCESS && std::string(mode.C_Str()) == "MASK") {
+      float cutoff = 0.5f;
+      aiGetMaterialFloat(&am, AI_MATKEY_GLTF_ALPHACUTOFF, &cutoff);
+      m.alpha_cutoff = cutoff;
+    }
+    for (const aiTextureType type : {aiTextureType_BASE_COLOR, aiTextureType_DIFFUSE}) {
+      aiString path;
+      aiTextureMapMode map_mode[2] = {aiTextureMapMode_Wrap, aiTextureMapMode_Wrap};
+      if (aiGetMaterialTexture(&am, type, 0, &path, nullptr, nullptr, nullptr, nullptr, map_mode) != AI_SUCCESS) continue;
+      m.texture = texture(path.C_Str(), map_mode[0] != aiTextureMapMode_Clamp);
+      break;
+    }
+    return m;
+  }
+
+  int texture(const std::string& ref, bool repeat) {
+    const std::string key = ref + (repeat ? "#r" : "#c");
+    if (auto it = textures_.find(key); it != textures_.end()) return it->second;
+    Texture t;
+    t.repeat = repeat;
+    if (const aiTexture* emb = ai_.GetEmbeddedTexture(ref.c_str())) {
+      t.rgba = decode_embedded(*emb, file_);
+    } else {
+      std::string rel = ref;
+      std::replace(rel.begin(), rel.end(), '\\', '/');
+      const fs::path p = fs::path(rel).is_absolute() ? fs::path(rel) : file_.parent_path() / rel;
+      t.rgba = load_color(p, true);
+    }
+    scene_.textures.push_back(std::move(t));
+    const int index = static_cast<int>(scene_.textures.size()) - 1;
+    textures_[key] = index;
+    return index;
+  }
+
+  void add_node(const aiNode& node, const Mat4d& parent) {
+    const Mat4d world = parent * to_eigen(node.mTransformation);
+    for (unsigned k = 0; k < node.mNumMeshes; ++k) add_mesh(*ai_.mMeshes[node.mMeshes[k]], world);
+    for (unsigned k = 0; k < node.mNumChildren; ++k) add_node(*node.mChildren[k], world);
+  }
+
+  void add_mesh(const aiMesh& am, const Mat4d& world) {
+    if (!(am.mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) return;
+    Mesh m;
+    m.material = am.mMaterialIndex < scene_.materials.size() ? static_cast<int>(am.mMaterialIndex) : 0;
+    m.positions.reserve(3 * am.mNumVertices);
+    for (unsigned i = 0; i < am.mNumVertices; ++i) {
+      const aiVector3D& v = am.mVertices[i];
+      const Vec3d p = (world * Vec4d(v.x, v.y, v.z, 1)).head<3>();
+      for (int c = 0; c < 3; ++c) m.positions.push_back(static_cast<float>(p[c]));
+    }
+    if (am.HasTextureCoords(0)) {
+      m.uvs.reserve(2 * am.mNumVertices);
+      for (unsigned i = 0; i < am.mNumVertices; ++i) {
+        m.uvs.push_back(am.mTextureCoords[0][i].x);
+        m.uvs.push_back(am.mTextureCoords[0][i].y);
+      }
+    }
+    for (unsigned f = 0; f < am.mNumFaces; ++f) {
+      const aiFace& face = am.mFaces[f];
+      if (face.mNumIndices != 3) continue;  // points and lines
+      m.indices.insert(m.indices.end(), face.mIndices, face.mIndices + 3);
+    }
+    if (!m.positions.empty() && !m.indices.empty()) scene_.meshes.push_back(std::move(m));
+  }
+
+  const aiScene& ai_;
+  fs::path file_;
+  Scene scene_;
+  std::map<std::string, int> textures_;
+};
+
+}  // namespace
+
+Scene load_scene(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) fail(path, "scene not found");
+  const fs::path file = fs::is_directory(path, ec) ? find_scene_file(path) : path;
+  Assimp::Importer importer;
+  // FlipUVs: assimp hands out texture coordinates with t up; textures are uploaded top row
+  // first, so t must point down (the glTF convention).
+  const aiScene* ai = importer.ReadFile(file.string(), aiProcess_Triangulate | aiProcess_SortByPType |
+                                                            aiProcess_JoinIdenticalVertices | aiProcess_FlipUVs);
+  if (!ai || !ai->mRootNode || (ai->mFlags & AI_SCENE_FLAGS_INCOMPLETE))
+    fail(file, std::string("cannot import scene: ") + importer.GetErrorString());
+  Scene s = SceneBuilder(*ai, file).build();
+  spdlog::info("scene {}: {} meshes, {} triangles, {} textures", file.string(), s.meshes.size(), s.triangle_count(),
+               s.textures.size());
+  return s;
+}
+
+}  // namespace texel::synth

@@ -1,0 +1,210 @@
+#include "texel/synth/synthesize.h"
+
+#include <cmath>
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include "texel/core/error.h"
+#include "texel/core/log.h"
+#include "texel/io/atomic_file.h"
+#include "texel/io/image_io.h"
+#include "texel/synth/rng.h"
+#include "texel/synth/scene_renderer.h"
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace texel::synth {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// Stream purposes for derive_seed: each kind of randomness has its own stream.
+constexpr uint64_t kLadarStream = 1, kPoseErrorStream = 2;
+
+[[noreturn]] void bad_option(const std::string& msg) { throw Error("synth: " + msg); }
+
+json matrix_json(const Mat4d& m) {
+  json rows = json::array();
+  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
+  return rows;
+}
+
+void put_intrinsics(json& j, const Intrinsics& k) {
+  j["fl_x"] = k.fx;
+  j["fl_y"] = k.fy;
+  j["cx"] = k.cx;
+  j["cy"] = k.cy;
+  j["w"] = k.w;
+  j["h"] = k.h;
+}
+
+// Writes a scan's range image as the configured depth type and file format; returns the file
+// name relative to the dataset.
+std::string write_depth(const fs::path& root, const std::string& name, const ImageF& range, const Intrinsics& k,
+                        const SynthOptions& o) {
+  ImageF d(range.w, range.h, 1, 0.0f);
+  for (int v = 0; v < range.h; ++v)
+    for (int u = 0; u < range.w; ++u) {
+      const float r = range.at(u, v);
+      if (r > 0) d.at(u, v) = o.depth_type == DepthType::Z ? static_cast<float>(range_to_z(k, u, v, r)) : r;
+    }
+  if (o.depth_format == DepthFormat::Exr) {
+    const std::string rel = "depth/" + name + ".exr";
+    save_exr(root / rel, d);
+    return rel;
+  }
+  ImageU16 png(d.w, d.h, 1, 0);
+  size_t clipped = 0;
+  for (size_t i = 0; i < d.data.size(); ++i) {
+    if (!(d.data[i] > 0)) continue;
+    const double units = std::round(d.data[i] / o.depth_unit);
+    if (units >= 65535) ++clipped;  // 65535 means "no return": beyond the format's reach
+    else png.data[i] = static_cast<uint16_t>(std::max(1.0, units));
+  }
+  if (clipped) spdlog::warn("synth: {}: {} depth samples beyond {} m dropped (16-bit PNG range)", name, clipped, 65534 * o.depth_unit);
+  const std::string rel = "depth/" + name + ".png";
+  save_png16(root / rel, png);
+  return rel;
+}
+
+}  // namespace
+
+void SynthOptions::Check() const {
+  auto finite_nonneg = [](double v) { return std::isfinite(v) && v >= 0; };
+  if (scans < 1 || scans > 10000) bad_option(fmt::format("--scans must be in 1..10000, got {}", scans));
+  if (test_views < 0 || test_views > 10000) bad_option(fmt::format("--test-views must be in 0..10000, got {}", test_views));
+  if (color_w < 1 || color_h < 1 || color_w > 16384 || color_h > 16384)
+    bad_option(fmt::format("--color-size must be between 1x1 and 16384x16384, got {}x{}", color_w, color_h));
+  if (depth_w < 1 || depth_h < 1 || depth_w > 16384 || depth_h > 16384)
+    bad_option(fmt::format("--depth-size must be between 1x1 and 16384x16384, got {}x{}", depth_w, depth_h));
+  if (!(fov_x_deg > 1 && fov_x_deg < 170)) bad_option(fmt::format("--fov must be in (1, 170) degrees, got {}", fov_x_deg));
+  if (supersample < 1 || supersample > 8) bad_option(fmt::format("--supersample must be in 1..8, got {}", supersample));
+  if (!(depth_unit > 0) || !std::isfinite(depth_unit)) bad_option(fmt::format("--depth-unit must be > 0, got {}", depth_unit));
+  if (!finite_nonneg(ladar.sigma0) || !finite_nonneg(ladar.sigma1))
+    bad_option(fmt::format("--noise must be two finite numbers >= 0, got {},{}", ladar.sigma0, ladar.sigma1));
+  if (!finite_nonneg(ladar.beam_sigma) || ladar.beam_sigma > 10)
+    bad_option(fmt::format("--beam must be in 0..10 ladar pixels, got {}", ladar.beam_sigma));
+  if (!(ladar.dropout >= 0 && ladar.dropout <= 1)) bad_option(fmt::format("--dropout must be in 0..1, got {}", ladar.dropout));
+  if (!finite_nonneg(ladar.max_range)) bad_option(fmt::format("--max-range must be >= 0 (0 = no limit), got {}", ladar.max_range));
+  if (!finite_nonneg(pose_error_deg) || !finite_nonneg(pose_error_m) || pose_error_deg > 180)
+    bad_option(fmt::format("--pose-error must be DEG,M with 0 <= DEG <= 180 and M >= 0, got {},{}", pose_error_deg, pose_error_m));
+  for (const auto& r : {poses.radius_min, poses.radius_max})
+    if (r && !(*r > 0 && std::isfinite(*r))) bad_option(fmt::format("--radius must be > 0, got {}", *r));
+  if (poses.radius_min && poses.radius_max && *poses.radius_min > *poses.radius_max)
+    bad_option(fmt::format("--radius RMIN,RMAX needs RMIN <= RMAX, got {},{}", *poses.radius_min, *poses.radius_max));
+  if (poses.height && !std::isfinite(*poses.height)) bad_option("--height must be finite");
+  if (poses.look_at && !poses.look_at->allFinite()) bad_option("--look-at must be finite");
+  if (poses.kind == PoseKind::File && poses.file.empty()) bad_option("a pose file is needed for file poses");
+}
+
+Intrinsics SynthOptions::color_intrinsics() const {
+  Intrinsics k;
+  k.w = color_w;
+  k.h = color_h;
+  k.fx = k.fy = color_w / (2 * std::tan(0.5 * fov_x_deg * kPi / 180));
+  k.cx = color_w / 2.0;
+  k.cy = color_h / 2.0;
+  return k;
+}
+
+Intrinsics SynthOptions::depth_intrinsics() const { return color_intrinsics().scaled_to(depth_w, depth_h); }
+
+void synthesize(const SynthOptions& opts, const fs::path& out, gpu::Context* ctx) {
+  opts.Check();
+  if (opts.scene.empty()) return synthesize(make_builtin_scene(), opts, out, ctx);
+  Scene scene = load_scene(opts.scene);
+  // Fit the orbit to the field of view actually used (the smaller of the two).
+  const Intrinsics k = opts.color_intrinsics();
+  const double fov = 2 * std::atan(0.5 * std::min(k.w / k.fx, k.h / k.fy));
+  scene.hint = object_view_hint(scene.bounds(), fov);
+  synthesize(scene, opts, out, ctx);
+}
+
+void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& out, gpu::Context* ctx) {
+  opts.Check();
+  StageTimer timer("synth");
+  std::unique_ptr<gpu::Context> own;
+  if (ctx) ctx->make_current();
+  else own = gpu::create_headless_context();
+
+  const SceneRenderer renderer(scene);
+  const PoseSet poses = make_poses(opts.poses, scene.hint, opts.scans, opts.test_views, opts.seed);
+  const Intrinsics kc = opts.color_intrinsics(), kd = opts.depth_intrinsics();
+  const int m = beam_oversample(opts.ladar.beam_sigma, kd.w, kd.h, opts.ladar.max_oversample, renderer.max_size());
+  spdlog::info("synth: scene {} ({} triangles), {} scans {}x{} colour / {}x{} depth (beam oversampling {}), {} test views",
+               scene.name, scene.triangle_count(), poses.scans.size(), kc.w, kc.h, kd.w, kd.h, m, poses.tests.size());
+
+  AtomicDir dir(out);
+  const fs::path root = dir.path();
+  for (const char* sub : {"images", "depth", "images_test", "depth_test"}) fs::create_directories(root / sub);
+
+  json top;
+  top["camera_model"] = "PINHOLE";
+  put_intrinsics(top, kc);
+  json dk;
+  put_intrinsics(dk, kd);
+  top["depth_intrinsics"] = dk;
+  top["depth_type"] = to_string(opts.depth_type);
+  top["depth_unit_scale_factor"] = opts.depth_format == DepthFormat::Exr ? 1.0 : opts.depth_unit;
+  top["range_noise"] = {{"sigma0", opts.ladar.sigma0}, {"sigma1", opts.ladar.sigma1}};
+  top["texel_synth"] = {{"scene", scene.name},
+                        {"seed", opts.seed},
+                        {"supersample", opts.supersample},
+                        {"beam_sigma", opts.ladar.beam_sigma},
+                        {"beam_oversample", m},
+                        {"dropout", opts.ladar.dropout},
+                        {"max_range", opts.ladar.max_range},
+                        {"pose_error_deg", opts.pose_error_deg},
+                        {"pose_error_m", opts.pose_error_m}};
+  top["frames"] = json::array();
+  json truth = {{"frames", json::array()}};
+
+  Progress progress("synth", poses.scans.size() + poses.tests.size());
+  for (size_t i = 0; i < poses.scans.size(); ++i) {
+    const std::string name = fmt::format("scan_{:03d}", i);
+    const Mat4d& pose = poses.scans[i];
+    const std::string image = "images/" + name + ".png";
+    save_png(root / image, encode_scan_color(renderer.color(kc, pose, opts.supersample)));
+    // Co-axial ladar: the depth sensor's pose is the colour camera's.
+    const ImageF range = simulate_ladar(renderer, kd, pose, opts.ladar, derive_seed(opts.seed, kLadarStream, i));
+    const std::string depth = write_depth(root, name, range, kd, opts);
+    const bool perturbed = opts.pose_error_deg > 0 || opts.pose_error_m > 0;
+    const Mat4d written =
+        perturbed ? perturb_pose(pose, opts.pose_error_deg, opts.pose_error_m, derive_seed(opts.seed, kPoseErrorStream, i)) : pose;
+    top["frames"].push_back({{"file_path", image}, {"depth_file_path", depth}, {"transform_matrix", matrix_json(written)}});
+    truth["frames"].push_back(
+        {{"file_path", image}, {"transform_matrix_true", matrix_json(pose)}, {"transform_matrix_written", matrix_json(written)}});
+    progress.step();
+  }
+
+  json tests;
+  tests["camera_model"] = "PINHOLE";
+  put_intrinsics(tests, kc);
+  tests["depth_type"] = "z";
+  tests["depth_unit_scale_factor"] = 1.0;
+  tests["frames"] = json::array();
+  for (size_t j = 0; j < poses.tests.size(); ++j) {
+    const std::string name = fmt::format("test_{:03d}", j);
+    const Mat4d& pose = poses.tests[j];
+    const std::string image = "images_test/" + name + ".png", depth = "depth_test/" + name + ".exr";
+    save_png(root / image, encode_truth_color(renderer.color(kc, pose, opts.supersample)));
+    // Ground-truth z at each pixel centre (one exact sample, no beam, no noise).
+    const ImageF rz = renderer.range(kc, pose);
+    ImageF z(rz.w, rz.h, 1, 0.0f);
+    for (size_t p = 0; p < z.data.size(); ++p) z.data[p] = rz.data[2 * p + 1];
+    save_exr(root / depth, z);
+    tests["frames"].push_back({{"file_path", image}, {"depth_file_path", depth}, {"transform_matrix", matrix_json(pose)}});
+    progress.step();
+  }
+
+  write_file_atomic(root / "transforms.json", top.dump(2));
+  write_file_atomic(root / "transforms_test.json", tests.dump(2));
+  write_file_atomic(root / "true_poses.json", truth.dump(2));
+  dir.commit();
+  spdlog::info("synth: wrote {}", out.string());
+}
+
+}  // namespace texel::synth

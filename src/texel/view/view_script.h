@@ -1,0 +1,27 @@
+#pragma once
+// A viewer script: timed actions for tests and users' scripts (camera moves, mode changes,
+// screenshots). JSON: {"actions": [{"frame": 3, "orbit": [0.2, 0]}, {"time": 1.5, "screenshot": "a.png"}, ...]}
+// Each action has a time ("frame": N or "time": seconds since start) and one verb:
+//   "mode": NAME, "compositor": NAME, "orbit": [dx, dy] (radians), "pan": [dx, dy] (pivot distances),
+//   "zoom": STEPS, "fly": [x, y, z] (metres, camera axes), "view": "scan:K" | "test:K" | "home",
+//   "screenshot": FILE, "hide_ui": BOOL, "option": {"beta": 4, ...}, "quit": true.
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace texel::view {
+
+struct ScriptAction {
+  std::optional<int> frame;
+  std::optional<double> time;
+  std::string verb;         // one of the verbs above
+  nlohmann::json value;     // its argument
+};
+
+// Parses and validates a script file; throws texel::Error naming the file and the action.
+std::vector<ScriptAction> load_script(const std::filesystem::path& file);
+
+}  // namespace texel::view

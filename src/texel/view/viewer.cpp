@@ -1,0 +1,479 @@
+#include "texel/view/viewer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+
+#include <epoxy/gl.h>
+#include <GLFW/glfw3.h>
+#include <imgui.h>
+#include <backends/imgui_impl_glfw.h>
+#include <backends/imgui_impl_opengl3.h>
+
+#include "texel/core/error.h"
+#include "texel/gpu/gl_objects.h"
+#include "texel/gpu/window.h"
+#include "texel/io/atomic_file.h"
+#include "texel/io/image_io.h"
+#include "texel/view/orbit_camera.h"
+#include "texel/view/sensor_overlay.h"
+#include "texel/view/view_script.h"
+
+namespace texel::view {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// An offscreen colour target the scene is drawn into, then blitted (scaled) to the window.
+struct SceneTarget {
+  gpu::Framebuffer fbo;
+  gpu::Texture color;
+  int w = 0, h = 0;
+  void ensure(int width, int height) {
+    if (width == w && height == h && fbo) return;
+    w = width;
+    h = height;
+    color = gpu::make_texture(GL_TEXTURE_2D);
+    glTextureStorage2D(color.id(), 1, GL_RGBA8, w, h);
+    fbo = gpu::make_framebuffer();
+    glNamedFramebufferTexture(fbo.id(), GL_COLOR_ATTACHMENT0, color.id(), 0);
+  }
+};
+
+struct ViewerState {
+  const TexelModel& model;
+  ViewerOptions opts;
+  render::RenderOptions ro;
+  OrbitCamera camera;
+  double vfov = 1.0;
+  std::vector<char> visible;
+  bool show_sensors = false, fly_mode = false, hide_ui = false;
+  bool dirty = true;
+  Clock::time_point last_motion = Clock::now() - std::chrono::seconds(10);
+  std::vector<Mat4d> history;  // views to go back to
+  double last_x = 0, last_y = 0;
+  std::string screenshot_request;
+  std::string status;
+  std::vector<double> frame_ms;
+
+  explicit ViewerState(const TexelModel& m, const ViewerOptions& o)
+      : model(m), opts(o), ro(o.render), camera(estimate_up(m)), visible(m.scans.size(), 1), hide_ui(o.hide_ui) {}
+
+  void moved() {
+    dirty = true;
+    last_motion = Clock::now();
+  }
+  bool moving() const { return Clock::now() - last_motion < std::chrono::milliseconds(250); }
+
+  double scene_radius() const { return std::max(0.5 * model.bounds.size().norm(), 1e-3); }
+
+  void go_to(const CameraView& v) {
+    history.push_back(camera.world_from_camera());
+    vfov = 2 * std::atan(v.intrinsics.h / (2 * v.intrinsics.fy));
+    const Vec3d eye = v.world_from_camera.block<3, 1>(0, 3);
+    const double d = model.bounds.empty() ? 1.0 : std::max((model.bounds.center() - eye).norm(), 1e-3);
+    camera.set_pose(v.world_from_camera, d);
+    dirty = true;
+  }
+  // "scan:K", "test:K", "home"; throws texel::Error on a bad spec.
+  void go_to(const std::string& spec) {
+    auto index = [&](size_t prefix, size_t n) {
+      const std::string num = spec.substr(prefix);
+      char* end = nullptr;
+      const long k = std::strtol(num.c_str(), &end, 10);
+      if (num.empty() || *end || k < 0 || static_cast<size_t>(k) >= n)
+        throw Error(fmt::format("--view {}: index out of range (0..{})", spec, n == 0 ? 0 : n - 1));
+      return static_cast<size_t>(k);
+    };
+    if (spec == "home") {
+      home();
+    } else if (spec.rfind("scan:", 0) == 0) {
+      go_to(model.scan_view(index(5, model.scans.size())));
+    } else if (spec.rfind("test:", 0) == 0) {
+      if (model.test_views.empty()) throw Error("--view " + spec + ": the dataset has no test views");
+      go_to(model.test_views[index(5, model.test_views.size())]);
+    } else {
+      throw Error("--view " + spec + ": expected scan:K, test:K or home");
+    }
+  }
+  void home() {
+    go_to(model.scan_view(0));
+    camera.frame(model.bounds, vfov);
+  }
+  void back() {
+    if (history.empty()) return;
+    camera.set_pose(history.back(), camera.pivot_distance());
+    history.pop_back();
+    dirty = true;
+  }
+
+  CameraView current_view(int w, int h) const {
+    CameraView v;
+    v.name = "viewer";
+    const double f = h / (2 * std::tan(vfov / 2));
+    v.intrinsics.fx = v.intrinsics.fy = f;
+    v.intrinsics.cx = w / 2.0;
+    v.intrinsics.cy = h / 2.0;
+    v.intrinsics.w = w;
+    v.intrinsics.h = h;
+    v.world_from_camera = camera.world_from_camera();
+    return v;
+  }
+
+  render::RenderOptions effective_options(bool fast) const {
+    render::RenderOptions r = ro;
+    r.exclude_scans.clear();
+    for (size_t i = 0; i < visible.size(); ++i)
+      if (!visible[i]) r.exclude_scans.push_back(static_cast<int>(i));
+    if (fast) r.samples = 1;
+    return r;
+  }
+};
+
+void apply_option(render::RenderOptions& ro, const std::string& key, double v) {
+  auto& p = ro.reliability;
+  if (key == "alpha") p.alpha = v;
+  else if (key == "beta") p.beta = v;
+  else if (key == "gamma") p.gamma = v;
+  else if (key == "delta") p.delta = v;
+  else if (key == "k_tau") p.k_tau = v;
+  else if (key == "c_tau") p.c_tau = v;
+  else if (key == "samples") ro.samples = static_cast<int>(v);
+  else throw Error("script option '" + key + "' is not known (alpha, beta, gamma, delta, k_tau, c_tau, samples)");
+}
+
+void run_action(ViewerState& st, const ScriptAction& a) {
+  const auto& v = a.value;
+  if (a.verb == "mode") {
+    auto m = render::parse_mode(v.get<std::string>());
+    if (!m) throw Error("script: unknown mode " + v.get<std::string>());
+    st.ro.mode = *m;
+  } else if (a.verb == "compositor") {
+    auto c = render::parse_compositor(v.get<std::string>());
+    if (!c) throw Error("script: unknown compositor " + v.get<std::string>());
+    st.ro.compositor = *c;
+  } else if (a.verb == "orbit") {
+    st.camera.orbit(v[0].get<double>(), v[1].get<double>());
+    st.moved();
+  } else if (a.verb == "pan") {
+    st.camera.pan(v[0].get<double>(), v[1].get<double>());
+    st.moved();
+  } else if (a.verb == "zoom") {
+    st.camera.zoom(v.get<double>());
+    st.moved();
+  } else if (a.verb == "fly") {
+    st.camera.fly(Vec3d(v[0].get<double>(), v[1].get<double>(), v[2].get<double>()));
+    st.moved();
+  } else if (a.verb == "view") {
+    st.go_to(v.get<std::string>());
+  } else if (a.verb == "screenshot") {
+    st.screenshot_request = v.get<std::string>();
+  } else if (a.verb == "hide_ui") {
+    st.hide_ui = v.get<bool>();
+  } else if (a.verb == "option") {
+    for (auto it = v.begin(); it != v.end(); ++it) apply_option(st.ro, it.key(), it.value().get<double>());
+  }
+  st.dirty = true;
+}
+
+ImageU8 read_back_buffer(int w, int h) {
+  ImageU8 img(w, h, 3);
+  std::vector<uint8_t> rows(static_cast<size_t>(w) * h * 3);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
+  glReadBuffer(GL_BACK);
+  glReadPixels(0, 0, w, h, GL_RGB, GL_UNSIGNED_BYTE, rows.data());
+  for (int y = 0; y < h; ++y)
+    std::memcpy(img.row(y), rows.data() + static_cast<size_t>(h - 1 - y) * w * 3, static_cast<size_t>(w) * 3);
+  return img;
+}
+
+void draw_panel(ViewerState& st, double ms) {
+  ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
+  ImGui::SetNextWindowSize(ImVec2(330, 0), ImGuiCond_FirstUseEver);
+  ImGui::Begin("texel");
+  ImGui::Text("%.1f ms  (%.1f FPS)%s", ms, ms > 0 ? 1000.0 / ms : 0.0, st.moving() ? "  moving" : "");
+  static const render::Mode modes[] = {render::Mode::Default, render::Mode::ScanId, render::Mode::Reliability,
+                                       render::Mode::Best, render::Mode::Blend};
+  if (ImGui::BeginCombo("mode", render::to_string(st.ro.mode))) {
+    for (auto m : modes)
+      if (ImGui::Selectable(render::to_string(m), m == st.ro.mode)) {
+        st.ro.mode = m;
+        st.dirty = true;
+      }
+    ImGui::EndCombo();
+  }
+  static const render::Compositor comps[] = {render::Compositor::Projective, render::Compositor::Passes};
+  if (ImGui::BeginCombo("compositor", render::to_string(st.ro.compositor))) {
+    for (auto c : comps)
+      if (ImGui::Selectable(render::to_string(c), c == st.ro.compositor)) {
+        st.ro.compositor = c;
+        st.dirty = true;
+      }
+    ImGui::EndCombo();
+  }
+  if (st.ro.mode == render::Mode::Reliability) {
+    static const render::ReliabilityTerm terms[] = {render::ReliabilityTerm::W, render::ReliabilityTerm::Normal,
+                                                    render::ReliabilityTerm::Pov, render::ReliabilityTerm::Range,
+                                                    render::ReliabilityTerm::Triangle};
+    if (ImGui::BeginCombo("term", render::to_string(st.ro.reliability_term))) {
+      for (auto t : terms)
+        if (ImGui::Selectable(render::to_string(t), t == st.ro.reliability_term)) {
+          st.ro.reliability_term = t;
+          st.dirty = true;
+        }
+      ImGui::EndCombo();
+    }
+  }
+  if (ImGui::CollapsingHeader("reliability", ImGuiTreeNodeFlags_DefaultOpen)) {
+    auto term = [&](const char* name, double& e, double def) {
+      bool on = e != 0;
+      ImGui::PushID(name);
+      if (ImGui::Checkbox("##on", &on)) {
+        e = on ? def : 0;
+        st.dirty = true;
+      }
+      ImGui::SameLine();
+      float f = static_cast<float>(e);
+      if (ImGui::SliderFloat(name, &f, 0.0f, 16.0f, "%.2f")) {
+        e = f;
+        st.dirty = true;
+      }
+      ImGui::PopID();
+    };
+    auto& p = st.ro.reliability;
+    term("alpha (normal)", p.alpha, 1);
+    term("beta (view)", p.beta, 8);
+    term("gamma (range)", p.gamma, 1);
+    term("delta (triangle)", p.delta, 1);
+    float kt = static_cast<float>(p.k_tau), ct = static_cast<float>(p.c_tau);
+    if (ImGui::SliderFloat("k_tau", &kt, 0.0f, 10.0f)) { p.k_tau = kt; st.dirty = true; }
+    if (ImGui::SliderFloat("c_tau", &ct, 0.0f, 10.0f)) { p.c_tau = ct; st.dirty = true; }
+    if (ImGui::SliderInt("samples", &st.ro.samples, 1, 16)) st.dirty = true;
+  }
+  if (ImGui::CollapsingHeader("scans")) {
+    for (size_t i = 0; i < st.model.scans.size(); ++i) {
+      ImGui::PushID(static_cast<int>(i));
+      bool vis = st.visible[i];
+      if (ImGui::Checkbox("##vis", &vis)) {
+        st.visible[i] = vis;
+        st.dirty = true;
+      }
+      ImGui::SameLine();
+      if (ImGui::SmallButton(fmt::format("{} {}", i, st.model.scans[i].name).c_str())) st.go_to(st.model.scan_view(i));
+      ImGui::PopID();
+    }
+    if (ImGui::Checkbox("sensor positions and frusta", &st.show_sensors)) st.dirty = true;
+  }
+  if (!st.model.test_views.empty() && ImGui::CollapsingHeader("test views")) {
+    for (size_t i = 0; i < st.model.test_views.size(); ++i)
+      if (ImGui::SmallButton(fmt::format("test {} {}", i, st.model.test_views[i].name).c_str()))
+        st.go_to(st.model.test_views[i]);
+  }
+  float bg[3] = {st.ro.background.x(), st.ro.background.y(), st.ro.background.z()};
+  if (ImGui::ColorEdit3("background", bg)) {
+    st.ro.background = Eigen::Vector3f(bg[0], bg[1], bg[2]);
+    st.dirty = true;
+  }
+  if (ImGui::Button("frame all (R)")) st.home();
+  ImGui::SameLine();
+  if (ImGui::Button("back (Bksp)")) st.back();
+  ImGui::SameLine();
+  if (ImGui::Button("screenshot (P)")) st.screenshot_request = "texel-screenshot.png";
+  ImGui::TextDisabled("drag: orbit  right/middle: pan  wheel: zoom");
+  ImGui::TextDisabled("F: fly (WASD/QE, drag looks)  1-9: scans  H: hide");
+  if (!st.status.empty()) ImGui::TextWrapped("%s", st.status.c_str());
+  ImGui::End();
+}
+
+void handle_input(ViewerState& st, GLFWwindow* win, double dt) {
+  ImGuiIO& io = ImGui::GetIO();
+  double x, y;
+  glfwGetCursorPos(win, &x, &y);
+  const double dx = x - st.last_x, dy = y - st.last_y;
+  st.last_x = x;
+  st.last_y = y;
+  if (!io.WantCaptureMouse && (dx != 0 || dy != 0)) {
+    int w, h;
+    glfwGetWindowSize(win, &w, &h);
+    const double rad = 2.5 / std::max(h, 1);
+    if (glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS) {
+      if (st.fly_mode) st.camera.look(dx * rad, dy * rad);
+      else st.camera.orbit(dx * rad, dy * rad);
+      st.moved();
+    } else if (glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_RIGHT) == GLFW_PRESS ||
+               glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_MIDDLE) == GLFW_PRESS) {
+      st.camera.pan(dx / std::max(h, 1), dy / std::max(h, 1));
+      st.moved();
+    }
+  }
+  if (!io.WantCaptureKeyboard) {
+    Vec3d move = Vec3d::Zero();
+    auto key = [&](int k) { return glfwGetKey(win, k) == GLFW_PRESS; };
+    if (key(GLFW_KEY_W)) move.z() -= 1;
+    if (key(GLFW_KEY_S)) move.z() += 1;
+    if (key(GLFW_KEY_A)) move.x() -= 1;
+    if (key(GLFW_KEY_D)) move.x() += 1;
+    if (key(GLFW_KEY_E)) move.y() += 1;
+    if (key(GLFW_KEY_Q)) move.y() -= 1;
+    if (!move.isZero()) {
+      st.camera.fly(move * st.scene_radius() * 0.5 * dt);
+      st.moved();
+    }
+  }
+}
+
+void on_scroll(GLFWwindow* win, double, double yoff) {
+  auto* st = static_cast<ViewerState*>(glfwGetWindowUserPointer(win));
+  if (ImGui::GetIO().WantCaptureMouse) return;
+  st->camera.zoom(yoff);
+  st->moved();
+}
+
+void on_key(GLFWwindow* win, int key, int, int action, int mods) {
+  auto* st = static_cast<ViewerState*>(glfwGetWindowUserPointer(win));
+  if (action != GLFW_PRESS || ImGui::GetIO().WantCaptureKeyboard) return;
+  (void)mods;
+  if (key == GLFW_KEY_ESCAPE) glfwSetWindowShouldClose(win, 1);
+  else if (key == GLFW_KEY_R || key == GLFW_KEY_HOME) st->home();
+  else if (key == GLFW_KEY_BACKSPACE) st->back();
+  else if (key == GLFW_KEY_F) st->fly_mode = !st->fly_mode;
+  else if (key == GLFW_KEY_H) { st->hide_ui = !st->hide_ui; st->dirty = true; }
+  else if (key == GLFW_KEY_P || key == GLFW_KEY_F12) st->screenshot_request = "texel-screenshot.png";
+  else if (key == GLFW_KEY_T && !st->model.test_views.empty()) {
+    static size_t next = 0;
+    st->go_to(st->model.test_views[next++ % st->model.test_views.size()]);
+  } else if (key >= GLFW_KEY_1 && key <= GLFW_KEY_9) {
+    const size_t k = static_cast<size_t>(key - GLFW_KEY_1);
+    if (k < st->model.scans.size()) st->go_to(st->model.scan_view(k));
+  }
+}
+
+}  // namespace
+
+int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
+  render::check_options(opts.render);
+  std::vector<ScriptAction> script;
+  if (!opts.script.empty()) script = load_script(opts.script);
+
+  gpu::WindowContext ctx(opts.width, opts.height, "texel view - " + model.root.filename().string());
+  GLFWwindow* win = ctx.window();
+  render::Renderer renderer(ctx, model);
+  ViewerState st(model, opts);
+  glfwSetWindowUserPointer(win, &st);
+  glfwSetScrollCallback(win, on_scroll);
+  glfwSetKeyCallback(win, on_key);
+
+  IMGUI_CHECKVERSION();
+  ImGui::CreateContext();
+  ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini next to the user's files
+  ImGui_ImplGlfw_InitForOpenGL(win, true);
+  ImGui_ImplOpenGL3_Init("#version 450 core");
+
+  if (!opts.initial_view.empty()) st.go_to(opts.initial_view);
+  else st.home();
+  st.history.clear();
+
+  SensorOverlay overlay(model);
+  SceneTarget full, fast;
+  size_t next_action = 0;
+  const auto start = Clock::now();
+  int frame = 0;
+  auto prev = Clock::now();
+  double shown_ms = 0;
+  int exit_code = 0;
+  bool quit = false;
+
+  while (!glfwWindowShouldClose(win) && !quit) {
+    glfwPollEvents();
+    const auto now = Clock::now();
+    const double dt = std::chrono::duration<double>(now - prev).count();
+    prev = now;
+    const double t = std::chrono::duration<double>(now - start).count();
+    // Scripted actions due at this frame / time (a screenshot after a move is taken at full quality).
+    while (next_action < script.size()) {
+      const ScriptAction& a = script[next_action];
+      const bool due = a.frame ? frame >= *a.frame : t >= *a.time;
+      if (!due) break;
+      if (a.verb == "quit") quit = true;
+      else run_action(st, a);
+      ++next_action;
+    }
+    ImGui_ImplOpenGL3_NewFrame();
+    ImGui_ImplGlfw_NewFrame();
+    ImGui::NewFrame();
+    handle_input(st, win, dt);
+
+    int w, h;
+    ctx.framebuffer_size(w, h);
+    if (w <= 0 || h <= 0) {
+      ImGui::EndFrame();
+      glfwWaitEventsTimeout(0.1);
+      continue;
+    }
+    const bool final_frame = opts.frames > 0 && frame + 1 >= opts.frames;
+    // While the camera moves: reduced resolution and 1 sample; full quality when it stops and for screenshots.
+    const bool fast_path = st.moving() && !final_frame && st.screenshot_request.empty();
+    const auto frame_start = Clock::now();
+    SceneTarget& target = fast_path ? fast : full;
+    const int tw = fast_path ? std::max(1, static_cast<int>(w * opts.moving_scale)) : w;
+    const int th = fast_path ? std::max(1, static_cast<int>(h * opts.moving_scale)) : h;
+    bool rendered = false;
+    if (st.dirty || fast_path || target.w != tw || target.h != th) {
+      target.ensure(tw, th);
+      const CameraView view = st.current_view(tw, th);
+      renderer.draw(view, st.effective_options(fast_path), target.fbo.id());
+      if (st.show_sensors) overlay.draw(view, target.fbo.id());
+      rendered = true;
+      if (!fast_path) st.dirty = false;
+    }
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, 0);
+    glViewport(0, 0, w, h);
+    glBlitNamedFramebuffer(target.fbo.id(), 0, 0, 0, tw, th, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_LINEAR);
+    if (rendered) {
+      glFinish();
+      const double ms = std::chrono::duration<double, std::milli>(Clock::now() - frame_start).count();
+      st.frame_ms.push_back(ms);
+      shown_ms = ms;
+    }
+    if (!st.hide_ui) {
+      draw_panel(st, shown_ms);
+      ImGui::Render();
+      ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+    } else {
+      ImGui::EndFrame();
+    }
+    const bool save_final = final_frame && !opts.screenshot.empty();
+    if (!st.screenshot_request.empty() || save_final) {
+      const std::string file = save_final ? opts.screenshot.string() : st.screenshot_request;
+      try {
+        save_png(file, read_back_buffer(w, h));
+        st.status = "saved " + file;
+        spdlog::info("screenshot {}", file);
+      } catch (const Error& e) {
+        st.status = e.what();
+        if (save_final || !script.empty()) {
+          exit_code = 1;
+          quit = true;
+        }
+      }
+      st.screenshot_request.clear();
+    }
+    glfwSwapBuffers(win);
+    ++frame;
+    if (opts.frames > 0 && frame >= opts.frames) break;
+    if (!st.dirty && !st.moving() && script.empty() && opts.frames == 0) glfwWaitEventsTimeout(0.05);
+  }
+  if (!opts.stats.empty()) {
+    nlohmann::json j = {{"frames", frame}, {"frame_ms", st.frame_ms}};
+    write_file_atomic(opts.stats, j.dump(2));
+  }
+  ImGui_ImplOpenGL3_Shutdown();
+  ImGui_ImplGlfw_Shutdown();
+  ImGui::DestroyContext();
+  return exit_code;
+}
+
+}  // namespace texel::view

@@ -1,0 +1,27 @@
+#pragma once
+// `texel view`: an interactive GLFW window with the same renderer as `texel render`, a Dear ImGui
+// panel, orbit/pan/zoom/fly camera, jumps to scan and test views, screenshots and scripts.
+#include <filesystem>
+#include <string>
+
+#include "texel/render/renderer.h"
+
+namespace texel::view {
+
+struct ViewerOptions {
+  int width = 1280, height = 720;          // window size
+  render::RenderOptions render;            // blend, black background by default (as texel render)
+  std::string initial_view;                // "scan:K", "test:K" or "" (frame all)
+  bool hide_ui = false;                    // hide the panel
+  std::filesystem::path screenshot;        // with frames > 0: render `frames` frames, save, exit
+  int frames = 0;                          // 0 = run until closed
+  std::filesystem::path script;            // timed actions (view_script.h)
+  double moving_scale = 0.5;               // resolution scale while the camera moves
+  std::filesystem::path stats;             // optional JSON of frame times, written on exit
+};
+
+// Runs the viewer until the window is closed, the frame count is reached or the script quits.
+// Returns the process exit code.
+int run_viewer(const TexelModel& model, const ViewerOptions& opts);
+
+}  // namespace texel::view

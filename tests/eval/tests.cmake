@@ -1,0 +1,1 @@
+texel_test(eval_test eval/metrics_test.cpp)

@@ -1,0 +1,293 @@
+// Broken transforms.json / transforms_test.json: each refused with a short message naming the
+// file and the problem, through `texel info`.
+#include <fstream>
+
+#include "bad_input_fixture.h"
+#include "texel/io/dataset.h"
+
+using namespace texel;
+using test::BadInput;
+using test::expect_refused;
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+TEST_F(BadInput, ValidDatasetLoads) {  // the baseline every other case breaks
+  const auto r = info();
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+}
+
+TEST_F(BadInput, MalformedJson) {
+  write_text("transforms.json", "{\"frames\": [ {\"file_path\": \"images/a.png\",, } ] }");
+  expect_refused(info(), "transforms.json", {"malformed"});
+}
+
+TEST_F(BadInput, TruncatedJson) {
+  const std::string text = j_.dump(2);
+  write_text("transforms.json", text.substr(0, text.size() / 2));
+  expect_refused(info(), "transforms.json", {"truncated"});
+}
+
+TEST_F(BadInput, EmptyJsonFile) {
+  write_text("transforms.json", "");
+  expect_refused(info(), "transforms.json", {"empty", "truncated"});
+}
+
+TEST_F(BadInput, TopLevelNotAnObject) {
+  write_text("transforms.json", "[1, 2, 3]");
+  expect_refused(info(), "transforms.json", {"object"});
+}
+
+TEST_F(BadInput, DeeplyNestedJsonNeitherCrashesNorHangs) {
+  write_text("transforms.json", "{\"frames\": " + std::string(200000, '[') + std::string(200000, ']') + "}");
+  expect_refused(info(), "transforms.json", {"frame"});
+}
+
+TEST_F(BadInput, NaNTextIsMalformed) {
+  std::string text = j_.dump(2);
+  text.replace(text.find("\"fl_x\": ") + 8, 1, "NaN, \"x\": 1");
+  write_text("transforms.json", text);
+  expect_refused(info(), "transforms.json", {"malformed"});
+}
+
+TEST_F(BadInput, MissingFrames) {
+  j_.erase("frames");
+  write_json();
+  expect_refused(info(), "transforms.json", {"missing 'frames'"});
+}
+
+TEST_F(BadInput, EmptyFrames) {
+  j_["frames"] = json::array();
+  write_json();
+  expect_refused(info(), "transforms", {"no scans", "no frames"});
+}
+
+TEST_F(BadInput, MissingPerFrameKeys) {
+  for (const char* key : {"file_path", "transform_matrix", "depth_file_path"}) {
+    SetUp();
+    frame(1).erase(key);
+    write_json();
+    SCOPED_TRACE(key);
+    expect_refused(info(), "transforms.json", {"missing"});
+    EXPECT_NE(info().err.find(key), std::string::npos);
+    EXPECT_NE(info().err.find("frame 1"), std::string::npos);
+  }
+}
+
+TEST_F(BadInput, MissingIntrinsics) {
+  for (const char* key : {"fl_x", "fl_y", "cx", "cy"}) frame(0).erase(key);
+  write_json();
+  expect_refused(info(), "transforms.json", {"missing"});
+  SetUp();
+  for (const char* key : {"fl_x", "fl_y"}) frame(0)["depth_intrinsics"].erase(key);
+  write_json();
+  expect_refused(info(), "transforms.json", {"missing"});
+}
+
+TEST_F(BadInput, WrongTypes) {
+  const std::vector<std::pair<std::function<void(json&)>, const char*>> cases = {
+      {[](json& j) { j["frames"][0]["fl_x"] = "15"; }, "fl_x"},
+      {[](json& j) { j["frames"][0]["w"] = json::array({16}); }, "'w'"},
+      {[](json& j) { j["frames"][0]["transform_matrix"] = json::object(); }, "transform_matrix"},
+      {[](json& j) { j["frames"][0]["transform_matrix"][1] = "row"; }, "transform_matrix"},
+      {[](json& j) { j["frames"][0]["transform_matrix"][2][2] = "1"; }, "transform_matrix"},
+      {[](json& j) { j["frames"][0]["file_path"] = 7; }, "file_path"},
+      {[](json& j) { j["frames"][0]["depth_intrinsics"] = json::array(); }, "depth_intrinsics"},
+      {[](json& j) { j["frames"][0]["range_noise"] = 0.01; }, "range_noise"},
+      {[](json& j) { j["frames"][0]["depth_type"] = 1; }, "depth_type"},
+      {[](json& j) { j["frames"] = json::object(); }, "frames"},
+      {[](json& j) { j["frames"][1] = "images/b.png"; }, "frame 1"},
+  };
+  for (const auto& [mutate, key] : cases) {
+    SetUp();
+    mutate(j_);
+    write_json();
+    SCOPED_TRACE(key);
+    const auto r = info();
+    expect_refused(r, "transforms.json", {"must be", "expected"});
+    EXPECT_NE(r.err.find(key), std::string::npos) << r.err;
+  }
+}
+
+TEST_F(BadInput, NonIntegerOrHugeImageSize) {
+  for (const json v : {json(16.5), json(1e300), json(-16), json(0)}) {
+    SetUp();
+    frame(0)["w"] = v;
+    write_json();
+    SCOPED_TRACE(v.dump());
+    expect_refused(info(), "transforms.json", {"'w'"});
+  }
+}
+
+TEST_F(BadInput, HugeNumberIsNotFinite) {
+  // nlohmann reads 1e999 as a double overflowing to infinity: a number, but not finite.
+  std::string text = j_.dump(2);
+  const size_t at = text.find("\"fl_x\": ") + 8;
+  text.replace(at, text.find(',', at) - at, "1e999");
+  write_text("transforms.json", text);
+  expect_refused(info(), "transforms.json", {"finite"});
+}
+
+TEST_F(BadInput, InfiniteValueInMatrix) {
+  std::string text = j_.dump();
+  const size_t at = text.find("\"transform_matrix\":[[") + 21;
+  text.replace(at, text.find(',', at) - at, "-1e999");
+  write_text("transforms.json", text);
+  expect_refused(info(), "transforms.json", {"infinite", "finite"});
+  SetUp();
+  frame(0)["transform_matrix"][0][3] = nullptr;  // what a NaN becomes in many JSON writers
+  write_json();
+  expect_refused(info(), "transforms.json", {"number"});
+}
+
+TEST_F(BadInput, NonRigidAndSingularMatrices) {
+  const std::vector<std::pair<json, const char*>> cases = {
+      {json{{2, 0, 0, 0}, {0, 2, 0, 0}, {0, 0, 2, 0}, {0, 0, 0, 1}}, "scale"},
+      {json{{1, 0.5, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}}, "shear"},
+      {json{{-1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}}, "reflection"},
+      {json{{0, 0, 0, 1}, {0, 0, 0, 2}, {0, 0, 0, 3}, {0, 0, 0, 1}}, "singular"},
+      {json{{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 0, 0}, {0, 0, 0, 1}}, "singular"},
+      {json{{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 1, 1}}, "last row"},
+      {json{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, "4x4"},
+  };
+  for (const auto& [m, word] : cases) {
+    SetUp();
+    frame(1)["transform_matrix"] = m;
+    write_json();
+    SCOPED_TRACE(word);
+    expect_refused(info(), "transforms.json", {word});
+  }
+  SetUp();  // depth_to_color is checked the same way
+  frame(0)["depth_to_color"] = json{{1, 0, 0, 0}, {0, -1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}};
+  write_json();
+  expect_refused(info(), "transforms.json", {"reflection"});
+}
+
+TEST_F(BadInput, NonPositiveFocalLengths) {
+  const std::vector<std::function<void(json&)>> cases = {
+      [](json& j) { j["frames"][0]["fl_x"] = 0; },
+      [](json& j) { j["frames"][0]["fl_y"] = -15; },
+      [](json& j) { j["frames"][1]["depth_intrinsics"]["fl_x"] = -1; },
+  };
+  for (const auto& mutate : cases) {
+    SetUp();
+    mutate(j_);
+    write_json();
+    expect_refused(info(), "transforms.json", {"focal length"});
+  }
+  SetUp();
+  for (const char* key : {"fl_x", "fl_y", "cx", "cy"}) frame(0).erase(key);
+  frame(0)["camera_angle_x"] = 0.0;
+  write_json();
+  expect_refused(info(), "transforms.json", {"camera_angle_x"});
+}
+
+TEST_F(BadInput, SizeDisagreesWithColourImage) {
+  frame(0)["w"] = 20;
+  write_json();
+  const auto r = info();
+  expect_refused(r, "a.png", {"20x12"});
+  EXPECT_NE(r.err.find("16x12"), std::string::npos) << r.err;
+}
+
+TEST_F(BadInput, DepthIntrinsicsSizeDisagreesWithDepthImage) {
+  frame(1)["depth_intrinsics"]["h"] = 24;
+  write_json();
+  const auto r = info();
+  expect_refused(r, "b.exr", {"16x24"});
+  EXPECT_NE(r.err.find("16x12"), std::string::npos) << r.err;
+}
+
+TEST_F(BadInput, UnknownDepthTypeAndModel) {
+  frame(0)["depth_type"] = "disparity";
+  write_json();
+  expect_refused(info(), "transforms.json", {"unknown depth_type 'disparity'"});
+  SetUp();
+  j_["depth_model"] = "fisheye";
+  write_json();
+  expect_refused(info(), "transforms.json", {"unknown depth_model 'fisheye'"});
+  SetUp();
+  frame(0)["camera_model"] = "FISHEYE";
+  write_json();
+  expect_refused(info(), "transforms.json", {"camera_model"});
+}
+
+TEST_F(BadInput, NonPositiveOrNonFiniteDepthScale) {
+  for (const char* v : {"0", "-0.001", "1e999", "\"0.001\""}) {
+    SetUp();
+    std::string text = j_.dump();
+    const std::string key = "\"depth_unit_scale_factor\":";
+    const size_t at = text.find(key) + key.size();
+    text.replace(at, text.find_first_of(",}", at) - at, v);
+    write_text("transforms.json", text);
+    SCOPED_TRACE(v);
+    expect_refused(info(), "transforms.json", {"depth_unit_scale_factor"});
+  }
+}
+
+TEST_F(BadInput, TransformsJsonIsAFolder) {
+  fs::remove(dir_ / "transforms.json");
+  fs::create_directory(dir_ / "transforms.json");
+  expect_refused(info(), "transforms.json", {"folder"});
+}
+
+// A dataset with a ground-truth view, whose transforms_test.json the tests break.
+class BadTestViews : public BadInput {
+ protected:
+  void SetUp() override {
+    BadInput::SetUp();
+    t_ = {{"frames", json::array({json{{"file_path", "images/a.png"},
+                                        {"depth_file_path", "depth/a.exr"},
+                                        {"transform_matrix", frame(0)["transform_matrix"]}}})}};
+    write_test_json();
+  }
+  void write_test_json() const { write_text("transforms_test.json", t_.dump(2)); }
+  json t_;
+};
+
+TEST_F(BadTestViews, ValidTestViewLoads) {
+  const auto r = info("--json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(json::parse(r.out)["test_views"].size(), 1u);
+}
+
+TEST_F(BadTestViews, Malformed) {
+  write_text("transforms_test.json", "{\"frames\": [");
+  expect_refused(info(), "transforms_test.json", {"truncated", "malformed"});
+}
+
+TEST_F(BadTestViews, MissingKeysAndBadMatrix) {
+  t_["frames"][0].erase("transform_matrix");
+  write_test_json();
+  expect_refused(info(), "transforms_test.json", {"missing 'transform_matrix'"});
+  SetUp();
+  t_["frames"][0]["transform_matrix"][0][0] = 3;
+  write_test_json();
+  expect_refused(info(), "transforms_test.json", {"rigid", "scale"});
+}
+
+TEST_F(BadTestViews, MissingOrBrokenFiles) {
+  t_["frames"][0]["file_path"] = "images/none.png";
+  write_test_json();
+  expect_refused(info(), "none.png", {"not found"});
+  SetUp();
+  const std::string png = read("images/a.png");
+  write_text("images/t.png", png.substr(0, png.size() - 20));
+  t_["frames"][0]["file_path"] = "images/t.png";
+  write_test_json();
+  expect_refused(info(), "t.png", {"truncated"});
+  SetUp();
+  const std::string exr = read("depth/a.exr");
+  write_text("depth/t.exr", exr.substr(0, exr.size() - 8));
+  t_["frames"][0]["depth_file_path"] = "depth/t.exr";
+  write_test_json();
+  expect_refused(info(), "t.exr", {"truncated"});
+  SetUp();
+  t_["frames"][0]["depth_file_path"] = "images/b.png";  // 8-bit RGB: not a depth image
+  write_test_json();
+  expect_refused(info(), "b.png", {"8-bit"});
+  SetUp();
+  t_["frames"][0]["w"] = 99;
+  write_test_json();
+  expect_refused(info(), "a.png", {"99x"});
+}

@@ -1,0 +1,82 @@
+// `texel render` end to end, and its one-line errors.
+#include <filesystem>
+#include <fstream>
+
+#include "render/render_support.h"
+#include "support/test_support.h"
+#include "texel/io/dataset.h"
+#include "texel/io/image_io.h"
+
+using namespace texel;
+using namespace texel::test;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path small_dataset(const fs::path& dir) {
+  const Eigen::Vector3i red(200, 40, 40);
+  Scene s;
+  s.rects.push_back(Rect{2, 0.0, {-1.5, -1.5}, {1.5, 1.5}});
+  std::vector<TexelImage> scans;
+  scans.push_back(scan_scene(s, look_at({0, 0, 2}, {0, 0, 0}), {64, 48, 60, 0, 1}, &red));
+  scans.push_back(scan_scene(s, look_at({0.5, 0, 2}, {0, 0, 0}), {64, 48, 60, 0, 2}, &red));
+  return write_dataset(make_model(std::move(scans)), dir / "ds");
+}
+
+}  // namespace
+
+TEST(RenderCli, WritesPngAndDepth) {
+  const fs::path dir = temp_dir();
+  const fs::path ds = small_dataset(dir);
+  const auto r = run_cli("render " + shell_quote(ds.string()) + " --mode best --view scan:1 --width 80 --height 60 --out " +
+                         shell_quote((dir / "best.png").string()) + " --depth-out " + shell_quote((dir / "d.exr").string()));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const ImageU8 img = load_color(dir / "best.png", true);
+  EXPECT_EQ(img.w, 80);
+  EXPECT_EQ(img.h, 60);
+  EXPECT_EQ(img.c, 4);
+  EXPECT_TRUE(near_color(img, 40, 30, Eigen::Vector3i(200, 40, 40)));
+  EXPECT_EQ(img.at(40, 30, 3), 255);
+  const DepthImage d = load_depth(dir / "d.exr", 1.0);
+  EXPECT_NEAR(d.values.at(40, 30), 2.0, 0.02);  // the plane's z-depth seen from scan 1
+}
+
+TEST(RenderCli, CameraFileAndBackground) {
+  const fs::path dir = temp_dir();
+  const fs::path ds = small_dataset(dir);
+  std::ofstream(dir / "cam.json") << R"({"transform_matrix": [[1,0,0,0],[0,1,0,0],[0,0,1,1.0],[0,0,0,1]],
+    "fl_x": 20, "w": 40, "h": 30})";
+  const auto r = run_cli("render " + shell_quote(ds.string()) + " --mode default --camera " +
+                         shell_quote((dir / "cam.json").string()) + " --background 0,255,0 --samples 1 --out " +
+                         shell_quote((dir / "c.png").string()));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const ImageU8 img = load_color(dir / "c.png", true);
+  EXPECT_EQ(img.w, 40);
+  EXPECT_EQ(img.at(20, 15, 3), 255);  // the plane, 1 m away, fills the middle
+  EXPECT_EQ(img.at(0, 0, 3), 0);      // beyond the plane's 1.5 m edge: background, alpha 0
+  EXPECT_TRUE(near_color(img, 0, 0, Eigen::Vector3i(0, 255, 0), 0));
+}
+
+TEST(RenderCli, ClearOneLineErrors) {
+  const fs::path dir = temp_dir();
+  const fs::path ds = small_dataset(dir);
+  const std::string base = "render " + shell_quote(ds.string()) + " --out " + shell_quote((dir / "x.png").string());
+  const std::pair<const char*, const char*> cases[] = {
+      {" --mode xray", "not available in this build"},
+      {" --compositor lists", "not available in this build"},
+      {" --lod on", "not available in this build"},
+      {" --mode shiny", "unknown mode 'shiny'"},
+      {" --samples 3", "--samples must be 1, 4, 9 or 16"},
+      {" --exclude-scan 7", "--exclude-scan 7: the model has 2 scans"},
+      {" --view scan:5", "the dataset has 2 scans"},
+      {" --view test:0", "the dataset has 0 test views"},
+      {" --background 1,2", "three components"},
+      {" --beta -1", "--beta must be a finite exponent >= 0"},
+  };
+  for (auto [args, message] : cases) {
+    const auto r = run_cli(base + args);
+    EXPECT_EQ(r.code, 1) << args << ": " << r.err;
+    EXPECT_NE(r.err.find(message), std::string::npos) << args << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << ": " << r.err;
+  }
+}

@@ -1,0 +1,80 @@
+// The projective and passes compositors give the same best / blend image (PSNR >= 40 dB), on
+// constructed scenes and on every sample dataset the importers can read.
+#include <filesystem>
+
+#include "render/render_support.h"
+#include "texel/core/error.h"
+#include "texel/io/dataset.h"
+#include "texel/render/view_select.h"
+
+using namespace texel;
+using namespace texel::test;
+using render::Compositor;
+using render::Mode;
+
+namespace {
+
+// PSNR of RGB where either image is covered, and coverage disagreement.
+void expect_agree(const TexelModel& m, const CameraView& v, const std::string& what, int samples = 1) {
+  for (Mode mode : {Mode::Best, Mode::Blend}) {
+    const auto p = render_with(m, v, mode, Compositor::Projective, samples);
+    const auto q = render_with(m, v, mode, Compositor::Passes, samples);
+    std::vector<uint8_t> mask(static_cast<size_t>(v.intrinsics.w) * v.intrinsics.h);
+    size_t covered = 0, alpha_diff = 0;
+    for (int y = 0; y < v.intrinsics.h; ++y)
+      for (int x = 0; x < v.intrinsics.w; ++x) {
+        const bool c = p.rgba.at(x, y, 3) > 0 || q.rgba.at(x, y, 3) > 0;
+        mask[static_cast<size_t>(y) * v.intrinsics.w + x] = c;
+        covered += c;
+        alpha_diff += p.rgba.at(x, y, 3) != q.rgba.at(x, y, 3);
+      }
+    const double db = psnr_rgb(p.rgba, q.rgba, &mask);
+    std::printf("%s %s: projective vs passes PSNR %.2f dB over %zu px (%zu alpha differ); %.0f vs %.0f ms\n",
+                what.c_str(), render::to_string(mode), db, covered, alpha_diff, p.gpu_ms, q.gpu_ms);
+    EXPECT_GE(db, 40.0) << what << " " << render::to_string(mode);
+    EXPECT_GT(covered, mask.size() / 10) << what;
+  }
+}
+
+TexelModel first_scans(const TexelModel& m, size_t n) {
+  TexelModel out = m;
+  if (out.scans.size() > n) out.scans.resize(n);
+  out.finalize();
+  return out;
+}
+
+}  // namespace
+
+TEST(Compositors, AgreeOnACheckeredStepScene) {
+  Scene s;
+  const Eigen::Vector3i a(230, 200, 60), b(30, 90, 160);
+  s.rects.push_back(Rect{2, 0.5, {-1.5, -1.0}, {0.0, 1.0}, a, b, 0.15});
+  s.rects.push_back(Rect{2, 0.0, {0.0, -1.0}, {1.5, 1.0}, b, a, 0.1});
+  s.rects.push_back(Rect{0, 0.0, {-1.0, 0.0}, {1.0, 0.5}, a, Eigen::Vector3i(200, 60, 60), 0.12});
+  std::vector<TexelImage> scans;
+  const Vec3d eyes[4] = {{0.3, 0, 3}, {2.5, 0.4, 1.2}, {-1, -1.5, 2.5}, {1.5, 1.5, 2}};
+  for (int i = 0; i < 4; ++i)
+    scans.push_back(scan_scene(s, look_at(eyes[i], {0, 0, 0.2}, Vec3d(0, 0, 1)), {96, 72, 80, 0.003, uint32_t(i + 1)}));
+  const TexelModel m = make_model(std::move(scans));
+  expect_agree(m, make_view(look_at({2.2, -1.0, 2.2}, {0, 0, 0.2}, Vec3d(0, 0, 1)), 128, 96, 110), "step scene", 4);
+}
+
+TEST(Compositors, AgreeOnSampleDatasets) {
+  int tried = 0;
+  for (const char* name : {"7scenes-redkitchen-20", "open3d-icl-livingroom-5", "stanford-bunny-range",
+                           "kitti-object-000000"}) {
+    const auto dir = data_dir() / name;
+    TexelModel m;
+    try {
+      m = load_dataset(dir);
+    } catch (const Error& e) {
+      std::printf("%s: not readable in this build (%s)\n", name, e.what());
+      continue;
+    }
+    ++tried;
+    m = first_scans(m, 5);
+    CameraView v = render::resize_view(m.scan_view(m.scans.size() / 2), 160, 120);
+    expect_agree(m, v, name);
+  }
+  if (tried == 0) GTEST_SKIP() << "no importer for the sample datasets yet";
+}

@@ -1,0 +1,155 @@
+// The reliability ranking on constructed scenes (issue 3): interleaving in `default`, the more
+// reliable scan in `best`, grazing vs head-on, near vs far, discontinuities, point of view.
+#include "render/render_support.h"
+
+using namespace texel;
+using namespace texel::test;
+using render::Compositor;
+using render::Mode;
+
+namespace {
+
+const Eigen::Vector3i kRed(200, 40, 40), kBlue(40, 60, 210), kGreen(40, 190, 60);
+
+Scene floor_scene() {
+  Scene s;
+  s.rects.push_back(Rect{2, 0.0, {-1.5, -1.5}, {1.5, 1.5}});
+  return s;
+}
+
+struct Counts {
+  int a = 0, b = 0, other = 0, covered = 0;
+};
+
+// Counts A- and B-coloured pixels inside the central window of the image.
+Counts count(const ImageU8& img, const Eigen::Vector3i& a, const Eigen::Vector3i& b, int margin) {
+  Counts c;
+  for (int y = margin; y < img.h - margin; ++y)
+    for (int x = margin; x < img.w - margin; ++x) {
+      if (img.at(x, y, 3) < 255) continue;
+      ++c.covered;
+      if (near_color(img, x, y, a)) ++c.a;
+      else if (near_color(img, x, y, b)) ++c.b;
+      else ++c.other;
+    }
+  return c;
+}
+
+// Two scans of the same floor, A head-on from above, B from 35 deg off; the view is A's.
+TexelModel two_scan_floor(double noise) {
+  CameraSpec spec{80, 60, 70, noise, 11};
+  const Mat4d pa = look_at({0, 0, 2}, {0, 0, 0});
+  const Mat4d pb = look_at({2 * std::sin(35 * kDeg), 0, 2 * std::cos(35 * kDeg)}, {0, 0, 0});
+  TexelImage a = scan_scene(floor_scene(), pa, spec, &kRed);
+  spec.seed = 12;
+  TexelImage b = scan_scene(floor_scene(), pb, spec, &kBlue);
+  return make_model({std::move(a), std::move(b)});
+}
+
+}  // namespace
+
+TEST(Ranking, DefaultInterleavesBestShowsTheReliableScan) {
+  const TexelModel m = two_scan_floor(0.004);
+  const CameraView v = make_view(look_at({0.2, 0, 1.8}, {0, 0, 0}), 96, 72, 80);
+  const auto def = render_with(m, v, Mode::Default);
+  const Counts cd = count(def.rgba, kRed, kBlue, 8);
+  const double mixed = double(std::min(cd.a, cd.b)) / std::max(1, cd.covered);
+  std::printf("default: %d red (A), %d blue (B), %d other of %d covered; minority share %.1f %%\n", cd.a, cd.b,
+              cd.other, cd.covered, 100 * mixed);
+  EXPECT_GT(mixed, 0.05) << "noisy overlapping scans should z-fight in default mode";
+  for (Compositor c : {Compositor::Projective, Compositor::Passes}) {
+    const auto best = render_with(m, v, Mode::Best, c);
+    const Counts cb = count(best.rgba, kRed, kBlue, 8);
+    std::printf("best (%s): %d red, %d blue, %d other of %d\n", render::to_string(c), cb.a, cb.b, cb.other, cb.covered);
+    EXPECT_EQ(cb.b, 0);
+    EXPECT_EQ(cb.other, 0);
+    EXPECT_EQ(cb.a, cb.covered);
+    EXPECT_GT(cb.covered, 60 * 50);
+  }
+}
+
+TEST(Ranking, GrazingLosesToHeadOn) {
+  // A head-on, B at 75 deg from the normal, same distance; the viewer on the bisector so that
+  // point-of-view confidence is equal and normal accuracy decides.
+  CameraSpec spec{80, 60, 70, 0.0, 3};
+  const Mat4d pa = look_at({0, 0, 2}, {0, 0, 0});
+  const Mat4d pb = look_at({2 * std::sin(75 * kDeg), 0, 2 * std::cos(75 * kDeg)}, {0, 0, 0});
+  const TexelModel m = make_model({scan_scene(floor_scene(), pb, spec, &kBlue), scan_scene(floor_scene(), pa, spec, &kRed)});
+  const Vec3d e(2 * std::sin(37.5 * kDeg), 0, 2 * std::cos(37.5 * kDeg));
+  const CameraView v = make_view(look_at(e, {0, 0, 0}), 64, 48, 120);
+  for (Mode mode : {Mode::Best, Mode::Blend}) {
+    const auto r = render_with(m, v, mode);
+    const Counts c = count(r.rgba, kRed, kBlue, 12);
+    std::printf("%s: %d head-on, %d grazing, %d other of %d\n", render::to_string(mode), c.a, c.b, c.other, c.covered);
+    if (mode == Mode::Best) EXPECT_EQ(c.a, c.covered);
+    else EXPECT_GT(c.a, c.covered * 9 / 10);  // blend: the grazing scan weighs under 1/7
+  }
+}
+
+TEST(Ranking, NearBeatsFar) {
+  // Both head-on along the same axis; the viewer between them: a_n, a_p equal, a_r decides.
+  const Mat4d near_pose = look_at({0, 0, 1.0}, {0, 0, 0});
+  const Mat4d far_pose = look_at({0, 0, 4.0}, {0, 0, 0});
+  const TexelModel m = make_model({scan_scene(floor_scene(), far_pose, {80, 60, 70, 0, 1}, &kBlue),
+                                   scan_scene(floor_scene(), near_pose, {80, 60, 70, 0, 2}, &kRed)});
+  const CameraView v = make_view(look_at({0, 0, 2.5}, {0, 0, 0}), 64, 48, 200);
+  const auto r = render_with(m, v, Mode::Best);
+  const Counts c = count(r.rgba, kRed, kBlue, 4);
+  std::printf("best: %d near, %d far, %d other of %d\n", c.a, c.b, c.other, c.covered);
+  EXPECT_EQ(c.a, c.covered);
+  EXPECT_GT(c.covered, 50 * 38);
+}
+
+TEST(Ranking, PointOfViewFlipsTheWinner) {
+  CameraSpec spec{80, 60, 70, 0.002, 5};
+  const Vec3d ea(-2 * std::sin(30 * kDeg), 0, 2 * std::cos(30 * kDeg)), eb(2 * std::sin(30 * kDeg), 0, 2 * std::cos(30 * kDeg));
+  const TexelModel m = make_model({scan_scene(floor_scene(), look_at(ea, {0, 0, 0}), spec, &kRed),
+                                   scan_scene(floor_scene(), look_at(eb, {0, 0, 0}), spec, &kBlue)});
+  for (int which = 0; which < 2; ++which) {
+    const CameraView v = make_view(look_at(which ? eb : ea, {0, 0, 0}), 64, 48, 150);
+    const auto r = render_with(m, v, Mode::Best);
+    const Counts c = count(r.rgba, kRed, kBlue, 4);
+    std::printf("viewer at %s: %d A, %d B of %d\n", which ? "B" : "A", c.a, c.b, c.covered);
+    EXPECT_EQ(which ? c.b : c.a, c.covered);
+  }
+}
+
+TEST(Ranking, StretchedTrianglesAreDroppedAndAnotherScanFillsTheHole) {
+  // A step: a raised slab (z = 0.5, x < 0) over a floor (z = 0, x > 0) with the wall between.
+  Scene s;
+  s.rects.push_back(Rect{2, 0.5, {-1.5, -1.0}, {0.0, 1.0}});  // slab top
+  s.rects.push_back(Rect{2, 0.0, {0.0, -1.0}, {1.5, 1.0}});   // floor
+  s.rects.push_back(Rect{0, 0.0, {-1.0, 0.0}, {1.0, 0.5}});   // wall, in (y, z)
+  // A looks straight down from above the step: it barely sees the wall, so its mesh would
+  // stretch triangles from the slab's edge down to the floor.
+  CameraSpec spec{80, 60, 60, 0, 1};
+  TexelImage a = scan_scene(s, look_at({0.3, 0, 3.0}, {0.3, 0, 0}), spec, &kRed);
+  // B faces the wall.
+  TexelImage b = scan_scene(s, look_at({3.0, 0, 0.25}, {0, 0, 0.25}, Vec3d(0, 0, 1)), spec, &kGreen);
+  const CameraView v = make_view(look_at({2.0, 0, 2.0}, {0, 0, 0.25}, Vec3d(0, 0, 1)), 64, 64, 90);
+  // Pixels where the wall is: ray-cast the scene from the view.
+  std::vector<std::pair<int, int>> wall;
+  const Vec3d eye = v.world_from_camera.block<3, 1>(0, 3);
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x) {
+      const Vec3d d = (v.world_from_camera.block<3, 3>(0, 0) * v.intrinsics.ray(x + 0.5, y + 0.5)).normalized();
+      const double t = -eye.x() / d.x();
+      const Vec3d p = eye + t * d;
+      if (t > 0 && std::abs(p.y()) < 0.8 && p.z() > 0.08 && p.z() < 0.42) wall.emplace_back(x, y);
+    }
+  ASSERT_GT(wall.size(), 100u);
+  const TexelModel only_a = make_model({a});
+  const auto ra = render_with(only_a, v, Mode::Default);
+  int open = 0;
+  for (auto [x, y] : wall) open += ra.rgba.at(x, y, 3) == 0;
+  std::printf("A alone: %d of %zu wall pixels uncovered (stretched triangles not drawn)\n", open, wall.size());
+  EXPECT_EQ(open, static_cast<int>(wall.size()));
+  const TexelModel both = make_model({a, b});
+  for (Mode mode : {Mode::Default, Mode::Best, Mode::Blend}) {
+    const auto r = render_with(both, v, mode);
+    int green = 0;
+    for (auto [x, y] : wall) green += near_color(r.rgba, x, y, kGreen);
+    std::printf("A + B %s: %d of %zu wall pixels from B\n", render::to_string(mode), green, wall.size());
+    EXPECT_EQ(green, static_cast<int>(wall.size()));
+  }
+}

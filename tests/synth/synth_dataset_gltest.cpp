@@ -1,0 +1,170 @@
+// `texel synth` end to end on the built-in scene: reproducible bytes, scans that agree with the
+// ground-truth views, a dataset that loads, true poses, the command line.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "support/test_support.h"
+#include "synth/synth_support.h"
+#include "texel/io/atomic_file.h"
+#include "texel/io/dataset.h"
+#include "texel/io/image_io.h"
+
+namespace fs = std::filesystem;
+using namespace texel;
+using namespace texel::synth;
+
+namespace {
+
+// Every file under dir (relative path -> bytes).
+std::map<std::string, std::string> read_tree(const fs::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) files[fs::relative(e.path(), dir).string()] = read_file(e.path());
+  return files;
+}
+
+// Bilinear interpolation of a depth image at a continuous pixel position (centres at +0.5);
+// nullopt when a neighbour has no value.
+std::optional<double> bilinear(const ImageF& img, const Vec2d& p) {
+  const double x = p.x() - 0.5, y = p.y() - 0.5;
+  const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
+  if (x0 < 0 || y0 < 0 || x0 + 1 >= img.w || y0 + 1 >= img.h) return std::nullopt;
+  const double fx = x - x0, fy = y - y0;
+  const double a = img.at(x0, y0), b = img.at(x0 + 1, y0), c = img.at(x0, y0 + 1), d = img.at(x0 + 1, y0 + 1);
+  if (!(a > 0 && b > 0 && c > 0 && d > 0)) return std::nullopt;
+  return (a * (1 - fx) + b * fx) * (1 - fy) + (c * (1 - fx) + d * fx) * fy;
+}
+
+}  // namespace
+
+TEST(SynthDataset, SameSeedSameBytesDifferentSeedDifferentNoise) {
+  const auto dir = test::temp_dir();
+  SynthOptions o = test::small_options();
+  o.pose_error_deg = 1;
+  o.pose_error_m = 0.01;
+  synthesize(o, dir / "a");
+  synthesize(o, dir / "b");
+  o.seed = 2;
+  synthesize(o, dir / "c");
+  const auto a = read_tree(dir / "a"), b = read_tree(dir / "b"), c = read_tree(dir / "c");
+  ASSERT_EQ(a.size(), 2u * 2 + 2u * 1 + 3);  // 2 scans (colour + depth), 1 test view, 3 JSON files
+  for (const auto& [name, bytes] : a) {
+    ASSERT_TRUE(b.count(name)) << name;
+    EXPECT_TRUE(bytes == b.at(name)) << name << " differs between two runs with the same seed";
+  }
+  EXPECT_EQ(a.size(), b.size());
+  // Ring poses do not depend on the seed: the colour images match, the noisy depth does not.
+  EXPECT_EQ(a.at("images/scan_000.png"), c.at("images/scan_000.png"));
+  EXPECT_NE(a.at("depth/scan_000.exr"), c.at("depth/scan_000.exr"));
+  EXPECT_NE(a.at("depth/scan_001.exr"), c.at("depth/scan_001.exr"));
+  EXPECT_NE(a.at("true_poses.json"), c.at("true_poses.json"));  // different registration error
+}
+
+// Back-projected scan samples land on the ground-truth depth of the test views: the median
+// z difference (over samples the view sees; occluded ones are outliers) is below the noise sigma.
+TEST(SynthDataset, ScansAgreeWithGroundTruthViews) {
+  const auto dir = test::temp_dir();
+  SynthOptions o;
+  o.scans = 3;
+  o.test_views = 2;
+  o.color_w = 160, o.color_h = 120, o.depth_w = 80, o.depth_h = 60;
+  o.supersample = 2;
+  synthesize(o, dir / "ds");
+  const TexelModel model = load_dataset(dir / "ds");
+  ASSERT_EQ(model.scans.size(), 3u);
+  ASSERT_EQ(model.test_views.size(), 2u);
+  for (const CameraView& tv : model.test_views) {
+    const DepthImage gz = load_depth(tv.depth_path, tv.depth_scale);
+    const ImageU8 rgba = load_color(tv.color_path, true);
+    size_t covered = 0;
+    for (int i = 0; i < rgba.w * rgba.h; ++i) covered += rgba.data[4 * static_cast<size_t>(i) + 3] == 255;
+    EXPECT_GT(covered, 0.9 * rgba.w * rgba.h) << "the room fills the view";
+    const Mat4d camera_from_world = tv.world_from_camera.inverse();
+    std::vector<double> err, ranges;
+    for (const TexelImage& s : model.scans)
+      for (int v = 0; v < s.grid.h; ++v)
+        for (int u = 0; u < s.grid.w; ++u) {
+          if (!s.valid(u, v)) continue;
+          const Vec3d p = (camera_from_world * s.point_world(u, v).homogeneous()).head<3>();
+          const auto px = tv.intrinsics.project(p);
+          if (!px) continue;
+          const auto z = bilinear(gz.values, *px);
+          if (!z) continue;
+          err.push_back(std::abs(-p.z() - *z));
+          ranges.push_back(s.range[s.index(u, v)]);
+        }
+    ASSERT_GT(err.size(), 1000u);
+    std::nth_element(err.begin(), err.begin() + err.size() / 2, err.end());
+    std::nth_element(ranges.begin(), ranges.begin() + ranges.size() / 2, ranges.end());
+    const double r = ranges[ranges.size() / 2], sigma = o.ladar.sigma0 + o.ladar.sigma1 * r * r;
+    std::printf("%s: median |z error| %.4f m over %zu samples, noise sigma at median range %.2f m: %.4f m\n",
+                tv.name.c_str(), err[err.size() / 2], err.size(), r, sigma);
+    EXPECT_LT(err[err.size() / 2], sigma);
+  }
+}
+
+TEST(SynthDataset, TruePosesRecordRegistrationError) {
+  const auto dir = test::temp_dir();
+  SynthOptions o = test::small_options();
+  o.scans = 3;
+  o.pose_error_deg = 2;
+  o.pose_error_m = 0.03;
+  synthesize(o, dir / "ds");
+  const auto truth = nlohmann::json::parse(read_file(dir / "ds" / "true_poses.json"));
+  const auto scans = nlohmann::json::parse(read_file(dir / "ds" / "transforms.json"));
+  ASSERT_EQ(truth["frames"].size(), 3u);
+  auto mat = [](const nlohmann::json& j) {
+    Mat4d m;
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) m(r, c) = j[r][c].get<double>();
+    return m;
+  };
+  for (size_t i = 0; i < 3; ++i) {
+    const auto& f = truth["frames"][i];
+    EXPECT_EQ(f["file_path"], scans["frames"][i]["file_path"]);
+    EXPECT_EQ(f["transform_matrix_written"], scans["frames"][i]["transform_matrix"]);
+    const Mat4d t = mat(f["transform_matrix_true"]), w = mat(f["transform_matrix_written"]);
+    const Eigen::AngleAxisd aa(Mat3d(t.block<3, 3>(0, 0).transpose() * w.block<3, 3>(0, 0)));
+    EXPECT_NEAR(aa.angle() * 180 / M_PI, 2.0, 1e-6);
+    EXPECT_NEAR((t.block<3, 1>(0, 3) - w.block<3, 1>(0, 3)).norm(), 0.03, 1e-9);
+  }
+}
+
+TEST(SynthCli, WritesADatasetThatInfoLoads) {
+  const auto dir = test::temp_dir();
+  const auto out = dir / "cli ds";
+  const auto r = test::run_cli("synth --out " + test::shell_quote(out.string()) +
+                               " --scans 2 --test-views 2 --color-size 64x48 --depth-size 32x24 --depth-type z"
+                               " --depth-format png16 --noise 0.001,0.001 --beam 0.6 --dropout 0.05 --seed 5");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto info = test::run_cli("info " + test::shell_quote(out.string()));
+  EXPECT_EQ(info.code, 0) << info.err;
+  const TexelModel m = load_dataset(out);
+  ASSERT_EQ(m.scans.size(), 2u);
+  EXPECT_EQ(m.test_views.size(), 2u);
+  EXPECT_EQ(m.scans[0].grid.w, 32);
+  EXPECT_EQ(m.scans[0].color.w, 64);
+  EXPECT_EQ(m.scans[0].source_depth_type, DepthType::Z);
+  EXPECT_DOUBLE_EQ(m.scans[0].noise.sigma0, 0.001);
+  EXPECT_GT(m.scans[0].valid_count(), 0.8 * 32 * 24);
+  EXPECT_LT(m.scans[0].valid_count(), 32u * 24);  // dropout
+  const auto top = nlohmann::json::parse(read_file(out / "transforms.json"));
+  EXPECT_EQ(top["texel_synth"]["seed"], 5);
+  EXPECT_FALSE(fs::exists(dir / (".cli ds.tmp")));
+
+  const auto bad = test::run_cli("synth --out " + test::shell_quote((dir / "x").string()) + " --color-size 64by48");
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("--color-size"), std::string::npos) << bad.err;
+  EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
+  EXPECT_FALSE(fs::exists(dir / "x"));
+  const auto missing = test::run_cli("synth --out " + test::shell_quote((dir / "y").string()) + " --scene /nonexistent.gltf");
+  EXPECT_EQ(missing.code, 1);
+  EXPECT_NE(missing.err.find("/nonexistent.gltf"), std::string::npos) << missing.err;
+}

@@ -1,0 +1,200 @@
+// Scenes from files: glTF (bundled BoxTextured, and a fixture with node transforms and an
+// embedded texture) and OBJ + MTL + texture load, keep texture orientation, and synthesise.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "support/test_support.h"
+#include "synth/synth_support.h"
+#include "texel/core/error.h"
+#include "texel/gpu/context.h"
+#include "texel/io/atomic_file.h"
+#include "texel/io/dataset.h"
+#include "texel/io/image_io.h"
+#include "texel/synth/poses.h"
+#include "texel/synth/scene_renderer.h"
+
+namespace fs = std::filesystem;
+using namespace texel;
+using namespace texel::synth;
+
+namespace {
+
+// A 2x2 texture: top-left red, top-right green, bottom-left blue, bottom-right white.
+ImageU8 quadrant_texture() {
+  ImageU8 t(2, 2, 3, 0);
+  const uint8_t c[4][3] = {{255, 0, 0}, {0, 255, 0}, {0, 0, 255}, {255, 255, 255}};
+  for (int i = 0; i < 4; ++i)
+    for (int k = 0; k < 3; ++k) t.at(i % 2, i / 2, k) = c[i][k];
+  return t;
+}
+
+std::string base64(const std::string& in) {
+  static const char* kAlphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  size_t i = 0;
+  for (; i + 2 < in.size(); i += 3) {
+    const uint32_t n = (uint8_t(in[i]) << 16) | (uint8_t(in[i + 1]) << 8) | uint8_t(in[i + 2]);
+    for (int s = 18; s >= 0; s -= 6) out += kAlphabet[(n >> s) & 63];
+  }
+  if (i + 1 == in.size()) {
+    const uint32_t n = uint8_t(in[i]) << 16;
+    out += std::string{kAlphabet[(n >> 18) & 63], kAlphabet[(n >> 12) & 63], '=', '='};
+  } else if (i + 2 == in.size()) {
+    const uint32_t n = (uint8_t(in[i]) << 16) | (uint8_t(in[i + 1]) << 8);
+    out += std::string{kAlphabet[(n >> 18) & 63], kAlphabet[(n >> 12) & 63], kAlphabet[(n >> 6) & 63], '='};
+  }
+  return out;
+}
+
+// A unit quad in z = 0 with the quadrant texture, as a glTF 2.0 file with the buffer and the
+// PNG embedded as data URIs; parent node translated by (10, 0, 0), child scaled by 2.
+fs::path write_gltf_fixture(const fs::path& dir) {
+  std::string buf;
+  auto put = [&](const auto& v) { buf.append(reinterpret_cast<const char*>(&v), sizeof v); };
+  const float pos[4][3] = {{-0.5f, -0.5f, 0}, {0.5f, -0.5f, 0}, {0.5f, 0.5f, 0}, {-0.5f, 0.5f, 0}};
+  const float uv[4][2] = {{0, 1}, {1, 1}, {1, 0}, {0, 0}};  // glTF: (0, 0) is the image's top-left
+  const uint16_t idx[6] = {0, 1, 2, 0, 2, 3};
+  put(pos);
+  put(uv);
+  put(idx);
+  const std::string gltf = R"({
+  "asset": {"version": "2.0"},
+  "scene": 0, "scenes": [{"nodes": [0]}],
+  "nodes": [{"translation": [10, 0, 0], "children": [1]}, {"scale": [2, 2, 2], "mesh": 0}],
+  "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "indices": 2, "material": 0}]}],
+  "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
+  "textures": [{"source": 0}],
+  "images": [{"uri": "data:image/png;base64,)" + base64(encode_png(quadrant_texture())) + R"("}],
+  "buffers": [{"byteLength": 92, "uri": "data:application/octet-stream;base64,)" + base64(buf) + R"("}],
+  "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 32},
+                  {"buffer": 0, "byteOffset": 80, "byteLength": 12}],
+  "accessors": [
+    {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [-0.5, -0.5, 0], "max": [0.5, 0.5, 0]},
+    {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC2"},
+    {"bufferView": 2, "componentType": 5123, "count": 6, "type": "SCALAR"}]
+})";
+  const fs::path p = dir / "quad.gltf";
+  write_file_atomic(p, gltf);
+  return p;
+}
+
+// The same quad (unscaled, at the origin) as OBJ + MTL + PNG texture; OBJ's vt has t up.
+fs::path write_obj_fixture(const fs::path& dir) {
+  fs::create_directories(dir);
+  write_file_atomic(dir / "quad.obj",
+                    "mtllib quad.mtl\nv -0.5 -0.5 0\nv 0.5 -0.5 0\nv 0.5 0.5 0\nv -0.5 0.5 0\n"
+                    "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl mat\nf 1/1 2/2 3/3 4/4\n");
+  write_file_atomic(dir / "quad.mtl", "newmtl mat\nKd 1 1 1\nmap_Kd tex.png\n");
+  save_png(dir / "tex.png", quadrant_texture());
+  return dir / "quad.obj";
+}
+
+// Renders the quad centred at `center` (side `side`) head-on and checks the colour at the
+// middle of each quadrant (linear light; the texture's pure colours stay pure).
+void expect_quadrants(const Scene& scene, const Vec3d& center, double side) {
+  auto ctx = gpu::create_headless_context();
+  SceneRenderer r(scene);
+  SynthOptions o;
+  o.color_w = 64, o.color_h = 48;
+  const Intrinsics k = o.color_intrinsics();
+  const Mat4d pose = look_at(center + Vec3d(0, 0, 3 * side), center);
+  const ImageF img = r.color(k, pose, 1);
+  const Mat4d cam_from_world = pose.inverse();
+  struct Probe {
+    double dx, dy;
+    Eigen::Vector3f rgb;
+    const char* name;
+  } probes[] = {{-0.25, 0.25, {1, 0, 0}, "upper-left red"},
+                {0.25, 0.25, {0, 1, 0}, "upper-right green"},
+                {-0.25, -0.25, {0, 0, 1}, "lower-left blue"},
+                {0.25, -0.25, {1, 1, 1}, "lower-right white"}};
+  for (const Probe& p : probes) {
+    const Vec3d w = center + side * Vec3d(p.dx, p.dy, 0);
+    const auto px = k.project((cam_from_world * w.homogeneous()).head<3>());
+    ASSERT_TRUE(px);
+    const int u = static_cast<int>(px->x()), v = static_cast<int>(px->y());
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(img.at(u, v, c), p.rgb[c], 0.02) << p.name << " channel " << c;
+    EXPECT_FLOAT_EQ(img.at(u, v, 3), 1.0f);
+  }
+  EXPECT_FLOAT_EQ(img.at(0, 0, 3), 0.0f);  // background: no coverage
+}
+
+}  // namespace
+
+TEST(SynthScene, GltfNodeTransformsAndEmbeddedTexture) {
+  const auto dir = test::temp_dir();
+  const Scene s = load_scene(write_gltf_fixture(dir));
+  ASSERT_EQ(s.textures.size(), 1u);
+  EXPECT_EQ(s.triangle_count(), 2u);
+  const Aabb b = s.bounds();
+  EXPECT_TRUE(b.lo.isApprox(Vec3d(9, -1, 0), 1e-6)) << b.lo.transpose();
+  EXPECT_TRUE(b.hi.isApprox(Vec3d(11, 1, 0), 1e-6)) << b.hi.transpose();
+  EXPECT_TRUE(s.hint.target.isApprox(Vec3d(10, 0, 0)));
+  expect_quadrants(s, Vec3d(10, 0, 0), 2.0);
+}
+
+TEST(SynthScene, ObjWithMtlTextureKeepsOrientationAndSynthesises) {
+  const auto dir = test::temp_dir();
+  const fs::path obj = write_obj_fixture(dir / "obj");
+  const Scene s = load_scene(dir / "obj");  // the folder's one scene file
+  ASSERT_EQ(s.textures.size(), 1u);
+  expect_quadrants(s, Vec3d::Zero(), 1.0);
+
+  SynthOptions o = test::small_options();
+  o.scene = obj;
+  synthesize(o, dir / "ds");
+  const TexelModel m = load_dataset(dir / "ds");
+  EXPECT_EQ(m.scans.size(), 2u);
+  EXPECT_GT(m.scans[0].valid_count(), 0u);
+}
+
+// The bundled Khronos BoxTextured (a 1 m cube with the Cesium logo, REPEAT-wrapped).
+TEST(SynthScene, GltfBoxTexturedRendersTheTexturedCube) {
+  const auto dir = test::temp_dir();
+  SynthOptions o = test::small_options();
+  o.scene = test::data_dir() / "gltf-boxtextured";
+  o.color_w = 96, o.color_h = 72;
+  o.ladar.sigma0 = o.ladar.sigma1 = 0;
+  o.ladar.beam_sigma = 0;
+  synthesize(o, dir / "ds");
+  const TexelModel m = load_dataset(dir / "ds");
+  ASSERT_EQ(m.scans.size(), 2u);
+  for (const TexelImage& s : m.scans) {
+    ASSERT_GT(s.valid_count(), 50u);
+    for (int v = 0; v < s.grid.h; ++v)
+      for (int u = 0; u < s.grid.w; ++u)
+        if (s.valid(u, v)) {
+          EXPECT_LE(s.point_world(u, v).cwiseAbs().maxCoeff(), 0.5 + 1e-3);
+        }
+  }
+  ASSERT_EQ(m.test_views.size(), 1u);
+  const ImageU8 rgba = load_color(m.test_views[0].color_path, true);
+  double covered = 0, sum = 0, sum2 = 0;
+  for (int i = 0; i < rgba.w * rgba.h; ++i) {
+    const uint8_t* p = &rgba.data[4 * static_cast<size_t>(i)];
+    covered += p[3] / 255.0;
+    if (p[3] == 255) {
+      sum += p[1];
+      sum2 += double(p[1]) * p[1];
+    }
+  }
+  const double frac = covered / (rgba.w * rgba.h);
+  EXPECT_GT(frac, 0.1);
+  EXPECT_LT(frac, 0.9);
+  const double n = frac * rgba.w * rgba.h, mean = sum / n;
+  EXPECT_GT(std::sqrt(sum2 / n - mean * mean), 20) << "the texture shows (not one flat colour)";
+}
+
+TEST(SynthScene, BadSceneFilesNameTheFile) {
+  const auto dir = test::temp_dir();
+  write_file_atomic(dir / "broken.gltf", "{ not json");
+  try {
+    load_scene(dir / "broken.gltf");
+    FAIL() << "broken glTF accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("broken.gltf"), std::string::npos) << e.what();
+  }
+  fs::create_directories(dir / "empty");
+  EXPECT_THROW(load_scene(dir / "empty"), Error);
+}

@@ -1,0 +1,6 @@
+add_library(texel_synth_test_support STATIC synth/synth_support.cpp)
+target_link_libraries(texel_synth_test_support PUBLIC texel_test_support)
+texel_test(synth_test synth/synth_test.cpp)
+target_link_libraries(synth_test PRIVATE texel_synth_test_support)
+texel_test(synth_gltest synth/synth_sensor_gltest.cpp synth/synth_dataset_gltest.cpp synth/synth_scene_gltest.cpp)
+target_link_libraries(synth_gltest PRIVATE texel_synth_test_support)
