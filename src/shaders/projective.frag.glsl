@@ -46,38 +46,51 @@ void main() {
   vec3 best_c = vec3(0.0), sum_c = vec3(0.0);
   for (int k = 0; k < u_list_count; ++k) {
     int id = u_draw_list[u_list_offset + k];
+    // The triangle the eye ray crosses near p, as the rasterizer would draw it: start with the
+    // triangle under p (p lies on the front scan's surface, which can differ from this scan's by
+    // up to tau, so its projection may fall in a neighbouring cell), intersect the eye ray with
+    // that triangle's plane at q, and accept when q lies inside the triangle; otherwise look
+    // again under q. A plane crossing outside its triangle is not this scan's surface.
     ivec2 c[3];
-    if (!scan_triangle(id, front.p, c)) continue;
-    float r[3];
     vec3 ps[3];
-    bool valid = true;
-    for (int j = 0; j < 3; ++j) {
-      r[j] = sample_range(id, c[j]);
-      valid = valid && r[j] > 0.0;
-      ps[j] = sample_ray(id, c[j]) * r[j];
+    vec3 q, bary;
+    float s, rho;
+    bool found = false;
+    vec3 probe = front.p;
+    for (int iter = 0; iter < 3 && !found; ++iter) {
+      if (!scan_triangle(id, probe, c)) break;
+      float r[3];
+      bool valid = true;
+      for (int j = 0; j < 3; ++j) {
+        r[j] = sample_range(id, c[j]);
+        valid = valid && r[j] > 0.0;
+        ps[j] = sample_ray(id, c[j]) * r[j];
+      }
+      if (!valid) break;
+      float longest = max(max(distance(ps[0], ps[1]), distance(ps[1], ps[2])), distance(ps[2], ps[0]));
+      float rbar = (r[0] + r[1] + r[2]) / 3.0;
+      rho = triangle_rho(longest, rbar, u_scans[id].origin.w, scan_sigma(id, rbar));
+      if (!(rho < kRhoDrop)) break;
+      vec3 w0 = (u_scans[id].world_from_sensor * vec4(ps[0], 1.0)).xyz;
+      vec3 e1 = (u_scans[id].world_from_sensor * vec4(ps[1], 1.0)).xyz - w0;
+      vec3 e2 = (u_scans[id].world_from_sensor * vec4(ps[2], 1.0)).xyz - w0;
+      vec3 nrm = cross(e1, e2);
+      float denom = dot(nrm, dir);
+      if (abs(denom) < 1e-20) break;
+      s = dot(nrm, w0 - eye) / denom;
+      q = eye + s * dir;
+      // Barycentrics of q (in the plane).
+      vec3 d = q - w0;
+      float d11 = dot(e1, e1), d12 = dot(e1, e2), d22 = dot(e2, e2);
+      float dq1 = dot(d, e1), dq2 = dot(d, e2);
+      float det = d11 * d22 - d12 * d12;
+      float b1 = (d22 * dq1 - d12 * dq2) / det, b2 = (d11 * dq2 - d12 * dq1) / det;
+      bary = vec3(1.0 - b1 - b2, b1, b2);
+      const float kEdge = -0.02;  // a little slack for rounding on shared edges
+      found = all(greaterThanEqual(bary, vec3(kEdge)));
+      probe = q;
     }
-    if (!valid) continue;
-    float longest = max(max(distance(ps[0], ps[1]), distance(ps[1], ps[2])), distance(ps[2], ps[0]));
-    float rbar = (r[0] + r[1] + r[2]) / 3.0;
-    float rho = triangle_rho(longest, rbar, u_scans[id].origin.w, scan_sigma(id, rbar));
-    if (!(rho < kRhoDrop)) continue;
-    // Where the eye ray crosses the triangle's plane.
-    vec3 w0 = (u_scans[id].world_from_sensor * vec4(ps[0], 1.0)).xyz;
-    vec3 w1 = (u_scans[id].world_from_sensor * vec4(ps[1], 1.0)).xyz;
-    vec3 w2 = (u_scans[id].world_from_sensor * vec4(ps[2], 1.0)).xyz;
-    vec3 e1 = w1 - w0, e2 = w2 - w0;
-    vec3 nrm = cross(e1, e2);
-    float denom = dot(nrm, dir);
-    if (abs(denom) < 1e-20) continue;
-    float s = dot(nrm, w0 - eye) / denom;
-    vec3 q = eye + s * dir;
-    // Barycentrics of q (in the plane).
-    vec3 d = q - w0;
-    float d11 = dot(e1, e1), d12 = dot(e1, e2), d22 = dot(e2, e2);
-    float dq1 = dot(d, e1), dq2 = dot(d, e2);
-    float det = d11 * d22 - d12 * d12;
-    float b1 = (d22 * dq1 - d12 * dq2) / det, b2 = (d11 * dq2 - d12 * dq1) / det;
-    vec3 bary = vec3(1.0 - b1 - b2, b1, b2);
+    if (!found) continue;
     vec3 n = normalize(bary.x * sample_normal(id, c[0]) + bary.y * sample_normal(id, c[1]) +
                        bary.z * sample_normal(id, c[2]));
     float t_q = s * z_per_m;

@@ -20,11 +20,25 @@ float range_sigma(float sigma0, float sigma1, float r, float theta) {
   return sigma0 + sigma1 * r * r + r * theta / sqrt(12.0);
 }
 
+// acos on [0, 1] to ~1e-7 (Abramowitz & Stegun 4.4.46): the built-in acos of some drivers
+// (llvmpipe) is off by ~2e-4 rad, which a_n's 10-degree ramp amplifies past the 1e-4 pin.
+float rel_acos01(float x) {
+  float p = -0.0012624911;
+  p = p * x + 0.0066700901;
+  p = p * x - 0.0170881256;
+  p = p * x + 0.0308918810;
+  p = p * x - 0.0501743046;
+  p = p * x + 0.0889789874;
+  p = p * x - 0.2145988016;
+  p = p * x + 1.5707963050;
+  return sqrt(1.0 - x) * p;
+}
+
 // a_n = (n.s)(1 - smoothstep(70 deg, 80 deg, acos(n.s))).
 float normal_accuracy(float n_dot_s) {
   float c = clamp(n_dot_s, -1.0, 1.0);
   if (c <= 0.0) return 0.0;
-  return c * (1.0 - rel_smoothstep(70.0 * kDeg, 80.0 * kDeg, acos(c)));
+  return c * (1.0 - rel_smoothstep(70.0 * kDeg, 80.0 * kDeg, rel_acos01(c)));
 }
 
 // a_p = max(0, s.v).

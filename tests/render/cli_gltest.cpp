@@ -1,4 +1,5 @@
 // `texel render` end to end, and its one-line errors.
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -38,14 +39,16 @@ TEST(RenderCli, WritesPngAndDepth) {
   EXPECT_TRUE(near_color(img, 40, 30, Eigen::Vector3i(200, 40, 40)));
   EXPECT_EQ(img.at(40, 30, 3), 255);
   const DepthImage d = load_depth(dir / "d.exr", 1.0);
-  EXPECT_NEAR(d.values.at(40, 30), 2.0, 0.02);  // the plane's z-depth seen from scan 1
+  // Scan 1 sits at (0.5, 0, 2) looking at the origin: the central ray meets the plane there,
+  // sqrt(0.5^2 + 2^2) m away (pixel 40 is half a pixel off the centre: 1 mm).
+  EXPECT_NEAR(d.values.at(40, 30), std::sqrt(4.25), 0.005);
 }
 
 TEST(RenderCli, CameraFileAndBackground) {
   const fs::path dir = temp_dir();
   const fs::path ds = small_dataset(dir);
   std::ofstream(dir / "cam.json") << R"({"transform_matrix": [[1,0,0,0],[0,1,0,0],[0,0,1,1.0],[0,0,0,1]],
-    "fl_x": 20, "w": 40, "h": 30})";
+    "fl_x": 8, "w": 40, "h": 30})";
   const auto r = run_cli("render " + shell_quote(ds.string()) + " --mode default --camera " +
                          shell_quote((dir / "cam.json").string()) + " --background 0,255,0 --samples 1 --out " +
                          shell_quote((dir / "c.png").string()));
@@ -53,7 +56,7 @@ TEST(RenderCli, CameraFileAndBackground) {
   const ImageU8 img = load_color(dir / "c.png", true);
   EXPECT_EQ(img.w, 40);
   EXPECT_EQ(img.at(20, 15, 3), 255);  // the plane, 1 m away, fills the middle
-  EXPECT_EQ(img.at(0, 0, 3), 0);      // beyond the plane's 1.5 m edge: background, alpha 0
+  EXPECT_EQ(img.at(0, 0, 3), 0);  // its ray meets z = 0 at x = -2.4 m, beyond the plane: alpha 0
   EXPECT_TRUE(near_color(img, 0, 0, Eigen::Vector3i(0, 255, 0), 0));
 }
 

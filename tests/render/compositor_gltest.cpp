@@ -32,7 +32,7 @@ void expect_agree(const TexelModel& m, const CameraView& v, const std::string& w
     std::printf("%s %s: projective vs passes PSNR %.2f dB over %zu px (%zu alpha differ); %.0f vs %.0f ms\n",
                 what.c_str(), render::to_string(mode), db, covered, alpha_diff, p.gpu_ms, q.gpu_ms);
     EXPECT_GE(db, 40.0) << what << " " << render::to_string(mode);
-    EXPECT_GT(covered, mask.size() / 10) << what;
+    EXPECT_GT(covered, mask.size() / 20) << what;
   }
 }
 

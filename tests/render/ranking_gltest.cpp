@@ -1,6 +1,9 @@
 // The reliability ranking on constructed scenes (issue 3): interleaving in `default`, the more
 // reliable scan in `best`, grazing vs head-on, near vs far, discontinuities, point of view.
+#include <cstdlib>
+
 #include "render/render_support.h"
+#include "texel/render/view_math.h"
 
 using namespace texel;
 using namespace texel::test;
@@ -77,13 +80,34 @@ TEST(Ranking, GrazingLosesToHeadOn) {
   const TexelModel m = make_model({scan_scene(floor_scene(), pb, spec, &kBlue), scan_scene(floor_scene(), pa, spec, &kRed)});
   const Vec3d e(2 * std::sin(37.5 * kDeg), 0, 2 * std::cos(37.5 * kDeg));
   const CameraView v = make_view(look_at(e, {0, 0, 0}), 64, 48, 120);
-  for (Mode mode : {Mode::Best, Mode::Blend}) {
-    const auto r = render_with(m, v, mode);
-    const Counts c = count(r.rgba, kRed, kBlue, 12);
-    std::printf("%s: %d head-on, %d grazing, %d other of %d\n", render::to_string(mode), c.a, c.b, c.other, c.covered);
-    if (mode == Mode::Best) EXPECT_EQ(c.a, c.covered);
-    else EXPECT_GT(c.a, c.covered * 9 / 10);  // blend: the grazing scan weighs under 1/7
-  }
+  const auto best = render_with(m, v, Mode::Best);
+  const Counts c = count(best.rgba, kRed, kBlue, 12);
+  std::printf("best: %d head-on, %d grazing, %d other of %d\n", c.a, c.b, c.other, c.covered);
+  EXPECT_EQ(c.a, c.covered);
+  EXPECT_GT(c.covered, 30 * 20);
+  // Blend mixes in linear light: at 75 deg a_n = cos 75 (1 - smoothstep(.., 75 deg)) = 0.13 and a_p
+  // is equal, so the grazing scan's share is 0.13 / 1.13 = 0.115 (more on the far side, where
+  // its angle grows past 75 deg: less). Read the share off the red channel.
+  const auto blend = render_with(m, v, Mode::Blend);
+  const float red = render::srgb_to_linear(kRed.cast<float>() / 255)[0];
+  const float blue = render::srgb_to_linear(kBlue.cast<float>() / 255)[0];
+  int n = 0;
+  double sum = 0, lo = 1, hi = 0;
+  for (int y = 12; y < blend.rgba.h - 12; ++y)
+    for (int x = 12; x < blend.rgba.w - 12; ++x) {
+      if (blend.rgba.at(x, y, 3) < 255) continue;
+      const float lin = render::srgb_to_linear(Eigen::Vector3f(blend.rgba.at(x, y, 0) / 255.f, 0, 0))[0];
+      const double share = (red - lin) / (red - blue);
+      sum += share;
+      lo = std::min(lo, share);
+      hi = std::max(hi, share);
+      ++n;
+    }
+  ASSERT_GT(n, 30 * 20);
+  std::printf("blend: grazing share mean %.3f (min %.3f, max %.3f) over %d px\n", sum / n, lo, hi, n);
+  EXPECT_GT(sum / n, 0.03);   // it blends ...
+  EXPECT_LT(sum / n, 0.16);   // ... with the weights of DESIGN 4
+  EXPECT_LT(hi, 0.25);
 }
 
 TEST(Ranking, NearBeatsFar) {
@@ -120,10 +144,11 @@ TEST(Ranking, StretchedTrianglesAreDroppedAndAnotherScanFillsTheHole) {
   s.rects.push_back(Rect{2, 0.5, {-1.5, -1.0}, {0.0, 1.0}});  // slab top
   s.rects.push_back(Rect{2, 0.0, {0.0, -1.0}, {1.5, 1.0}});   // floor
   s.rects.push_back(Rect{0, 0.0, {-1.0, 0.0}, {1.0, 0.5}});   // wall, in (y, z)
-  // A looks straight down from above the step: it barely sees the wall, so its mesh would
-  // stretch triangles from the slab's edge down to the floor.
+  // A looks straight down from above the slab: the wall faces away from it and the slab's edge
+  // hides the floor next to the wall, so its mesh would stretch triangles from the slab's edge
+  // down to the floor (0.5 m over one sample: rho ~ 7.7 > 6).
   CameraSpec spec{80, 60, 60, 0, 1};
-  TexelImage a = scan_scene(s, look_at({0.3, 0, 3.0}, {0.3, 0, 0}), spec, &kRed);
+  TexelImage a = scan_scene(s, look_at({-0.3, 0, 3.0}, {-0.3, 0, 0}), spec, &kRed);
   // B faces the wall.
   TexelImage b = scan_scene(s, look_at({3.0, 0, 0.25}, {0, 0, 0.25}, Vec3d(0, 0, 1)), spec, &kGreen);
   const CameraView v = make_view(look_at({2.0, 0, 2.0}, {0, 0, 0.25}, Vec3d(0, 0, 1)), 64, 64, 90);
@@ -148,7 +173,12 @@ TEST(Ranking, StretchedTrianglesAreDroppedAndAnotherScanFillsTheHole) {
   for (Mode mode : {Mode::Default, Mode::Best, Mode::Blend}) {
     const auto r = render_with(both, v, mode);
     int green = 0;
-    for (auto [x, y] : wall) green += near_color(r.rgba, x, y, kGreen);
+    for (auto [x, y] : wall) {
+      const bool ok = near_color(r.rgba, x, y, kGreen);
+      green += ok;
+      if (!ok && std::getenv("TEXEL_TEST_VERBOSE"))
+        std::printf("  %d,%d: %d %d %d %d\n", x, y, r.rgba.at(x, y, 0), r.rgba.at(x, y, 1), r.rgba.at(x, y, 2), r.rgba.at(x, y, 3));
+    }
     std::printf("A + B %s: %d of %zu wall pixels from B\n", render::to_string(mode), green, wall.size());
     EXPECT_EQ(green, static_cast<int>(wall.size()));
   }

@@ -35,7 +35,7 @@ void OrbitCamera::orbit(double dx, double dy) {
   const double elev = std::asin(std::clamp(forward.dot(up_), -1.0, 1.0));
   const double limit = 85 * M_PI / 180;
   const double pitch = std::clamp(elev - dy, -limit, limit) - elev;
-  const Mat3d r = rotation(up_, -dx) * rotation(right, -pitch);
+  const Mat3d r = rotation(up_, -dx) * rotation(right, pitch);  // +angle about right raises forward
   Mat4d t = Mat4d::Identity();
   t.block<3, 3>(0, 0) = r;
   t.block<3, 1>(0, 3) = pivot_ - r * pivot_;

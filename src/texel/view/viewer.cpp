@@ -12,6 +12,7 @@
 #include <backends/imgui_impl_opengl3.h>
 
 #include "texel/core/error.h"
+#include "texel/core/log.h"
 #include "texel/gpu/gl_objects.h"
 #include "texel/gpu/window.h"
 #include "texel/io/atomic_file.h"
