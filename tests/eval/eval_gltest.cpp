@@ -1,0 +1,136 @@
+// `texel eval` closing the loop: a synthetic scene (fixed seed) rendered at its ground-truth views,
+// the report's contents, leave-one-out on a real capture, the ablation table.
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "support/test_support.h"
+#include "texel/eval/evaluate.h"
+#include "texel/io/dataset.h"
+#include "texel/synth/synthesize.h"
+
+using namespace texel;
+using namespace texel::test;
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+// The built-in scene, 6 scans, 3 test views, the default sensor (noise and beam on), seed 7.
+const fs::path& synthetic_dataset() {
+  static const fs::path dir = [] {
+    const fs::path d = temp_dir("eval-synth") / "ds";
+    synth::SynthOptions o;
+    o.seed = 7;
+    synth::synthesize(o, d);
+    return d;
+  }();
+  return dir;
+}
+
+const eval::ModeSummary& summary_of(const eval::EvalReport& r, const std::string& mode) {
+  for (const auto& s : r.summary)
+    if (s.mode == mode) return s;
+  throw std::runtime_error("no summary for " + mode);
+}
+
+}  // namespace
+
+TEST(Eval, BestOrBlendBeatsDefaultOnASyntheticScene) {
+  const TexelModel m = load_dataset(synthetic_dataset());
+  eval::EvalOptions o;
+  o.images = false;
+  const eval::EvalReport r = eval::evaluate(m, o, {});
+  ASSERT_EQ(r.protocol, eval::Protocol::TestViews);
+  ASSERT_EQ(r.views.size(), 9u);  // 3 views x 3 modes
+  const double def = summary_of(r, "default").psnr, best = summary_of(r, "best").psnr,
+               blend = summary_of(r, "blend").psnr;
+  std::printf("synthetic room, seed 7: default %.2f dB, best %.2f dB (%+.2f), blend %.2f dB (%+.2f)\n", def, best,
+              best - def, blend, blend - def);
+  EXPECT_GE(std::max(best, blend), def + 2.0);
+  for (const auto& v : r.views) {
+    EXPECT_GT(v.coverage, 0.98) << v.view << " " << v.mode;
+    EXPECT_GT(v.ssim, 0.5) << v.view << " " << v.mode;
+    EXPECT_LT(v.ssim, 1.0) << v.view << " " << v.mode;
+  }
+}
+
+TEST(Eval, CliWritesTheReport) {
+  const fs::path out = temp_dir() / "report";
+  const auto r = run_cli("eval " + shell_quote(synthetic_dataset().string()) + " --modes default,blend --samples 1 --out " +
+                         shell_quote(out.string()));
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::ifstream f(out / "report.json");
+  ASSERT_TRUE(f) << "no report.json";
+  const json j = json::parse(f);
+  ASSERT_EQ(j.at("views").size(), 6u);
+  for (const json& v : j.at("views")) {
+    for (const char* key : {"view", "mode", "psnr", "ssim", "coverage", "image", "gt"}) EXPECT_TRUE(v.contains(key)) << key;
+    EXPECT_TRUE(fs::exists(out / v.at("image").get<std::string>())) << v.at("image");
+    const fs::path gt = v.at("gt").get<std::string>();
+    EXPECT_TRUE(gt.is_absolute()) << gt;
+    EXPECT_TRUE(fs::exists(gt)) << gt;
+  }
+  for (const char* mode : {"default", "blend"})
+    for (const char* key : {"psnr", "ssim", "coverage"}) EXPECT_TRUE(j.at("summary").at(mode).contains(key)) << mode << key;
+  EXPECT_EQ(j.at("options").at("render").at("samples"), 1);
+  EXPECT_FALSE(j.at("texel_version").get<std::string>().empty());
+  EXPECT_FALSE(j.at("gl_renderer").get<std::string>().empty());
+  EXPECT_NE(j.at("metrics").at("ssim").get<std::string>().find("11x11"), std::string::npos);
+  std::ifstream md(out / "report.md");
+  const std::string text((std::istreambuf_iterator<char>(md)), {});
+  EXPECT_NE(text.find("| blend |"), std::string::npos) << text.substr(0, 400);
+  int compare = 0, heat = 0;
+  for (const auto& e : fs::directory_iterator(out / "views")) {
+    const std::string n = e.path().filename().string();
+    compare += n.find("_compare.png") != std::string::npos;
+    heat += n.find("_error.png") != std::string::npos;
+  }
+  EXPECT_EQ(compare, 3);  // one side-by-side per view
+  EXPECT_EQ(heat, 6);     // one heat-map per view and mode
+  // Nothing but the finished folder: no temporary left beside it.
+  for (const auto& e : fs::directory_iterator(out.parent_path()))
+    EXPECT_EQ(e.path().filename(), "report") << "left behind: " << e.path();
+}
+
+TEST(Eval, AblationTabulatesEveryTerm) {
+  TexelModel m = load_dataset(synthetic_dataset());
+  eval::EvalOptions o;
+  o.images = false;
+  o.ablate = true;
+  o.every = 3;  // one view is enough to see the table
+  o.render.samples = 1;
+  o.modes = {render::Mode::Best, render::Mode::Blend};
+  const eval::EvalReport r = eval::evaluate(m, o, {});
+  ASSERT_EQ(r.ablation.size(), 10u);  // per mode: all terms on, then each of the 4 off
+  int off = 0;
+  for (const auto& row : r.ablation) {
+    off += row.term.find(" off") != std::string::npos;
+    std::printf("ablate %-6s %-22s %+.2f dB\n", row.mode.c_str(), row.term.c_str(), row.delta_psnr);
+    EXPECT_TRUE(std::isfinite(row.delta_psnr));
+  }
+  EXPECT_EQ(off, 8);
+  const std::string md = eval::report_markdown(r);
+  EXPECT_NE(md.find("blation"), std::string::npos);
+}
+
+TEST(Eval, LeaveOneOutOnTheRealCapture) {
+  TexelModel m = load_dataset(data_dir() / "open3d-icl-livingroom-5");
+  eval::EvalOptions o;
+  o.images = false;
+  o.protocol = eval::Protocol::LeaveOneOut;
+  o.every = 2;
+  o.render.samples = 1;
+  o.modes = {render::Mode::Default, render::Mode::Blend};
+  const eval::EvalReport r = eval::evaluate(m, o, {});
+  ASSERT_EQ(r.views.size(), 6u);  // scans 0, 2, 4 in two modes
+  for (const auto& v : r.views) {
+    std::printf("%s %s: PSNR %.2f dB, coverage %.3f\n", v.view.c_str(), v.mode.c_str(), v.psnr, v.coverage);
+    EXPECT_GT(v.psnr, 15) << v.view;
+    EXPECT_GT(v.coverage, 0.5) << v.view;
+  }
+}
