@@ -20,12 +20,16 @@ using namespace texel::synth;
 
 namespace {
 
-// A 2x2 texture: top-left red, top-right green, bottom-left blue, bottom-right white.
+// An 8x8 texture of four 4x4 quadrants: top-left red, top-right green, bottom-left blue,
+// bottom-right white. (Quadrants of several texels, so that bilinear magnification leaves the
+// middle of each pure: with one texel per quadrant, a probe a fraction of a pixel off the texel
+// centre already mixes in a few per cent of the neighbours.)
 ImageU8 quadrant_texture() {
-  ImageU8 t(2, 2, 3, 0);
+  ImageU8 t(8, 8, 3, 0);
   const uint8_t c[4][3] = {{255, 0, 0}, {0, 255, 0}, {0, 0, 255}, {255, 255, 255}};
-  for (int i = 0; i < 4; ++i)
-    for (int k = 0; k < 3; ++k) t.at(i % 2, i / 2, k) = c[i][k];
+  for (int y = 0; y < 8; ++y)
+    for (int x = 0; x < 8; ++x)
+      for (int k = 0; k < 3; ++k) t.at(x, y, k) = c[(y / 4) * 2 + x / 4][k];
   return t;
 }
 

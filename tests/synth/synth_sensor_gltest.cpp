@@ -97,7 +97,8 @@ class SynthLadarGl : public ::testing::Test {
 };
 
 // A step edge: near wall (2 m) on the left half, far wall (3 m) behind. With a beam, pixels
-// beside the edge mix the two depths and lie between them; without one there are none.
+// beside the edge mix the two depths and lie between them; without one there are none. Away
+// from the edge (image borders included) the depth stays on its plane within millimetres.
 TEST_F(SynthLadarGl, BeamMakesMixedPixelsOnlyAtTheEdge) {
   Scene scene = test::flat_scene();
   test::add_wall(scene, 2.0, 20, -20, 0);
@@ -112,6 +113,7 @@ TEST_F(SynthLadarGl, BeamMakesMixedPixelsOnlyAtTheEdge) {
     lo.beam_sigma = beam;
     const ImageF range = simulate_ladar(renderer, k, Mat4d::Identity(), lo, 1);
     int mixed = 0, rows_with_mixed = 0;
+    double worst_pure = 0;
     for (int v = 0; v < k.h; ++v) {
       int in_row = 0;
       for (int u = 0; u < k.w; ++u) {
@@ -119,8 +121,14 @@ TEST_F(SynthLadarGl, BeamMakesMixedPixelsOnlyAtTheEdge) {
         const double z = range_to_z(k, u, v, range.at(u, v));
         ASSERT_GE(z, 2.0 - 0.01);
         ASSERT_LE(z, 3.0 + 0.01);
+        const double off_plane = std::min(std::abs(z - 2), std::abs(z - 3));
         if (beam == 0) {
-          EXPECT_LT(std::min(std::abs(z - 2), std::abs(z - 3)), 1e-4) << u << "," << v;
+          EXPECT_LT(off_plane, 1e-4) << u << "," << v;
+        } else if (std::abs(u + 0.5 - k.w / 2.0) > 3 * beam + 1) {
+          // Away from the edge the footprint sees one plane, also at the image border (the
+          // render has a margin): the mean range along the beam is the plane's within mm.
+          EXPECT_LT(off_plane, 0.005) << u << "," << v << " beam " << beam;
+          worst_pure = std::max(worst_pure, off_plane);
         }
         if (z > 2.01 && z < 2.99) {
           ++in_row;
@@ -132,7 +140,7 @@ TEST_F(SynthLadarGl, BeamMakesMixedPixelsOnlyAtTheEdge) {
     }
     if (beam == 0) EXPECT_EQ(mixed, 0);
     else EXPECT_EQ(rows_with_mixed, k.h) << "beam " << beam;
-    std::printf("beam %.1f: %d mixed pixels\n", beam, mixed);
+    std::printf("beam %.1f: %d mixed pixels, worst z error away from the edge %.2g m\n", beam, mixed, worst_pure);
   }
 }
 

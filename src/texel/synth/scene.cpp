@@ -29,8 +29,11 @@ ViewHint object_view_hint(const Aabb& bounds, double fov_rad, double fill) {
   const double horiz = std::sqrt(d * d - h.height * h.height);
   h.radius_min = 0.9 * horiz;
   h.radius_max = 1.15 * horiz;
-  h.az_min_deg = 0;
-  h.az_max_deg = 360;
+  // A full ring starting in front of the object (+Z, glTF's forward): a ring starting at +X
+  // (azimuth 0) sees anything flat and facing +Z - a quad, a picture, a facade - exactly
+  // edge-on from its first camera, and from every camera of a two-scan ring.
+  h.az_min_deg = 90;
+  h.az_max_deg = 450;
   h.polar_min_deg = 45;
   h.polar_max_deg = 80;
   return h;

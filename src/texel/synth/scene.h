@@ -60,7 +60,8 @@ Scene make_builtin_scene();
 Scene load_scene(const std::filesystem::path& path);
 
 // A view hint for an object-like scene: orbit its bounding sphere so it fills about
-// `fill` of the smaller field of view `fov_rad`.
+// `fill` of the smaller field of view `fov_rad`; a full ring whose first camera is in front
+// (azimuth 90 = +Z, the glTF forward direction).
 ViewHint object_view_hint(const Aabb& bounds, double fov_rad, double fill = 0.8);
 
 }  // namespace texel::synth

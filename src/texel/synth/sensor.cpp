@@ -9,19 +9,26 @@
 
 namespace texel::synth {
 
+int beam_radius(double beam_sigma, int m) {
+  if (beam_sigma <= 0) return 0;
+  return std::max(1, static_cast<int>(std::ceil(3 * beam_sigma * m)));
+}
+
 int beam_oversample(double beam_sigma, int w, int h, int max_oversample, int max_size) {
   if (beam_sigma <= 0) return 1;
   int m = std::max(3, static_cast<int>(std::ceil(2.0 / beam_sigma)));
   m = std::min(m, std::max(1, max_oversample));
   m = std::min(m, std::max(1, max_size / std::max(w, h)));
   if (m % 2 == 0) --m;
+  // The high-resolution render carries a margin of one footprint radius on every side.
+  while (m > 1 && m * std::max(w, h) + 2 * beam_radius(beam_sigma, m) > max_size) m -= 2;
   return std::max(m, 1);
 }
 
-ImageF beam_footprint(const ImageF& hi, int w, int h, int m, double beam_sigma, double max_range) {
-  TEXEL_CHECK(hi.w == w * m && hi.h == h * m, "high-resolution range image has the wrong size");
+ImageF beam_footprint(const ImageF& hi, int w, int h, int m, double beam_sigma, double max_range, int pad) {
+  TEXEL_CHECK(hi.w == w * m + 2 * pad && hi.h == h * m + 2 * pad, "high-resolution range image has the wrong size");
   const double s = beam_sigma * m;  // sigma in high-resolution samples
-  const int radius = std::max(1, static_cast<int>(std::ceil(3 * s)));
+  const int radius = beam_radius(beam_sigma, m);
   std::vector<double> kernel(static_cast<size_t>(2 * radius + 1));
   for (int d = -radius; d <= radius; ++d) kernel[static_cast<size_t>(d + radius)] = std::exp(-0.5 * d * d / (s * s));
   const double limit = max_range > 0 ? max_range : std::numeric_limits<double>::infinity();
@@ -29,7 +36,7 @@ ImageF beam_footprint(const ImageF& hi, int w, int h, int m, double beam_sigma, 
   for (int v = 0; v < h; ++v)
     for (int u = 0; u < w; ++u) {
       // With m odd, high-resolution sample (c, r) has its centre on this pixel's centre.
-      const int c = u * m + m / 2, r = v * m + m / 2;
+      const int c = pad + u * m + m / 2, r = pad + v * m + m / 2;
       double sum_w = 0, sum_hit = 0, sum_range = 0;
       for (int j = std::max(0, r - radius); j <= std::min(hi.h - 1, r + radius); ++j) {
         const double wy = kernel[static_cast<size_t>(j - r + radius)];
@@ -43,7 +50,8 @@ ImageF beam_footprint(const ImageF& hi, int w, int h, int m, double beam_sigma, 
           }
         }
       }
-      // Samples outside the image are outside the footprint (it is renormalised over the rest).
+      // Samples outside the (padded) image are outside the footprint (it is renormalised over
+      // the rest); with pad >= the radius the footprint is never cut.
       if (sum_hit >= 0.5 * sum_w && sum_hit > 0) out.at(u, v) = static_cast<float>(sum_range / sum_hit);
     }
   return out;
@@ -61,8 +69,17 @@ ImageF simulate_ladar(const SceneRenderer& renderer, const Intrinsics& k, const 
     }
   } else {
     const int m = beam_oversample(opts.beam_sigma, k.w, k.h, opts.max_oversample, renderer.max_size());
-    const ImageF hi = renderer.range(k.scaled_to(k.w * m, k.h * m), world_from_sensor);
-    range = beam_footprint(hi, k.w, k.h, m, opts.beam_sigma, opts.max_range);
+    // Rendered with a margin of one footprint radius, so that the beams of border pixels are
+    // whole: a footprint cut at the image edge would be lopsided and bias the mean range
+    // (towards the centre ray's, i.e. short on a frontal plane).
+    const int pad = beam_radius(opts.beam_sigma, m);
+    Intrinsics kh = k.scaled_to(k.w * m, k.h * m);
+    kh.cx += pad;
+    kh.cy += pad;
+    kh.w += 2 * pad;
+    kh.h += 2 * pad;
+    const ImageF hi = renderer.range(kh, world_from_sensor);
+    range = beam_footprint(hi, k.w, k.h, m, opts.beam_sigma, opts.max_range, pad);
   }
   Rng rng(seed);
   for (float& r : range.data) {

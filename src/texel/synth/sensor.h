@@ -19,12 +19,17 @@ struct LadarOptions {
 };
 
 // The oversampling factor for a beam: odd (so a high-resolution sample sits on every ladar
-// pixel centre), at least 2 samples per beam sigma, within [3, max_oversample] and the GL size.
+// pixel centre), at least 2 samples per beam sigma, within [3, max_oversample] and the GL size
+// (the render, max(w, h) * m plus a margin of beam_radius on each side, fits max_size).
 int beam_oversample(double beam_sigma, int w, int h, int max_oversample, int max_size);
+
+// The footprint's truncation radius (3 sigma) in high-resolution samples; 0 without a beam.
+int beam_radius(double beam_sigma, int oversample);
 
 // Range image (metres along each pixel's centre ray; 0 = no return) of a ladar at k.
 // With a beam, the scene is rendered at `beam_oversample` times the resolution and each pixel is
-// the Gaussian-weighted mean range of the hits in its footprint (truncated at 3 sigma), so pixels
+// the Gaussian-weighted mean range of the hits in its footprint (truncated at 3 sigma; the render
+// has a margin of beam_radius samples around the image so border footprints are whole), so pixels
 // across a depth edge get a mixed depth; a pixel whose footprint is less than half hits is no
 // return. Then noise N(0, sigma0 + sigma1 r^2) and dropout are drawn from `seed`, one normal and
 // one uniform per pixel in row-major order, whether or not the pixel has a return.
@@ -32,8 +37,9 @@ ImageF simulate_ladar(const SceneRenderer& renderer, const Intrinsics& k, const 
                       const LadarOptions& opts, uint64_t seed);
 
 // The beam footprint step alone: hi is a high-resolution range image (1 channel or the first of
-// several; 0 = no hit) at `oversample` times w x h.
-ImageF beam_footprint(const ImageF& hi, int w, int h, int oversample, double beam_sigma, double max_range);
+// several; 0 = no hit) at `oversample` times w x h plus `pad` samples on every side. Samples
+// beyond hi are outside the footprint (it is renormalised over the rest).
+ImageF beam_footprint(const ImageF& hi, int w, int h, int oversample, double beam_sigma, double max_range, int pad = 0);
 
 // sRGB encoding of linear light in [0, 1] to 8 bits (the standard piecewise curve).
 uint8_t linear_to_srgb8(float linear);
