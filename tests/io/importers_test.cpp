@@ -133,11 +133,14 @@ TEST(Importers, SevenScenesConventions) {
   EXPECT_DOUBLE_EQ(m.scans[0].color_intrinsics.cx, 320.5);
   EXPECT_DOUBLE_EQ(m.scans[0].grid.pinhole.cy, 240.5);
   // pose.txt row 0 is 0.97225642 0.16427894 -0.16609631 -0.70353621; y, z columns negated.
+  // KinectFusion's rotations are not quite orthonormal (singular values 0.99992): the importer
+  // takes the nearest rotation, which moves entries by up to 1e-4, and keeps the translation.
   const Mat4d& t = m.scans[0].world_from_color;
-  EXPECT_NEAR(t(0, 0), 0.97225642, 1e-7);
-  EXPECT_NEAR(t(0, 1), -0.16427894, 1e-7);
-  EXPECT_NEAR(t(0, 2), 0.16609631, 1e-7);
+  EXPECT_NEAR(t(0, 0), 0.97225642, 1e-4);
+  EXPECT_NEAR(t(0, 1), -0.16427894, 1e-4);
+  EXPECT_NEAR(t(0, 2), 0.16609631, 1e-4);
   EXPECT_NEAR(t(0, 3), -0.70353621, 1e-12);
+  EXPECT_TRUE(is_rigid(t, 1e-12));
   // Depth in millimetres: SOURCE.md says valid z runs 801..3143 mm over the 20 frames.
   float lo = 1e9f, hi = 0;
   for (const auto& s : m.scans)

@@ -55,19 +55,32 @@ Mat4d as_world_to_camera(const Mat4d& world_from_color) {
   return Mat4d(cv.inverse()) * opencv_to_opengl();
 }
 
+// The wrong reading's error grows with the baseline between the two frames (for a pure
+// translation it only turns the translation's direction), so between frames a few centimetres
+// apart it cannot miss by much: Redwood's neighbours are 2.3 cm apart and it misses by 17 mm
+// there, but by 140 mm from the first frame to the last (9.8 cm). So each pair must show it
+// clearly worse than the right reading, and the widest pair (first to last) far beyond the limit.
 void expect_overlapping_frames_agree(const TexelModel& m, double limit) {
+  auto wrong_median = [](const TexelImage& a, const TexelImage& b) {
+    return reprojection_median(a, as_world_to_camera(a.world_from_color), b, as_world_to_camera(b.world_from_color));
+  };
   for (size_t i = 0; i + 1 < m.scans.size(); ++i) {
     const TexelImage &a = m.scans[i], &b = m.scans[i + 1];
     size_t n = 0;
     const double med = reprojection_median(a, a.world_from_sensor(), b, b.world_from_sensor(), 4, &n);
     EXPECT_LT(med, limit) << a.name << " -> " << b.name;
     EXPECT_GT(n, 5000u) << a.name << " -> " << b.name << ": too little overlap";
-    const double wrong = reprojection_median(a, as_world_to_camera(a.world_from_color), b,
-                                             as_world_to_camera(b.world_from_color));
-    EXPECT_GT(wrong, 1.5 * limit) << a.name << " -> " << b.name << ": the inverted pose should not agree";
+    const double wrong = wrong_median(a, b);
+    EXPECT_GT(wrong, 2.5 * med) << a.name << " -> " << b.name << ": the inverted pose should not agree";
     std::printf("[ geometry ] %s -> %s: median %.1f mm over %zu points (as world-to-camera: %.1f mm)\n", a.name.c_str(),
                 b.name.c_str(), med * 1e3, n, wrong * 1e3);
   }
+  ASSERT_GE(m.scans.size(), 2u);
+  const TexelImage &first = m.scans.front(), &last = m.scans.back();
+  const double wrong = wrong_median(first, last);
+  EXPECT_GT(wrong, 1.5 * limit) << first.name << " -> " << last.name << ": the inverted pose should not agree";
+  std::printf("[ geometry ] %s -> %s (widest pair) as world-to-camera: %.1f mm\n", first.name.c_str(), last.name.c_str(),
+              wrong * 1e3);
 }
 
 // Nearest-neighbour distances from points to a cloud, by a uniform grid hash of `cell` metres
@@ -129,7 +142,12 @@ TEST(PoseGeometry, SevenScenesOverlappingFramesAgree) {
       test::temp_dir() / "7s", {"frame-000200", "frame-000210", "frame-000300", "frame-000310", "frame-000380", "frame-000390"});
   const TexelModel m = load_dataset(dir);
   ASSERT_EQ(m.scans.size(), 6u);
-  expect_overlapping_frames_agree(m, 0.02);
+  // Neighbours (7 cm apart) agree within 5-11 mm; 210 -> 300 and 310 -> 380 are 0.6 m apart and
+  // agree within 22 and 13 mm. No reading of the data does better for 210 -> 300 (depth focal
+  // length 565-605: at best 21.3 mm at 590-595; depth scale 0.98-1.02: 20.6 mm at 0.98; principal
+  // point +-0.5 px and the file's unorthonormalised rotations: no change), so it is the
+  // KinectFusion poses' drift and the Kinect's noise at 2-3 m, and the limit here is 25 mm.
+  expect_overlapping_frames_agree(m, 0.025);
 }
 
 TEST(PoseGeometry, RedwoodTrajectoryFramesAgree) {
@@ -205,3 +223,4 @@ TEST(PoseGeometry, KittiGridSamplesAreTheLidarPoints) {
   // Each filled cell holds the range of a real point that falls in it.
   EXPECT_EQ(static_cast<size_t>(std::count(matched.begin(), matched.end(), true)), s.valid_count());
 }
+

@@ -133,7 +133,8 @@ bool probe_tiff(const unsigned char* d, size_t n, ImageHeader& h, std::string& e
   const size_t ifd = r32(4);
   if (ifd + 2 > n) return err = "truncated TIFF (IFD beyond end of file)", false;
   const uint16_t count = r16(ifd);
-  if (ifd + 2 + size_t(count) * 12 > n) return err = "truncated TIFF IFD", false;
+  // The IFD's entries are followed by the 4-byte offset of the next IFD (0 for the last).
+  if (ifd + 2 + size_t(count) * 12 + 4 > n) return err = "truncated TIFF (IFD cut short)", false;
   // A tag's values: inline when they fit in 4 bytes, else at an offset. SHORT and LONG only
   // (the integer tags read here use nothing else).
   struct Tag {

@@ -9,6 +9,7 @@
 #include "texel/io/image_io.h"
 #include "texel/io/import_common.h"
 #include "texel/io/importers.h"
+#include "texel/io/json_parse.h"
 
 namespace fs = std::filesystem;
 
@@ -83,13 +84,9 @@ std::optional<fs::path> find_intrinsics_json(const fs::path& dir) {
 }
 
 Intrinsics read_intrinsics_json(const fs::path& p, int img_w, int img_h) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(read_file(p, 1 << 20));
-  } catch (const nlohmann::json::parse_error&) {
-    fail(p, "malformed JSON");
-  }
-  const auto& m = j["intrinsic_matrix"];
+  const nlohmann::json j = parse_json_text(read_file(p, 1 << 20), p);
+  if (!j.is_object() || !j.contains("intrinsic_matrix")) fail(p, "expected a JSON object with 'intrinsic_matrix'");
+  const auto& m = j.at("intrinsic_matrix");
   if (!m.is_array() || m.size() != 9) fail(p, "'intrinsic_matrix' must be an array of 9 numbers (column-major 3x3)");
   double k[9];
   for (size_t i = 0; i < 9; ++i) {

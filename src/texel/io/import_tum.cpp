@@ -97,6 +97,8 @@ const Pose* nearest_pose(const std::vector<Pose>& gt, double t) {
   return best && std::abs(best->t - t) <= kMaxDt ? best : nullptr;
 }
 
+// camera.txt as intrinsics for a w x h image (read before any frame, so a broken file is
+// reported whether or not frames pair up).
 Intrinsics read_camera_txt(const fs::path& p, int w, int h) {
   std::vector<double> v;
   for (const TextRow& r : importer::read_text_rows(p, 1 << 16))
@@ -141,6 +143,7 @@ TexelModel load_tum(const fs::path& dir, const LoadOptions&) {
   const auto pairs = associate(rgb, depth);
   std::error_code ec;
   const bool have_camera = fs::exists(dir / "camera.txt", ec);
+  if (have_camera) (void)read_camera_txt(dir / "camera.txt", 0, 0);  // check it now
 
   TexelModel model;
   model.root = dir;

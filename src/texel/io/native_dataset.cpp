@@ -7,6 +7,7 @@
 #include "texel/io/atomic_file.h"
 #include "texel/io/dataset.h"
 #include "texel/io/image_io.h"
+#include "texel/io/json_parse.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -61,22 +62,7 @@ struct Keys {
 
 json parse_json_file(const fs::path& p) {
   const std::string text = read_file(p, size_t(256) << 20);
-  if (text.empty()) fail(p, "empty file (0 bytes), expected a JSON object");
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    // e.what() reads "[json.exception.parse_error.101] parse error at line 3, column 5: ..."
-    std::string what = e.what();
-    const auto pos = what.find("] ");
-    what = pos == std::string::npos ? what : what.substr(pos + 2);
-    // The parser stopping at the very end means the text is cut short rather than mistyped.
-    if (e.byte >= text.size() && text.find_first_not_of(" \t\r\n") != std::string::npos)
-      fail(p, "truncated JSON (ends inside an unfinished value): " + what);
-    fail(p, "malformed JSON: " + what);
-  } catch (const json::exception& e) {  // e.g. nesting too deep for the parser
-    fail(p, std::string("malformed JSON: ") + e.what());
-  }
+  json j = parse_json_text(text, p);
   if (!j.is_object()) failf(p, "expected a JSON object at top level, got {}", j.type_name());
   return j;
 }
@@ -89,7 +75,7 @@ Mat4d parse_matrix(const json& j, const Keys& k, const char* key) {
   for (size_t r = 0; r < j.size(); ++r) {
     if (!j[r].is_array() || j[r].size() != 4) bad(fmt::format("must be a 4x4 array of rows (row {} is not 4 numbers)", r));
     for (size_t c = 0; c < 4; ++c) {
-      if (!j[r][c].is_number()) bad(fmt::format("must hold numbers, got {} at [{}][{}]", j[r][c].type_name(), r, c));
+      if (!j[r][c].is_number()) bad(fmt::format("must be a 4x4 array of numbers, got {} at [{}][{}]", j[r][c].type_name(), r, c));
       m(static_cast<int>(r), static_cast<int>(c)) = j[r][c].get<double>();
     }
   }
@@ -101,12 +87,17 @@ Mat4d parse_matrix(const json& j, const Keys& k, const char* key) {
     bad(fmt::format("last row must be 0 0 0 1, got {} {} {} {}", m(3, 0), m(3, 1), m(3, 2), m(3, 3)));
   const double det = r.determinant();
   if (std::abs(det) < 1e-9) bad("is singular (its rotation part has determinant 0)");
+  // Axes not perpendicular (whatever their lengths) is a shear; perpendicular but not of unit
+  // length is a scale.
   const Vec3d lengths = r.colwise().norm();
+  const Mat3d unit_axes = r * lengths.cwiseInverse().asDiagonal();
+  if ((unit_axes.transpose() * unit_axes - Mat3d::Identity()).cwiseAbs().maxCoeff() > tol)
+    bad("is sheared (axes not perpendicular): not a rigid transform");
   if ((lengths.array() - 1).abs().maxCoeff() > tol)
     bad(fmt::format("is scaled (axis lengths {:.4g} {:.4g} {:.4g}, must be 1): not a rigid transform", lengths[0], lengths[1],
                     lengths[2]));
   if ((r.transpose() * r - Mat3d::Identity()).cwiseAbs().maxCoeff() > tol)
-    bad("is sheared (axes not perpendicular): not a rigid transform");
+    bad("is not a rotation (axes not orthonormal): not a rigid transform");
   if (det < 0) bad("is a reflection (determinant -1), not a rotation: not a rigid transform");
   TEXEL_CHECK(is_rigid(m, tol), "matrix checks disagree with is_rigid");
   // Re-orthonormalise the rotation so small rounding in files does not accumulate.
@@ -263,7 +254,52 @@ void load_depth_into(TexelImage& s, const Keys& k, const fs::path& base, const j
   s.finalize();
 }
 
-json frames_of(const json& j, const fs::path& file) {
+// Keys given at the top level are checked even where every frame overrides them: a wrong value
+// there is a mistake in the file all the same.
+void check_top_level(const Keys& k) {
+  for (const char* key : {"fl_x", "fl_y", "cx", "cy", "camera_angle_x", "camera_angle_y", "k1", "k2", "k3", "k4", "p1", "p2"})
+    (void)k.number(key);
+  (void)k.size("w");
+  (void)k.size("h");
+  if (const auto m = k.string("camera_model"); m && *m != "PINHOLE" && *m != "OPENCV")
+    k.bad(fmt::format("unsupported camera_model '{}' (PINHOLE or OPENCV)", *m));
+  if (const auto m = k.string("depth_model"); m && *m != "pinhole" && *m != "spherical" && *m != "xyz")
+    k.bad(fmt::format("unknown depth_model '{}' (pinhole, spherical or xyz)", *m));
+  if (const auto t = k.string("depth_type"); t && *t != "z" && *t != "range")
+    k.bad(fmt::format("unknown depth_type '{}' (z or range)", *t));
+  if (const auto scale = k.number("depth_unit_scale_factor"); scale && !(*scale > 0))
+    k.bad(fmt::format("'depth_unit_scale_factor' must be > 0, got {}", *scale));
+  if (const json* dk = k.find("depth_intrinsics"); dk && !dk->is_object()) k.bad("'depth_intrinsics' must be an object");
+  (void)range_noise(k);
+  if (const json* d2c = k.find("depth_to_color")) (void)parse_matrix(*d2c, k, "depth_to_color");
+}
+
+// The scans' colour camera as intrinsics keys, when every scan has the same one (else null):
+// ground-truth views that give no intrinsics of their own were taken with it.
+json shared_camera(const TexelModel& model) {
+  if (model.scans.empty()) return nullptr;
+  const Intrinsics& a = model.scans.front().color_intrinsics;
+  for (const TexelImage& s : model.scans) {
+    const Intrinsics& b = s.color_intrinsics;
+    const Distortion &da = a.distortion, &db = b.distortion;
+    if (b.fx != a.fx || b.fy != a.fy || b.cx != a.cx || b.cy != a.cy || b.w != a.w || b.h != a.h || da.k1 != db.k1 ||
+        da.k2 != db.k2 || da.k3 != db.k3 || da.k4 != db.k4 || da.p1 != db.p1 || da.p2 != db.p2)
+      return nullptr;
+  }
+  json j = {{"fl_x", a.fx}, {"fl_y", a.fy}, {"cx", a.cx}, {"cy", a.cy}, {"w", a.w}, {"h", a.h}};
+  if (a.distortion.any()) {
+    j["camera_model"] = "OPENCV";
+    j["k1"] = a.distortion.k1;
+    j["k2"] = a.distortion.k2;
+    j["k3"] = a.distortion.k3;
+    j["k4"] = a.distortion.k4;
+    j["p1"] = a.distortion.p1;
+    j["p2"] = a.distortion.p2;
+  }
+  return j;
+}
+
+const json& frames_of(const json& j, const fs::path& file) {
   if (!j.contains("frames")) fail(file, "missing 'frames'");
   if (!j.at("frames").is_array()) fail(file, "'frames' must be an array");
   return j.at("frames");
@@ -288,15 +324,14 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
   const fs::path file = find_scans_json(path);
   const fs::path base = file.parent_path();
   const json top = parse_json_file(file);
-  const json frames = frames_of(top, file);
+  const json& frames = frames_of(top, file);
   if (frames.empty()) fail(file, "no frames ('frames' is empty): a dataset needs at least one scan");
   spdlog::info("{}: {} frames", file.string(), frames.size());
   TexelModel model;
   model.root = base;
   for (auto it = top.begin(); it != top.end(); ++it)
     if (it.key() != "frames" && !kFrameKeys.count(it.key())) model.metadata[it.key()] = it.value();
-  const Keys top_keys{json::object(), top, nullptr, file, ""};
-  (void)top_keys;
+  check_top_level(Keys{json::object(), top, nullptr, file, "top level"});
   model.scans.reserve(frames.size());
   for (size_t i = 0; i < frames.size(); ++i) {
     const json& f = frames[i];
@@ -326,15 +361,30 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
   std::error_code ec;
   if (opts.load_test_views && fs::exists(test_file, ec)) {
     const json ttop = parse_json_file(test_file);
-    const json tframes = frames_of(ttop, test_file);
+    const json& tframes = frames_of(ttop, test_file);
     spdlog::info("{}: {} test views", test_file.string(), tframes.size());
+    check_top_level(Keys{json::object(), ttop, nullptr, test_file, "top level"});
+    // Keys a view does not give fall back on the test file's top level, then transforms.json's;
+    // a view without any intrinsics takes the scans' camera when all scans share one.
+    json scans_top = json::object();
+    for (auto it = top.begin(); it != top.end(); ++it)
+      if (it.key() != "frames") scans_top[it.key()] = it.value();
+    json with_camera = scans_top;
+    const json camera = shared_camera(model);
+    if (camera.is_object())
+      for (auto it = camera.begin(); it != camera.end(); ++it)
+        if (!with_camera.contains(it.key())) with_camera[it.key()] = it.value();
     for (size_t i = 0; i < tframes.size(); ++i) {
       const json& f = tframes[i];
       if (!f.is_object()) fail(test_file, fmt::format("frame {}: must be an object", i));
-      Keys k{f, ttop, &top, test_file, fmt::format("frame {}", i)};
+      Keys k{f, ttop, &scans_top, test_file, fmt::format("frame {}", i)};
       const auto rel = k.string("file_path");
       if (!rel) k.bad("missing 'file_path'");
       k.where = fmt::format("frame {} ({})", i, *rel);
+      if (!k.find("fl_x") && !k.find("camera_angle_x") && camera.is_object()) {
+        spdlog::debug("{}: {}: no intrinsics; using the scans' shared camera", test_file.string(), k.where);
+        k.fallback = &with_camera;
+      }
       if (!f.contains("transform_matrix")) k.bad("missing 'transform_matrix'");
       CameraView v;
       v.name = fs::path(*rel).stem().string();
