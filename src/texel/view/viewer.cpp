@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <map>
+#include <optional>
 
 #include <epoxy/gl.h>
 #include <GLFW/glfw3.h>
@@ -17,6 +18,7 @@
 #include "texel/gpu/window.h"
 #include "texel/io/atomic_file.h"
 #include "texel/io/image_io.h"
+#include "texel/render/view_select.h"
 #include "texel/view/orbit_camera.h"
 #include "texel/view/sensor_overlay.h"
 #include "texel/view/view_script.h"
@@ -58,11 +60,15 @@ struct ViewerState {
   std::string screenshot_request;
   std::string status;
   std::vector<double> frame_ms;
+  // At a jump to a scan or test view, that view's own intrinsics (principal point included), so
+  // the window shows exactly what `texel render --view` does; any camera motion drops them.
+  std::optional<CameraView> exact_view;
 
   explicit ViewerState(const TexelModel& m, const ViewerOptions& o)
       : model(m), opts(o), ro(o.render), camera(estimate_up(m)), visible(m.scans.size(), 1), hide_ui(o.hide_ui) {}
 
   void moved() {
+    exact_view.reset();
     dirty = true;
     last_motion = Clock::now();
   }
@@ -76,6 +82,7 @@ struct ViewerState {
     const Vec3d eye = v.world_from_camera.block<3, 1>(0, 3);
     const double d = model.bounds.empty() ? 1.0 : std::max((model.bounds.center() - eye).norm(), 1e-3);
     camera.set_pose(v.world_from_camera, d);
+    exact_view = v;
     dirty = true;
   }
   // "scan:K", "test:K", "home"; throws texel::Error on a bad spec.
@@ -102,15 +109,18 @@ struct ViewerState {
   void home() {
     go_to(model.scan_view(0));
     camera.frame(model.bounds, vfov);
+    exact_view.reset();
   }
   void back() {
     if (history.empty()) return;
     camera.set_pose(history.back(), camera.pivot_distance());
     history.pop_back();
+    exact_view.reset();
     dirty = true;
   }
 
   CameraView current_view(int w, int h) const {
+    if (exact_view) return render::resize_view(*exact_view, w, h);
     CameraView v;
     v.name = "viewer";
     const double f = h / (2 * std::tan(vfov / 2));
@@ -359,10 +369,12 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
   std::vector<ScriptAction> script;
   if (!opts.script.empty()) script = load_script(opts.script);
 
+  ViewerState st(model, opts);
+  // Bad --view specs fail before a window opens.
+  if (!opts.initial_view.empty()) st.go_to(opts.initial_view);
   gpu::WindowContext ctx(opts.width, opts.height, "texel view - " + model.root.filename().string());
   GLFWwindow* win = ctx.window();
   render::Renderer renderer(ctx, model);
-  ViewerState st(model, opts);
   glfwSetWindowUserPointer(win, &st);
   glfwSetScrollCallback(win, on_scroll);
   glfwSetKeyCallback(win, on_key);

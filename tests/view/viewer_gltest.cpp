@@ -1,0 +1,122 @@
+// `texel view` under a virtual X server (xvfb-run -a): a scripted session whose screenshots
+// differ where they should, and a hidden-UI screenshot that equals `texel render`.
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "support/test_support.h"
+#include "texel/core/image.h"
+#include "texel/io/image_io.h"
+
+using namespace texel;
+using namespace texel::test;
+namespace fs = std::filesystem;
+
+namespace {
+
+// Runs `texel view ARGS`, under xvfb-run when there is no display.
+int run_view(const std::string& args) {
+  const bool display = std::getenv("DISPLAY") != nullptr;
+  const std::string cmd = std::string(display ? "" : "xvfb-run -a -s '-screen 0 1280x1024x24' ") + TEXEL_CLI + " view " +
+                          args + " </dev/null";
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128;
+}
+
+fs::path icl() { return data_dir() / "open3d-icl-livingroom-5"; }
+
+// RGB over black by straight alpha, in linear light as the window composites (a window has no alpha).
+ImageU8 over_black(const ImageU8& img) {
+  auto to_linear = [](double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); };
+  auto to_srgb = [](double c) { return c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1 / 2.4) - 0.055; };
+  ImageU8 out(img.w, img.h, 3);
+  for (int y = 0; y < img.h; ++y)
+    for (int x = 0; x < img.w; ++x) {
+      const double a = img.c == 4 ? img.at(x, y, 3) / 255.0 : 1.0;
+      for (int c = 0; c < 3; ++c)
+        out.at(x, y, c) = static_cast<uint8_t>(std::lround(255 * to_srgb(a * to_linear(img.at(x, y, c) / 255.0))));
+    }
+  return out;
+}
+
+// PSNR over the RGB of a rectangle [x0, x1) x [y0, y1).
+double psnr(const ImageU8& a, const ImageU8& b, int x0 = 0, int y0 = 0, int x1 = -1, int y1 = -1) {
+  if (x1 < 0) x1 = a.w;
+  if (y1 < 0) y1 = a.h;
+  double se = 0;
+  long n = 0;
+  for (int y = y0; y < y1; ++y)
+    for (int x = x0; x < x1; ++x)
+      for (int c = 0; c < 3; ++c) {
+        const double d = double(a.at(x, y, c)) - double(b.at(x, y, c));
+        se += d * d;
+        ++n;
+      }
+  return se == 0 ? 99.0 : 10 * std::log10(255.0 * 255.0 / (se / n));
+}
+
+}  // namespace
+
+TEST(Viewer, ScriptedSessionModesOrbitAndPanel) {
+  const fs::path dir = temp_dir();
+  const fs::path script = dir / "script.json";
+  auto shot = [&](const char* n) { return (dir / n).string(); };
+  std::ofstream(script) << R"({"actions": [
+    {"frame": 1, "view": "scan:2"},
+    {"frame": 2, "screenshot": ")" << shot("blend.png") << R"("},
+    {"frame": 3, "mode": "default"},
+    {"frame": 4, "screenshot": ")" << shot("default.png") << R"("},
+    {"frame": 5, "orbit": [0.35, 0.1]},
+    {"frame": 6, "screenshot": ")" << shot("orbit.png") << R"("},
+    {"frame": 7, "hide_ui": true},
+    {"frame": 8, "screenshot": ")" << shot("hidden.png") << R"("},
+    {"frame": 9, "quit": true}]})";
+  ASSERT_EQ(run_view(shell_quote(icl().string()) + " --width 640 --height 400 --script " + shell_quote(script.string())), 0);
+  for (const char* n : {"blend.png", "default.png", "orbit.png", "hidden.png"}) ASSERT_TRUE(fs::exists(dir / n)) << n;
+  const ImageU8 blend = load_color(dir / "blend.png", true), def = load_color(dir / "default.png", true),
+                orbit = load_color(dir / "orbit.png", true), hidden = load_color(dir / "hidden.png", true);
+  ASSERT_EQ(blend.w, 640);
+  ASSERT_EQ(blend.h, 400);
+  // Right of the panel (which covers the top-left), the image is the model's.
+  const int x0 = 360;
+  const double mode_db = psnr(blend, def, x0, 0), orbit_db = psnr(def, orbit, x0, 0), panel_db = psnr(orbit, hidden, 0, 0, 200, 120);
+  std::printf("blend vs default %.2f dB, default vs orbit %.2f dB, panel vs hidden %.2f dB\n", mode_db, orbit_db, panel_db);
+  // A mode change alters only where scans overlap: similar, not equal.
+  EXPECT_LT(mode_db, 50);
+  EXPECT_GT(mode_db, 20);
+  // An orbit moves the whole image.
+  EXPECT_LT(orbit_db, mode_db);
+  EXPECT_LT(orbit_db, 20);
+  // The panel is drawn until hidden (same camera, same mode: only the panel differs).
+  EXPECT_LT(panel_db, 25);
+  EXPECT_GT(psnr(orbit, hidden, x0, 200), 40);
+}
+
+TEST(Viewer, HiddenUiScreenshotEqualsRender) {
+  const fs::path dir = temp_dir();
+  const fs::path view_png = dir / "view.png", render_png = dir / "render.png";
+  ASSERT_EQ(run_view(shell_quote(icl().string()) + " --hide-ui --view scan:1 --width 320 --height 240 --frames 3 --screenshot " +
+                     shell_quote(view_png.string())),
+            0);
+  const auto r = run_cli("render " + shell_quote(icl().string()) + " --view scan:1 --width 320 --height 240 --out " +
+                         shell_quote(render_png.string()));
+  ASSERT_EQ(r.code, 0) << r.err;
+  const ImageU8 a = over_black(load_color(view_png, true)), b = over_black(load_color(render_png, true));
+  ASSERT_EQ(a.w, b.w);
+  ASSERT_EQ(a.h, b.h);
+  const double db = psnr(a, b);
+  std::printf("view vs render at scan:1: %.2f dB\n", db);
+  EXPECT_GE(db, 40);
+}
+
+TEST(Viewer, BadArgumentsGiveOneLine) {
+  const auto r = run_cli("view " + shell_quote(icl().string()) + " --view scan:99 --frames 1");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("scan"), std::string::npos) << r.err;
+  const auto m = run_cli("view /nonexistent/dataset --frames 1");
+  EXPECT_EQ(m.code, 1) << m.err;
+  EXPECT_NE(m.err.find("/nonexistent/dataset"), std::string::npos) << m.err;
+}
