@@ -17,7 +17,7 @@ Runner add_view(CLI::App& app, Global&) {
   app.add_option("--view", o->v.initial_view, "Start at scan:K or test:K (0-based); default frames the whole model");
   app.add_option("--width", o->v.width, "Window width")->capture_default_str()->check(CLI::Range(64, 16384));
   app.add_option("--height", o->v.height, "Window height")->capture_default_str()->check(CLI::Range(64, 16384));
-  app.add_flag("--hide-ui", o->v.hide_ui, "Hide the panel (F1 toggles it)");
+  app.add_flag("--hide-ui", o->v.hide_ui, "Hide the panel (H toggles it)");
   app.add_option("--screenshot", o->screenshot, "With --frames N: render N frames, save this PNG and exit");
   app.add_option("--frames", o->v.frames, "Render this many frames, then exit (0 = until closed)")
       ->check(CLI::NonNegativeNumber);
