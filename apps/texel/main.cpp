@@ -6,6 +6,7 @@
 
 #include "commands.h"
 #include "texel/core/error.h"
+#include "texel/core/interrupt.h"
 #include "texel/core/log.h"
 
 int main(int argc, char** argv) {
@@ -36,6 +37,7 @@ int main(int argc, char** argv) {
     return app.exit(e);
   }
   texel::init_logging(g.verbosity);
+  texel::install_interrupt_handlers();
   for (auto& [sub, run] : runners) {
     if (!sub->parsed()) continue;
     // Bad input exits 1 with its one-line message; anything else is texel's fault and exits 2.
@@ -48,6 +50,9 @@ int main(int argc, char** argv) {
     };
     try {
       return run();
+    } catch (const texel::Interrupted& e) {
+      report("", e.what());
+      return 128 + e.signo();
     } catch (const texel::Error& e) {
       report("error: ", e.what());
       return 1;

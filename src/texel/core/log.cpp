@@ -1,5 +1,7 @@
 #include "texel/core/log.h"
 
+#include "texel/core/interrupt.h"
+
 #include <unistd.h>
 
 #include <cstdio>
@@ -25,6 +27,7 @@ Progress::~Progress() {
 }
 
 void Progress::step(size_t n) {
+  throw_if_interrupted();  // long loops step their progress: a clean place to stop on SIGINT
   done_ += n;
   auto now = std::chrono::steady_clock::now();
   if (tty_ && (now - last_draw_ > std::chrono::milliseconds(100) || done_ >= total_)) {

@@ -25,6 +25,7 @@ fs::path temp_sibling(const fs::path& target) {
 
 void write_file_atomic(const fs::path& target, std::string_view bytes) {
   const fs::path tmp = temp_sibling(target);
+  const TempRegistration registration(tmp);
   {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
     if (!f) fail(target, "cannot open for writing");
@@ -50,6 +51,7 @@ AtomicDir::AtomicDir(fs::path target) : target_(std::move(target)) {
   std::error_code ec;
   fs::create_directories(parent, ec);
   tmp_ = parent / ("." + target_.filename().string() + ".tmp-" + unique_tag());
+  registration_ = std::make_unique<TempRegistration>(tmp_);
   fs::create_directories(tmp_, ec);
   if (ec) fail(target_, "cannot create output folder: " + ec.message());
 }
@@ -69,9 +71,11 @@ void AtomicDir::commit() {
     fs::rename(target_, old, ec);
     if (ec) fail(target_, "cannot replace existing output: " + ec.message());
   }
+  throw_if_interrupted();  // the last moment to stop without leaving a new output
   fs::rename(tmp_, target_, ec);
   if (ec) fail(target_, "cannot rename output into place: " + ec.message());
   committed_ = true;
+  registration_.reset();
   if (!old.empty()) fs::remove_all(old, ec);
 }
 

@@ -2,8 +2,11 @@
 // Outputs are written to a temporary name in the target folder and renamed into place, so an
 // interrupted run leaves no partial file or folder.
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <string_view>
+
+#include "texel/core/interrupt.h"
 
 namespace texel {
 
@@ -26,6 +29,7 @@ class AtomicDir {
 
  private:
   std::filesystem::path target_, tmp_;
+  std::unique_ptr<TempRegistration> registration_;  // removed by a forced exit on SIGINT/SIGTERM
   bool committed_ = false;
 };
 
