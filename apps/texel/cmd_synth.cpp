@@ -45,7 +45,7 @@ std::vector<double> parse_numbers(const std::string& flag, const std::string& s,
 Runner add_synth(CLI::App& app, Global&) {
   struct Opts {
     synth::SynthOptions s;
-    std::string out, scene, color_size, depth_size, depth_type = "range", depth_format = "exr", noise, pose_error,
+    std::string out, scene, color_size, test_size, depth_size, depth_type = "range", depth_format = "exr", noise, pose_error,
         poses = "ring", radius, look_at;
     double height = 0;
     bool has_height = false;
@@ -58,6 +58,7 @@ Runner add_synth(CLI::App& app, Global&) {
   app.add_option("--scans", o->s.scans, "Number of texel images")->capture_default_str();
   app.add_option("--test-views", o->s.test_views, "Number of ground-truth views between the scans")->capture_default_str();
   app.add_option("--color-size", o->color_size, fmt::format("EO camera image size WxH [{}x{}]", d.color_w, d.color_h));
+  app.add_option("--test-size", o->test_size, "Ground-truth view size WxH, same field of view [the colour size]");
   app.add_option("--fov", o->s.fov_x_deg, "EO camera horizontal field of view, degrees")->capture_default_str();
   app.add_option("--supersample", o->s.supersample, "EO anti-aliasing: K x K samples per pixel")->capture_default_str();
   app.add_option("--depth-size", o->depth_size, fmt::format("Ladar grid size WxH, co-axial [{}x{}]", d.depth_w, d.depth_h));
@@ -80,6 +81,7 @@ Runner add_synth(CLI::App& app, Global&) {
     synth::SynthOptions& s = o->s;
     s.scene = o->scene;
     if (!o->color_size.empty()) parse_size("--color-size", o->color_size, s.color_w, s.color_h);
+    if (!o->test_size.empty()) parse_size("--test-size", o->test_size, s.test_w, s.test_h);
     if (!o->depth_size.empty()) parse_size("--depth-size", o->depth_size, s.depth_w, s.depth_h);
     if (o->depth_type == "z") s.depth_type = DepthType::Z;
     else if (o->depth_type == "range") s.depth_type = DepthType::Range;

@@ -76,6 +76,8 @@ void SynthOptions::Check() const {
   auto finite_nonneg = [](double v) { return std::isfinite(v) && v >= 0; };
   if (scans < 1 || scans > 10000) bad_option(fmt::format("--scans must be in 1..10000, got {}", scans));
   if (test_views < 0 || test_views > 10000) bad_option(fmt::format("--test-views must be in 0..10000, got {}", test_views));
+  if (test_w < 0 || test_h < 0 || test_w > 16384 || test_h > 16384 || (test_w == 0) != (test_h == 0))
+    bad_option(fmt::format("--test-size must be between 1x1 and 16384x16384, got {}x{}", test_w, test_h));
   if (color_w < 1 || color_h < 1 || color_w > 16384 || color_h > 16384)
     bad_option(fmt::format("--color-size must be between 1x1 and 16384x16384, got {}x{}", color_w, color_h));
   if (depth_w < 1 || depth_h < 1 || depth_w > 16384 || depth_h > 16384)
@@ -111,6 +113,10 @@ Intrinsics SynthOptions::color_intrinsics() const {
 }
 
 Intrinsics SynthOptions::depth_intrinsics() const { return color_intrinsics().scaled_to(depth_w, depth_h); }
+
+Intrinsics SynthOptions::test_intrinsics() const {
+  return test_w > 0 && test_h > 0 ? color_intrinsics().scaled_to(test_w, test_h) : color_intrinsics();
+}
 
 void synthesize(const SynthOptions& opts, const fs::path& out, gpu::Context* ctx) {
   opts.Check();
@@ -182,7 +188,8 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
 
   json tests;
   tests["camera_model"] = "PINHOLE";
-  put_intrinsics(tests, kc);
+  const Intrinsics kt = opts.test_intrinsics();
+  put_intrinsics(tests, kt);
   tests["depth_type"] = "z";
   tests["depth_unit_scale_factor"] = 1.0;
   tests["frames"] = json::array();
@@ -190,9 +197,9 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
     const std::string name = fmt::format("test_{:03d}", j);
     const Mat4d& pose = poses.tests[j];
     const std::string image = "images_test/" + name + ".png", depth = "depth_test/" + name + ".exr";
-    save_png(root / image, encode_truth_color(renderer.color(kc, pose, opts.supersample)));
+    save_png(root / image, encode_truth_color(renderer.color(kt, pose, opts.supersample)));
     // Ground-truth z at each pixel centre (one exact sample, no beam, no noise).
-    const ImageF rz = renderer.range(kc, pose);
+    const ImageF rz = renderer.range(kt, pose);
     ImageF z(rz.w, rz.h, 1, 0.0f);
     for (size_t p = 0; p < z.data.size(); ++p) z.data[p] = rz.data[2 * p + 1];
     save_exr(root / depth, z);

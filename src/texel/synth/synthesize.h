@@ -25,6 +25,7 @@ struct SynthOptions {
   int scans = 6;                     // number of texel images
   int test_views = 3;                // ground-truth views between the scans
   int color_w = 320, color_h = 240;  // EO camera image size
+  int test_w = 0, test_h = 0;        // ground-truth view size (0 = the EO camera's), same field of view
   double fov_x_deg = 60;             // EO camera horizontal field of view
   int supersample = 3;               // EO anti-aliasing: supersample^2 samples per pixel
   int depth_w = 160, depth_h = 120;  // ladar grid (co-axial with the camera, same field of view)
@@ -42,6 +43,8 @@ struct SynthOptions {
   Intrinsics color_intrinsics() const;
   // The ladar's: the colour intrinsics scaled to the depth grid (co-axial, FORMAT.md).
   Intrinsics depth_intrinsics() const;
+  // The ground-truth views': the colour intrinsics scaled to the test size.
+  Intrinsics test_intrinsics() const;
 };
 
 // Loads the scene (or builds the built-in one), renders every scan and test view and writes the
