@@ -35,14 +35,24 @@ vec4 fragment_terms(int id, vec3 q, vec3 n) {
               range_confidence(u_frame.view.z, scan_sigma(id, r)), dot(n, v));
 }
 
+// Range compliance of scan `id`'s fragment at q (eye z-depth t_q) with the front surface: within
+// tau of it (DESIGN.md §4). Needs no normal, so callers can test it before fetching one.
+bool range_compliant(Front f, int id, vec3 q, float t_q) {
+  float sigma = scan_sigma(id, distance(u_scans[id].origin.xyz, q));
+  float tau = range_tolerance(f.sigma, sigma, f.t, u_frame.view.x, f.n_dot_v, frame_params());
+  return !(abs(t_q - f.t) > tau);
+}
+
+// w of a range-compliant fragment (unit normal n, triangle reliability a_t); -1 when back-facing.
+float compliant_weight(int id, vec3 q, vec3 n, float a_t) {
+  vec4 terms = fragment_terms(id, q, n);
+  if (terms.w <= 0.0) return -1.0;
+  return reliability(terms.x, terms.y, terms.z, a_t, frame_params());
+}
+
 // w of scan `id`'s fragment at q (unit normal n, eye z-depth t_q, triangle reliability a_t) when it
 // competes with the front surface; -1 when it is back-facing or lies outside the tolerance tau.
 float competing_weight(Front f, int id, vec3 q, vec3 n, float t_q, float a_t) {
-  vec4 terms = fragment_terms(id, q, n);
-  if (terms.w <= 0.0) return -1.0;
-  ReliabilityParams p = frame_params();
-  float sigma = scan_sigma(id, distance(u_scans[id].origin.xyz, q));
-  float tau = range_tolerance(f.sigma, sigma, f.t, u_frame.view.x, f.n_dot_v, p);
-  if (abs(t_q - f.t) > tau) return -1.0;
-  return reliability(terms.x, terms.y, terms.z, a_t, p);
+  if (!range_compliant(f, id, q, t_q)) return -1.0;
+  return compliant_weight(id, q, n, a_t);
 }

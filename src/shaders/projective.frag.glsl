@@ -91,11 +91,12 @@ void main() {
       probe = q;
     }
     if (!found) continue;
+    float t_q = s * z_per_m;
+    if (!range_compliant(front, id, q, t_q)) continue;  // before the normal's fetches
     vec3 n = normalize(bary.x * sample_normal(id, c[0]) + bary.y * sample_normal(id, c[1]) +
                        bary.z * sample_normal(id, c[2]));
-    float t_q = s * z_per_m;
     float a_t = triangle_reliability(rho);
-    float w = competing_weight(front, id, q, n, t_q, a_t);
+    float w = compliant_weight(id, q, n, a_t);
     if (!(w > 0.0)) continue;
 #ifdef BEST
     if (!(w > best_w)) continue;  // ties keep the lower scan index

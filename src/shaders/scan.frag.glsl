@@ -10,9 +10,15 @@ in Fragment {
   vec3 world;
   vec3 normal;
   vec2 tex;
-  flat float a_t;
   flat int scan;
+  flat int triangle_base;
 } f_in;
+
+// a_t of every surviving triangle (DESIGN.md §4), computed at upload; gl_PrimitiveID counts the
+// triangles of this scan's draw (it restarts with each draw of a multi-draw).
+layout(std430, binding = 2) readonly buffer TriangleReliability { float u_triangle_a_t[]; };
+
+float triangle_a_t() { return u_triangle_a_t[f_in.triangle_base + gl_PrimitiveID]; }
 
 #if defined(PASS_ACCUM_BEST) || defined(PASS_ACCUM_BLEND)
 layout(location = 0) out vec4 f_accum;  // best: (colour, w), depth = w; blend: (sum w c, sum w)
@@ -39,7 +45,7 @@ void main() {
 #if defined(PASS_ACCUM_BEST) || defined(PASS_ACCUM_BLEND)
   Front front;
   if (!read_front(ivec2(gl_FragCoord.xy), front)) discard;
-  float w = competing_weight(front, id, q, n, t, f_in.a_t);
+  float w = competing_weight(front, id, q, n, t, triangle_a_t());
   if (!(w > 0.0)) discard;
   vec3 c = scan_color(id, f_in.tex, q, t);
 #ifdef PASS_ACCUM_BEST
@@ -58,8 +64,8 @@ void main() {
 #elif defined(PASS_DIRECT) && DIRECT_MODE == 2
   vec4 terms = fragment_terms(id, q, n);
   int term = int(u_frame.rel_tau.z + 0.5);
-  float value = term == 1 ? terms.x : term == 2 ? terms.y : term == 3 ? terms.z : term == 4 ? f_in.a_t
-              : reliability(terms.x, terms.y, terms.z, f_in.a_t, frame_params());
+  float value = term == 1 ? terms.x : term == 2 ? terms.y : term == 3 ? terms.z : term == 4 ? triangle_a_t()
+              : reliability(terms.x, terms.y, terms.z, triangle_a_t(), frame_params());
   c = false_color(value);
 #else
   c = scan_color(id, f_in.tex, q, t);

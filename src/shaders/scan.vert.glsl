@@ -1,22 +1,24 @@
-// A scan's vertices from its range texture: gl_VertexID is the grid sample, gl_InstanceID picks
-// the scan from this group's slice of the draw list. Back-projection as camera.h.
+// A scan's vertices from its range texture: gl_VertexID is the grid sample (the element buffer
+// holds the surviving triangles' sample indices, gpu_scans.cpp), a_scan the scan and the base of
+// its triangles in the a_t buffer (one value per draw: baseInstance = the scan's index).
+// Back-projection as camera.h.
 #include "scan_common.glsl"
 #include "scan_textures.glsl"
 
-uniform int u_list_offset;
+layout(location = 0) in ivec2 a_scan;  // scan index, first triangle in u_triangle_a_t
 
-out Vertex {
+out Fragment {
   vec3 world;
   vec3 normal;
   vec2 tex;
-  float range;  // 0 = no return
   flat int scan;
+  flat int triangle_base;
 } v_out;
 
 invariant gl_Position;
 
 void main() {
-  int id = u_draw_list[u_list_offset + gl_InstanceID];
+  int id = a_scan.x;
   int w = u_scans[id].info.z;
   ivec2 uv = ivec2(gl_VertexID % w, gl_VertexID / w);
   float r = sample_range(id, uv);
@@ -25,7 +27,7 @@ void main() {
   v_out.world = world;
   v_out.normal = sample_normal(id, uv);
   v_out.tex = color_texcoord(id, ps);
-  v_out.range = r;
   v_out.scan = id;
+  v_out.triangle_base = a_scan.y;
   gl_Position = u_frame.clip_from_world * vec4(world, 1.0);
 }

@@ -10,7 +10,6 @@ set(TEXEL_SHADERS
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/scan_textures.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/composite.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/scan.vert.glsl
-  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/scan.geom.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/scan.frag.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/fullscreen.vert.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/projective.frag.glsl

@@ -73,17 +73,19 @@ const gpu::Program& Shaders::get(const std::vector<std::string>& files, const st
 const gpu::Program& scan_program(Shaders& shaders, const std::string& pass_define, const std::vector<std::string>& extra) {
   std::vector<std::string> defines{pass_define};
   defines.insert(defines.end(), extra.begin(), extra.end());
-  return shaders.get({"scan.vert.glsl", "scan.geom.glsl", "scan.frag.glsl"}, defines);
+  return shaders.get({"scan.vert.glsl", "scan.frag.glsl"}, defines);
 }
 
 void draw_group(const Frame& f, const gpu::Program& program, const GroupDraw& d) {
   if (d.count == 0) return;
   f.scans.bind(*d.group);
   program.use();
-  program.set("u_list_offset", d.offset);
-  glVertexArrayElementBuffer(f.vao, d.group->index_buffer);
-  glBindVertexArray(f.vao);
-  glDrawElementsInstanced(GL_TRIANGLES, d.group->index_count, GL_UNSIGNED_INT, nullptr, d.count);
+  glVertexArrayElementBuffer(f.scans.vao(), d.group->elements.id());
+  glBindVertexArray(f.scans.vao());
+  glBindBuffer(GL_DRAW_INDIRECT_BUFFER, f.commands);
+  glMultiDrawElementsIndirect(GL_TRIANGLES, GL_UNSIGNED_INT,
+                              reinterpret_cast<const void*>(static_cast<uintptr_t>(d.first_command) * sizeof(DrawElementsCommand)),
+                              d.count, 0);
 }
 
 }  // namespace texel::render

@@ -33,7 +33,16 @@ struct FrameUniforms {
 struct GroupDraw {
   const ScanGroup* group = nullptr;
   int offset = 0, count = 0;  // slice of the draw list
+  int first_command = 0;      // its scans' commands in the frame's indirect buffer (count of them)
 };
+
+// glMultiDrawElementsIndirect's command: one per drawn scan, baseInstance = the scan's index.
+struct DrawElementsCommand {
+  GLuint count, instance_count, first_index;
+  GLint base_vertex;
+  GLuint base_instance;
+};
+static_assert(sizeof(DrawElementsCommand) == 20);
 
 class Shaders {
  public:
@@ -50,13 +59,14 @@ struct Frame {
   FrameTargets& targets;
   const RenderOptions& opts;
   std::vector<GroupDraw> draws;
-  GLuint vao = 0;
+  GLuint vao = 0;       // empty (full-screen passes)
+  GLuint commands = 0;  // the draws' DrawElementsCommands (bound as GL_DRAW_INDIRECT_BUFFER)
 };
 
-// The scan geometry program (vertex + discontinuity geometry shader + fragment) for a pass.
+// The scan geometry program (vertex + fragment; the discontinuity test ran at upload) for a pass.
 const gpu::Program& scan_program(Shaders& shaders, const std::string& pass_define,
                                  const std::vector<std::string>& extra = {});
-// One instanced draw of a group's scans with `program` (its textures bound).
+// One multi-draw of a group's scans' surviving triangles with `program` (its textures bound).
 void draw_group(const Frame& f, const gpu::Program& program, const GroupDraw& d);
 
 }  // namespace texel::render

@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <tuple>
 
 #include "texel/core/error.h"
 #include "texel/core/log.h"
 #include "texel/gpu/context.h"
+#include "texel/model/reliability.h"
 #include "texel/model/tessellate.h"
 
 namespace texel::render {
@@ -34,16 +36,26 @@ void id_color(int index, float* out) {
   out[3] = 1;
 }
 
-// Cells in row order, two triangles each, as tessellate() splits them.
-std::vector<uint32_t> grid_indices(int w, int h) {
-  std::vector<uint32_t> idx;
-  idx.reserve(static_cast<size_t>(w - 1) * (h - 1) * 6);
+// The triangles of scan s that the discontinuity test keeps (DESIGN.md §4), in tessellate()'s
+// order and cell split: cells in row order, (u,v)-(u,v+1)-(u+1,v) then (u+1,v)-(u,v+1)-(u+1,v+1);
+// a triangle touching a sample without a return is not drawn, nor one with rho >= 6. rho comes
+// from the CPU reference (triangle_rho_of), so the GPU draws exactly tessellate()'s triangles.
+void surviving_triangles(const TexelImage& s, std::vector<uint32_t>& indices, std::vector<float>& a_t) {
+  const int w = s.grid.w, h = s.grid.h;
+  auto emit = [&](uint32_t a, uint32_t b, uint32_t c) {
+    const double rho = triangle_rho_of(s, a, b, c);
+    if (!(rho < kRhoDrop)) return;
+    indices.insert(indices.end(), {a, b, c});
+    a_t.push_back(static_cast<float>(triangle_reliability(rho)));
+  };
   for (int v = 0; v + 1 < h; ++v)
     for (int u = 0; u + 1 < w; ++u) {
-      const uint32_t i00 = v * w + u, i10 = i00 + 1, i01 = i00 + w, i11 = i01 + 1;
-      idx.insert(idx.end(), {i00, i01, i10, i10, i01, i11});
+      const uint32_t i00 = static_cast<uint32_t>(s.index(u, v)), i10 = static_cast<uint32_t>(s.index(u + 1, v));
+      const uint32_t i01 = static_cast<uint32_t>(s.index(u, v + 1)), i11 = static_cast<uint32_t>(s.index(u + 1, v + 1));
+      const bool v00 = s.valid(u, v), v10 = s.valid(u + 1, v), v01 = s.valid(u, v + 1), v11 = s.valid(u + 1, v + 1);
+      if (v00 && v01 && v10) emit(i00, i01, i10);
+      if (v10 && v01 && v11) emit(i10, i01, i11);
     }
-  return idx;
 }
 
 int mip_levels(int w, int h) { return 1 + static_cast<int>(std::floor(std::log2(std::max(w, h)))); }
@@ -118,6 +130,8 @@ GpuScans::GpuScans(const TexelModel& model) {
 
   std::vector<ScanGpu> params(n);
   bytes_.assign(n, 0);
+  std::vector<float> a_t;                  // every scan's surviving triangles, group by group
+  std::vector<int32_t> attribs(2 * std::max<size_t>(1, n), 0);  // per scan: index, triangle base
   double sigma_ref = std::numeric_limits<double>::infinity();
   for (const Key& key : order) {
     const std::vector<int>& all = by_key[key];
@@ -149,6 +163,8 @@ GpuScans::GpuScans(const TexelModel& model) {
       glTextureParameteri(g.color.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
 
       const size_t samples = static_cast<size_t>(g.grid_w) * g.grid_h;
+      std::vector<uint32_t> indices;
+      g.triangles.resize(g.scans.size());
       glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
       for (GLsizei layer = 0; layer < layers; ++layer) {
         const int index = g.scans[layer];
@@ -172,26 +188,44 @@ GpuScans::GpuScans(const TexelModel& model) {
         glTextureSubImage3D(g.color.id(), 0, 0, 0, layer, g.color_w, g.color_h, 1, format, GL_UNSIGNED_BYTE,
                             s.color.data.data());
         params[index] = scan_params(s, layer, index);
+        ScanTriangles& tri = g.triangles[layer];
+        tri.first_index = static_cast<GLuint>(indices.size());
+        tri.triangle_base = static_cast<GLuint>(a_t.size());
+        surviving_triangles(s, indices, a_t);
+        tri.index_count = static_cast<GLuint>(indices.size()) - tri.first_index;
+        TEXEL_CHECK(a_t.size() < (size_t{1} << 31) && indices.size() < (size_t{1} << 32),
+                    "too many triangles for 32-bit indices");
+        attribs[2 * index] = index;
+        attribs[2 * index + 1] = static_cast<int32_t>(tri.triangle_base);
+        // Textures, parameters, and this scan's triangles: 3 indices + a_t each, + its attribute.
         bytes_[index] = samples * (4 + 4 + (g.rays ? 16 : 0)) +
-                        static_cast<size_t>(g.color_w) * g.color_h * 4 * 4 / 3 + sizeof(ScanGpu);
+                        static_cast<size_t>(g.color_w) * g.color_h * 4 * 4 / 3 + sizeof(ScanGpu) +
+                        static_cast<size_t>(tri.index_count) * sizeof(uint32_t) +
+                        static_cast<size_t>(tri.index_count / 3) * sizeof(float) + 2 * sizeof(int32_t);
         sigma_ref = std::min(sigma_ref, s.noise.total(model.r_1, s.theta));
       }
       glGenerateTextureMipmap(g.color.id());
 
-      auto& ib = index_buffers_[{g.grid_w, g.grid_h}];
-      if (!ib) {
-        const auto idx = grid_indices(g.grid_w, g.grid_h);
-        ib = gpu::make_buffer();
-        glNamedBufferStorage(ib.id(), static_cast<GLsizeiptr>(idx.size() * sizeof(uint32_t)), idx.data(), 0);
-      }
-      g.index_buffer = ib.id();
-      g.index_count = static_cast<GLsizei>(static_cast<size_t>(g.grid_w - 1) * (g.grid_h - 1) * 6);
+      g.elements = gpu::make_buffer();
+      if (indices.empty()) indices.push_back(0);  // a buffer's storage may not be empty
+      glNamedBufferStorage(g.elements.id(), static_cast<GLsizeiptr>(indices.size() * sizeof(uint32_t)), indices.data(), 0);
       groups_.push_back(std::move(g));
     }
   }
   sigma_ref_ = std::isfinite(sigma_ref) ? sigma_ref : 1.0;
   params_ = gpu::make_buffer();
   glNamedBufferStorage(params_.id(), static_cast<GLsizeiptr>(std::max<size_t>(1, n) * sizeof(ScanGpu)), params.data(), 0);
+  if (a_t.empty()) a_t.push_back(0);  // an SSBO may not be empty
+  triangle_a_t_ = gpu::make_buffer();
+  glNamedBufferStorage(triangle_a_t_.id(), static_cast<GLsizeiptr>(a_t.size() * sizeof(float)), a_t.data(), 0);
+  scan_attribs_ = gpu::make_buffer();
+  glNamedBufferStorage(scan_attribs_.id(), static_cast<GLsizeiptr>(attribs.size() * sizeof(int32_t)), attribs.data(), 0);
+  vao_ = gpu::make_vertex_array();
+  glVertexArrayVertexBuffer(vao_.id(), 0, scan_attribs_.id(), 0, 2 * sizeof(int32_t));
+  glVertexArrayBindingDivisor(vao_.id(), 0, 1);  // one value per instance, from baseInstance on
+  glVertexArrayAttribIFormat(vao_.id(), 0, 2, GL_INT, 0);
+  glVertexArrayAttribBinding(vao_.id(), 0, 0);
+  glEnableVertexArrayAttrib(vao_.id(), 0);
   gpu::check_gl("uploading scans");
   spdlog::info("uploaded {} scans in {} groups", n, groups_.size());
 }

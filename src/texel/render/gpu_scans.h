@@ -1,9 +1,11 @@
 #pragma once
 // The scans of a model on the GPU (DESIGN.md §6): scans of equal depth model, grid size and
 // colour size share texture arrays (one layer each) so one draw or one full-screen pass handles
-// a whole group; one index buffer per grid size; a parameter block per scan in an SSBO.
+// a whole group; a parameter block per scan in an SSBO. The discontinuity test (DESIGN.md §4)
+// does not depend on the view, so it runs once at upload on the CPU (tessellate.cpp's
+// triangle_rho_of): each group holds one element buffer with the surviving triangles of all its
+// scans (grid sample indices, scan after scan), and one SSBO holds every surviving triangle's a_t.
 #include <cstdint>
-#include <map>
 #include <vector>
 
 #include "texel/gpu/gl_objects.h"
@@ -19,13 +21,20 @@ struct ScanGpu {
 };
 static_assert(sizeof(ScanGpu) == 4 * 64 + 8 * 16, "ScanGpu must match the std430 layout");
 
+// One scan's slice of its group's element buffer and of the a_t buffer.
+struct ScanTriangles {
+  GLuint first_index = 0;    // into the group's element buffer (indices, not bytes)
+  GLuint index_count = 0;    // 3 per surviving triangle
+  GLuint triangle_base = 0;  // its first triangle's place in the a_t buffer
+};
+
 struct ScanGroup {
   DepthModel model = DepthModel::Pinhole;
   int grid_w = 0, grid_h = 0, color_w = 0, color_h = 0;
   std::vector<int> scans;  // model indices in ascending order; a scan's layer is its position here
   gpu::Texture range, normals, rays, color;
-  GLuint index_buffer = 0;  // shared by every group of this grid size
-  GLsizei index_count = 0;
+  gpu::Buffer elements;                // surviving triangles of every scan of the group
+  std::vector<ScanTriangles> triangles;  // per layer
 };
 
 class GpuScans {
@@ -34,6 +43,11 @@ class GpuScans {
   explicit GpuScans(const TexelModel& model);
   const std::vector<ScanGroup>& groups() const { return groups_; }
   GLuint params() const { return params_.id(); }
+  // float a_t per surviving triangle, all scans (ScanTriangles::triangle_base).
+  GLuint triangle_reliability() const { return triangle_a_t_.id(); }
+  // Vertex array of the scan draws: attribute 0 (ivec2 scan index, triangle base) per instance,
+  // indexed by baseInstance = scan index; draw_group sets the element buffer.
+  GLuint vao() const { return vao_.id(); }
   // sigma_ref of the range confidence: min over scans of sigma_i(r_1) (DESIGN.md §4).
   double sigma_ref() const { return sigma_ref_; }
   size_t bytes(size_t scan) const { return bytes_.at(scan); }
@@ -43,8 +57,8 @@ class GpuScans {
 
  private:
   std::vector<ScanGroup> groups_;
-  std::map<std::pair<int, int>, gpu::Buffer> index_buffers_;
-  gpu::Buffer params_;
+  gpu::Buffer params_, triangle_a_t_, scan_attribs_;
+  gpu::VertexArray vao_;
   std::vector<size_t> bytes_;
   double sigma_ref_ = 1;
 };

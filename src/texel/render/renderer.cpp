@@ -22,8 +22,8 @@ struct Renderer::Impl {
   Shaders shaders;
   FrameTargets targets;
   gpu::VertexArray vao = gpu::make_vertex_array();
-  gpu::Buffer frame_ubo, draw_list;
-  size_t draw_list_capacity = 0;
+  gpu::Buffer frame_ubo, draw_list, commands;
+  size_t draw_list_capacity = 0, commands_capacity = 0;
 
   Impl(gpu::Context& c, const TexelModel& m) : ctx(c), model(m), scans((c.make_current(), m)) {
     frame_ubo = gpu::make_buffer();
@@ -37,14 +37,29 @@ struct Renderer::Impl {
       if (k >= static_cast<int>(model.scans.size()))
         throw Error(fmt::format("--exclude-scan {}: the model has {} scans (0-based)", k, model.scans.size()));
     std::vector<int> list;
+    std::vector<DrawElementsCommand> cmds;
     std::vector<GroupDraw> draws;
     for (const ScanGroup& g : scans.groups()) {
-      GroupDraw d{&g, static_cast<int>(list.size()), 0};
-      for (int s : g.scans)
-        if (!excluded.count(s)) list.push_back(s);
+      GroupDraw d{&g, static_cast<int>(list.size()), 0, static_cast<int>(cmds.size())};
+      for (size_t layer = 0; layer < g.scans.size(); ++layer) {
+        const int s = g.scans[layer];
+        if (excluded.count(s)) continue;
+        list.push_back(s);
+        const ScanTriangles& t = g.triangles[layer];
+        cmds.push_back({t.index_count, 1, t.first_index, 0, static_cast<GLuint>(s)});
+      }
       d.count = static_cast<int>(list.size()) - d.offset;
       draws.push_back(d);
     }
+    if (cmds.empty()) cmds.push_back({});
+    if (cmds.size() > commands_capacity) {
+      commands = gpu::make_buffer();
+      commands_capacity = std::max<size_t>(cmds.size(), 64);
+      glNamedBufferStorage(commands.id(), static_cast<GLsizeiptr>(commands_capacity * sizeof(DrawElementsCommand)),
+                           nullptr, GL_DYNAMIC_STORAGE_BIT);
+    }
+    glNamedBufferSubData(commands.id(), 0, static_cast<GLsizeiptr>(cmds.size() * sizeof(DrawElementsCommand)),
+                         cmds.data());
     if (list.empty()) list.push_back(0);  // an SSBO may not be empty
     if (list.size() > draw_list_capacity) {
       draw_list = gpu::make_buffer();
@@ -84,6 +99,7 @@ struct Renderer::Impl {
     glBindBufferBase(GL_UNIFORM_BUFFER, 0, frame_ubo.id());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, scans.params());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, draw_list.id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, scans.triangle_reliability());
   }
 
   // Everything up to the resolve; returns the frame's passes' shared state.
@@ -94,7 +110,7 @@ struct Renderer::Impl {
     const int ss = static_cast<int>(std::lround(std::sqrt(opts.samples)));
     ctx.make_current();
     targets.ensure(w, h, ss);
-    Frame f{scans, shaders, targets, opts, plan(opts), vao.id()};
+    Frame f{scans, shaders, targets, opts, plan(opts), vao.id(), commands.id()};
     upload_frame(view, opts, ss);
 
     // Reverse z (depth 1 at the near plane, 0 at infinity) keeps float depth precise far away.
