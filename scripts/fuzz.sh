@@ -41,7 +41,7 @@ fi
 [ -n "$(ls -A $B/corpus/depth_pfm)" ] || printf 'Pf\n4 2\n-1.0\n%s' "$(head -c 32 /dev/zero | tr '\0' '\100')" > $B/corpus/depth_pfm/seed.pfm
 head -c 4096 $D/kitti-object-000000/velodyne/000000.bin > $B/corpus/kitti_bin/head.bin
 fail=0
-for bin in $B/fuzz/fuzz_*; do
+for bin in $B/bin/fuzz_*; do
   t=${bin##*/fuzz_}
   mkdir -p $B/corpus/$t $B/artifacts/$t
   log=$B/fuzz-$t.log
