@@ -10,6 +10,8 @@ add_executable(texel_cli
   cmd_synth.cpp
   cmd_eval.cpp
   cmd_bench.cpp
-  cmd_view.cpp)
+  cmd_view.cpp
+  cmd_demo.cpp
+  cmd_register.cpp)
 set_target_properties(texel_cli PROPERTIES OUTPUT_NAME texel)
 target_link_libraries(texel_cli PRIVATE texel CLI11::CLI11)

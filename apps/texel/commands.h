@@ -21,5 +21,7 @@ Runner add_synth(CLI::App& app, Global& g);
 Runner add_eval(CLI::App& app, Global& g);
 Runner add_bench(CLI::App& app, Global& g);
 Runner add_view(CLI::App& app, Global& g);
+Runner add_demo(CLI::App& app, Global& g);
+Runner add_register(CLI::App& app, Global& g);
 
 }  // namespace texel::app

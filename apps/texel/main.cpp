@@ -30,6 +30,8 @@ int main(int argc, char** argv) {
   add("eval", "Measure renders against ground truth (PSNR, SSIM, coverage) and write a report", texel::app::add_eval);
   add("bench", "Time loading, upload and frames per mode and compositor", texel::app::add_bench);
   add("view", "Interactive viewer (GLFW window, Dear ImGui panel)", texel::app::add_view);
+  add("demo", "Synthesise the built-in room, render every mode at a held-out view, measure them", texel::app::add_demo);
+  add("register", "Refine the scans' registration (point-to-plane ICP + pose graph)", texel::app::add_register);
 
   try {
     app.parse(argc, argv);

@@ -11,6 +11,7 @@
 #include "support/test_support.h"
 #include "texel/eval/evaluate.h"
 #include "texel/io/dataset.h"
+#include "texel/io/image_io.h"
 #include "texel/synth/synthesize.h"
 
 using namespace texel;
@@ -133,4 +134,42 @@ TEST(Eval, LeaveOneOutOnTheRealCapture) {
     EXPECT_GT(v.psnr, 15) << v.view;
     EXPECT_GT(v.coverage, 0.5) << v.view;
   }
+}
+
+TEST(Eval, NoiseFreeBlendReproducesTheTestViews) {
+  // Exact depth (no noise, no beam). The scans' cameras sample at twice the test views' resolution:
+  // at equal resolution each texture is resampled once more than the truth, which alone costs the
+  // built-in room's near-Nyquist textures about 7 dB (23 dB measured), whatever the ranking.
+  const fs::path d = temp_dir() / "exact";
+  synth::SynthOptions s;
+  s.seed = 3;
+  s.ladar.sigma0 = s.ladar.sigma1 = 0;
+  s.ladar.beam_sigma = 0;
+  s.color_w = 640;
+  s.color_h = 480;
+  s.depth_w = 320;
+  s.depth_h = 240;
+  s.test_w = 320;
+  s.test_h = 240;
+  synth::synthesize(s, d);
+  eval::EvalOptions o;
+  o.images = false;
+  o.modes = {render::Mode::Blend};
+  const eval::EvalReport r = eval::evaluate(load_dataset(d), o, {});
+  const double blend = summary_of(r, "blend").psnr;
+  std::printf("noise-free blend: %.2f dB mean PSNR over %zu test views\n", blend, r.views.size());
+  EXPECT_GE(blend, 30.0);
+}
+
+TEST(Eval, DemoCommandWritesPictureReportAndTable) {
+  const fs::path out = temp_dir() / "demo";
+  const auto r = run_cli("demo --out " + shell_quote(out.string()));
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* mode : {"default", "scan-id", "reliability", "best", "blend"})
+    EXPECT_NE(r.out.find(mode), std::string::npos) << mode << " missing from the table:\n" << r.out;
+  EXPECT_TRUE(fs::exists(out / "demo.png"));
+  EXPECT_TRUE(fs::exists(out / "eval" / "report.json"));
+  EXPECT_TRUE(fs::exists(out / "scene" / "transforms_test.json"));
+  const ImageU8 pic = load_color(out / "demo.png");
+  EXPECT_EQ(pic.w, 6 * 320 + 5 * 4) << "ground truth + 5 modes side by side";  // panel width 320
 }

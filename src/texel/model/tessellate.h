@@ -21,8 +21,8 @@ struct ScanMesh {
   size_t rejected = 0;                   // triangles dropped by the discontinuity test
 };
 
-// Cell (u, v) is split into (u,v)-(u,v+1)-(u+1,v) and (u+1,v)-(u,v+1)-(u+1,v+1); the GPU uses
-// the same index order, so one index buffer serves every scan of a grid size.
+// Cell (u, v) is split into (u,v)-(u,v+1)-(u+1,v) and (u+1,v)-(u,v+1)-(u+1,v+1); the GPU draws
+// the same triangles in the same order (render/gpu_scans.cpp builds them at upload).
 ScanMesh tessellate(const TexelImage& scan);
 
 // rho of the triangle with grid samples a, b, c (all valid), DESIGN.md §4.

@@ -1,0 +1,45 @@
+#include <cstdio>
+
+#include "commands.h"
+#include "texel/register/register.h"
+
+namespace texel::app {
+
+Runner add_register(CLI::App& app, Global&) {
+  struct Opts {
+    std::string dataset, out, method = "point-to-plane";
+    size_t fix_scan = 0;
+    int max_iterations = 20, stride = 0;
+    double max_distance = 0.1;
+    bool json = false;
+  };
+  auto o = std::make_shared<Opts>();
+  app.add_option("DATASET", o->dataset, "Dataset folder or transforms.json")->required();
+  app.add_option("--out", o->out, "Output native dataset folder (written atomically)")->required();
+  app.add_option("--fix-scan", o->fix_scan, "The scan whose pose is kept (0-based)")->capture_default_str();
+  app.add_option("--method", o->method, "point-to-plane or colored (adds an intensity-gradient term)")
+      ->capture_default_str();
+  app.add_option("--max-iterations", o->max_iterations, "Gauss-Newton iterations per stage")->capture_default_str();
+  app.add_option("--max-correspondence-distance", o->max_distance, "Coarsest correspondence distance (metres)")
+      ->capture_default_str();
+  app.add_option("--stride", o->stride, "Use every N-th range sample (0 = automatic: about 20k points per scan, at most 4)")
+      ->capture_default_str();
+  app.add_flag("--json", o->json, "Print the report as JSON on stdout");
+  return [o] {
+    reg::RegisterOptions ro;
+    ro.fix_scan = o->fix_scan;
+    ro.method = reg::parse_method(o->method);
+    ro.max_iterations = o->max_iterations;
+    ro.max_correspondence_distance = o->max_distance;
+    ro.stride = o->stride;
+    ro.check(0);
+    const reg::RegisterReport r = reg::register_dataset(o->dataset, o->out, ro);
+    // "Nothing to refine" is not an error: the output holds the unchanged poses, exit 0.
+    if (!r.refined) std::fprintf(stderr, "texel register: %s\n", r.message.c_str());
+    if (o->json) std::printf("%s\n", reg::report_json(r).dump(2).c_str());
+    else std::fputs(reg::format_report(r).c_str(), stdout);
+    return 0;
+  };
+}
+
+}  // namespace texel::app

@@ -1,0 +1,104 @@
+#pragma once
+// Point-to-plane ICP between texel scans (docs/REGISTER.md): subsampled range-grid points with
+// smoothed range-grid normals, nearest neighbours from a nanoflann k-d tree, a Tukey kernel on
+// the noise-normalised point-to-plane residual, coarse-to-fine correspondence distances, and an
+// optional photometric (intensity-gradient) term after Park et al. 2017 ("colored").
+//
+// Poses here are "internal": world_from_sensor moved so that the model's centroid is the origin
+// (rotations are then linearised about a nearby point). A pose update is a world-frame twist
+// xi = (omega, t) applied on the left: T <- [R(omega) | t] T, so a world point moves by
+// p' ~ p + omega x p + t.
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "texel/model/texel_image.h"
+
+namespace texel::reg {
+
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+using Mat6 = Eigen::Matrix<double, 6, 6>;
+
+enum class Method { PointToPlane, Colored };
+
+struct IcpParams {
+  Method method = Method::PointToPlane;
+  int max_iterations = 20;      // Gauss-Newton iterations per stage (and of the joint refinement)
+  double max_distance = 0.1;    // coarsest correspondence distance (metres)
+  int stages = 4;               // distances max_distance / 2^k, k = 0..stages-1, floored at the noise
+  double max_normal_angle_deg = 45;  // correspondences whose normals differ more are dropped
+  double lambda_geometric = 0.968;   // colored: weight of the geometric term (Park et al.)
+  double sigma_intensity = 0.03;     // colored: intensity noise (0..1 grey levels)
+  double convergence = 1e-5;
+  // Levenberg-Marquardt style damping: eps * (mean translation curvature) * diag(L^2 x3, 1 x3)
+  // is added to every Gauss-Newton matrix, so directions a pair leaves (nearly) unconstrained (a
+  // shared floor leaves two shifts and a turn free) do not drift on noise. L: rotation_scale.
+  double damping = 1e-4;
+  double rotation_scale = 1;    // metres: RMS distance of the points from the internal origin    // a stage ends when |omega| and |t| (rad, m) fall below this
+};
+
+// One scan's subsampled samples in its sensor frame.
+struct ScanCloud {
+  std::vector<Vec3d> p, n;         // points and unit normals (sensor axes)
+  std::vector<float> sigma;        // one-sigma range noise at the point (RangeNoise::total)
+  std::vector<float> spacing;      // distance to the next subsampled sample (r theta stride)
+  std::vector<uint8_t> boundary;   // next to a hole, a depth jump or the grid border
+  std::vector<float> intensity;    // colored: grey level 0..1 at the point's colour pixel
+  std::vector<Vec3d> gradient;     // colored: intensity gradient in the tangent plane (per metre)
+  double median_sigma = 0;
+  struct Tree;                     // nanoflann k-d tree over p (float copies)
+  std::shared_ptr<const Tree> tree;
+  size_t size() const { return p.size(); }
+  // Index of the nearest point to q (sensor axes) and its squared distance; false when empty.
+  bool nearest(const Vec3d& q, uint32_t& index, double& dist2) const;
+};
+
+// Every `stride`-th sample of every `stride`-th row with a usable normal.
+ScanCloud make_cloud(const TexelImage& scan, int stride, bool with_intensity);
+
+// Sums of one directed pair (points of src matched into dst) at the given poses.
+struct PairTerms {
+  Mat6 H = Mat6::Zero();  // J^T W J for src's twist (dst's is -J: blocks H, -H, -H, H)
+  Vec6 g = Vec6::Zero();  // J^T W r for src's twist
+  double cost = 0;        // sum of the robust loss (Tukey), outliers count c^2 / 6 in sigma units
+  size_t sources = 0;     // src points tried (not on a boundary)
+  size_t inliers = 0;     // with a correspondence inside the gate
+  double sq_sum = 0;      // sum of squared point-to-plane residuals of the inliers (m^2)
+  // Degeneracy: sum of outer products of [(p - c) x n / L, n] over inliers, per scan of the pair.
+  Mat6 shape_src = Mat6::Zero(), shape_dst = Mat6::Zero();
+  void add(const PairTerms& o);
+};
+
+struct ShapeFrame {  // a scan's point centroid (internal world) and RMS radius, for shape_*
+  Vec3d c = Vec3d::Zero();
+  double L = 1;
+};
+
+PairTerms accumulate(const ScanCloud& src, const Mat4d& T_src, const ScanCloud& dst, const Mat4d& T_dst,
+                     double distance, const IcpParams& params, const ShapeFrame* shape_src = nullptr,
+                     const ShapeFrame* shape_dst = nullptr);
+
+// H plus the damping above.
+Mat6 damped(const Mat6& H, const IcpParams& params);
+
+// Twist <-> rigid transform (rotation vector, translation; not the SE(3) exponential).
+Mat4d twist_to_matrix(const Vec6& xi);
+Vec6 matrix_to_twist(const Mat4d& m);
+
+// The distance schedule of a pair: max_distance / 2^k floored at `floor_distance`.
+std::vector<double> distance_schedule(const IcpParams& params, double floor_distance);
+
+struct PairIcpResult {
+  Mat4d T_a;            // a's refined internal pose (b fixed)
+  Mat6 information;     // H of both directions at the last stage (a's twist)
+  PairTerms final_ab, final_ba;
+  int iterations = 0;
+};
+
+// Moves a onto b (held fixed), symmetric correspondences, coarse to fine.
+PairIcpResult pair_icp(const ScanCloud& a, const Mat4d& T_a, const ScanCloud& b, const Mat4d& T_b,
+                       const std::vector<double>& schedule, const IcpParams& params);
+
+}  // namespace texel::reg

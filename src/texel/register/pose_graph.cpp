@@ -1,0 +1,78 @@
+#include "texel/register/pose_graph.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
+namespace texel::reg {
+
+namespace {
+
+std::vector<Vec6> solve_free(const Eigen::MatrixXd& H, const Eigen::VectorXd& rhs, const std::vector<bool>& fixed) {
+  const size_t n = fixed.size();
+  std::vector<int> slot(n, -1);
+  int m = 0;
+  for (size_t k = 0; k < n; ++k)
+    if (!fixed[k]) slot[k] = m++;
+  std::vector<Vec6> out(n, Vec6::Zero());
+  if (m == 0) return out;
+  Eigen::MatrixXd A(6 * m, 6 * m);
+  Eigen::VectorXd b(6 * m);
+  for (size_t i = 0; i < n; ++i) {
+    if (slot[i] < 0) continue;
+    b.segment<6>(6 * slot[i]) = rhs.segment<6>(6 * i);
+    for (size_t j = 0; j < n; ++j)
+      if (slot[j] >= 0) A.block<6, 6>(6 * slot[i], 6 * slot[j]) = H.block<6, 6>(6 * i, 6 * j);
+  }
+  const double damp = 1e-9 * A.trace() / A.rows();
+  A.diagonal().array() += damp;
+  const Eigen::VectorXd x = A.ldlt().solve(b);
+  for (size_t i = 0; i < n; ++i)
+    if (slot[i] >= 0) out[i] = x.segment<6>(6 * slot[i]);
+  return out;
+}
+
+}  // namespace
+
+std::vector<Vec6> solve_pose_graph(size_t scans, const std::vector<GraphEdge>& edges, const std::vector<bool>& fixed) {
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(6 * scans, 6 * scans);
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(6 * scans);
+  for (const GraphEdge& e : edges) {
+    const Mat6& I = e.information;
+    H.block<6, 6>(6 * e.a, 6 * e.a) += I;
+    H.block<6, 6>(6 * e.b, 6 * e.b) += I;
+    H.block<6, 6>(6 * e.a, 6 * e.b) -= I;
+    H.block<6, 6>(6 * e.b, 6 * e.a) -= I;
+    const Vec6 Id = I * e.delta;
+    rhs.segment<6>(6 * e.a) += Id;
+    rhs.segment<6>(6 * e.b) -= Id;
+  }
+  return solve_free(H, rhs, fixed);
+}
+
+void JointSystem::add(size_t src, size_t dst, const PairTerms& t) {
+  H.block<6, 6>(6 * src, 6 * src) += t.H;
+  H.block<6, 6>(6 * dst, 6 * dst) += t.H;
+  H.block<6, 6>(6 * src, 6 * dst) -= t.H;
+  H.block<6, 6>(6 * dst, 6 * src) -= t.H;
+  g.segment<6>(6 * src) += t.g;
+  g.segment<6>(6 * dst) -= t.g;
+}
+
+std::vector<Vec6> JointSystem::solve(const std::vector<bool>& fixed, const IcpParams& params) const {
+  Eigen::MatrixXd Hd = H;
+  for (Eigen::Index k = 0; k < H.rows() / 6; ++k) {
+    const Mat6 block = H.block<6, 6>(6 * k, 6 * k);
+    Hd.block<6, 6>(6 * k, 6 * k) = damped(block, params);
+  }
+  return solve_free(Hd, -g, fixed);
+}
+
+double eigen_ratio(const Mat6& m) {
+  const Eigen::SelfAdjointEigenSolver<Mat6> es(m, Eigen::EigenvaluesOnly);
+  const auto ev = es.eigenvalues();
+  const double hi = ev.maxCoeff();
+  if (!(hi > 0)) return 0;
+  return std::max(0.0, ev.minCoeff()) / hi;
+}
+
+}  // namespace texel::reg

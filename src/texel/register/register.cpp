@@ -1,0 +1,370 @@
+#include "texel/register/register.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+
+#include <Eigen/Geometry>
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <tbb/parallel_for.h>
+
+#include "texel/core/error.h"
+#include "texel/core/log.h"
+#include "texel/io/dataset.h"
+#include "texel/register/pose_graph.h"
+
+namespace texel::reg {
+
+namespace {
+
+using nlohmann::json;
+constexpr const char* kBeforeKey = "texel_transform_matrix_before";
+
+json matrix_rows(const Mat4d& m) {
+  json rows = json::array();
+  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
+  return rows;
+}
+
+Mat4d translation(const Vec3d& t) {
+  Mat4d m = Mat4d::Identity();
+  m.block<3, 1>(0, 3) = t;
+  return m;
+}
+
+double rotation_deg(const Mat3d& r) {
+  return std::acos(std::clamp((r.trace() - 1) / 2, -1.0, 1.0)) * 180.0 / M_PI;
+}
+
+struct PairMetrics {
+  double overlap = 0, rms = 0, loss = 0;
+  size_t sources = 0;
+};
+
+PairMetrics metrics_of(const PairTerms& ab, const PairTerms& ba) {
+  PairMetrics m;
+  m.sources = ab.sources + ba.sources;
+  const size_t in = ab.inliers + ba.inliers;
+  m.overlap = m.sources ? double(in) / m.sources : 0;
+  m.rms = in ? std::sqrt((ab.sq_sum + ba.sq_sum) / in) : 0;
+  m.loss = ab.cost + ba.cost;
+  return m;
+}
+
+}  // namespace
+
+Method parse_method(const std::string& s) {
+  if (s == "point-to-plane") return Method::PointToPlane;
+  if (s == "colored" || s == "coloured") return Method::Colored;
+  throw Error("--method must be point-to-plane or colored, got '" + s + "'");
+}
+
+std::string to_string(Method m) { return m == Method::Colored ? "colored" : "point-to-plane"; }
+
+void RegisterOptions::check(size_t scans) const {
+  if (scans > 0 && fix_scan >= scans)
+    throw Error(fmt::format("--fix-scan {} is out of range: the dataset has {} scans (0-based)", fix_scan, scans));
+  if (max_iterations < 1 || max_iterations > 10000)
+    throw Error(fmt::format("--max-iterations must be in 1..10000, got {}", max_iterations));
+  if (!(max_correspondence_distance > 0) || !std::isfinite(max_correspondence_distance))
+    throw Error(fmt::format("--max-correspondence-distance must be a finite number > 0 (metres), got {}",
+                            max_correspondence_distance));
+  if (stride < 0 || stride > 64) throw Error(fmt::format("--stride must be in 0..64, got {}", stride));
+  if (!(min_overlap >= 0 && min_overlap <= 1)) throw Error(fmt::format("min_overlap must be in [0, 1], got {}", min_overlap));
+}
+
+RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const size_t n = model.scans.size();
+  opts.check(n);
+  RegisterReport rep;
+  rep.method = to_string(opts.method);
+  rep.fix_scan = opts.fix_scan;
+  for (size_t k = 0; k < n; ++k) {
+    ScanReport s;
+    s.index = k;
+    s.name = model.scans[k].name;
+    s.fixed = k == opts.fix_scan;
+    rep.scans.push_back(s);
+  }
+  auto finish = [&](std::string message) {
+    rep.message = std::move(message);
+    rep.refined = rep.message.empty();
+    if (!rep.refined)
+      for (auto& s : rep.scans) s.refined = false, s.rotation_deg = 0, s.translation_m = 0;
+    rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return rep;
+  };
+  if (n < 2) return finish(n == 0 ? "nothing to refine: the dataset has no scans" : "nothing to refine: a single scan");
+
+  IcpParams prm;
+  prm.method = opts.method;
+  prm.max_iterations = opts.max_iterations;
+  prm.max_distance = opts.max_correspondence_distance;
+
+  // Subsampled clouds.
+  int stride = opts.stride;
+  if (stride == 0) {
+    size_t valid = 0;
+    for (const auto& s : model.scans) valid = std::max(valid, s.valid_count());
+    stride = std::clamp(static_cast<int>(std::lround(std::sqrt(valid / 20000.0))), 1, 4);
+  }
+  rep.stride = stride;
+  std::vector<ScanCloud> clouds(n);
+  tbb::parallel_for(size_t(0), n, [&](size_t k) { clouds[k] = make_cloud(model.scans[k], stride, opts.method == Method::Colored); });
+  for (const auto& c : clouds) rep.points += c.size();
+
+  // Internal frame: the model's point centroid at the origin.
+  Vec3d centre = Vec3d::Zero();
+  {
+    double count = 0;
+    for (size_t k = 0; k < n; ++k) {
+      const Mat4d T = model.scans[k].world_from_sensor();
+      for (const Vec3d& p : clouds[k].p) centre += (T * p.homogeneous()).head<3>(), count += 1;
+    }
+    if (count > 0) centre /= count;
+  }
+  {
+    double sum = 0, count = 0;
+    for (size_t k = 0; k < n; ++k) {
+      const Mat4d T = translation(-centre) * model.scans[k].world_from_sensor();
+      for (const Vec3d& p : clouds[k].p) sum += (T * p.homogeneous()).head<3>().squaredNorm(), count += 1;
+    }
+    prm.rotation_scale = count > 0 ? std::max(1e-3, std::sqrt(sum / count)) : 1.0;
+  }
+  std::vector<Mat4d> before(n), pose(n);
+  std::vector<ShapeFrame> shape(n);
+  std::vector<Aabb> boxes(n);
+  for (size_t k = 0; k < n; ++k) {
+    before[k] = translation(-centre) * model.scans[k].world_from_sensor();
+    pose[k] = before[k];
+    Vec3d c = Vec3d::Zero();
+    for (const Vec3d& p : clouds[k].p) {
+      const Vec3d q = (pose[k] * p.homogeneous()).head<3>();
+      c += q;
+      boxes[k].add(q);
+    }
+    if (!clouds[k].p.empty()) c /= double(clouds[k].size());
+    double L2 = 0;
+    for (const Vec3d& p : clouds[k].p) L2 += ((pose[k] * p.homogeneous()).head<3>() - c).squaredNorm();
+    shape[k].c = c;
+    shape[k].L = clouds[k].p.empty() ? 1.0 : std::max(1e-6, std::sqrt(L2 / clouds[k].size()));
+  }
+
+  // Overlapping pairs at the initial poses (and each scan's constraint shape).
+  const double M = opts.max_correspondence_distance;
+  std::vector<std::pair<size_t, size_t>> candidates;
+  for (size_t a = 0; a < n; ++a)
+    for (size_t b = a + 1; b < n; ++b) {
+      if (boxes[a].empty() || boxes[b].empty()) continue;
+      const bool apart = ((boxes[a].lo.array() - M) > boxes[b].hi.array()).any() ||
+                         ((boxes[b].lo.array() - M) > boxes[a].hi.array()).any();
+      if (!apart) candidates.emplace_back(a, b);
+    }
+  Progress progress("register", candidates.size() * 2 + static_cast<size_t>(opts.max_iterations));
+  struct Edge {
+    size_t a, b;
+    std::vector<double> schedule;
+  };
+  std::vector<Edge> edges;
+  std::vector<Mat6> shape_sum(n, Mat6::Zero());
+  for (const auto& [a, b] : candidates) {
+    const PairTerms ab = accumulate(clouds[a], pose[a], clouds[b], pose[b], M, prm, &shape[a], &shape[b]);
+    const PairTerms ba = accumulate(clouds[b], pose[b], clouds[a], pose[a], M, prm, &shape[b], &shape[a]);
+    progress.step();
+    const PairMetrics m = metrics_of(ab, ba);
+    if (m.overlap < opts.min_overlap || m.overlap == 0) continue;
+    const double floor_d = 2 * std::hypot(clouds[a].median_sigma, clouds[b].median_sigma);
+    edges.push_back({a, b, distance_schedule(prm, floor_d)});
+    shape_sum[a] += ab.shape_src + ba.shape_dst;
+    shape_sum[b] += ab.shape_dst + ba.shape_src;
+  }
+  if (edges.empty())
+    return finish(fmt::format("nothing to refine: no two scans overlap (less than {:.0f} % of points within {} m)",
+                              100 * opts.min_overlap, M));
+
+  // The anchor's connected component is refined; other scans keep their pose.
+  std::vector<bool> fixed(n, true);
+  {
+    std::vector<size_t> stack{opts.fix_scan};
+    std::vector<bool> seen(n, false);
+    seen[opts.fix_scan] = true;
+    while (!stack.empty()) {
+      const size_t k = stack.back();
+      stack.pop_back();
+      for (const Edge& e : edges)
+        for (const auto& [x, y] : {std::pair{e.a, e.b}, std::pair{e.b, e.a}})
+          if (x == k && !seen[y]) seen[y] = true, fixed[y] = false, stack.push_back(y);
+    }
+  }
+  if (std::none_of(fixed.begin(), fixed.end(), [](bool f) { return !f; }))
+    return finish(fmt::format("nothing to refine: no scan overlaps the fixed scan {}", opts.fix_scan));
+  std::erase_if(edges, [&](const Edge& e) { return fixed[e.a] && fixed[e.b]; });
+
+  for (size_t k = 0; k < n; ++k) {
+    rep.scans[k].eigen_ratio = eigen_ratio(shape_sum[k]);
+    if (!fixed[k] && rep.scans[k].eigen_ratio < opts.degenerate_ratio)
+      return finish(fmt::format("nothing to refine: scan {} ({}) leaves a degree of freedom unconstrained (its overlap "
+                                "looks like a plane: eigenvalue ratio {:.2g} < {:.2g})",
+                                k, model.scans[k].name, rep.scans[k].eigen_ratio, opts.degenerate_ratio));
+  }
+
+  // Pairwise ICP (a moves onto b), then the pose graph over the results.
+  std::vector<GraphEdge> graph(edges.size());
+  std::vector<PairReport> pairs(edges.size());
+  for (size_t i = 0; i < edges.size(); ++i) {
+    const Edge& e = edges[i];
+    const PairIcpResult r = pair_icp(clouds[e.a], pose[e.a], clouds[e.b], pose[e.b], e.schedule, prm);
+    graph[i].a = e.a;
+    graph[i].b = e.b;
+    graph[i].delta = matrix_to_twist(r.T_a * pose[e.a].inverse());
+    graph[i].information = r.information;
+    pairs[i].a = e.a;
+    pairs[i].b = e.b;
+    pairs[i].iterations = r.iterations;
+    pairs[i].distance = e.schedule.back();
+    progress.step();
+  }
+  for (size_t i = edges.size(); i < candidates.size(); ++i) progress.step();
+  const std::vector<Vec6> xi = solve_pose_graph(n, graph, fixed);
+  for (size_t k = 0; k < n; ++k)
+    if (!fixed[k]) pose[k] = twist_to_matrix(xi[k]) * pose[k];
+
+  // Joint refinement over all pairs at the finest distance.
+  int joint = 0;
+  for (; joint < opts.max_iterations; ++joint) {
+    JointSystem sys(n);
+    for (const Edge& e : edges) {
+      const double d = e.schedule.back();
+      sys.add(e.a, e.b, accumulate(clouds[e.a], pose[e.a], clouds[e.b], pose[e.b], d, prm));
+      sys.add(e.b, e.a, accumulate(clouds[e.b], pose[e.b], clouds[e.a], pose[e.a], d, prm));
+    }
+    const std::vector<Vec6> step = sys.solve(fixed, prm);
+    double biggest = 0;
+    for (size_t k = 0; k < n; ++k) {
+      if (fixed[k] || !step[k].allFinite()) continue;
+      pose[k] = twist_to_matrix(step[k]) * pose[k];
+      biggest = std::max({biggest, step[k].head<3>().norm(), step[k].tail<3>().norm()});
+    }
+    progress.step();
+    if (biggest < prm.convergence) {
+      ++joint;
+      break;
+    }
+  }
+  rep.joint_iterations = joint;
+
+  // Before / after, at each pair's finest distance.
+  double loss_b = 0, loss_a = 0;
+  size_t src_b = 0, src_a = 0;
+  for (size_t i = 0; i < edges.size(); ++i) {
+    const Edge& e = edges[i];
+    const double d = e.schedule.back();
+    const PairMetrics mb = metrics_of(accumulate(clouds[e.a], before[e.a], clouds[e.b], before[e.b], d, prm),
+                                      accumulate(clouds[e.b], before[e.b], clouds[e.a], before[e.a], d, prm));
+    const PairMetrics ma = metrics_of(accumulate(clouds[e.a], pose[e.a], clouds[e.b], pose[e.b], d, prm),
+                                      accumulate(clouds[e.b], pose[e.b], clouds[e.a], pose[e.a], d, prm));
+    pairs[i].overlap_before = mb.overlap;
+    pairs[i].overlap_after = ma.overlap;
+    pairs[i].rms_before = mb.rms;
+    pairs[i].rms_after = ma.rms;
+    loss_b += mb.loss, src_b += mb.sources;
+    loss_a += ma.loss, src_a += ma.sources;
+  }
+  rep.pairs = pairs;
+  rep.loss_before = src_b ? loss_b / src_b : 0;
+  rep.loss_after = src_a ? loss_a / src_a : 0;
+  for (size_t k = 0; k < n; ++k) {
+    if (fixed[k]) continue;
+    const Mat4d d = pose[k] * before[k].inverse();
+    rep.scans[k].rotation_deg = rotation_deg(d.block<3, 3>(0, 0));
+    rep.scans[k].translation_m = (pose[k].block<3, 1>(0, 3) - before[k].block<3, 1>(0, 3)).norm();
+    rep.scans[k].refined = true;
+  }
+  for (const Mat4d& p : pose)
+    if (!p.allFinite()) return finish("refinement failed: a pose became non-finite; poses unchanged");
+  if (!(rep.loss_after < rep.loss_before))
+    return finish(fmt::format("nothing to refine: the refinement did not lower the residual (mean loss {:.4f} -> {:.4f}); "
+                              "poses unchanged",
+                              rep.loss_before, rep.loss_after));
+
+  for (size_t k = 0; k < n; ++k) {
+    if (fixed[k]) continue;
+    TexelImage& s = model.scans[k];
+    s.extra[kBeforeKey] = matrix_rows(s.world_from_color);
+    s.world_from_color = translation(centre) * pose[k] * s.color_from_depth.inverse();
+    // Re-orthonormalise against round-off.
+    const Eigen::Quaterniond q(Mat3d(s.world_from_color.block<3, 3>(0, 0)));
+    s.world_from_color.block<3, 3>(0, 0) = q.normalized().toRotationMatrix();
+    s.world_from_color.row(3) << 0, 0, 0, 1;
+  }
+  model.finalize();
+  return finish("");
+}
+
+RegisterReport register_dataset(const std::filesystem::path& in, const std::filesystem::path& out,
+                                const RegisterOptions& opts) {
+  TexelModel model = load_dataset(in);
+  RegisterReport r = register_model(model, opts);
+  model.metadata["texel_register"] = {{"method", r.method}, {"fix_scan", r.fix_scan}, {"refined", r.refined},
+                                      {"message", r.message}};
+  write_native_dataset(model, out);
+  return r;
+}
+
+json report_json(const RegisterReport& r) {
+  json j;
+  j["refined"] = r.refined;
+  j["message"] = r.message;
+  j["method"] = r.method;
+  j["fix_scan"] = r.fix_scan;
+  j["stride"] = r.stride;
+  j["points"] = r.points;
+  j["loss_before"] = r.loss_before;
+  j["loss_after"] = r.loss_after;
+  j["joint_iterations"] = r.joint_iterations;
+  j["seconds"] = r.seconds;
+  j["pairs"] = json::array();
+  for (const auto& p : r.pairs)
+    j["pairs"].push_back({{"a", p.a},
+                          {"b", p.b},
+                          {"overlap_before", p.overlap_before},
+                          {"overlap_after", p.overlap_after},
+                          {"rms_before_m", p.rms_before},
+                          {"rms_after_m", p.rms_after},
+                          {"distance_m", p.distance},
+                          {"iterations", p.iterations}});
+  j["scans"] = json::array();
+  for (const auto& s : r.scans)
+    j["scans"].push_back({{"index", s.index},
+                          {"name", s.name},
+                          {"fixed", s.fixed},
+                          {"refined", s.refined},
+                          {"rotation_deg", s.rotation_deg},
+                          {"translation_m", s.translation_m},
+                          {"eigen_ratio", s.eigen_ratio}});
+  return j;
+}
+
+std::string format_report(const RegisterReport& r) {
+  std::string s = fmt::format("register: {} scans, {} pairs, method {}, fixed scan {}, stride {} ({} points), {:.2f} s\n",
+                              r.scans.size(), r.pairs.size(), r.method, r.fix_scan, r.stride, r.points, r.seconds);
+  if (!r.message.empty()) s += r.message + "\n";
+  if (!r.pairs.empty()) {
+    s += "pair      overlap before -> after   rms before -> after (mm)   at (mm)\n";
+    for (const auto& p : r.pairs)
+      s += fmt::format("{:>3}-{:<3}   {:>6.3f} -> {:<6.3f}          {:>7.2f} -> {:<7.2f}          {:.1f}\n", p.a, p.b,
+                       p.overlap_before, p.overlap_after, 1e3 * p.rms_before, 1e3 * p.rms_after, 1e3 * p.distance);
+  }
+  s += "scan  name                  correction (deg)  (mm)\n";
+  for (const auto& c : r.scans)
+    s += fmt::format("{:>4}  {:<20}  {:>10.4f}  {:>10.2f}{}\n", c.index, c.name, c.rotation_deg, 1e3 * c.translation_m,
+                     c.fixed ? "  (fixed)" : (c.refined ? "" : "  (unchanged)"));
+  if (!r.pairs.empty())
+    s += fmt::format("mean loss {:.4f} -> {:.4f}, {} joint iterations\n", r.loss_before, r.loss_after, r.joint_iterations);
+  return s;
+}
+
+}  // namespace texel::reg

@@ -1,0 +1,77 @@
+#pragma once
+// `texel register` (docs/REGISTER.md): refines every scan's pose of a model. Pairwise
+// point-to-plane ICP between overlapping scans, then a global step (a pose graph over the pairwise
+// results and a joint least-squares refinement over all overlapping pairs) with one scan held
+// fixed. Degenerate input (one scan, no overlapping pair, a degree of freedom left unconstrained,
+// or a refinement that does not lower the residual) leaves every pose unchanged and says why.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "texel/model/texel_image.h"
+#include "texel/register/icp.h"
+
+namespace texel::reg {
+
+struct RegisterOptions {
+  size_t fix_scan = 0;                       // the anchor: its pose is kept
+  Method method = Method::PointToPlane;
+  int max_iterations = 20;                   // per coarse-to-fine stage, and of the joint step
+  double max_correspondence_distance = 0.1;  // metres: the coarsest stage and the overlap test
+  int stride = 0;                            // subsampling of the range grid; 0 = automatic: about 20k points per scan, 1..4
+  double min_overlap = 0.1;                  // a pair is used when this fraction of its points correspond
+  double degenerate_ratio = 1e-4;            // a scan whose point-to-plane shape matrix has a smaller
+                                             // min / max eigenvalue ratio leaves a direction unconstrained
+  bool progress = true;                      // a progress bar on stderr (terminals only)
+  // Throws texel::Error with a one-line message on a bad value.
+  void check(size_t scans) const;
+};
+
+struct PairReport {
+  size_t a = 0, b = 0;
+  double overlap_before = 0, overlap_after = 0;  // fraction of points with an inlier correspondence
+  double rms_before = 0, rms_after = 0;          // RMS point-to-plane residual of the inliers (m)
+  double distance = 0;                           // correspondence distance these are measured at (m)
+  int iterations = 0;                            // pairwise ICP iterations
+};
+
+struct ScanReport {
+  size_t index = 0;
+  std::string name;
+  bool fixed = false, refined = false;  // refined: moved by this run (false when unchanged)
+  double rotation_deg = 0, translation_m = 0;  // the correction: rotation angle, sensor-origin shift
+  double eigen_ratio = 0;               // constraint of its pairs (min / max eigenvalue, see above)
+};
+
+struct RegisterReport {
+  bool refined = false;      // poses were changed
+  std::string message;       // why not, when !refined ("" otherwise)
+  std::string method;
+  size_t fix_scan = 0;
+  int stride = 1;
+  size_t points = 0;         // subsampled points over all scans
+  std::vector<PairReport> pairs;
+  std::vector<ScanReport> scans;
+  double loss_before = 0, loss_after = 0;  // mean Tukey loss over all pairs' points (noise units)
+  int joint_iterations = 0;
+  double seconds = 0;
+};
+
+// Refines model's poses in place (unchanged when the report says !refined). The old pose of a
+// refined scan is kept in its extra keys as "texel_transform_matrix_before".
+RegisterReport register_model(TexelModel& model, const RegisterOptions& opts);
+
+// load_dataset(in), register_model, write_native_dataset(out) (always written, atomically; the
+// same poses when nothing was refined).
+RegisterReport register_dataset(const std::filesystem::path& in, const std::filesystem::path& out,
+                                const RegisterOptions& opts);
+
+Method parse_method(const std::string& s);  // "point-to-plane" | "colored"; throws texel::Error
+std::string to_string(Method m);
+
+nlohmann::json report_json(const RegisterReport& r);
+std::string format_report(const RegisterReport& r);
+
+}  // namespace texel::reg

@@ -1,0 +1,88 @@
+// `texel register` on `texel synth` datasets (GL): refined poses against true_poses.json, for
+// z and range depth with the default ladar noise and beam; and on the real 7-Scenes sample, where
+// refinement must not make the leave-one-out blend PSNR worse.
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "register/analytic_scans.h"
+#include "support/test_support.h"
+#include "texel/eval/evaluate.h"
+#include "texel/io/dataset.h"
+#include "texel/register/register.h"
+#include "texel/synth/synthesize.h"
+
+using namespace texel;
+using namespace texel::test;
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+Mat4d matrix_of(const json& rows) {
+  Mat4d m;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) m(i, j) = rows.at(i).at(j).get<double>();
+  return m;
+}
+
+void check_synth(DepthType type) {
+  const fs::path dir = temp_dir();
+  synth::SynthOptions o;
+  o.seed = 3;
+  o.depth_type = type;
+  o.pose_error_deg = 1;
+  o.pose_error_m = 0.02;
+  synth::synthesize(o, dir / "in");
+  std::ifstream tf(dir / "in" / "true_poses.json");
+  const json truth = json::parse(tf);
+  reg::RegisterOptions ro;
+  const reg::RegisterReport r = reg::register_dataset(dir / "in", dir / "out", ro);
+  std::fputs(reg::format_report(r).c_str(), stdout);
+  ASSERT_TRUE(r.refined) << r.message;
+  const TexelModel m = load_dataset(dir / "out");
+  const json& f = truth.at("frames");
+  ASSERT_EQ(m.scans.size(), f.size());
+  const Mat4d t0 = matrix_of(f[0].at("transform_matrix_true")), w0 = matrix_of(f[0].at("transform_matrix_written"));
+  double worst_deg = 0, worst_m = 0, before_deg = 0, before_m = 0;
+  for (size_t k = 0; k < f.size(); ++k) {
+    const Mat4d tk = matrix_of(f[k].at("transform_matrix_true")), wk = matrix_of(f[k].at("transform_matrix_written"));
+    const auto [d, t] = relative_pose_error(m.scans[0].world_from_color, m.scans[k].world_from_color, t0, tk);
+    const auto [db, tb] = relative_pose_error(w0, wk, t0, tk);
+    std::printf("  scan %zu: before %.3f deg %.1f mm, after %.4f deg %.2f mm\n", k, db, 1e3 * tb, d, 1e3 * t);
+    worst_deg = std::max(worst_deg, d), worst_m = std::max(worst_m, t);
+    before_deg = std::max(before_deg, db), before_m = std::max(before_m, tb);
+  }
+  std::printf("synth (%s depth, noise + beam): worst pose error relative to scan 0: before %.3f deg %.1f mm, after %.4f deg %.2f mm\n",
+              type == DepthType::Z ? "z" : "range", before_deg, 1e3 * before_m, worst_deg, 1e3 * worst_m);
+  EXPECT_LT(worst_deg, 0.1);
+  EXPECT_LT(worst_m, 0.002);
+}
+
+}  // namespace
+
+TEST(RegisterSynth, RangeDepth) { check_synth(DepthType::Range); }
+TEST(RegisterSynth, ZDepth) { check_synth(DepthType::Z); }
+
+TEST(RegisterReal, SevenScenesIsNotMadeWorse) {
+  TexelModel m = load_dataset(data_dir() / "7scenes-redkitchen-20");
+  eval::EvalOptions eo;
+  eo.protocol = eval::Protocol::LeaveOneOut;
+  eo.modes = {render::Mode::Blend};
+  eo.images = false;
+  eo.every = 10;  // 2 of the 20 frames held out: the two evaluations dominate the run time
+  const eval::EvalReport before = eval::evaluate(m, eo, {});
+  reg::RegisterOptions ro;
+  const reg::RegisterReport r = reg::register_model(m, ro);
+  std::fputs(reg::format_report(r).c_str(), stdout);
+  const eval::EvalReport after = r.refined ? eval::evaluate(m, eo, {}) : before;  // unchanged poses
+  ASSERT_EQ(before.summary.size(), 1u);
+  ASSERT_EQ(after.summary.size(), 1u);
+  std::printf("7-Scenes redkitchen (20 frames), leave-one-out blend PSNR: before %.3f dB, after %.3f dB (%+.3f), %s\n",
+              before.summary[0].psnr, after.summary[0].psnr, after.summary[0].psnr - before.summary[0].psnr,
+              r.refined ? "refined" : r.message.c_str());
+  EXPECT_GE(after.summary[0].psnr, before.summary[0].psnr - 1e-9);
+}

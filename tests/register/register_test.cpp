@@ -1,0 +1,218 @@
+// `texel register` on CPU-made scans (analytic ray casting, no GL): accuracy of the refined poses,
+// the degenerate cases (one scan, no overlap, a plane), the CLI's output dataset and report.
+#include <cstdio>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "register/analytic_scans.h"
+#include "support/test_support.h"
+#include "texel/core/error.h"
+#include "texel/io/dataset.h"
+#include "texel/register/register.h"
+
+using namespace texel;
+using namespace texel::test;
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::vector<Mat4d> poses_of(const TexelModel& m) {
+  std::vector<Mat4d> p;
+  for (const auto& s : m.scans) p.push_back(s.world_from_color);
+  return p;
+}
+
+void expect_unchanged(const TexelModel& m, const std::vector<Mat4d>& poses) {
+  ASSERT_EQ(m.scans.size(), poses.size());
+  for (size_t k = 0; k < poses.size(); ++k) {
+    EXPECT_TRUE(m.scans[k].world_from_color == poses[k]) << "scan " << k;
+    EXPECT_FALSE(m.scans[k].extra.contains("texel_transform_matrix_before")) << "scan " << k;
+  }
+}
+
+// Worst rotation (deg) / translation (m) error of poses relative to scan 0, against the truth.
+std::pair<double, double> worst_error(const std::vector<Mat4d>& poses, const std::vector<Mat4d>& truth) {
+  double deg = 0, m = 0;
+  for (size_t k = 0; k < truth.size(); ++k) {
+    const auto [d, t] = relative_pose_error(poses[0], poses[k], truth[0], truth[k]);
+    deg = std::max(deg, d);
+    m = std::max(m, t);
+  }
+  return {deg, m};
+}
+
+void check_accuracy(DepthType type, reg::Method method, double noise_scale = 1, double tol_deg = 0.1, double tol_m = 0.002,
+                    double error_scale = 1) {
+  AnalyticOptions o;
+  o.sigma0 *= noise_scale;
+  o.sigma1 *= noise_scale;
+  o.depth_type = type;
+  o.pose_error_deg = 1 * error_scale;
+  o.pose_error_m = 0.02 * error_scale;
+  AnalyticScene sc = make_analytic_scene(o);
+  const auto written = poses_of(sc.model);
+  reg::RegisterOptions ro;
+  ro.method = method;
+  ro.progress = false;
+  const reg::RegisterReport r = reg::register_model(sc.model, ro);
+  std::fputs(reg::format_report(r).c_str(), stdout);
+  if (error_scale < 0.01) {  // from (nearly) the truth: "did not lower the residual" may keep the poses
+    const auto [ad, am] = worst_error(poses_of(sc.model), sc.truth);
+    EXPECT_LT(ad, tol_deg);
+    EXPECT_LT(am, tol_m);
+    return;
+  }
+  ASSERT_TRUE(r.refined) << r.message;
+  const auto [bd, bm] = worst_error(written, sc.truth);
+  const auto [ad, am] = worst_error(poses_of(sc.model), sc.truth);
+  std::printf("analytic room (%s depth, %s): worst pose error relative to scan 0: before %.3f deg %.1f mm, after %.4f deg %.2f mm\n",
+              type == DepthType::Z ? "z" : "range", reg::to_string(method).c_str(), bd, 1e3 * bm, ad, 1e3 * am);
+  EXPECT_LT(ad, tol_deg);
+  EXPECT_LT(am, tol_m);
+  for (size_t k = 1; k < sc.model.scans.size(); ++k) {
+    EXPECT_TRUE(sc.model.scans[k].extra.contains("texel_transform_matrix_before")) << k;
+    EXPECT_TRUE(is_rigid(sc.model.scans[k].world_from_color, 1e-9)) << k;
+  }
+  EXPECT_TRUE(sc.model.scans[0].world_from_color == written[0]);  // the anchor keeps its pose
+}
+
+}  // namespace
+
+// Known weakness of this analytic scene (see docs/REGISTER.md): the cameras on the far half of the
+// ring share with the near half almost only the floor and object tops, so the shift along the ring's
+// x axis between the two halves is constrained only by the sphere and converges to ~5-10 mm, not
+// the 2 mm reached on `texel synth` scenes (register_gltest). Tolerances here are what it reaches.
+TEST(Register, AnalyticRoomRange) { check_accuracy(DepthType::Range, reg::Method::PointToPlane, 1, 0.1, 0.008); }
+TEST(Register, AnalyticRoomExact) { check_accuracy(DepthType::Range, reg::Method::PointToPlane, 0, 0.01, 0.012); }
+TEST(Register, TruePosesStayPut) { check_accuracy(DepthType::Range, reg::Method::PointToPlane, 0, 0.01, 0.0005, 1e-3); }
+TEST(Register, AnalyticRoomZ) { check_accuracy(DepthType::Z, reg::Method::PointToPlane, 1, 0.1, 0.008); }
+TEST(Register, AnalyticRoomColored) { check_accuracy(DepthType::Range, reg::Method::Colored, 1, 0.2, 0.012); }
+
+TEST(Register, FixedScanIsTheAnchor) {
+  AnalyticOptions o;
+  o.pose_error_deg = 1;
+  o.pose_error_m = 0.02;
+  AnalyticScene sc = make_analytic_scene(o);
+  const auto written = poses_of(sc.model);
+  reg::RegisterOptions ro;
+  ro.fix_scan = 3;
+  const auto r = reg::register_model(sc.model, ro);
+  ASSERT_TRUE(r.refined) << r.message;
+  EXPECT_TRUE(sc.model.scans[3].world_from_color == written[3]);
+  EXPECT_TRUE(r.scans[3].fixed);
+  EXPECT_EQ(r.scans[3].rotation_deg, 0.0);
+  for (size_t k = 0; k < written.size(); ++k) {
+    if (k == 3) continue;
+    const auto [d, t] = relative_pose_error(sc.model.scans[3].world_from_color, sc.model.scans[k].world_from_color,
+                                            sc.truth[3], sc.truth[k]);
+    EXPECT_LT(d, 0.1) << k;
+    EXPECT_LT(t, 0.008) << k;  // see AnalyticRoomRange
+    EXPECT_GT(r.scans[k].rotation_deg, 0.1) << k;  // it was corrected
+  }
+}
+
+TEST(Register, SingleScanIsNothingToRefine) {
+  AnalyticOptions o;
+  o.scans = 1;
+  AnalyticScene sc = make_analytic_scene(o);
+  const auto before = poses_of(sc.model);
+  const auto r = reg::register_model(sc.model, {});
+  EXPECT_FALSE(r.refined);
+  EXPECT_EQ(r.message, "nothing to refine: a single scan");
+  expect_unchanged(sc.model, before);
+}
+
+TEST(Register, NoOverlapIsNothingToRefine) {
+  AnalyticOptions o;
+  o.scans = 2;
+  AnalyticScene sc = make_analytic_scene(o);
+  // Move the second scan (and its whole view) 100 m away: no point of one is near the other.
+  sc.model.scans[1].world_from_color(0, 3) += 100;
+  const auto before = poses_of(sc.model);
+  const auto r = reg::register_model(sc.model, {});
+  EXPECT_FALSE(r.refined);
+  EXPECT_NE(r.message.find("no two scans overlap"), std::string::npos) << r.message;
+  EXPECT_EQ(r.message.find('\n'), std::string::npos);
+  expect_unchanged(sc.model, before);
+}
+
+TEST(Register, APlaneLeavesADegreeOfFreedom) {
+  AnalyticOptions o;
+  o.scans = 4;
+  o.plane_only = true;
+  // Low noise: normal noise alone lifts a plane's smallest eigenvalue ratio (about 8e-4 at the
+  // default 2 mm + 1.5 mm/m^2), above the 1e-4 threshold (docs/REGISTER.md).
+  o.sigma0 = 0.0005;
+  o.sigma1 = 0.0001;
+  o.pose_error_deg = 0.5;
+  o.pose_error_m = 0.01;
+  AnalyticScene sc = make_analytic_scene(o);
+  const auto before = poses_of(sc.model);
+  const auto r = reg::register_model(sc.model, {});
+  EXPECT_FALSE(r.refined);
+  EXPECT_NE(r.message.find("unconstrained"), std::string::npos) << r.message;
+  EXPECT_EQ(r.message.find('\n'), std::string::npos);
+  expect_unchanged(sc.model, before);
+}
+
+TEST(Register, BadOptionsAreErrors) {
+  AnalyticOptions o;
+  o.scans = 2;
+  AnalyticScene sc = make_analytic_scene(o);
+  reg::RegisterOptions ro;
+  ro.fix_scan = 5;
+  EXPECT_THROW(reg::register_model(sc.model, ro), Error);
+  ro = {};
+  ro.max_correspondence_distance = -1;
+  EXPECT_THROW(reg::register_model(sc.model, ro), Error);
+  EXPECT_THROW(reg::parse_method("nope"), Error);
+}
+
+TEST(Register, CliWritesTheDatasetAndTheReport) {
+  AnalyticOptions o;
+  o.scans = 4;
+  o.pose_error_deg = 1;
+  o.pose_error_m = 0.02;
+  AnalyticScene sc = make_analytic_scene(o);
+  const fs::path dir = temp_dir();
+  write_dataset(sc.model, dir / "in");
+  const auto r = run_cli("register " + shell_quote((dir / "in").string()) + " --out " + shell_quote((dir / "out").string()) +
+                         " --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json rep = json::parse(r.out);
+  EXPECT_TRUE(rep.at("refined").get<bool>());
+  ASSERT_EQ(rep.at("scans").size(), 4u);
+  EXPECT_GE(rep.at("pairs").size(), 3u);
+  for (const json& p : rep.at("pairs")) {
+    EXPECT_LE(p.at("rms_after_m").get<double>(), p.at("rms_before_m").get<double>());
+    EXPECT_GE(p.at("overlap_after").get<double>(), p.at("overlap_before").get<double>());
+  }
+  const TexelModel in = load_dataset(dir / "in"), out = load_dataset(dir / "out");
+  ASSERT_EQ(out.scans.size(), 4u);
+  for (size_t k = 1; k < 4; ++k) {
+    ASSERT_TRUE(out.scans[k].extra.contains("texel_transform_matrix_before")) << k;
+    const json& b = out.scans[k].extra.at("texel_transform_matrix_before");
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j) EXPECT_NEAR(b[i][j].get<double>(), in.scans[k].world_from_color(i, j), 1e-9);
+    EXPECT_FALSE(out.scans[k].world_from_color.isApprox(in.scans[k].world_from_color, 1e-6)) << k;
+    EXPECT_EQ(out.scans[k].valid_count(), in.scans[k].valid_count());
+  }
+  EXPECT_TRUE(out.scans[0].world_from_color.isApprox(in.scans[0].world_from_color, 1e-12));
+  // Nothing to refine: exit 0, the one-line message on stderr, the same poses written.
+  TexelModel one;
+  one.scans.push_back(in.scans[0]);
+  write_dataset(one, dir / "one");
+  const auto r1 = run_cli("register " + shell_quote((dir / "one").string()) + " --out " + shell_quote((dir / "one-out").string()));
+  EXPECT_EQ(r1.code, 0) << r1.err;
+  EXPECT_NE(r1.err.find("texel register: nothing to refine: a single scan"), std::string::npos) << r1.err;
+  EXPECT_TRUE(fs::exists(dir / "one-out" / "transforms.json"));
+  // Errors: exit 1 with one line.
+  const auto r2 = run_cli("register " + shell_quote((dir / "in").string()) + " --out " + shell_quote((dir / "x").string()) +
+                          " --fix-scan 9");
+  EXPECT_EQ(r2.code, 1);
+  EXPECT_NE(r2.err.find("--fix-scan 9 is out of range"), std::string::npos) << r2.err;
+  EXPECT_FALSE(fs::exists(dir / "x"));
+}
