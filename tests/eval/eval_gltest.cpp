@@ -173,3 +173,17 @@ TEST(Eval, DemoCommandWritesPictureReportAndTable) {
   const ImageU8 pic = load_color(out / "demo.png");
   EXPECT_EQ(pic.w, 6 * 320 + 5 * 4) << "ground truth + 5 modes side by side";  // panel width 320
 }
+
+TEST(Bench, JsonHasEveryModeWithRatios) {
+  const auto r = run_cli("bench " + shell_quote(synthetic_dataset().string()) +
+                         " --width 80 --height 60 --frames 1 --warmup 0 --json -");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json j = json::parse(r.out);
+  for (const char* mode : {"default", "best", "blend"}) {
+    const json& m = j.at("modes").at(mode);
+    EXPECT_GT(m.at("frame_ms").get<double>(), 0) << mode;
+    EXPECT_TRUE(m.at("compositors").is_object()) << mode;
+    EXPECT_GT(m.at("ratio_to_default").get<double>(), 0) << mode;
+  }
+  EXPECT_DOUBLE_EQ(j.at("modes").at("default").at("ratio_to_default").get<double>(), 1.0);
+}
