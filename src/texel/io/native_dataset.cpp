@@ -6,6 +6,7 @@
 #include "texel/core/log.h"
 #include "texel/io/atomic_file.h"
 #include "texel/io/dataset.h"
+#include "texel/io/json_write.h"
 #include "texel/io/image_io.h"
 #include "texel/io/json_parse.h"
 
@@ -417,30 +418,6 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
 
 namespace {
 
-json matrix_json(const Mat4d& m) {
-  json rows = json::array();
-  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
-  return rows;
-}
-
-void put_intrinsics(json& f, const Intrinsics& k) {
-  f["fl_x"] = k.fx;
-  f["fl_y"] = k.fy;
-  f["cx"] = k.cx;
-  f["cy"] = k.cy;
-  f["w"] = k.w;
-  f["h"] = k.h;
-  if (k.distortion.any()) {
-    f["camera_model"] = "OPENCV";
-    f["k1"] = k.distortion.k1;
-    f["k2"] = k.distortion.k2;
-    f["k3"] = k.distortion.k3;
-    f["k4"] = k.distortion.k4;
-    f["p1"] = k.distortion.p1;
-    f["p2"] = k.distortion.p2;
-  }
-}
-
 std::string safe_name(const std::string& name) {
   std::string s;
   for (char c : name) s += (c == '/' || c == '\\' || c == '\0') ? '_' : c;
@@ -477,11 +454,11 @@ void write_native_dataset(const TexelModel& model, const fs::path& out) {
     json f = s.extra;
     f["file_path"] = "images/" + name + ".png";
     f["depth_file_path"] = "depth/" + name + ".exr";
-    f["transform_matrix"] = matrix_json(s.world_from_color);
+    f["transform_matrix"] = matrix_to_json(s.world_from_color);
     put_intrinsics(f, s.color_intrinsics);
     f["depth_unit_scale_factor"] = 1.0;
     f["depth_model"] = to_string(s.grid.model);
-    if (!s.color_from_depth.isIdentity(0)) f["depth_to_color"] = matrix_json(s.color_from_depth);
+    if (!s.color_from_depth.isIdentity(0)) f["depth_to_color"] = matrix_to_json(s.color_from_depth);
     f["range_noise"] = {{"sigma0", s.noise.sigma0}, {"sigma1", s.noise.sigma1}};
     save_png(root / "images" / (name + ".png"), s.color);
     if (s.grid.model == DepthModel::Xyz) {
@@ -539,7 +516,7 @@ void write_native_dataset(const TexelModel& model, const fs::path& out) {
         f["depth_unit_scale_factor"] = v.depth_scale;
         f["depth_type"] = to_string(v.depth_type);
       }
-      f["transform_matrix"] = matrix_json(v.world_from_camera);
+      f["transform_matrix"] = matrix_to_json(v.world_from_camera);
       put_intrinsics(f, v.intrinsics);
       tt["frames"].push_back(f);
     }
@@ -565,6 +542,30 @@ CameraView load_camera_json(const fs::path& file) {
   }
   v.intrinsics = color_intrinsics(k, w, h);
   return v;
+}
+
+json matrix_to_json(const Mat4d& m) {
+  json rows = json::array();
+  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
+  return rows;
+}
+
+void put_intrinsics(json& f, const Intrinsics& k) {
+  f["fl_x"] = k.fx;
+  f["fl_y"] = k.fy;
+  f["cx"] = k.cx;
+  f["cy"] = k.cy;
+  f["w"] = k.w;
+  f["h"] = k.h;
+  if (k.distortion.any()) {
+    f["camera_model"] = "OPENCV";
+    f["k1"] = k.distortion.k1;
+    f["k2"] = k.distortion.k2;
+    f["k3"] = k.distortion.k3;
+    f["k4"] = k.distortion.k4;
+    f["p1"] = k.distortion.p1;
+    f["p2"] = k.distortion.p2;
+  }
 }
 
 }  // namespace texel

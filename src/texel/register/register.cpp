@@ -13,6 +13,7 @@
 #include "texel/core/error.h"
 #include "texel/core/log.h"
 #include "texel/io/dataset.h"
+#include "texel/io/json_write.h"
 #include "texel/register/pose_graph.h"
 
 namespace texel::reg {
@@ -21,12 +22,6 @@ namespace {
 
 using nlohmann::json;
 constexpr const char* kBeforeKey = "texel_transform_matrix_before";
-
-json matrix_rows(const Mat4d& m) {
-  json rows = json::array();
-  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
-  return rows;
-}
 
 Mat4d translation(const Vec3d& t) {
   Mat4d m = Mat4d::Identity();
@@ -293,7 +288,7 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
   for (size_t k = 0; k < n; ++k) {
     if (fixed[k]) continue;
     TexelImage& s = model.scans[k];
-    s.extra[kBeforeKey] = matrix_rows(s.world_from_color);
+    s.extra[kBeforeKey] = matrix_to_json(s.world_from_color);
     s.world_from_color = translation(centre) * pose[k] * s.color_from_depth.inverse();
     // Re-orthonormalise against round-off.
     const Eigen::Quaterniond q(Mat3d(s.world_from_color.block<3, 3>(0, 0)));

@@ -9,6 +9,7 @@
 #include "texel/core/log.h"
 #include "texel/io/atomic_file.h"
 #include "texel/io/image_io.h"
+#include "texel/io/json_write.h"
 #include "texel/synth/rng.h"
 #include "texel/synth/scene_renderer.h"
 
@@ -25,21 +26,6 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr uint64_t kLadarStream = 1, kPoseErrorStream = 2;
 
 [[noreturn]] void bad_option(const std::string& msg) { throw Error("synth: " + msg); }
-
-json matrix_json(const Mat4d& m) {
-  json rows = json::array();
-  for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
-  return rows;
-}
-
-void put_intrinsics(json& j, const Intrinsics& k) {
-  j["fl_x"] = k.fx;
-  j["fl_y"] = k.fy;
-  j["cx"] = k.cx;
-  j["cy"] = k.cy;
-  j["w"] = k.w;
-  j["h"] = k.h;
-}
 
 // Writes a scan's range image as the configured depth type and file format; returns the file
 // name relative to the dataset.
@@ -180,9 +166,9 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
     const bool perturbed = opts.pose_error_deg > 0 || opts.pose_error_m > 0;
     const Mat4d written =
         perturbed ? perturb_pose(pose, opts.pose_error_deg, opts.pose_error_m, derive_seed(opts.seed, kPoseErrorStream, i)) : pose;
-    top["frames"].push_back({{"file_path", image}, {"depth_file_path", depth}, {"transform_matrix", matrix_json(written)}});
+    top["frames"].push_back({{"file_path", image}, {"depth_file_path", depth}, {"transform_matrix", matrix_to_json(written)}});
     truth["frames"].push_back(
-        {{"file_path", image}, {"transform_matrix_true", matrix_json(pose)}, {"transform_matrix_written", matrix_json(written)}});
+        {{"file_path", image}, {"transform_matrix_true", matrix_to_json(pose)}, {"transform_matrix_written", matrix_to_json(written)}});
     progress.step();
   }
 
@@ -203,7 +189,7 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
     ImageF z(rz.w, rz.h, 1, 0.0f);
     for (size_t p = 0; p < z.data.size(); ++p) z.data[p] = rz.data[2 * p + 1];
     save_exr(root / depth, z);
-    tests["frames"].push_back({{"file_path", image}, {"depth_file_path", depth}, {"transform_matrix", matrix_json(pose)}});
+    tests["frames"].push_back({{"file_path", image}, {"depth_file_path", depth}, {"transform_matrix", matrix_to_json(pose)}});
     progress.step();
   }
 
