@@ -108,14 +108,21 @@ ScanMesh tessellate(const TexelImage& s) {
       m.normals[i] = (rot * normals[i].cast<double>()).cast<float>();
       if (auto px = s.color_pixel(ps)) m.texcoords[i] = Eigen::Vector2f(px->x() / cw, px->y() / ch);
     }
+  m.rejected = surviving_triangles(s, m.indices, m.triangle_reliability);
+  return m;
+}
+
+size_t surviving_triangles(const TexelImage& s, std::vector<uint32_t>& indices, std::vector<float>& a_t) {
+  const int w = s.grid.w, h = s.grid.h;
+  size_t rejected = 0;
   auto emit = [&](uint32_t a, uint32_t b, uint32_t c) {
     const double rho = triangle_rho_of(s, a, b, c);
     if (!(rho < kRhoDrop)) {
-      ++m.rejected;
+      ++rejected;
       return;
     }
-    m.indices.insert(m.indices.end(), {a, b, c});
-    m.triangle_reliability.push_back(static_cast<float>(triangle_reliability(rho)));
+    indices.insert(indices.end(), {a, b, c});
+    a_t.push_back(static_cast<float>(triangle_reliability(rho)));
   };
   for (int v = 0; v + 1 < h; ++v)
     for (int u = 0; u + 1 < w; ++u) {
@@ -125,7 +132,7 @@ ScanMesh tessellate(const TexelImage& s) {
       if (v00 && v01 && v10) emit(i00, i01, i10);
       if (v10 && v01 && v11) emit(i10, i01, i11);
     }
-  return m;
+  return rejected;
 }
 
 }  // namespace texel

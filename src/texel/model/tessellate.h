@@ -25,6 +25,12 @@ struct ScanMesh {
 // the same triangles in the same order (render/gpu_scans.cpp builds them at upload).
 ScanMesh tessellate(const TexelImage& scan);
 
+// The triangles the discontinuity test keeps (DESIGN.md §4), in that order and cell split: cells
+// in row order; a triangle touching a sample without a return is not drawn, nor one with rho >= 6.
+// Appends three grid indices and a_t per kept triangle; returns how many were rejected. The GPU
+// draws exactly these (render/gpu_scans.cpp).
+size_t surviving_triangles(const TexelImage& scan, std::vector<uint32_t>& indices, std::vector<float>& a_t);
+
 // rho of the triangle with grid samples a, b, c (all valid), DESIGN.md §4.
 double triangle_rho_of(const TexelImage& scan, uint32_t a, uint32_t b, uint32_t c);
 

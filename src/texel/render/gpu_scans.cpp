@@ -36,28 +36,6 @@ void id_color(int index, float* out) {
   out[3] = 1;
 }
 
-// The triangles of scan s that the discontinuity test keeps (DESIGN.md §4), in tessellate()'s
-// order and cell split: cells in row order, (u,v)-(u,v+1)-(u+1,v) then (u+1,v)-(u,v+1)-(u+1,v+1);
-// a triangle touching a sample without a return is not drawn, nor one with rho >= 6. rho comes
-// from the CPU reference (triangle_rho_of), so the GPU draws exactly tessellate()'s triangles.
-void surviving_triangles(const TexelImage& s, std::vector<uint32_t>& indices, std::vector<float>& a_t) {
-  const int w = s.grid.w, h = s.grid.h;
-  auto emit = [&](uint32_t a, uint32_t b, uint32_t c) {
-    const double rho = triangle_rho_of(s, a, b, c);
-    if (!(rho < kRhoDrop)) return;
-    indices.insert(indices.end(), {a, b, c});
-    a_t.push_back(static_cast<float>(triangle_reliability(rho)));
-  };
-  for (int v = 0; v + 1 < h; ++v)
-    for (int u = 0; u + 1 < w; ++u) {
-      const uint32_t i00 = static_cast<uint32_t>(s.index(u, v)), i10 = static_cast<uint32_t>(s.index(u + 1, v));
-      const uint32_t i01 = static_cast<uint32_t>(s.index(u, v + 1)), i11 = static_cast<uint32_t>(s.index(u + 1, v + 1));
-      const bool v00 = s.valid(u, v), v10 = s.valid(u + 1, v), v01 = s.valid(u, v + 1), v11 = s.valid(u + 1, v + 1);
-      if (v00 && v01 && v10) emit(i00, i01, i10);
-      if (v10 && v01 && v11) emit(i10, i01, i11);
-    }
-}
-
 int mip_levels(int w, int h) { return 1 + static_cast<int>(std::floor(std::log2(std::max(w, h)))); }
 
 }  // namespace
