@@ -8,6 +8,7 @@
 #include "texel/core/camera.h"
 #include "texel/core/error.h"
 #include "texel/io/atomic_file.h"
+#include "texel/io/json_parse.h"
 #include "texel/synth/rng.h"
 
 namespace fs = std::filesystem;
@@ -146,12 +147,7 @@ PoseSet make_poses(const PoseOptions& opts, const ViewHint& hint, int scans, int
 }
 
 std::vector<Mat4d> read_pose_file(const fs::path& file) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(read_file(file, size_t(64) << 20));
-  } catch (const nlohmann::json::parse_error& e) {
-    fail(file, std::string("malformed JSON: ") + e.what());
-  }
+  nlohmann::json j = parse_json_text(read_file(file, size_t(64) << 20), file);
   if (!j.is_object() || !j.contains("frames") || !j["frames"].is_array() || j["frames"].empty())
     fail(file, "pose file needs a non-empty 'frames' array");
   std::vector<Mat4d> poses;

@@ -4,18 +4,14 @@
 
 #include "texel/core/error.h"
 #include "texel/io/atomic_file.h"
+#include "texel/io/json_parse.h"
 
 namespace texel::view {
 
 using nlohmann::json;
 
 std::vector<ScriptAction> load_script(const std::filesystem::path& file) {
-  json j;
-  try {
-    j = json::parse(read_file(file, size_t(16) << 20));
-  } catch (const json::parse_error& e) {
-    fail(file, std::string("malformed JSON: ") + e.what());
-  }
+  const json j = parse_json_text(read_file(file, size_t(16) << 20), file);
   const json* list = &j;
   if (j.is_object()) {
     if (!j.contains("actions")) fail(file, "missing 'actions'");
