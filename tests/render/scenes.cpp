@@ -7,20 +7,6 @@
 
 namespace texel::test {
 
-Mat4d look_at(const Vec3d& eye, const Vec3d& target, const Vec3d& up) {
-  const Vec3d back = (eye - target).normalized();  // camera +z
-  Vec3d right = up.cross(back);
-  if (right.norm() < 1e-9) right = Vec3d(1, 0, 0).cross(back);
-  right.normalize();
-  const Vec3d y = back.cross(right);
-  Mat4d m = Mat4d::Identity();
-  m.block<3, 1>(0, 0) = right;
-  m.block<3, 1>(0, 1) = y;
-  m.block<3, 1>(0, 2) = back;
-  m.block<3, 1>(0, 3) = eye;
-  return m;
-}
-
 namespace {
 
 // Nearest hit of a world ray; returns the distance and the colour there.

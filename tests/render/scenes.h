@@ -6,6 +6,7 @@
 
 #include "texel/core/image.h"
 #include "texel/model/texel_image.h"
+#include "texel/synth/poses.h"
 
 namespace texel::test {
 
@@ -23,7 +24,7 @@ struct Scene {
 };
 
 // A camera pose at `eye` looking at `target` (OpenGL axes; `up` roughly +y of the image).
-Mat4d look_at(const Vec3d& eye, const Vec3d& target, const Vec3d& up = Vec3d(0, 1, 0));
+using synth::look_at;
 
 struct CameraSpec {
   int w = 64, h = 48;

@@ -78,10 +78,11 @@ std::vector<Mat4d> tests_between(std::vector<Orbit> scans, int tests, bool full_
 
 }  // namespace
 
-Mat4d look_at(const Vec3d& eye, const Vec3d& target) {
+Mat4d look_at(const Vec3d& eye, const Vec3d& target, const Vec3d& up_hint) {
   const Vec3d back = (eye - target).normalized();  // camera +z points away from what it sees
-  Vec3d up = Vec3d::UnitY();
-  if (back.cross(up).norm() < 1e-6) up = -Vec3d::UnitZ();  // looking straight down or up
+  Vec3d up = up_hint.normalized();
+  if (back.cross(up).norm() < 1e-6)  // looking along `up`: any other axis will do
+    up = std::abs(back.z()) < 0.9 ? Vec3d(-Vec3d::UnitZ()) : Vec3d(Vec3d::UnitY());
   const Vec3d right = up.cross(back).normalized();
   const Vec3d cam_up = back.cross(right);
   Mat4d m = Mat4d::Identity();

@@ -27,8 +27,9 @@ struct PoseSet {
   std::vector<Mat4d> tests;
 };
 
-// Camera-to-world of a camera at `eye` looking at `target` with +Y up (OpenGL axes: -z forward).
-Mat4d look_at(const Vec3d& eye, const Vec3d& target);
+// Camera-to-world of a camera at `eye` looking at `target`, `up` roughly the image's +y (OpenGL
+// axes: -z forward); the one look-at of texel, tests included.
+Mat4d look_at(const Vec3d& eye, const Vec3d& target, const Vec3d& up = Vec3d::UnitY());
 
 // `scans` scan poses and `tests` test views. Cap positions are drawn from `seed`; a pose file
 // fixes the number of scans (its frame count).
