@@ -3,22 +3,30 @@
 #include "commands.h"
 #include "texel/io/dataset.h"
 #include "texel/io/dataset_info.h"
+#include "texel/render/gpu_report.h"
 
 namespace texel::app {
 
 Runner add_info(CLI::App& app, Global&) {
   struct Opts {
     std::string dataset, trajectory;
-    bool json = false;
+    bool json = false, gpu = false;
   };
   auto o = std::make_shared<Opts>();
   app.add_option("DATASET", o->dataset, "Dataset folder or transforms.json")->required();
   app.add_flag("--json", o->json, "Print a JSON object on stdout (scans, test_views, bounds)");
   app.add_option("--trajectory", o->trajectory, "Redwood: the trajectory .log to use");
+  app.add_flag("--gpu", o->gpu, "Upload the scans and report GPU memory per scan and the device's limits");
   return [o] {
     LoadOptions lo;
     if (!o->trajectory.empty()) lo.trajectory = o->trajectory;
     const TexelModel m = load_dataset(o->dataset, lo);
+    if (o->gpu) {
+      const auto g = render::describe_gpu(m);
+      if (o->json) std::printf("%s\n", g.dump(2).c_str());
+      else std::fputs(render::format_gpu_description(g).c_str(), stdout);
+      return 0;
+    }
     const auto info = describe_model(m);
     if (o->json) std::printf("%s\n", info.dump(2).c_str());
     else std::fputs(format_model_description(info).c_str(), stdout);

@@ -25,9 +25,9 @@ std::shared_ptr<RenderArgs> add_render_options(CLI::App& app, const RenderArgsSp
   a->lod = onoff(o.lod);
   const ReliabilityParams& r = o.reliability;
   if (spec.with_mode)
-    app.add_option("--mode", a->mode, "default | scan-id | reliability | best | blend (xray: issue 7)")
+    app.add_option("--mode", a->mode, "default | scan-id | reliability | best | blend | xray (all fragments, on the lists)")
         ->capture_default_str();
-  app.add_option("--compositor", a->compositor, "projective (one geometry pass) | passes (lists: issue 7)")
+  app.add_option("--compositor", a->compositor, "projective (one geometry pass) | passes | lists (per-pixel sorted fragment lists)")
       ->capture_default_str();
   app.add_option("--samples", o.samples, "Anti-aliasing samples per pixel: 1, 4, 9 or 16 (supersampling)")
       ->capture_default_str();
@@ -43,8 +43,13 @@ std::shared_ptr<RenderArgs> add_render_options(CLI::App& app, const RenderArgsSp
       ->default_val(r.c_tau);
   app.add_option("--reliability-term", a->term, "What --mode reliability shows: w | normal | pov | range | triangle")
       ->capture_default_str();
-  app.add_option("--lod", a->lod, "Screen-adaptive level of detail: on | off")->capture_default_str();
+  app.add_option("--lod", a->lod, "Screen-adaptive level of detail: on | off (full resolution)")->capture_default_str();
+  app.add_option("--lod-pixels", o.lod_pixels, "LOD: coarsest level whose cells stay under this many output pixels")
+      ->capture_default_str();
   app.add_option("--max-scans", o.max_scans, "Keep the K most reliable scans per view (0 = all)")->capture_default_str();
+  app.add_option("--xray-opacity", o.xray_opacity, "xray: opacity of each fragment, front to back")->capture_default_str();
+  app.add_flag("--xray-complexity", o.xray_complexity, "xray: show fragments per pixel in false colour");
+  app.add_option("--list-budget", o.list_budget_mib, "lists / xray: node memory limit, MiB")->capture_default_str();
   return a;
 }
 
@@ -73,9 +78,9 @@ Eigen::Vector3f parse_background(const std::string& s) {
 render::RenderOptions render_options(const RenderArgs& a) {
   render::RenderOptions o = a.opts;
   if (auto m = render::parse_mode(a.mode)) o.mode = *m;
-  else throw Error(fmt::format("--mode: unknown mode '{}' (default, scan-id, reliability, best, blend)", a.mode));
+  else throw Error(fmt::format("--mode: unknown mode '{}' (default, scan-id, reliability, best, blend, xray)", a.mode));
   if (auto c = render::parse_compositor(a.compositor)) o.compositor = *c;
-  else throw Error(fmt::format("--compositor: unknown compositor '{}' (projective, passes)", a.compositor));
+  else throw Error(fmt::format("--compositor: unknown compositor '{}' (projective, passes, lists)", a.compositor));
   if (auto t = render::parse_reliability_term(a.term)) o.reliability_term = *t;
   else throw Error(fmt::format("--reliability-term: unknown term '{}' (w, normal, pov, range, triangle)", a.term));
   if (a.lod == "on") o.lod = true;

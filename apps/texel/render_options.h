@@ -22,11 +22,11 @@ struct RenderArgsSpec {
 };
 
 // Registers --mode, --compositor, --samples, --background, --exclude-scan, --alpha/--beta/
-// --gamma/--delta, --k-tau, --c-tau, --reliability-term, --lod, --max-scans on `app`.
+// --gamma/--delta, --k-tau, --c-tau, --reliability-term, --lod, --lod-pixels, --max-scans,
+// --xray-opacity, --xray-complexity, --list-budget on `app`.
 std::shared_ptr<RenderArgs> add_render_options(CLI::App& app, const RenderArgsSpec& spec = {});
 
-// Validates the parsed strings; throws texel::Error with a one-line message on bad input,
-// including options this build does not implement yet (lists, xray, lod, max-scans).
+// Validates the parsed strings; throws texel::Error with a one-line message on bad input.
 render::RenderOptions render_options(const RenderArgs& args);
 
 // "R,G,B" in 0..1, or 0..255 when any component is above 1.

@@ -12,16 +12,22 @@ struct Front {
   float n_dot_v;
 };
 
+Front make_front(vec3 p, float t, vec3 n, int scan) {
+  Front f;
+  f.p = p;
+  f.t = t;
+  f.n = n;
+  f.scan = scan;
+  f.sigma = scan_sigma(scan, distance(u_scans[scan].origin.xyz, p));
+  f.n_dot_v = dot(normalize(n), normalize(u_frame.eye.xyz - p));
+  return f;
+}
+
 bool read_front(ivec2 px, out Front f) {
   vec4 g0 = texelFetch(u_g0, px, 0);
   vec4 g1 = texelFetch(u_g1, px, 0);
-  f.p = g0.xyz;
-  f.t = g0.w;
-  f.n = g1.xyz;
-  f.scan = int(g1.w + 0.5);
-  if (!(f.t > 0.0)) return false;
-  f.sigma = scan_sigma(f.scan, distance(u_scans[f.scan].origin.xyz, f.p));
-  f.n_dot_v = dot(normalize(f.n), normalize(u_frame.eye.xyz - f.p));
+  if (!(g0.w > 0.0)) return false;
+  f = make_front(g0.xyz, g0.w, g1.xyz, int(g1.w + 0.5));
   return true;
 }
 

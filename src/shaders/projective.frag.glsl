@@ -13,25 +13,40 @@ uniform int u_list_count;
 
 layout(location = 0) out vec4 f_accum;  // best: (colour, w), depth = w; blend: (sum w c, sum w)
 
-// Scan `id`'s triangle under p: the cell split of tessellate.cpp, (u,v)-(u,v+1)-(u+1,v) and
-// (u+1,v)-(u,v+1)-(u+1,v+1). Returns false when there is none to draw there.
-bool scan_triangle(int id, vec3 p, out ivec2 c[3]) {
+// Scan `id`'s triangle under p when drawn at LOD `level`: the coarsest whole cell at or below
+// that level containing p (model/lod.h), split as tessellate.cpp splits cells, (u,v)-(u,v+1)-(u+1,v)
+// and (u+1,v)-(u,v+1)-(u+1,v+1); corners c[] in grid samples. Returns false where the geometry
+// pass draws no triangle (the fans along coarse edges are slivers and not looked up).
+bool scan_triangle(int id, int level, vec3 p, out ivec2 c[3], out float child_a_t, out int drawn_level) {
   vec3 ps = (u_scans[id].sensor_from_world * vec4(p, 1.0)).xyz;
-  vec2 g = grid_position(id, ps) - 0.5;  // sample (u, v) sits at integer g
-  ivec2 size = u_scans[id].info.zw;
-  if (!(g.x >= 0.0 && g.y >= 0.0 && g.x <= float(size.x - 1) && g.y <= float(size.y - 1))) return false;
-  ivec2 cell = min(ivec2(floor(g)), size - 2);
-  vec2 f = g - vec2(cell);
-  if (f.x + f.y <= 1.0) {
-    c[0] = cell;
-    c[1] = cell + ivec2(0, 1);
-    c[2] = cell + ivec2(1, 0);
-  } else {
-    c[0] = cell + ivec2(1, 0);
-    c[1] = cell + ivec2(0, 1);
-    c[2] = cell + ivec2(1, 1);
+  vec2 g0 = grid_position(id, ps) - 0.5;  // grid sample (u, v) sits at integer g0
+  ivec2 size0 = u_scans[id].info.zw;
+  for (int l = level; l >= 0; --l) {
+    int step = 1 << l;
+    vec2 g = g0 / float(step);
+    ivec2 size = (size0 - 1) / step + 1;  // the level's corner grid
+    if (!(g.x >= 0.0 && g.y >= 0.0 && g.x <= float(size.x - 1) && g.y <= float(size.y - 1))) continue;
+    ivec2 cell = min(ivec2(floor(g)), size - 2);
+    vec2 f = g - vec2(cell);
+    bool lower = f.x + f.y <= 1.0;
+    uint bits = cell_triangles(id, cell, l);
+    if (l > 0 && (bits & 3u) != 3u) continue;  // not whole: drawn finer
+    if ((bits & (lower ? 1u : 2u)) == 0u) return false;
+    child_a_t = cell_child_a_t(bits);
+    drawn_level = l;
+    if (lower) {
+      c[0] = cell;
+      c[1] = cell + ivec2(0, 1);
+      c[2] = cell + ivec2(1, 0);
+    } else {
+      c[0] = cell + ivec2(1, 0);
+      c[1] = cell + ivec2(0, 1);
+      c[2] = cell + ivec2(1, 1);
+    }
+    for (int j = 0; j < 3; ++j) c[j] *= step;
+    return true;
   }
-  return true;
+  return false;
 }
 
 void main() {
@@ -46,6 +61,7 @@ void main() {
   vec3 best_c = vec3(0.0), sum_c = vec3(0.0);
   for (int k = 0; k < u_list_count; ++k) {
     int id = u_draw_list[u_list_offset + k];
+    int level = u_scan_level[id];
     // The triangle the eye ray crosses near p, as the rasterizer would draw it: start with the
     // triangle under p (p lies on the front scan's surface, which can differ from this scan's by
     // up to tau, so its projection may fall in a neighbouring cell), intersect the eye ray with
@@ -54,11 +70,12 @@ void main() {
     ivec2 c[3];
     vec3 ps[3];
     vec3 q, bary;
-    float s, rho;
+    float s, rho, child_a_t;
+    int drawn;
     bool found = false;
     vec3 probe = front.p;
     for (int iter = 0; iter < 3 && !found; ++iter) {
-      if (!scan_triangle(id, probe, c)) break;
+      if (!scan_triangle(id, level, probe, c, child_a_t, drawn)) break;
       float r[3];
       bool valid = true;
       for (int j = 0; j < 3; ++j) {
@@ -69,8 +86,8 @@ void main() {
       if (!valid) break;
       float longest = max(max(distance(ps[0], ps[1]), distance(ps[1], ps[2])), distance(ps[2], ps[0]));
       float rbar = (r[0] + r[1] + r[2]) / 3.0;
-      rho = triangle_rho(longest, rbar, u_scans[id].origin.w, scan_sigma(id, rbar));
-      if (!(rho < kRhoDrop)) break;
+      // The cell bits already hold the discontinuity test (at this level's pitch); rho gives a_t.
+      rho = triangle_rho(longest, rbar, u_scans[id].origin.w * float(1 << drawn), scan_sigma(id, rbar));
       vec3 w0 = (u_scans[id].world_from_sensor * vec4(ps[0], 1.0)).xyz;
       vec3 e1 = (u_scans[id].world_from_sensor * vec4(ps[1], 1.0)).xyz - w0;
       vec3 e2 = (u_scans[id].world_from_sensor * vec4(ps[2], 1.0)).xyz - w0;
@@ -95,7 +112,7 @@ void main() {
     if (!range_compliant(front, id, q, t_q)) continue;  // before the normal's fetches
     vec3 n = normalize(bary.x * sample_normal(id, c[0]) + bary.y * sample_normal(id, c[1]) +
                        bary.z * sample_normal(id, c[2]));
-    float a_t = triangle_reliability(rho);
+    float a_t = min(triangle_reliability(rho), child_a_t);
     float w = compliant_weight(id, q, n, a_t);
     if (!(w > 0.0)) continue;
 #ifdef BEST

@@ -1,6 +1,7 @@
 // The last pass: S x S supersamples per output pixel averaged in linear light over the covered
 // ones (alpha = coverage, straight), sRGB encoded; z-depth averaged over the covered samples.
-// Defines: COMPOSITE (best / blend: colour from the accumulation target) and BLEND.
+// Defines: COMPOSITE (best / blend: colour from the accumulation target) and BLEND; XRAY (the
+// accumulation holds premultiplied colour and opacity, which is the coverage).
 #include "common.glsl"
 
 layout(binding = 4) uniform sampler2D u_g0;     // front point, z-depth (0 = uncovered)
@@ -19,6 +20,24 @@ void main() {
   vec3 sum = vec3(0.0);
   float depth = 0.0;
   int covered = 0;
+#ifdef XRAY
+  float opacity = 0.0;
+  for (int y = 0; y < u_ss; ++y)
+    for (int x = 0; x < u_ss; ++x) {
+      ivec2 p = base + ivec2(x, y);
+      vec4 a = texelFetch(u_accum, p, 0);
+      sum += a.rgb;
+      opacity += a.a;
+      float t = texelFetch(u_g0, p, 0).w;
+      if (t > 0.0) {
+        depth += t;
+        ++covered;
+      }
+    }
+  float alpha = opacity / float(u_ss * u_ss);
+  vec3 c = opacity > 0.0 ? sum / opacity : u_background;
+  f_depth = covered > 0 ? depth / float(covered) : 0.0;
+#else
   for (int y = 0; y < u_ss; ++y)
     for (int x = 0; x < u_ss; ++x) {
       ivec2 p = base + ivec2(x, y);
@@ -39,10 +58,11 @@ void main() {
     }
   float alpha = float(covered) / float(u_ss * u_ss);
   vec3 c = covered > 0 ? sum / float(covered) : u_background;
+  f_depth = covered > 0 ? depth / float(covered) : 0.0;
+#endif
   if (u_opaque == 1) {
     c = mix(u_background, c, alpha);
     alpha = 1.0;
   }
   f_color = vec4(linear_to_srgb(c), alpha);
-  f_depth = covered > 0 ? depth / float(covered) : 0.0;
 }

@@ -1,10 +1,15 @@
-// Fragments of the scans' triangles. One file, four passes chosen by #define:
+// Fragments of the scans' triangles. One file, five passes chosen by #define:
 //   PASS_DIRECT (DIRECT_MODE 0 default, 1 scan-id, 2 reliability): a plain z-buffer writing colour;
 //   PASS_FRONT: the front surface for best / blend (back-facing fragments culled, DESIGN.md §4);
-//   PASS_ACCUM_BEST, PASS_ACCUM_BLEND: the passes compositor's second pass over the geometry.
+//   PASS_ACCUM_BEST, PASS_ACCUM_BLEND: the passes compositor's second pass over the geometry;
+//   PASS_LIST: every fragment into the per-pixel fragment lists (the lists compositor, xray).
 #include "scan_common.glsl"
 #include "scan_textures.glsl"
 #include "composite.glsl"
+#include "false_color.glsl"
+#ifdef PASS_LIST
+#include "fragment_list.glsl"
+#endif
 
 in Fragment {
   vec3 world;
@@ -20,7 +25,9 @@ layout(std430, binding = 2) readonly buffer TriangleReliability { float u_triang
 
 float triangle_a_t() { return u_triangle_a_t[f_in.triangle_base + gl_PrimitiveID]; }
 
-#if defined(PASS_ACCUM_BEST) || defined(PASS_ACCUM_BLEND)
+#if defined(PASS_LIST)
+// No colour output: the fragment goes into its pixel's list.
+#elif defined(PASS_ACCUM_BEST) || defined(PASS_ACCUM_BLEND)
 layout(location = 0) out vec4 f_accum;  // best: (colour, w), depth = w; blend: (sum w c, sum w)
 #else
 layout(location = 0) out vec4 f_g0;  // world point, z-depth
@@ -28,21 +35,14 @@ layout(location = 1) out vec4 f_g1;  // unit normal, scan index
 layout(location = 2) out vec4 f_g2;  // linear colour of this fragment
 #endif
 
-// A perceptually ordered ramp (dark blue -> teal -> yellow) for reliability false colour, linear light.
-vec3 false_color(float x) {
-  const vec3 stops[5] = vec3[5](vec3(0.060, 0.004, 0.093), vec3(0.036, 0.106, 0.288), vec3(0.018, 0.319, 0.280),
-                                vec3(0.240, 0.620, 0.080), vec3(0.960, 0.840, 0.010));
-  float s = clamp(x, 0.0, 1.0) * 4.0;
-  int i = min(int(s), 3);
-  return mix(stops[i], stops[i + 1], s - float(i));
-}
-
 void main() {
   int id = f_in.scan;
   vec3 q = f_in.world;
   vec3 n = normalize(f_in.normal);
   float t = -(u_frame.view_from_world * vec4(q, 1.0)).z;
-#if defined(PASS_ACCUM_BEST) || defined(PASS_ACCUM_BLEND)
+#if defined(PASS_LIST)
+  list_append(ivec2(gl_FragCoord.xy), t, n, scan_color(id, f_in.tex, q, t), triangle_a_t(), id);
+#elif defined(PASS_ACCUM_BEST) || defined(PASS_ACCUM_BLEND)
   Front front;
   if (!read_front(ivec2(gl_FragCoord.xy), front)) discard;
   float w = competing_weight(front, id, q, n, t, triangle_a_t());

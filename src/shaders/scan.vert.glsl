@@ -1,11 +1,11 @@
 // A scan's vertices from its range texture: gl_VertexID is the grid sample (the element buffer
-// holds the surviving triangles' sample indices, gpu_scans.cpp), a_scan the scan and the base of
-// its triangles in the a_t buffer (one value per draw: baseInstance = the scan's index).
-// Back-projection as camera.h.
+// holds each level of detail's triangles as grid sample indices, gpu_scans.cpp), a_scan the
+// scan, the base of its triangles in the a_t buffer and the level (one value per draw:
+// baseInstance = lod_instance(scan, level)). Back-projection as camera.h.
 #include "scan_common.glsl"
 #include "scan_textures.glsl"
 
-layout(location = 0) in ivec2 a_scan;  // scan index, first triangle in u_triangle_a_t
+layout(location = 0) in ivec4 a_scan;  // scan index, first triangle in u_triangle_a_t, level
 
 out Fragment {
   vec3 world;

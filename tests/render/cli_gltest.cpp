@@ -65,9 +65,11 @@ TEST(RenderCli, ClearOneLineErrors) {
   const fs::path ds = small_dataset(dir);
   const std::string base = "render " + shell_quote(ds.string()) + " --out " + shell_quote((dir / "x.png").string());
   const std::pair<const char*, const char*> cases[] = {
-      {" --mode xray", "not available in this build"},
-      {" --compositor lists", "not available in this build"},
-      {" --lod on", "not available in this build"},
+      {" --lod maybe", "--lod: expected on or off"},
+      {" --lod-pixels 0", "--lod-pixels must be in"},
+      {" --max-scans -2", "--max-scans must be >= 0"},
+      {" --compositor lists --list-budget 0.5", "--list-budget must be at least 1 MiB"},
+      {" --mode xray --xray-opacity 1.5", "xray opacity must be in (0, 1]"},
       {" --mode shiny", "unknown mode 'shiny'"},
       {" --samples 3", "--samples must be 1, 4, 9 or 16"},
       {" --exclude-scan 7", "--exclude-scan 7: the model has 2 scans"},
@@ -82,4 +84,28 @@ TEST(RenderCli, ClearOneLineErrors) {
     EXPECT_NE(r.err.find(message), std::string::npos) << args << ": " << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << ": " << r.err;
   }
+}
+
+TEST(RenderCli, ScaleOptionsAndGpuReport) {
+  const fs::path dir = temp_dir();
+  const fs::path ds = small_dataset(dir);
+  const std::string base = "render " + shell_quote(ds.string()) + " --out " + shell_quote((dir / "x.png").string());
+  for (const char* args : {" --mode xray", " --mode xray --xray-complexity", " --compositor lists", " --lod off",
+                           " --lod on --lod-pixels 4", " --max-scans 1"}) {
+    const auto r = run_cli(base + args);
+    EXPECT_EQ(r.code, 0) << args << ": " << r.err;
+    EXPECT_GT(load_color(dir / "x.png", true).at(32, 24, 3), 100) << args;  // xray: opacity, not coverage
+  }
+  const auto info = run_cli("info " + shell_quote(ds.string()) + " --gpu --json");
+  ASSERT_EQ(info.code, 0) << info.err;
+  const auto j = nlohmann::json::parse(info.out);
+  ASSERT_EQ(j["scans"].size(), 2u);
+  size_t sum = 0;
+  for (const auto& s : j["scans"]) {
+    EXPECT_GT(s["bytes"].get<size_t>(), 64u * 48 * 8);  // at least range + normals
+    EXPECT_GT(s["triangle_count"].get<size_t>(), 1000u);
+    sum += s["bytes"].get<size_t>();
+  }
+  EXPECT_EQ(j["total_bytes"].get<size_t>(), sum);
+  EXPECT_GT(j["limits"]["max_texture_size"].get<int>(), 1000);
 }

@@ -7,3 +7,8 @@ target_link_libraries(render_gltest PRIVATE texel_render_test_support)
 target_compile_definitions(render_gltest PRIVATE TEXEL_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/render/golden"
   TEXEL_GOLDEN_FAILURES="${CMAKE_CURRENT_BINARY_DIR}/golden-failures")
 texel_test(reliability_gltest render/reliability_gltest.cpp)
+# The renderer at scale (issue 7): LOD pyramid and scan selection (CPU), lists / xray / LOD (GL).
+texel_test(render_scale_test render/scale_test.cpp)
+target_link_libraries(render_scale_test PRIVATE texel_render_test_support)
+texel_test(render_scale_gltest render/scale_gltest.cpp)
+target_link_libraries(render_scale_gltest PRIVATE texel_render_test_support)

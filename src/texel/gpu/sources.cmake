@@ -1,5 +1,6 @@
 target_sources(texel PRIVATE
   texel/gpu/context.cpp
+  texel/gpu/limits.cpp
   texel/gpu/shader.cpp
   texel/gpu/window.cpp)
 # Shaders are .glsl files under src/shaders, embedded into the binary at build time.
@@ -14,6 +15,9 @@ set(TEXEL_SHADERS
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/fullscreen.vert.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/projective.frag.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/resolve.frag.glsl
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/fragment_list.glsl
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/lists.frag.glsl
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/false_color.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/reliability_check.comp.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/view_lines.vert.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/view_lines.frag.glsl

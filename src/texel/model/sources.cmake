@@ -1,3 +1,4 @@
 target_sources(texel PRIVATE
   texel/model/texel_image.cpp
-  texel/model/tessellate.cpp)
+  texel/model/tessellate.cpp
+  texel/model/lod.cpp)

@@ -1,6 +1,7 @@
 #include "texel/render/compositor.h"
 
 #include "texel/core/error.h"
+#include "texel/render/fragment_lists.h"
 
 namespace texel::render {
 
@@ -60,9 +61,9 @@ std::unique_ptr<CompositorPass> make_compositor(Compositor c) {
   switch (c) {
     case Compositor::Passes: return std::make_unique<PassesCompositor>();
     case Compositor::Projective: return std::make_unique<ProjectiveCompositor>();
-    case Compositor::Lists: break;
+    case Compositor::Lists: return make_lists_compositor();
   }
-  throw Error(std::string("--compositor ") + to_string(c) + " is not available in this build");
+  throw InternalError("unknown compositor");
 }
 
 }  // namespace texel::render

@@ -61,6 +61,8 @@ struct Frame {
   std::vector<GroupDraw> draws;
   GLuint vao = 0;       // empty (full-screen passes)
   GLuint commands = 0;  // the draws' DrawElementsCommands (bound as GL_DRAW_INDIRECT_BUFFER)
+  FrameStats* stats = nullptr;  // what the frame did (compositors add theirs)
+  float world_from_clip[16] = {};  // inverse of the frame's clip_from_world (column-major)
 };
 
 // The scan geometry program (vertex + fragment; the discontinuity test ran at upload) for a pass.

@@ -8,6 +8,7 @@
 #include "texel/core/error.h"
 #include "texel/core/log.h"
 #include "texel/gpu/context.h"
+#include "texel/gpu/limits.h"
 #include "texel/model/reliability.h"
 #include "texel/model/tessellate.h"
 
@@ -107,9 +108,11 @@ GpuScans::GpuScans(const TexelModel& model) {
   }
 
   std::vector<ScanGpu> params(n);
-  bytes_.assign(n, 0);
-  std::vector<float> a_t;                  // every scan's surviving triangles, group by group
-  std::vector<int32_t> attribs(2 * std::max<size_t>(1, n), 0);  // per scan: index, triangle base
+  memory_.assign(n, ScanMemory{});
+  bounds_.assign(n, ScanBounds{});
+  std::vector<float> a_t;  // every scan's surviving triangles, group by group, level by level
+  // Per scan and level (lod_instance): index, triangle base, level, unused.
+  std::vector<int32_t> attribs(4 * kMaxLodLevels * std::max<size_t>(1, n), 0);
   double sigma_ref = std::numeric_limits<double>::infinity();
   for (const Key& key : order) {
     const std::vector<int>& all = by_key[key];
@@ -119,10 +122,16 @@ GpuScans::GpuScans(const TexelModel& model) {
       std::tie(std::ignore, g.grid_w, g.grid_h, g.color_w, g.color_h) = key;
       g.scans.assign(all.begin() + first, all.begin() + std::min(all.size(), first + max_layers));
       const GLsizei layers = static_cast<GLsizei>(g.scans.size());
+      g.levels = lod_level_count(g.grid_w, g.grid_h);
       g.range = gpu::make_texture(GL_TEXTURE_2D_ARRAY);
       glTextureStorage3D(g.range.id(), 1, GL_R32F, g.grid_w, g.grid_h, layers);
       g.normals = gpu::make_texture(GL_TEXTURE_2D_ARRAY);
       glTextureStorage3D(g.normals.id(), 1, GL_RGBA8_SNORM, g.grid_w, g.grid_h, layers);
+      // Cells of every level as mip levels; the base is padded so each level's corner grid
+      // ((n - 1) / 2^L + 1) fits its mip.
+      const int pad = 1 << (g.levels - 1);
+      g.cells = gpu::make_texture(GL_TEXTURE_2D_ARRAY);
+      glTextureStorage3D(g.cells.id(), g.levels, GL_R16UI, g.grid_w + pad, g.grid_h + pad, layers);
       g.color = gpu::make_texture(GL_TEXTURE_2D_ARRAY);
       const int levels = mip_levels(g.color_w, g.color_h);
       glTextureStorage3D(g.color.id(), levels, GL_SRGB8_ALPHA8, g.color_w, g.color_h, layers);
@@ -130,19 +139,21 @@ GpuScans::GpuScans(const TexelModel& model) {
         g.rays = gpu::make_texture(GL_TEXTURE_2D_ARRAY);
         glTextureStorage3D(g.rays.id(), 1, GL_RGBA32F, g.grid_w, g.grid_h, layers);
       }
-      for (GLuint t : {g.range.id(), g.normals.id(), g.rays.id()}) {
+      for (GLuint t : {g.range.id(), g.normals.id(), g.rays.id(), g.cells.id()}) {
         if (!t) continue;
-        glTextureParameteri(t, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+        glTextureParameteri(t, GL_TEXTURE_MIN_FILTER, t == g.cells.id() ? GL_NEAREST_MIPMAP_NEAREST : GL_NEAREST);
         glTextureParameteri(t, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
       }
+      glTextureParameteri(g.cells.id(), GL_TEXTURE_MAX_LEVEL, g.levels - 1);
       glTextureParameteri(g.color.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
       glTextureParameteri(g.color.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
       glTextureParameteri(g.color.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
       glTextureParameteri(g.color.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+      gpu::check_gl("allocating scan textures");
 
       const size_t samples = static_cast<size_t>(g.grid_w) * g.grid_h;
       std::vector<uint32_t> indices;
-      g.triangles.resize(g.scans.size());
+      g.triangles.assign(g.scans.size(), std::vector<ScanTriangles>(static_cast<size_t>(g.levels)));
       glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
       for (GLsizei layer = 0; layer < layers; ++layer) {
         const int index = g.scans[layer];
@@ -161,25 +172,38 @@ GpuScans::GpuScans(const TexelModel& model) {
             for (int c = 0; c < 3; ++c) rays[4 * i + c] = s.xyz_rays[i][c];
           glTextureSubImage3D(g.rays.id(), 0, 0, 0, layer, g.grid_w, g.grid_h, 1, GL_RGBA, GL_FLOAT, rays.data());
         }
+        ScanMemory& mem = memory_[static_cast<size_t>(index)];
+        mem.textures += samples * (4 + 4 + (g.rays ? 16 : 0));
+        const std::vector<LodLevel> lod = build_lod(s, g.levels);
+        TEXEL_CHECK(static_cast<int>(lod.size()) == g.levels, "LOD levels of one group must agree");
+        for (int L = 0; L < g.levels; ++L) {
+          const LodLevel& lv = lod[static_cast<size_t>(L)];
+          glTextureSubImage3D(g.cells.id(), L, 0, 0, layer, lv.w, lv.h, 1, GL_RED_INTEGER, GL_UNSIGNED_SHORT,
+                              lv.cells.data());
+          mem.textures += static_cast<size_t>((g.grid_w + pad) >> L) * ((g.grid_h + pad) >> L) * 2;
+          ScanTriangles& tri = g.triangles[static_cast<size_t>(layer)][static_cast<size_t>(L)];
+          tri.first_index = static_cast<GLuint>(indices.size());
+          tri.triangle_base = static_cast<GLuint>(a_t.size());
+          indices.insert(indices.end(), lv.indices.begin(), lv.indices.end());
+          a_t.insert(a_t.end(), lv.a_t.begin(), lv.a_t.end());
+          tri.index_count = static_cast<GLuint>(lv.indices.size());
+          TEXEL_CHECK(a_t.size() < (size_t{1} << 31) && indices.size() < (size_t{1} << 32),
+                      "too many triangles for 32-bit indices");
+          const size_t row = static_cast<size_t>(lod_instance(index, L)) * 4;
+          attribs[row] = index;
+          attribs[row + 1] = static_cast<int32_t>(tri.triangle_base);
+          attribs[row + 2] = L;
+          mem.triangles += lv.indices.size() * sizeof(uint32_t) + lv.a_t.size() * sizeof(float);
+          if (L == 0) mem.triangle_count = lv.a_t.size();
+        }
         const GLenum format = s.color.c == 4 ? GL_RGBA : s.color.c == 1 ? GL_RED : GL_RGB;
         TEXEL_CHECK(s.color.c == 1 || s.color.c == 3 || s.color.c == 4, "colour must have 1, 3 or 4 channels");
         glTextureSubImage3D(g.color.id(), 0, 0, 0, layer, g.color_w, g.color_h, 1, format, GL_UNSIGNED_BYTE,
                             s.color.data.data());
         params[index] = scan_params(s, layer, index);
-        ScanTriangles& tri = g.triangles[layer];
-        tri.first_index = static_cast<GLuint>(indices.size());
-        tri.triangle_base = static_cast<GLuint>(a_t.size());
-        surviving_triangles(s, indices, a_t);
-        tri.index_count = static_cast<GLuint>(indices.size()) - tri.first_index;
-        TEXEL_CHECK(a_t.size() < (size_t{1} << 31) && indices.size() < (size_t{1} << 32),
-                    "too many triangles for 32-bit indices");
-        attribs[2 * index] = index;
-        attribs[2 * index + 1] = static_cast<int32_t>(tri.triangle_base);
-        // Textures, parameters, and this scan's triangles: 3 indices + a_t each, + its attribute.
-        bytes_[index] = samples * (4 + 4 + (g.rays ? 16 : 0)) +
-                        static_cast<size_t>(g.color_w) * g.color_h * 4 * 4 / 3 + sizeof(ScanGpu) +
-                        static_cast<size_t>(tri.index_count) * sizeof(uint32_t) +
-                        static_cast<size_t>(tri.index_count / 3) * sizeof(float) + 2 * sizeof(int32_t);
+        mem.textures += static_cast<size_t>(g.color_w) * g.color_h * 4 * 4 / 3;
+        mem.params = sizeof(ScanGpu) + kMaxLodLevels * 4 * sizeof(int32_t);
+        bounds_[static_cast<size_t>(index)] = scan_bounds(s, normals, g.levels);
         sigma_ref = std::min(sigma_ref, s.noise.total(model.r_1, s.theta));
       }
       glGenerateTextureMipmap(g.color.id());
@@ -194,14 +218,19 @@ GpuScans::GpuScans(const TexelModel& model) {
   params_ = gpu::make_buffer();
   glNamedBufferStorage(params_.id(), static_cast<GLsizeiptr>(std::max<size_t>(1, n) * sizeof(ScanGpu)), params.data(), 0);
   if (a_t.empty()) a_t.push_back(0);  // an SSBO may not be empty
+  const gpu::Limits limits = gpu::query_limits();
+  if (static_cast<int64_t>(a_t.size() * sizeof(float)) > limits.max_ssbo_bytes)
+    throw Error(fmt::format("the model's {} triangles (all levels) need a {:.0f} MiB a_t buffer; the GPU's storage "
+                            "block limit is {:.0f} MiB (drop scans or use a smaller grid)",
+                            a_t.size(), a_t.size() * 4.0 / (1 << 20), limits.max_ssbo_bytes / double(1 << 20)));
   triangle_a_t_ = gpu::make_buffer();
   glNamedBufferStorage(triangle_a_t_.id(), static_cast<GLsizeiptr>(a_t.size() * sizeof(float)), a_t.data(), 0);
   scan_attribs_ = gpu::make_buffer();
   glNamedBufferStorage(scan_attribs_.id(), static_cast<GLsizeiptr>(attribs.size() * sizeof(int32_t)), attribs.data(), 0);
   vao_ = gpu::make_vertex_array();
-  glVertexArrayVertexBuffer(vao_.id(), 0, scan_attribs_.id(), 0, 2 * sizeof(int32_t));
+  glVertexArrayVertexBuffer(vao_.id(), 0, scan_attribs_.id(), 0, 4 * sizeof(int32_t));
   glVertexArrayBindingDivisor(vao_.id(), 0, 1);  // one value per instance, from baseInstance on
-  glVertexArrayAttribIFormat(vao_.id(), 0, 2, GL_INT, 0);
+  glVertexArrayAttribIFormat(vao_.id(), 0, 4, GL_INT, 0);
   glVertexArrayAttribBinding(vao_.id(), 0, 0);
   glEnableVertexArrayAttrib(vao_.id(), 0);
   gpu::check_gl("uploading scans");
@@ -211,6 +240,7 @@ GpuScans::GpuScans(const TexelModel& model) {
 void GpuScans::bind(const ScanGroup& g) const {
   const GLuint units[4] = {g.range.id(), g.normals.id(), g.rays ? g.rays.id() : g.range.id(), g.color.id()};
   glBindTextures(0, 4, units);
+  glBindTextureUnit(8, g.cells.id());
 }
 
 }  // namespace texel::render

@@ -4,12 +4,16 @@
 // a whole group; a parameter block per scan in an SSBO. The discontinuity test (DESIGN.md §4)
 // does not depend on the view, so it runs once at upload on the CPU (tessellate.cpp's
 // triangle_rho_of): each group holds one element buffer with the surviving triangles of all its
-// scans (grid sample indices, scan after scan), and one SSBO holds every surviving triangle's a_t.
+// scans at every level of detail (model/lod.h; level-grid sample indices, scan after scan), and
+// one SSBO holds every surviving triangle's a_t. Range, normal, ray and cell textures carry the
+// levels as mip levels; the colour texture is the full-resolution image at every level.
 #include <cstdint>
 #include <vector>
 
 #include "texel/gpu/gl_objects.h"
+#include "texel/model/lod.h"
 #include "texel/model/texel_image.h"
+#include "texel/render/scan_select.h"
 
 namespace texel::render {
 
@@ -21,7 +25,7 @@ struct ScanGpu {
 };
 static_assert(sizeof(ScanGpu) == 4 * 64 + 8 * 16, "ScanGpu must match the std430 layout");
 
-// One scan's slice of its group's element buffer and of the a_t buffer.
+// One scan's slice, at one level, of its group's element buffer and of the a_t buffer.
 struct ScanTriangles {
   GLuint first_index = 0;    // into the group's element buffer (indices, not bytes)
   GLuint index_count = 0;    // 3 per surviving triangle
@@ -32,10 +36,23 @@ struct ScanGroup {
   DepthModel model = DepthModel::Pinhole;
   int grid_w = 0, grid_h = 0, color_w = 0, color_h = 0;
   std::vector<int> scans;  // model indices in ascending order; a scan's layer is its position here
-  gpu::Texture range, normals, rays, color;
-  gpu::Buffer elements;                // surviving triangles of every scan of the group
-  std::vector<ScanTriangles> triangles;  // per layer
+  int levels = 1;          // LOD levels (mip levels of range, normals, rays, cells)
+  gpu::Texture range, normals, rays, cells, color;
+  gpu::Buffer elements;    // surviving triangles of every scan of the group, every level
+  std::vector<std::vector<ScanTriangles>> triangles;  // per layer, per level
 };
+
+// GPU memory of one scan, bytes.
+struct ScanMemory {
+  size_t textures = 0;   // range, normals, rays, cells (all levels) and colour (mipmapped)
+  size_t triangles = 0;  // indices and a_t, all levels
+  size_t params = 0;
+  size_t triangle_count = 0;  // at full resolution
+  size_t total() const { return textures + triangles + params; }
+};
+
+// baseInstance of scan `index` at LOD `level` in a multi-draw (its row of the vertex attributes).
+inline GLuint lod_instance(int index, int level) { return static_cast<GLuint>(index * kMaxLodLevels + level); }
 
 class GpuScans {
  public:
@@ -45,21 +62,24 @@ class GpuScans {
   GLuint params() const { return params_.id(); }
   // float a_t per surviving triangle, all scans (ScanTriangles::triangle_base).
   GLuint triangle_reliability() const { return triangle_a_t_.id(); }
-  // Vertex array of the scan draws: attribute 0 (ivec2 scan index, triangle base) per instance,
-  // indexed by baseInstance = scan index; draw_group sets the element buffer.
+  // Vertex array of the scan draws: attribute 0 (ivec4 scan index, triangle base, level) per
+  // instance, indexed by baseInstance = lod_instance(scan, level); draw_group sets the elements.
   GLuint vao() const { return vao_.id(); }
   // sigma_ref of the range confidence: min over scans of sigma_i(r_1) (DESIGN.md §4).
   double sigma_ref() const { return sigma_ref_; }
-  size_t bytes(size_t scan) const { return bytes_.at(scan); }
-  size_t scan_count() const { return bytes_.size(); }
-  // Binds a group's textures to units 0..3 (scan_textures.glsl).
+  size_t bytes(size_t scan) const { return memory_.at(scan).total(); }
+  const ScanMemory& memory(size_t scan) const { return memory_.at(scan); }
+  size_t scan_count() const { return memory_.size(); }
+  const std::vector<ScanBounds>& bounds() const { return bounds_; }
+  // Binds a group's textures to units 0..3 and 8 (scan_textures.glsl).
   void bind(const ScanGroup& g) const;
 
  private:
   std::vector<ScanGroup> groups_;
   gpu::Buffer params_, triangle_a_t_, scan_attribs_;
   gpu::VertexArray vao_;
-  std::vector<size_t> bytes_;
+  std::vector<ScanMemory> memory_;
+  std::vector<ScanBounds> bounds_;
   double sigma_ref_ = 1;
 };
 

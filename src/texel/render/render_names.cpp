@@ -44,12 +44,11 @@ std::optional<Compositor> parse_compositor(const std::string& s) { return parse(
 std::optional<ReliabilityTerm> parse_reliability_term(const std::string& s) { return parse(kTerms, s); }
 
 void check_options(const RenderOptions& o) {
-  // Extension points of issue 7: named here so asking for them is a clear error, not a crash.
-  if (o.mode == Mode::Xray) throw Error("--mode xray is not available in this build (needs the lists compositor)");
-  if (o.compositor == Compositor::Lists) throw Error("--compositor lists is not available in this build");
-  if (o.lod) throw Error("--lod on: level of detail is not available in this build (use --lod off)");
   if (o.max_scans < 0) throw Error(fmt::format("--max-scans must be >= 0, got {}", o.max_scans));
-  if (o.max_scans > 0) throw Error("--max-scans: per-view scan selection is not available in this build (use 0)");
+  if (!(o.lod_pixels >= 0.25 && o.lod_pixels <= 64))
+    throw Error(fmt::format("--lod-pixels must be in [0.25, 64], got {}", o.lod_pixels));
+  if (!(o.list_budget_mib >= 1 && std::isfinite(o.list_budget_mib)))
+    throw Error(fmt::format("--list-budget must be at least 1 MiB, got {}", o.list_budget_mib));
   if (o.samples != 1 && o.samples != 4 && o.samples != 9 && o.samples != 16)
     throw Error(fmt::format("--samples must be 1, 4, 9 or 16 (a square supersampling grid), got {}", o.samples));
   const ReliabilityParams& p = o.reliability;

@@ -5,12 +5,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <set>
 
 #include "texel/core/error.h"
 #include "texel/gpu/context.h"
 #include "texel/render/compositor.h"
+#include "texel/render/fragment_lists.h"
 #include "texel/render/frame.h"
+#include "texel/render/scan_select.h"
 #include "texel/render/view_math.h"
 
 namespace texel::render {
@@ -22,53 +23,66 @@ struct Renderer::Impl {
   Shaders shaders;
   FrameTargets targets;
   gpu::VertexArray vao = gpu::make_vertex_array();
-  gpu::Buffer frame_ubo, draw_list, commands;
-  size_t draw_list_capacity = 0, commands_capacity = 0;
+  gpu::Buffer frame_ubo, draw_list, commands, scan_levels;
+  size_t draw_list_capacity = 0, commands_capacity = 0, scan_levels_capacity = 0;
+  FrameStats stats;
+  std::unique_ptr<CompositorPass> lists = make_lists_compositor();  // keeps its buffers between frames
 
   Impl(gpu::Context& c, const TexelModel& m) : ctx(c), model(m), scans((c.make_current(), m)) {
     frame_ubo = gpu::make_buffer();
     glNamedBufferStorage(frame_ubo.id(), sizeof(FrameUniforms), nullptr, GL_DYNAMIC_STORAGE_BIT);
   }
 
-  // The scans drawn this frame, group by group.
-  std::vector<GroupDraw> plan(const RenderOptions& opts) {
-    const std::set<int> excluded(opts.exclude_scans.begin(), opts.exclude_scans.end());
-    for (int k : excluded)
+  // The scans drawn this frame, group by group, each at its level of detail (scan_select.h).
+  std::vector<GroupDraw> plan(const CameraView& view, const RenderOptions& opts, bool composite) {
+    for (int k : opts.exclude_scans)
       if (k >= static_cast<int>(model.scans.size()))
         throw Error(fmt::format("--exclude-scan {}: the model has {} scans (0-based)", k, model.scans.size()));
+    const std::vector<ScanChoice> choice = select_scans(scans.bounds(), view, opts, composite);
+    stats = FrameStats{};
+    stats.levels.assign(model.scans.size(), -1);
     std::vector<int> list;
+    std::vector<int> levels(std::max<size_t>(1, model.scans.size()), 0);
     std::vector<DrawElementsCommand> cmds;
     std::vector<GroupDraw> draws;
     for (const ScanGroup& g : scans.groups()) {
       GroupDraw d{&g, static_cast<int>(list.size()), 0, static_cast<int>(cmds.size())};
       for (size_t layer = 0; layer < g.scans.size(); ++layer) {
         const int s = g.scans[layer];
-        if (excluded.count(s)) continue;
+        const ScanChoice& c = choice[static_cast<size_t>(s)];
+        if (!c.drawn) {
+          if (c.why != ScanChoice::Why::Excluded) ++stats.scans_culled;
+          continue;
+        }
+        const int level = std::min(c.level, g.levels - 1);
         list.push_back(s);
-        const ScanTriangles& t = g.triangles[layer];
-        cmds.push_back({t.index_count, 1, t.first_index, 0, static_cast<GLuint>(s)});
+        levels[static_cast<size_t>(s)] = level;
+        stats.levels[static_cast<size_t>(s)] = level;
+        ++stats.scans_drawn;
+        const ScanTriangles& t = g.triangles[layer][static_cast<size_t>(level)];
+        stats.triangles += t.index_count / 3;
+        cmds.push_back({t.index_count, 1, t.first_index, 0, lod_instance(s, level)});
       }
       d.count = static_cast<int>(list.size()) - d.offset;
       draws.push_back(d);
     }
     if (cmds.empty()) cmds.push_back({});
-    if (cmds.size() > commands_capacity) {
-      commands = gpu::make_buffer();
-      commands_capacity = std::max<size_t>(cmds.size(), 64);
-      glNamedBufferStorage(commands.id(), static_cast<GLsizeiptr>(commands_capacity * sizeof(DrawElementsCommand)),
-                           nullptr, GL_DYNAMIC_STORAGE_BIT);
-    }
-    glNamedBufferSubData(commands.id(), 0, static_cast<GLsizeiptr>(cmds.size() * sizeof(DrawElementsCommand)),
-                         cmds.data());
+    upload(commands, commands_capacity, cmds);
     if (list.empty()) list.push_back(0);  // an SSBO may not be empty
-    if (list.size() > draw_list_capacity) {
-      draw_list = gpu::make_buffer();
-      draw_list_capacity = std::max<size_t>(list.size(), 64);
-      glNamedBufferStorage(draw_list.id(), static_cast<GLsizeiptr>(draw_list_capacity * sizeof(int)), nullptr,
-                           GL_DYNAMIC_STORAGE_BIT);
-    }
-    glNamedBufferSubData(draw_list.id(), 0, static_cast<GLsizeiptr>(list.size() * sizeof(int)), list.data());
+    upload(draw_list, draw_list_capacity, list);
+    upload(scan_levels, scan_levels_capacity, levels);
     return draws;
+  }
+
+  // Grows `buffer` when needed and writes `data` to its start.
+  template <class T>
+  static void upload(gpu::Buffer& buffer, size_t& capacity, const std::vector<T>& data) {
+    if (data.size() > capacity || !buffer) {
+      buffer = gpu::make_buffer();
+      capacity = std::max<size_t>(data.size(), 64);
+      glNamedBufferStorage(buffer.id(), static_cast<GLsizeiptr>(capacity * sizeof(T)), nullptr, GL_DYNAMIC_STORAGE_BIT);
+    }
+    glNamedBufferSubData(buffer.id(), 0, static_cast<GLsizeiptr>(data.size() * sizeof(T)), data.data());
   }
 
   void upload_frame(const CameraView& view, const RenderOptions& opts, int ss) {
@@ -100,6 +114,7 @@ struct Renderer::Impl {
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, scans.params());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, draw_list.id());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, scans.triangle_reliability());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, scan_levels.id());
   }
 
   // Everything up to the resolve; returns the frame's passes' shared state.
@@ -110,8 +125,15 @@ struct Renderer::Impl {
     const int ss = static_cast<int>(std::lround(std::sqrt(opts.samples)));
     ctx.make_current();
     targets.ensure(w, h, ss);
-    Frame f{scans, shaders, targets, opts, plan(opts), vao.id(), commands.id()};
+    const bool composite = opts.mode == Mode::Best || opts.mode == Mode::Blend || opts.mode == Mode::Xray;
+    Frame f{scans, shaders, targets, opts, plan(view, opts, composite), vao.id(), commands.id(), &stats};
     upload_frame(view, opts, ss);
+    {
+      const Intrinsics k = view.intrinsics.scaled_to(w * ss, h * ss);
+      const Mat4d inv = (clip_from_camera(k) * view.world_from_camera.inverse()).inverse();
+      for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r) f.world_from_clip[c * 4 + r] = static_cast<float>(inv(r, c));
+    }
 
     // Reverse z (depth 1 at the near plane, 0 at infinity) keeps float depth precise far away.
     glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
@@ -127,7 +149,6 @@ struct Renderer::Impl {
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_GREATER);
     glDepthMask(GL_TRUE);
-    const bool composite = opts.mode == Mode::Best || opts.mode == Mode::Blend;
     const int direct = opts.mode == Mode::ScanId ? 1 : opts.mode == Mode::Reliability ? 2 : 0;
     const gpu::Program& geometry = composite
         ? scan_program(shaders, "PASS_FRONT")
@@ -141,7 +162,8 @@ struct Renderer::Impl {
       const GLuint front[2] = {targets.g0.id(), targets.g1.id()};
       glBindTextures(4, 2, front);
       accumulation_state(opts.mode);
-      make_compositor(opts.compositor)->accumulate(f);
+      if (opts.mode == Mode::Xray || opts.compositor == Compositor::Lists) lists->accumulate(f);
+      else make_compositor(opts.compositor)->accumulate(f);
       glDisable(GL_BLEND);
     }
 
@@ -153,6 +175,7 @@ struct Renderer::Impl {
     std::vector<std::string> defines;
     if (composite) defines.push_back("COMPOSITE");
     if (opts.mode == Mode::Blend) defines.push_back("BLEND");
+    if (opts.mode == Mode::Xray) defines.push_back("XRAY");
     const gpu::Program& resolve = shaders.get({"fullscreen.vert.glsl", "resolve.frag.glsl"}, defines);
     const GLuint inputs[4] = {targets.g0.id(), targets.g1.id(), targets.g2.id(), targets.accum.id()};
     glBindTextures(4, 4, inputs);
@@ -202,6 +225,7 @@ void Renderer::draw(const CameraView& view, const RenderOptions& opts, unsigned 
   impl_->frame(view, opts, target_fbo, true);
 }
 
+const FrameStats& Renderer::last_frame() const { return impl_->stats; }
 size_t Renderer::gpu_bytes(size_t scan) const { return impl_->scans.bytes(scan); }
 const TexelModel& Renderer::model() const { return impl_->model; }
 

@@ -33,21 +33,40 @@ struct RenderOptions {
   int samples = 4;                              // anti-aliasing samples per pixel (1 = off)
   Eigen::Vector3f background = Eigen::Vector3f::Zero();  // sRGB 0..1, alpha 0 where uncovered
   std::vector<int> exclude_scans;               // leave-one-out
-  // Screen-adaptive level of detail and top-K scan selection (issue 7): not in this build yet,
-  // so lod is off by default; check_options() refuses lod = true and max_scans > 0.
-  bool lod = false;
-  int max_scans = 0;                            // 0 = all
+  // Screen-adaptive level of detail (issue 7): each scan drawn at the coarsest level whose cells
+  // stay under lod_pixels output pixels where it is nearest to the eye.
+  bool lod = true;
+  double lod_pixels = 1.5;
+  int max_scans = 0;                            // keep the K most reliable scans per view; 0 = all
+  // xray (on the lists): every fragment front to back at this opacity, or the number of
+  // fragments per pixel in false colour.
   float xray_opacity = 0.35f;
+  bool xray_complexity = false;
+  // The lists compositor's node memory may grow to this (MiB); beyond it a frame fails with an
+  // error rather than dropping fragments.
+  double list_budget_mib = 2048;
 };
 
-// Throws texel::Error (one line) for values out of range and for features this build lacks
-// (the lists compositor, xray mode, level of detail, max_scans). Renderer::render calls it too.
+// Throws texel::Error (one line) for values out of range. Renderer::render calls it too.
 void check_options(const RenderOptions& opts);
 
 struct RenderResult {
   ImageU8 rgba;        // straight alpha, sRGB, row 0 at the top
   ImageF depth;        // z-depth (metres along the view axis), 0 where uncovered
   double gpu_ms = 0;   // wall time of the frame, glFinish fenced
+};
+
+// What the last frame drew (for bench, the viewer's panel and tests).
+struct FrameStats {
+  int scans_drawn = 0, scans_culled = 0;
+  size_t triangles = 0;         // triangles submitted
+  std::vector<int> levels;      // per scan: LOD level drawn, -1 when not drawn
+  size_t list_nodes = 0;        // lists: fragments stored (0 for the other compositors)
+  size_t list_capacity = 0;     // lists: nodes the buffer holds
+  size_t list_bytes = 0;        // lists: node buffer + head pointers
+  int list_retries = 0;         // lists: frames re-rendered after growing the buffer
+  size_t pixels_truncated = 0;  // lists: supersamples with more fragments than one pixel sorts
+  size_t list_max_fragments = 0;  // lists: the most fragments in one supersample
 };
 
 class Renderer {
@@ -63,6 +82,7 @@ class Renderer {
   // Renders into the currently bound draw framebuffer (the viewer's window), no read-back.
   void draw(const CameraView& view, const RenderOptions& opts, unsigned target_fbo);
 
+  const FrameStats& last_frame() const;
   size_t gpu_bytes(size_t scan) const;  // GPU memory of one scan
   const TexelModel& model() const;
 

@@ -1,0 +1,37 @@
+// Per-pixel fragment lists (DESIGN.md §5, the `lists` compositor): a node per fragment in an
+// SSBO, allocated with an atomic counter, chained from a head-pointer image. A node holds what
+// ranking needs: z-depth t, the interpolated normal (octahedral snorm16), linear colour and a_t
+// (half floats), the scan and the next node. The world point is rebuilt from t on the eye ray.
+layout(binding = 0, offset = 0) uniform atomic_uint u_node_count;
+layout(binding = 0, r32ui) uniform coherent uimage2D u_heads;  // 0xffffffff = empty
+layout(std430, binding = 4) buffer ListNodes { uvec4 u_nodes[]; };  // t, normal, rg, b + a_t
+layout(std430, binding = 5) buffer ListLinks { uvec2 u_links[]; };  // next, scan
+// Written by the sort: supersamples with more fragments than LIST_MAX, most fragments in one.
+layout(std430, binding = 6) buffer ListStats { uint u_truncated; uint u_max_fragments; };
+uniform uint u_capacity;
+
+const uint kEnd = 0xffffffffu;
+
+vec2 oct_encode(vec3 n) {
+  n /= abs(n.x) + abs(n.y) + abs(n.z);
+  vec2 e = n.xy;
+  if (n.z < 0.0) e = (1.0 - abs(n.yx)) * vec2(n.x >= 0.0 ? 1.0 : -1.0, n.y >= 0.0 ? 1.0 : -1.0);
+  return e;
+}
+
+vec3 oct_decode(vec2 e) {
+  vec3 n = vec3(e, 1.0 - abs(e.x) - abs(e.y));
+  if (n.z < 0.0) n.xy = (1.0 - abs(n.yx)) * vec2(n.x >= 0.0 ? 1.0 : -1.0, n.y >= 0.0 ? 1.0 : -1.0);
+  return normalize(n);
+}
+
+// Appends a fragment to pixel px's list; false when the node buffer is full (the counter still
+// counts, so the frame knows how many nodes it needed).
+bool list_append(ivec2 px, float t, vec3 n, vec3 c, float a_t, int scan) {
+  uint i = atomicCounterIncrement(u_node_count);
+  if (i >= u_capacity) return false;
+  uint next = imageAtomicExchange(u_heads, px, i);
+  u_nodes[i] = uvec4(floatBitsToUint(t), packSnorm2x16(oct_encode(n)), packHalf2x16(c.rg), packHalf2x16(vec2(c.b, a_t)));
+  u_links[i] = uvec2(next, uint(scan));
+  return true;
+}

@@ -1,0 +1,104 @@
+// The lists compositor's second pass (DESIGN.md §5): per supersample, the fragment list sorted by
+// depth (the nearest LIST_MAX kept), the front surface is its first front-facing fragment, and
+// range compliance and best / blend run over the sorted list with the same weights as the other
+// compositors. XRAY: every fragment front to back at u_xray_opacity, or (XRAY_COMPLEXITY) the
+// number of fragments in false colour. Defines: BEST, BLEND or XRAY [XRAY_COMPLEXITY]; LIST_MAX.
+#include "scan_common.glsl"
+#include "scan_textures.glsl"
+#include "composite.glsl"
+#include "false_color.glsl"
+#include "fragment_list.glsl"
+
+uniform mat4 u_world_from_clip;  // inverse of the frame's clip_from_world
+uniform vec2 u_target_size;      // supersampled target size
+uniform float u_xray_opacity;
+
+layout(location = 0) out vec4 f_accum;  // best: (colour, w), depth = w; blend: (sum w c, sum w); xray: premultiplied
+
+void main() {
+  ivec2 px = ivec2(gl_FragCoord.xy);
+  uint node = imageLoad(u_heads, px).r;
+  if (node == kEnd) discard;
+  // Insertion sort of the nearest LIST_MAX fragments by t.
+  float ts[LIST_MAX];
+  uint ids[LIST_MAX];
+  int n = 0;
+  uint total = 0u;
+  for (; node != kEnd && node < u_capacity; node = u_links[node].x) {
+    ++total;
+    float t = uintBitsToFloat(u_nodes[node].x);
+    if (n == LIST_MAX && !(t < ts[LIST_MAX - 1])) continue;
+    int j = n < LIST_MAX ? n++ : LIST_MAX - 1;
+    for (; j > 0 && ts[j - 1] > t; --j) {
+      ts[j] = ts[j - 1];
+      ids[j] = ids[j - 1];
+    }
+    ts[j] = t;
+    ids[j] = node;
+  }
+  if (total > uint(LIST_MAX)) atomicAdd(u_truncated, 1u);
+  atomicMax(u_max_fragments, total);
+
+  // The eye ray through this supersample's centre: t along the view axis gives the point.
+  vec2 ndc = gl_FragCoord.xy / u_target_size * 2.0 - 1.0;
+  vec4 far = u_world_from_clip * vec4(ndc, 1e-4, 1.0);  // reverse z: about 10 m ahead, for a precise direction
+  vec3 eye = u_frame.eye.xyz;
+  vec3 dir = normalize(far.xyz / far.w - eye);
+  float z_per_m = -(mat3(u_frame.view_from_world) * dir).z;
+
+#ifdef XRAY
+#ifdef XRAY_COMPLEXITY
+  f_accum = vec4(false_color(log2(1.0 + float(total)) / log2(1.0 + float(LIST_MAX))), 1.0);
+#else
+  vec3 c = vec3(0.0);
+  float transmit = 1.0;
+  for (int k = 0; k < n; ++k) {
+    uvec4 d = u_nodes[ids[k]];
+    vec2 rg = unpackHalf2x16(d.z);
+    vec3 col = vec3(rg, unpackHalf2x16(d.w).x);
+    c += transmit * u_xray_opacity * col;
+    transmit *= 1.0 - u_xray_opacity;
+  }
+  f_accum = vec4(c, 1.0 - transmit);
+#endif
+#else
+  // The front surface: the nearest front-facing fragment (as the geometry pass's, which culls
+  // back faces).
+  int front_k = -1;
+  vec3 normals[LIST_MAX];
+  for (int k = 0; k < n; ++k) {
+    normals[k] = oct_decode(unpackSnorm2x16(u_nodes[ids[k]].y));
+    vec3 q = eye + dir * (ts[k] / z_per_m);
+    if (front_k < 0 && dot(normals[k], eye - q) > 0.0) front_k = k;
+  }
+  if (front_k < 0) discard;
+  Front front = make_front(eye + dir * (ts[front_k] / z_per_m), ts[front_k], normals[front_k],
+                           int(u_links[ids[front_k]].y));
+  float best_w = 0.0, sum_w = 0.0;
+  vec3 best_c = vec3(0.0), sum_c = vec3(0.0);
+  for (int k = 0; k < n; ++k) {
+    float t = ts[k];
+    uvec4 d = u_nodes[ids[k]];
+    int id = int(u_links[ids[k]].y);
+    vec3 q = eye + dir * (t / z_per_m);
+    vec2 b_at = unpackHalf2x16(d.w);
+    float w = competing_weight(front, id, q, normals[k], t, b_at.y);
+    if (!(w > 0.0)) continue;
+    vec3 col = vec3(unpackHalf2x16(d.z), b_at.x);
+    if (w > best_w) {
+      best_w = w;
+      best_c = col;
+    }
+    sum_w += w;
+    sum_c += w * col;
+  }
+#ifdef BEST
+  if (!(best_w > 0.0)) discard;
+  f_accum = vec4(best_c, best_w);
+  gl_FragDepth = best_w;
+#else
+  if (!(sum_w > 0.0)) discard;
+  f_accum = vec4(sum_c, sum_w);
+#endif
+#endif
+}

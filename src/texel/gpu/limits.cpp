@@ -1,0 +1,66 @@
+#include "texel/gpu/limits.h"
+
+#include <epoxy/gl.h>
+#include <fmt/format.h>
+
+#include "texel/core/error.h"
+
+namespace texel::gpu {
+
+namespace {
+
+// Extension enums (not all in epoxy's core headers).
+constexpr GLenum kNvxTotal = 0x9048;       // GPU_MEMORY_INFO_TOTAL_AVAILABLE_MEMORY_NVX, KiB
+constexpr GLenum kNvxAvailable = 0x9049;   // GPU_MEMORY_INFO_CURRENT_AVAILABLE_VIDMEM_NVX, KiB
+constexpr GLenum kAtiTextureFree = 0x87FC; // TEXTURE_FREE_MEMORY_ATI, KiB (first of four)
+
+constexpr double kMiB = 1024.0 * 1024.0;
+
+}  // namespace
+
+Limits query_limits() {
+  Limits l;
+  GLint v = 0;
+  glGetIntegerv(GL_MAX_TEXTURE_SIZE, &v);
+  l.max_texture_size = v;
+  glGetIntegerv(GL_MAX_ARRAY_TEXTURE_LAYERS, &v);
+  l.max_array_layers = v;
+  GLint64 v64 = 0;
+  glGetInteger64v(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &v64);
+  l.max_ssbo_bytes = v64;
+  glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &v);
+  l.max_renderbuffer_size = v;
+  if (epoxy_has_gl_extension("GL_NVX_gpu_memory_info")) {
+    GLint total = 0, avail = 0;
+    glGetIntegerv(kNvxTotal, &total);
+    glGetIntegerv(kNvxAvailable, &avail);
+    l.total_bytes = int64_t{total} * 1024;
+    l.free_bytes = int64_t{avail} * 1024;
+  } else if (epoxy_has_gl_extension("GL_ATI_meminfo")) {
+    GLint free4[4] = {0, 0, 0, 0};
+    glGetIntegerv(kAtiTextureFree, free4);
+    l.free_bytes = int64_t{free4[0]} * 1024;
+  }
+  while (glGetError() != GL_NO_ERROR) {
+  }
+  return l;
+}
+
+nlohmann::json to_json(const Limits& l) {
+  nlohmann::json j{{"max_texture_size", l.max_texture_size},
+                   {"max_array_layers", l.max_array_layers},
+                   {"max_ssbo_bytes", l.max_ssbo_bytes},
+                   {"max_renderbuffer_size", l.max_renderbuffer_size}};
+  j["total_bytes"] = l.total_bytes ? nlohmann::json(*l.total_bytes) : nlohmann::json(nullptr);
+  j["free_bytes"] = l.free_bytes ? nlohmann::json(*l.free_bytes) : nlohmann::json(nullptr);
+  return j;
+}
+
+void check_fits(int64_t bytes, const char* what) {
+  const Limits l = query_limits();
+  if (l.free_bytes && bytes > *l.free_bytes)
+    throw Error(fmt::format("{} needs {:.0f} MiB but the GPU has {:.0f} MiB free", what, bytes / kMiB,
+                            *l.free_bytes / kMiB));
+}
+
+}  // namespace texel::gpu

@@ -1,0 +1,30 @@
+#pragma once
+// What the current GL context can hold: the limits texel's uploads and fragment lists must fit,
+// and the free device memory where the driver reports it (GL_NVX_gpu_memory_info on NVIDIA,
+// GL_ATI_meminfo on AMD; llvmpipe reports none: its memory is the host's).
+#include <cstdint>
+#include <optional>
+
+#include <nlohmann/json.hpp>
+
+namespace texel::gpu {
+
+struct Limits {
+  int max_texture_size = 0;
+  int max_array_layers = 0;
+  int64_t max_ssbo_bytes = 0;         // GL_MAX_SHADER_STORAGE_BLOCK_SIZE
+  int64_t max_renderbuffer_size = 0;
+  std::optional<int64_t> total_bytes;  // device memory, where reported
+  std::optional<int64_t> free_bytes;   // free device memory now, where reported
+};
+
+// Reads the limits of the current context.
+Limits query_limits();
+
+nlohmann::json to_json(const Limits& l);
+
+// Throws texel::Error "<what> needs N MiB but the GPU has M MiB free" when the driver reports
+// free memory and `bytes` exceeds it.
+void check_fits(int64_t bytes, const char* what);
+
+}  // namespace texel::gpu

@@ -1,0 +1,192 @@
+#include "texel/render/scan_select.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <set>
+
+#include "texel/model/reliability.h"
+#include "texel/render/renderer.h"
+
+namespace texel::render {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kNear = 1e-3;  // clip_from_camera's near plane
+
+// The view frustum as half-spaces a . p_cam + d >= 0 in camera axes (x right, y up, -z ahead),
+// widened by `margin` pixels on each side.
+struct Frustum {
+  Eigen::Vector4d planes[5];
+  explicit Frustum(const Intrinsics& k, double margin) {
+    const double l = -margin, r = k.w + margin, t = -margin, b = k.h + margin;
+    planes[0] = {k.fx, 0, -(k.cx - l), 0};   // pixel x >= l
+    planes[1] = {-k.fx, 0, (k.cx - r), 0};   // pixel x <= r
+    planes[2] = {0, -k.fy, -(k.cy - t), 0};  // pixel y >= t
+    planes[3] = {0, k.fy, (k.cy - b), 0};    // pixel y <= b
+    planes[4] = {0, 0, -1, -kNear};          // in front of the near plane
+  }
+  bool contains(const Vec3d& p) const {
+    for (const auto& pl : planes)
+      if (pl.head<3>().dot(p) + pl[3] < 0) return false;
+    return true;
+  }
+  // False only when all corners of the box (camera axes) lie outside one plane.
+  bool may_intersect(const std::array<Vec3d, 8>& corners) const {
+    for (const auto& pl : planes) {
+      bool all_out = true;
+      for (const Vec3d& c : corners)
+        if (pl.head<3>().dot(c) + pl[3] >= 0) {
+          all_out = false;
+          break;
+        }
+      if (all_out) return false;
+    }
+    return true;
+  }
+};
+
+}  // namespace
+
+ScanBounds scan_bounds(const TexelImage& s, const std::vector<Vec3f>& normals, int levels) {
+  ScanBounds b;
+  b.levels = levels;
+  b.origin = s.sensor_origin();
+  b.theta = s.theta;
+  const Mat4d wfs = s.world_from_sensor();
+  const Mat3d rot = wfs.block<3, 3>(0, 0);
+  Vec3d lo = Vec3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  Vec3d normal_sum = Vec3d::Zero();
+  const int w = s.grid.w, h = s.grid.h;
+  const int su = std::max(1, w / 32), sv = std::max(1, h / 24);
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      if (!s.valid(u, v)) continue;
+      const Vec3d p = (wfs * s.point_sensor(u, v).homogeneous()).head<3>();
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+      const size_t i = s.index(u, v);
+      if (i < normals.size()) normal_sum += rot * normals[i].cast<double>();
+      if (u % su == 0 && v % sv == 0) {
+        b.samples.push_back(p.cast<float>());
+        b.cell.push_back(static_cast<float>(s.range[i] * s.theta));
+      }
+    }
+  if (!std::isfinite(lo.x())) return b;
+  b.empty = false;
+  b.box_min = lo;
+  b.box_max = hi;
+  b.centre = (lo + hi) / 2;
+  b.radius = (hi - lo).norm() / 2;
+  // The normal cone: the mean direction and the widest angle from it.
+  if (normal_sum.norm() > 1e-9) {
+    b.cone_axis = normal_sum.normalized();
+    double min_cos = 1;
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) {
+        const size_t i = s.index(u, v);
+        if (!s.valid(u, v) || i >= normals.size() || normals[i].isZero()) continue;
+        min_cos = std::min(min_cos, b.cone_axis.dot((rot * normals[i].cast<double>()).normalized()));
+      }
+    b.cone_angle = std::acos(std::clamp(min_cos, -1.0, 1.0));
+  }
+  return b;
+}
+
+double expected_reliability(const ScanBounds& b, const Vec3d& eye, const Vec3d& target, double eye_cell) {
+  const Vec3d to_sensor = b.origin - target, to_eye = eye - target;
+  if (to_sensor.norm() < 1e-12 || to_eye.norm() < 1e-12) return 1.0;
+  const double a_p = pov_confidence(to_sensor.normalized().dot(to_eye.normalized()));
+  // The scan's cell at the target against the eye's pixel footprint there: sampling finer than
+  // the eye's pixels is all the viewer can use.
+  const double scan_cell = b.theta * to_sensor.norm();
+  const double a_res = scan_cell > 0 ? std::min(1.0, eye_cell / scan_cell) : 1.0;
+  return a_p * a_res;
+}
+
+std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, const CameraView& view,
+                                     const RenderOptions& opts, bool composite) {
+  std::vector<ScanChoice> out(bounds.size());
+  const std::set<int> excluded(opts.exclude_scans.begin(), opts.exclude_scans.end());
+  const Mat4d cam_from_world = view.world_from_camera.inverse();
+  const Vec3d eye = view.world_from_camera.block<3, 1>(0, 3);
+  const Intrinsics& k = view.intrinsics;
+  const Frustum frustum(k, 0.02 * std::max(k.w, k.h));
+  const double f_eye = k.fy > 0 ? k.fy : 1.0;
+  for (size_t i = 0; i < bounds.size(); ++i) {
+    const ScanBounds& b = bounds[i];
+    ScanChoice& c = out[i];
+    if (excluded.count(static_cast<int>(i))) {
+      c.why = ScanChoice::Why::Excluded;
+      continue;
+    }
+    if (b.empty) {
+      c.why = ScanChoice::Why::OutsideFrustum;
+      continue;
+    }
+    std::array<Vec3d, 8> corners;
+    for (int j = 0; j < 8; ++j) {
+      const Vec3d p((j & 1) ? b.box_max.x() : b.box_min.x(), (j & 2) ? b.box_max.y() : b.box_min.y(),
+                    (j & 4) ? b.box_max.z() : b.box_min.z());
+      corners[static_cast<size_t>(j)] = (cam_from_world * p.homogeneous()).head<3>();
+    }
+    if (!frustum.may_intersect(corners)) {
+      c.why = ScanChoice::Why::OutsideFrustum;
+      continue;
+    }
+    if (composite) {
+      // Every normal n within cone_angle of the axis and every point p in the sphere face away
+      // (n . (eye - p) <= 0) when the axis, seen from the eye, is within 90 degrees minus the
+      // cone and the sphere's angular radius of the direction to the centre.
+      const Vec3d to_centre = b.centre - eye;
+      const double d = to_centre.norm();
+      if (d > b.radius * 1.001 && b.cone_angle < kPi / 2) {
+        const double beta = std::acos(std::clamp(b.cone_axis.dot(to_centre / d), -1.0, 1.0));
+        if (beta + b.cone_angle + std::asin(std::min(1.0, b.radius / d)) < kPi / 2 - 1e-3) {
+          c.why = ScanChoice::Why::BackFacing;
+          continue;
+        }
+      }
+    }
+    // The finest cell on screen over the samples in view (all samples in front of the eye when
+    // none is in view), in output pixels; and where the scan's visible part is, for ranking.
+    double finest = 0, finest_front = 0;
+    Vec3d visible_sum = Vec3d::Zero();
+    size_t visible = 0;
+    for (size_t j = 0; j < b.samples.size(); ++j) {
+      const Vec3d pw = b.samples[j].cast<double>();
+      const Vec3d pc = (cam_from_world * pw.homogeneous()).head<3>();
+      if (!(-pc.z() > kNear)) continue;
+      const double px = b.cell[j] * f_eye / -pc.z();
+      finest_front = std::max(finest_front, px);
+      if (frustum.contains(pc)) {
+        finest = std::max(finest, px);
+        visible_sum += pw;
+        ++visible;
+      }
+    }
+    if (visible == 0) finest = finest_front;
+    c.drawn = true;
+    c.level = 0;
+    if (opts.lod && finest > 0)
+      while (c.level + 1 < b.levels && finest * double(1 << (c.level + 1)) <= opts.lod_pixels) ++c.level;
+    const Vec3d target = visible ? Vec3d(visible_sum / double(visible)) : b.centre;
+    const double eye_cell = (target - eye).norm() / f_eye;
+    const double fraction = b.samples.empty() ? 1.0 : double(visible) / double(b.samples.size());
+    c.score = expected_reliability(b, eye, target, eye_cell) * std::sqrt(std::max(fraction, 1e-3));
+  }
+  if (opts.max_scans > 0) {
+    std::vector<size_t> order;
+    for (size_t i = 0; i < out.size(); ++i)
+      if (out[i].drawn) order.push_back(i);
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return out[a].score > out[b].score; });
+    for (size_t r = static_cast<size_t>(opts.max_scans); r < order.size(); ++r) {
+      out[order[r]].drawn = false;
+      out[order[r]].why = ScanChoice::Why::NotTopK;
+    }
+  }
+  return out;
+}
+
+}  // namespace texel::render

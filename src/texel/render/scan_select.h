@@ -1,0 +1,50 @@
+#pragma once
+// Which scans a view draws, and at which level of detail (issue 7): frustum culling on each
+// scan's bounding box, back-facing scan culling on its normal cone, the screen-adaptive level
+// (the coarsest whose cells stay under opts.lod_pixels output pixels at the scan's nearest
+// visible sample), and --max-scans K: the K scans of highest expected reliability for the view,
+// like the k nearest cameras of unstructured lumigraph rendering.
+#include <vector>
+
+#include "texel/model/texel_image.h"
+
+namespace texel::render {
+
+struct RenderOptions;
+
+// What selection needs of a scan, computed once at upload.
+struct ScanBounds {
+  Vec3d box_min = Vec3d::Zero(), box_max = Vec3d::Zero();  // world AABB of its samples
+  Vec3d centre = Vec3d::Zero();                           // bounding sphere
+  double radius = 0;
+  Vec3d cone_axis = Vec3d::UnitZ();  // world normals lie within cone_angle of it
+  double cone_angle = 3.2;           // > pi/2: no culling possible
+  Vec3d origin = Vec3d::Zero();      // sensor origin (world)
+  double theta = 0;                  // angular pitch of the grid
+  std::vector<Vec3f> samples;        // up to ~32 x 24 world points spread over the grid
+  std::vector<float> cell;           // world size of one full-resolution cell at each (r theta)
+  int levels = 1;                    // LOD levels uploaded
+  bool empty = true;                 // no sample with a return
+};
+
+// normals: estimate_normals(scan) (sensor axes).
+ScanBounds scan_bounds(const TexelImage& scan, const std::vector<Vec3f>& normals, int levels);
+
+struct ScanChoice {
+  bool drawn = false;
+  int level = 0;
+  double score = 0;  // expected reliability (--max-scans ranking); 0 when culled
+  enum class Why { Drawn, Excluded, OutsideFrustum, BackFacing, NotTopK } why = Why::Drawn;
+};
+
+// Per scan. composite: best / blend / xray (only there are back-facing scans invisible; the
+// default mode's plain z-buffer shows back faces).
+std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, const CameraView& view,
+                                     const RenderOptions& opts, bool composite);
+
+// Expected reliability of a scan for a viewer at `eye` looking at `target` (both world): the
+// agreement of the directions from the target to the scan's sensor and to the eye, times how
+// much of the viewer's resolution the scan's sampling supports there.
+double expected_reliability(const ScanBounds& b, const Vec3d& eye, const Vec3d& target, double eye_cell);
+
+}  // namespace texel::render

@@ -1,0 +1,209 @@
+// Issue 7 on the GPU: the lists compositor agrees with the others and reports overflow; xray
+// composites every fragment; LOD keeps what is visible (PSNR >= 38 dB against full resolution)
+// while drawing fewer triangles; --max-scans draws only the chosen scans.
+#include <cmath>
+#include <filesystem>
+
+#include "render/render_support.h"
+#include "texel/core/error.h"
+#include "texel/io/dataset.h"
+#include "texel/render/view_select.h"
+
+using namespace texel;
+using namespace texel::test;
+using render::Compositor;
+using render::Mode;
+
+namespace {
+
+std::vector<uint8_t> union_mask(const ImageU8& a, const ImageU8& b, size_t* covered = nullptr) {
+  std::vector<uint8_t> m(static_cast<size_t>(a.w) * a.h);
+  size_t n = 0;
+  for (int y = 0; y < a.h; ++y)
+    for (int x = 0; x < a.w; ++x) {
+      const bool c = a.at(x, y, 3) > 0 || b.at(x, y, 3) > 0;
+      m[static_cast<size_t>(y) * a.w + x] = c;
+      n += c;
+    }
+  if (covered) *covered = n;
+  return m;
+}
+
+render::RenderResult render_opts(const TexelModel& m, const CameraView& v, const render::RenderOptions& o,
+                                 render::FrameStats* stats = nullptr) {
+  render::Renderer r(gl(), m);
+  auto out = r.render(v, o);
+  if (stats) *stats = r.last_frame();
+  return out;
+}
+
+// PSNR of the images composited over black (premultiplied RGB), over pixels either covers: a
+// silhouette that moves by a fraction of a pixel costs what it costs on screen.
+double psnr_composited(const ImageU8& a, const ImageU8& b) {
+  double se = 0;
+  size_t n = 0;
+  for (int y = 0; y < a.h; ++y)
+    for (int x = 0; x < a.w; ++x) {
+      if (a.at(x, y, 3) == 0 && b.at(x, y, 3) == 0) continue;
+      for (int c = 0; c < 3; ++c) {
+        const double d = a.at(x, y, c) * a.at(x, y, 3) / 255.0 - b.at(x, y, c) * b.at(x, y, 3) / 255.0;
+        se += d * d;
+      }
+      n += 3;
+    }
+  return n == 0 || se == 0 ? 99.0 : 10 * std::log10(255.0 * 255.0 * n / se);
+}
+
+TexelModel first_scans(const TexelModel& m, size_t n) {
+  TexelModel out = m;
+  if (out.scans.size() > n) out.scans.resize(n);
+  out.finalize();
+  return out;
+}
+
+// Two planes, each seen by its own scan: red at z = 0.5 in front of blue at z = 0 (seen from +z).
+TexelModel two_layers() {
+  Scene front, back;
+  front.rects.push_back(Rect{2, 0.5, {-0.6, -0.6}, {0.6, 0.6}, {220, 30, 30}, {220, 30, 30}});
+  back.rects.push_back(Rect{2, 0.0, {-1.5, -1.5}, {1.5, 1.5}, {30, 30, 220}, {30, 30, 220}});
+  std::vector<TexelImage> scans;
+  scans.push_back(scan_scene(front, look_at({0.05, 0.02, 3}, {0, 0, 0}, Vec3d(0, 1, 0)), {96, 72, 60, 0, 1}));
+  scans.push_back(scan_scene(back, look_at({-0.05, 0.03, 3}, {0, 0, 0}, Vec3d(0, 1, 0)), {96, 72, 60, 0, 2}));
+  return make_model(std::move(scans));
+}
+
+double srgb_to_lin(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); }
+double lin_to_srgb(double c) { return c <= 0.0031308 ? c * 12.92 : 1.055 * std::pow(c, 1 / 2.4) - 0.055; }
+
+}  // namespace
+
+TEST(Lists, AgreeWithPassesOnSampleDatasets) {
+  for (const char* name : {"7scenes-redkitchen-20", "open3d-icl-livingroom-5", "stanford-bunny-range"}) {
+    TexelModel m = first_scans(load_dataset(data_dir() / name), 5);
+    const CameraView v = render::resize_view(m.scan_view(m.scans.size() / 2), 160, 120);
+    for (Mode mode : {Mode::Best, Mode::Blend}) {
+      render::RenderOptions o;
+      o.mode = mode;
+      o.compositor = Compositor::Passes;
+      const auto passes = render_opts(m, v, o);
+      o.compositor = Compositor::Lists;
+      render::FrameStats st;
+      const auto lists = render_opts(m, v, o, &st);
+      size_t covered = 0;
+      const auto mask = union_mask(passes.rgba, lists.rgba, &covered);
+      const double db = psnr_rgb(passes.rgba, lists.rgba, &mask);
+      std::printf("%s %s: lists vs passes %.2f dB over %zu px; %zu nodes (%.1f per supersample, max %zu), %zu bytes\n",
+                  name, render::to_string(mode), db, covered, st.list_nodes,
+                  double(st.list_nodes) / (160.0 * 120 * 4), st.list_max_fragments, st.list_bytes);
+      EXPECT_GE(db, 40.0) << name << " " << render::to_string(mode);
+      EXPECT_GT(covered, mask.size() / 20);
+      EXPECT_GT(st.list_nodes, 0u);
+      EXPECT_EQ(st.pixels_truncated, 0u);
+    }
+  }
+}
+
+TEST(Lists, GrowWhenAFrameNeedsMoreNodesAndFailClearlyOverBudget) {
+  // Twelve scans of one plane: twelve fragments per supersample, three times the first guess.
+  Scene s;
+  s.rects.push_back(Rect{2, 0.0, {-1, -1}, {1, 1}, {200, 120, 40}, {40, 120, 200}, 0.25});
+  std::vector<TexelImage> scans;
+  for (int i = 0; i < 12; ++i)
+    scans.push_back(scan_scene(s, look_at({0.1 * (i % 4) - 0.15, 0.1 * (i / 4) - 0.1, 2.5}, {0, 0, 0}, Vec3d(0, 1, 0)),
+                               {64, 48, 50, 0, uint32_t(i + 1)}));
+  const TexelModel m = make_model(std::move(scans));
+  const CameraView v = make_view(look_at({0, 0, 2.4}, {0, 0, 0}, Vec3d(0, 1, 0)), 96, 72, 70);
+  render::RenderOptions o;
+  o.mode = Mode::Blend;
+  o.compositor = Compositor::Lists;
+  render::FrameStats st;
+  const auto lists = render_opts(m, v, o, &st);
+  EXPECT_GE(st.list_retries, 1);
+  EXPECT_GE(st.list_max_fragments, 12u);
+  EXPECT_GE(st.list_capacity, st.list_nodes);
+  o.compositor = Compositor::Passes;
+  const auto passes = render_opts(m, v, o);
+  const auto mask = union_mask(passes.rgba, lists.rgba);
+  EXPECT_GE(psnr_rgb(passes.rgba, lists.rgba, &mask), 40.0);
+  // A budget below what the view needs is an error naming it, not a silently wrong image.
+  o.compositor = Compositor::Lists;
+  o.list_budget_mib = 1;
+  try {
+    render_opts(m, make_view(v.world_from_camera, 480, 360, 350), o);
+    FAIL() << "expected a list budget error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("list budget"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Xray, CompositesEveryFragmentFrontToBack) {
+  const TexelModel m = two_layers();
+  const CameraView v = make_view(look_at({0, 0, 3}, {0, 0, 0}, Vec3d(0, 1, 0)), 96, 72, 60);
+  render::RenderOptions o;
+  o.mode = Mode::Xray;
+  o.xray_opacity = 0.5f;
+  o.samples = 1;
+  const auto x = render_opts(m, v, o);
+  // Centre: red over blue. Straight colour = (a r + (1 - a) a b) / (1 - (1 - a)^2), alpha 0.75.
+  const double a = 0.5;
+  Eigen::Vector3i expect;
+  const Eigen::Vector3i red(220, 30, 30), blue(30, 30, 220);
+  for (int c = 0; c < 3; ++c) {
+    const double lin = (a * srgb_to_lin(red[c] / 255.0) + (1 - a) * a * srgb_to_lin(blue[c] / 255.0)) / (1 - (1 - a) * (1 - a));
+    expect[c] = static_cast<int>(std::lround(lin_to_srgb(lin) * 255));
+  }
+  EXPECT_TRUE(near_color(x.rgba, 48, 36, expect, 4))
+      << int(x.rgba.at(48, 36, 0)) << "," << int(x.rgba.at(48, 36, 1)) << "," << int(x.rgba.at(48, 36, 2));
+  EXPECT_NEAR(x.rgba.at(48, 36, 3), 191, 2);
+  // Outside the red square (x = -1.3 m) only blue, at opacity a.
+  EXPECT_TRUE(near_color(x.rgba, 22, 36, blue, 4));
+  EXPECT_NEAR(x.rgba.at(22, 36, 3), 128, 2);
+  // Blend shows only the front surface there.
+  o.mode = Mode::Blend;
+  const auto b = render_opts(m, v, o);
+  EXPECT_TRUE(near_color(b.rgba, 48, 36, red, 4));
+  // Depth complexity: two fragments in the centre, one outside, in different false colours.
+  o.mode = Mode::Xray;
+  o.xray_complexity = true;
+  const auto cx = render_opts(m, v, o);
+  EXPECT_EQ(cx.rgba.at(48, 36, 3), 255);
+  EXPECT_FALSE(near_color(cx.rgba, 48, 36, Eigen::Vector3i(cx.rgba.at(22, 36, 0), cx.rgba.at(22, 36, 1), cx.rgba.at(22, 36, 2)), 10));
+}
+
+TEST(Lod, KeepsWhatIsVisibleOnSampleDatasets) {
+  for (const char* name : {"7scenes-redkitchen-20", "open3d-icl-livingroom-5", "stanford-bunny-range"}) {
+    const TexelModel m = first_scans(load_dataset(data_dir() / name), 5);
+    // The middle scan's view at a quarter of its size: cells of about half a pixel.
+    const CameraView v = render::resize_view(m.scan_view(m.scans.size() / 2), 160, 120);
+    render::RenderOptions o;
+    o.mode = Mode::Blend;
+    o.lod = false;
+    render::FrameStats full_st, lod_st;
+    const auto full = render_opts(m, v, o, &full_st);
+    o.lod = true;
+    const auto lod = render_opts(m, v, o, &lod_st);
+    const double db = psnr_composited(full.rgba, lod.rgba);
+    int max_level = 0;
+    for (int l : lod_st.levels) max_level = std::max(max_level, l);
+    std::printf("%s: LOD vs full %.2f dB; %zu vs %zu triangles (max level %d)\n", name, db, lod_st.triangles,
+                full_st.triangles, max_level);
+    EXPECT_GE(db, 38.0) << name;
+    EXPECT_GE(max_level, 1) << name;
+    EXPECT_LT(lod_st.triangles * 2, full_st.triangles) << name;
+  }
+}
+
+TEST(MaxScans, DrawsOnlyTheChosenScans) {
+  const TexelModel m = two_layers();
+  const CameraView v = make_view(look_at({0, 0, 3}, {0, 0, 0}, Vec3d(0, 1, 0)), 96, 72, 60);
+  render::RenderOptions o;
+  o.mode = Mode::Blend;
+  o.max_scans = 1;
+  render::FrameStats st;
+  render_opts(m, v, o, &st);
+  EXPECT_EQ(st.scans_drawn, 1);
+  EXPECT_EQ(st.scans_culled, 1);
+  o.max_scans = 0;
+  render_opts(m, v, o, &st);
+  EXPECT_EQ(st.scans_drawn, 2);
+}
