@@ -1,11 +1,13 @@
-// Per-pixel fragment lists (DESIGN.md §5, the `lists` compositor): a node per fragment in an
-// SSBO, allocated with an atomic counter, chained from a head-pointer image. A node holds what
+// Per-pixel fragment lists (DESIGN.md §5, the `lists` compositor): a node per fragment in a
+// buffer object, allocated with an atomic counter, chained from a head-pointer image. The nodes
+// are read and written as image buffers rather than storage blocks: drivers may cap a storage
+// block far below the buffer sizes lists need (128 MiB on llvmpipe), buffer textures much less so. A node holds what
 // ranking needs: z-depth t, the interpolated normal (octahedral snorm16), linear colour and a_t
 // (half floats), the scan and the next node. The world point is rebuilt from t on the eye ray.
 layout(binding = 0, offset = 0) uniform atomic_uint u_node_count;
 layout(binding = 0, r32ui) uniform coherent uimage2D u_heads;  // 0xffffffff = empty
-layout(std430, binding = 4) buffer ListNodes { uvec4 u_nodes[]; };  // t, normal, rg, b + a_t
-layout(std430, binding = 5) buffer ListLinks { uvec2 u_links[]; };  // next, scan
+layout(binding = 1, rgba32ui) uniform coherent uimageBuffer u_nodes;  // t, normal, rg, b + a_t
+layout(binding = 2, rg32ui) uniform coherent uimageBuffer u_links;    // next, scan
 // Written by the sort: supersamples with more fragments than LIST_MAX, most fragments in one.
 layout(std430, binding = 6) buffer ListStats { uint u_truncated; uint u_max_fragments; };
 uniform uint u_capacity;
@@ -31,7 +33,8 @@ bool list_append(ivec2 px, float t, vec3 n, vec3 c, float a_t, int scan) {
   uint i = atomicCounterIncrement(u_node_count);
   if (i >= u_capacity) return false;
   uint next = imageAtomicExchange(u_heads, px, i);
-  u_nodes[i] = uvec4(floatBitsToUint(t), packSnorm2x16(oct_encode(n)), packHalf2x16(c.rg), packHalf2x16(vec2(c.b, a_t)));
-  u_links[i] = uvec2(next, uint(scan));
+  imageStore(u_nodes, int(i), uvec4(floatBitsToUint(t), packSnorm2x16(oct_encode(n)), packHalf2x16(c.rg),
+                                    packHalf2x16(vec2(c.b, a_t))));
+  imageStore(u_links, int(i), uvec4(next, uint(scan), 0u, 0u));
   return true;
 }

@@ -24,9 +24,9 @@ void main() {
   uint ids[LIST_MAX];
   int n = 0;
   uint total = 0u;
-  for (; node != kEnd && node < u_capacity; node = u_links[node].x) {
+  for (; node != kEnd && node < u_capacity; node = imageLoad(u_links, int(node)).x) {
     ++total;
-    float t = uintBitsToFloat(u_nodes[node].x);
+    float t = uintBitsToFloat(imageLoad(u_nodes, int(node)).x);
     if (n == LIST_MAX && !(t < ts[LIST_MAX - 1])) continue;
     int j = n < LIST_MAX ? n++ : LIST_MAX - 1;
     for (; j > 0 && ts[j - 1] > t; --j) {
@@ -53,7 +53,7 @@ void main() {
   vec3 c = vec3(0.0);
   float transmit = 1.0;
   for (int k = 0; k < n; ++k) {
-    uvec4 d = u_nodes[ids[k]];
+    uvec4 d = imageLoad(u_nodes, int(ids[k]));
     vec2 rg = unpackHalf2x16(d.z);
     vec3 col = vec3(rg, unpackHalf2x16(d.w).x);
     c += transmit * u_xray_opacity * col;
@@ -67,19 +67,19 @@ void main() {
   int front_k = -1;
   vec3 normals[LIST_MAX];
   for (int k = 0; k < n; ++k) {
-    normals[k] = oct_decode(unpackSnorm2x16(u_nodes[ids[k]].y));
+    normals[k] = oct_decode(unpackSnorm2x16(imageLoad(u_nodes, int(ids[k])).y));
     vec3 q = eye + dir * (ts[k] / z_per_m);
     if (front_k < 0 && dot(normals[k], eye - q) > 0.0) front_k = k;
   }
   if (front_k < 0) discard;
   Front front = make_front(eye + dir * (ts[front_k] / z_per_m), ts[front_k], normals[front_k],
-                           int(u_links[ids[front_k]].y));
+                           int(imageLoad(u_links, int(ids[front_k])).y));
   float best_w = 0.0, sum_w = 0.0;
   vec3 best_c = vec3(0.0), sum_c = vec3(0.0);
   for (int k = 0; k < n; ++k) {
     float t = ts[k];
-    uvec4 d = u_nodes[ids[k]];
-    int id = int(u_links[ids[k]].y);
+    uvec4 d = imageLoad(u_nodes, int(ids[k]));
+    int id = int(imageLoad(u_links, int(ids[k])).y);
     vec3 q = eye + dir * (t / z_per_m);
     vec2 b_at = unpackHalf2x16(d.w);
     float w = competing_weight(front, id, q, normals[k], t, b_at.y);

@@ -21,9 +21,11 @@ in Fragment {
 
 // a_t of every surviving triangle (DESIGN.md §4), computed at upload; gl_PrimitiveID counts the
 // triangles of this scan's draw (it restarts with each draw of a multi-draw).
-layout(std430, binding = 2) readonly buffer TriangleReliability { float u_triangle_a_t[]; };
+// A buffer texture rather than an SSBO: storage blocks may be capped small (128 MiB on llvmpipe),
+// texture buffers hold far more texels, so many scans fit.
+layout(binding = 9) uniform samplerBuffer u_triangle_a_t;
 
-float triangle_a_t() { return u_triangle_a_t[f_in.triangle_base + gl_PrimitiveID]; }
+float triangle_a_t() { return texelFetch(u_triangle_a_t, f_in.triangle_base + gl_PrimitiveID).r; }
 
 #if defined(PASS_LIST)
 // No colour output: the fragment goes into its pixel's list.

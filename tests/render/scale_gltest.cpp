@@ -207,3 +207,38 @@ TEST(MaxScans, DrawsOnlyTheChosenScans) {
   render_opts(m, v, o, &st);
   EXPECT_EQ(st.scans_drawn, 2);
 }
+
+TEST(Lod, CoarseLevelsLeaveNoCracks) {
+  // One real scan from beside its own camera, at coarse levels: every pixel the full-resolution
+  // surface covers with its whole neighbourhood stays covered (cracks between levels would open
+  // pixel-wide seams there).
+  for (const char* name : {"open3d-icl-livingroom-5", "7scenes-redkitchen-20"}) {
+    const TexelModel m = first_scans(load_dataset(data_dir() / name), 1);
+    CameraView v = render::resize_view(m.scan_view(0), 320, 240);
+    v.world_from_camera = v.world_from_camera * synth::look_at({0.05, 0.03, 0}, {0, 0, -2}, Vec3d(0, 1, 0));
+    render::RenderOptions o;
+    o.mode = Mode::Default;
+    o.samples = 1;
+    o.lod = false;
+    const auto full = render_opts(m, v, o);
+    o.lod = true;
+    o.lod_pixels = 8;  // forces levels 2-3 here
+    render::FrameStats st;
+    const auto lod = render_opts(m, v, o, &st);
+    ASSERT_GE(st.levels[0], 2) << name;
+    size_t interior = 0, cracks = 0;
+    for (int y = 1; y + 1 < v.intrinsics.h; ++y)
+      for (int x = 1; x + 1 < v.intrinsics.w; ++x) {
+        bool all = true;
+        for (int dy = -1; dy <= 1 && all; ++dy)
+          for (int dx = -1; dx <= 1; ++dx)
+            if (full.rgba.at(x + dx, y + dy, 3) == 0) all = false;
+        if (!all) continue;
+        ++interior;
+        cracks += lod.rgba.at(x, y, 3) == 0;
+      }
+    std::printf("%s: level %d, %zu of %zu interior pixels uncovered\n", name, st.levels[0], cracks, interior);
+    EXPECT_GT(interior, 20000u);
+    EXPECT_LE(cracks, 2u) << name;  // without the seam fans: 22 (ICL) and 15 (7-Scenes)
+  }
+}

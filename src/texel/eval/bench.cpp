@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 
 #include <epoxy/gl.h>
 #include <fmt/format.h>
@@ -10,6 +11,8 @@
 #include "texel/core/log.h"
 #include "texel/gpu/context.h"
 #include "texel/io/dataset.h"
+#include "texel/eval/metrics.h"
+#include "texel/io/image_io.h"
 #include "texel/model/tessellate.h"
 #include "texel/render/view_select.h"
 
@@ -25,6 +28,60 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 
 bool uses_compositor(Mode m) { return m == Mode::Best || m == Mode::Blend; }
 
+// Median frame time after the warm-up frames.
+double time_frames(render::Renderer& r, const CameraView& view, const render::RenderOptions& ro,
+                   const BenchOptions& opts) {
+  for (int i = 0; i < opts.warmup; ++i) r.render(view, ro);
+  std::vector<double> t;
+  for (int i = 0; i < opts.frames; ++i) t.push_back(r.render(view, ro).gpu_ms);
+  return median(t);
+}
+
+// What level of detail buys and costs per mode: frame time, triangles, and PSNR against
+// full resolution and (where the view has ground truth at this size) against the truth.
+json lod_section(render::Renderer& r, const CameraView& view, const json& modes, const BenchOptions& opts) {
+  json out = json::object();
+  std::optional<ImageU8> gt, gt_mask;
+  if (!view.color_path.empty()) {
+    try {
+      ImageU8 g = load_color(view.color_path, true);
+      if (g.w == view.intrinsics.w && g.h == view.intrinsics.h) {
+        gt_mask = alpha_mask(g);
+        gt = composite_on_black(g);
+      }
+    } catch (const Error& e) {
+      spdlog::warn("bench: ground truth of {} not usable: {}", view.name, e.what());
+    }
+  }
+  for (Mode m : opts.modes) {
+    const json& entry = modes[render::to_string(m)];
+    render::RenderOptions ro = opts.render;
+    ro.mode = m;
+    if (uses_compositor(m)) ro.compositor = *render::parse_compositor(entry["compositor"].get<std::string>());
+    const ImageU8 with_lod = composite_on_black(r.render(view, ro).rgba);
+    const size_t tri_lod = r.last_frame().triangles;
+    ro.lod = false;
+    const double full_ms = time_frames(r, view, ro, opts);
+    const ImageU8 full = composite_on_black(r.render(view, ro).rgba);
+    const double lod_ms = entry["frame_ms"].get<double>();
+    json e{{"compositor", entry["compositor"]},
+           {"frame_ms", lod_ms},
+           {"frame_ms_full", full_ms},
+           {"speedup", full_ms / lod_ms},
+           {"triangles", tri_lod},
+           {"triangles_full", r.last_frame().triangles},
+           {"psnr_vs_full", std::min(99.0, psnr(with_lod, full))}};  // identical: +inf, shown as 99
+    if (gt) {
+      const double a = psnr(with_lod, *gt, &*gt_mask), b = psnr(full, *gt, &*gt_mask);
+      e["psnr_gt"] = a;
+      e["psnr_gt_full"] = b;
+      e["cost_db"] = b - a;
+    }
+    out[render::to_string(m)] = e;
+  }
+  return out;
+}
+
 }  // namespace
 
 void BenchOptions::Check() const {
@@ -32,6 +89,7 @@ void BenchOptions::Check() const {
   if (warmup < 0) throw Error(fmt::format("--warmup must be >= 0, got {}", warmup));
   if (width < 0 || height < 0) throw Error(fmt::format("--width/--height must be >= 0, got {}x{}", width, height));
   if (modes.empty()) throw Error("--modes: give at least one mode");
+  if (!(dolly >= 1 && dolly <= 1000)) throw Error(fmt::format("--dolly must be in [1, 1000], got {}", dolly));
 }
 
 double median(std::vector<double> v) {
@@ -61,7 +119,16 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
   j["triangles"] = triangles;
 
   const std::string spec = !opts.view.empty() ? opts.view : model.test_views.empty() ? "scan:0" : "test:0";
-  const CameraView view = render::resize_view(render::select_view(model, spec), opts.width, opts.height);
+  CameraView view = render::resize_view(render::select_view(model, spec), opts.width, opts.height);
+  if (opts.dolly > 1) {
+    // Back along the view axis, so the scene's centre is `dolly` times as far (scans seen from afar).
+    const Vec3d eye = view.world_from_camera.block<3, 1>(0, 3);
+    const Vec3d back = view.world_from_camera.block<3, 1>(0, 2);  // +z: behind the camera
+    const double d = (model.bounds.center() - eye).norm();
+    view.world_from_camera.block<3, 1>(0, 3) = eye + back * (opts.dolly - 1) * d;
+    view.color_path.clear();  // the ground truth is of the original pose
+  }
+  j["dolly"] = opts.dolly;
   j["view"] = spec;
   j["width"] = view.intrinsics.w;
   j["height"] = view.intrinsics.h;
@@ -85,7 +152,9 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
   json modes = json::object();
   Progress progress("bench", opts.modes.size() * 2);
   for (Mode m : opts.modes) {
-    json comps = json::object();
+    json comps = json::object(), lists;
+    size_t triangles = 0;
+    int scans_drawn = 0;
     double best_ms = 0;
     std::string best_name;
     const std::vector<Compositor> tried =
@@ -102,17 +171,28 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
         spdlog::info("bench: {} / {} skipped: {}", render::to_string(m), render::to_string(c), e.what());
         continue;
       }
-      for (int i = 0; i < opts.warmup; ++i) renderer.render(view, ro);
-      std::vector<double> t;
-      for (int i = 0; i < opts.frames; ++i) t.push_back(renderer.render(view, ro).gpu_ms);
-      const double med = median(t);
+      const double med = time_frames(renderer, view, ro, opts);
       const std::string name = uses_compositor(m) ? render::to_string(c) : "none";
       comps[name] = med;
+      const render::FrameStats& st = renderer.last_frame();
+      if (c == Compositor::Lists && uses_compositor(m)) {
+        const double px = double(view.intrinsics.w) * view.intrinsics.h;
+        lists = {{"frame_ms", med},
+                 {"nodes", st.list_nodes},
+                 {"nodes_per_pixel", st.list_nodes / px},
+                 {"bytes", st.list_bytes},
+                 {"bytes_per_pixel", st.list_bytes / px},
+                 {"max_fragments", st.list_max_fragments}};
+      }
+      triangles = st.triangles;
+      scans_drawn = st.scans_drawn;
       if (best_name.empty() || med < best_ms) best_ms = med, best_name = name;
       spdlog::info("bench: {} / {}: {:.2f} ms (median of {})", render::to_string(m), name, med, opts.frames);
     }
     progress.step(2);
-    modes[render::to_string(m)] = {{"frame_ms", best_ms}, {"compositor", best_name}, {"compositors", comps}};
+    modes[render::to_string(m)] = {{"frame_ms", best_ms},   {"compositor", best_name}, {"compositors", comps},
+                                   {"triangles", triangles}, {"scans_drawn", scans_drawn}};
+    if (!lists.is_null()) modes[render::to_string(m)]["lists"] = lists;
   }
   // Ratios to default from this run; default is measured even when not asked for.
   double default_ms = 0;
@@ -121,14 +201,12 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
   } else {
     render::RenderOptions ro = opts.render;
     ro.mode = Mode::Default;
-    for (int i = 0; i < opts.warmup; ++i) renderer.render(view, ro);
-    std::vector<double> t;
-    for (int i = 0; i < opts.frames; ++i) t.push_back(renderer.render(view, ro).gpu_ms);
-    default_ms = median(t);
+    default_ms = time_frames(renderer, view, ro, opts);
     j["default_frame_ms"] = default_ms;
   }
   for (auto& [name, m] : modes.items()) m["ratio_to_default"] = m["frame_ms"].get<double>() / default_ms;
   j["modes"] = modes;
+  if (opts.render.lod && opts.lod_compare) j["lod"] = lod_section(renderer, view, modes, opts);
   return j;
 }
 
@@ -142,9 +220,24 @@ std::string format_bench(const json& j) {
   for (const auto& [name, m] : j["modes"].items()) {
     std::string comps;
     for (const auto& [c, ms] : m["compositors"].items()) comps += fmt::format(" {} {:.2f}", c, ms.get<double>());
-    s += fmt::format("{:<12} {:8.2f} ms  x{:.2f} default  ({} ms)\n", name, m["frame_ms"].get<double>(),
-                     m["ratio_to_default"].get<double>(), comps.substr(1));
+    s += fmt::format("{:<12} {:8.2f} ms  x{:.2f} default  ({} ms), {} triangles\n", name, m["frame_ms"].get<double>(),
+                     m["ratio_to_default"].get<double>(), comps.substr(1), m.value("triangles", size_t{0}));
+    if (m.contains("lists"))
+      s += fmt::format("{:<12} lists: {:.2f} fragments / pixel, {:.1f} bytes / pixel, at most {} in one supersample\n", "",
+                       m["lists"]["nodes_per_pixel"].get<double>(), m["lists"]["bytes_per_pixel"].get<double>(),
+                       m["lists"]["max_fragments"].get<size_t>());
   }
+  if (j.contains("lod"))
+    for (const auto& [name, e] : j["lod"].items()) {
+      s += fmt::format("LOD {:<8} {:8.2f} ms vs {:.2f} ms full (x{:.2f}), {} vs {} triangles, {:.2f} dB vs full",
+                       name, e["frame_ms"].get<double>(), e["frame_ms_full"].get<double>(), e["speedup"].get<double>(),
+                       e["triangles"].get<size_t>(), e["triangles_full"].get<size_t>(),
+                       e["psnr_vs_full"].get<double>());
+      if (e.contains("cost_db"))
+        s += fmt::format("; vs truth {:.2f} dB (full {:.2f}, cost {:.2f} dB)", e["psnr_gt"].get<double>(),
+                         e["psnr_gt_full"].get<double>(), e["cost_db"].get<double>());
+      s += "\n";
+    }
   return s;
 }
 

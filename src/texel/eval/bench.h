@@ -19,6 +19,8 @@ struct BenchOptions {
   int warmup = 2;              // untimed frames first (shader compilation, allocation)
   std::vector<render::Mode> modes{render::Mode::Default, render::Mode::Best, render::Mode::Blend};
   render::RenderOptions render;  // everything but mode and compositor
+  bool lod_compare = true;       // with LOD on: time every mode at full resolution too
+  double dolly = 1;              // move the view back along its axis: distance to the scene centre x this
   void Check() const;
 };
 
@@ -29,7 +31,10 @@ double median(std::vector<double> v);
 //   {dataset, texel_version, gl_renderer, view, width, height, frames, scans,
 //    load_ms, tessellate_ms, upload_ms, gpu_bytes: {total, per_scan: [..]},
 //    modes: {name: {frame_ms (the faster compositor), compositor (which), ratio_to_default,
-//                   compositors: {name: frame_ms}}}}
+//                   compositors: {name: frame_ms}, triangles, scans_drawn,
+//                   lists: {frame_ms, nodes, nodes_per_pixel, bytes, bytes_per_pixel, max_fragments}}},
+//    lod: {mode: {frame_ms, frame_ms_full, speedup, triangles, triangles_full, psnr_vs_full,
+//                 psnr_gt, psnr_gt_full, cost_db}}}   (psnr_gt*: test views with ground truth at their size)
 // Modes other than best and blend draw without a compositor: their one figure is under "none".
 nlohmann::json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts);
 

@@ -30,6 +30,8 @@ Limits query_limits() {
   l.max_ssbo_bytes = v64;
   glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &v);
   l.max_renderbuffer_size = v;
+  glGetInteger64v(GL_MAX_TEXTURE_BUFFER_SIZE, &v64);
+  l.max_texture_buffer_texels = v64;
   if (epoxy_has_gl_extension("GL_NVX_gpu_memory_info")) {
     GLint total = 0, avail = 0;
     glGetIntegerv(kNvxTotal, &total);
@@ -50,7 +52,8 @@ nlohmann::json to_json(const Limits& l) {
   nlohmann::json j{{"max_texture_size", l.max_texture_size},
                    {"max_array_layers", l.max_array_layers},
                    {"max_ssbo_bytes", l.max_ssbo_bytes},
-                   {"max_renderbuffer_size", l.max_renderbuffer_size}};
+                   {"max_renderbuffer_size", l.max_renderbuffer_size},
+                   {"max_texture_buffer_texels", l.max_texture_buffer_texels}};
   j["total_bytes"] = l.total_bytes ? nlohmann::json(*l.total_bytes) : nlohmann::json(nullptr);
   j["free_bytes"] = l.free_bytes ? nlohmann::json(*l.free_bytes) : nlohmann::json(nullptr);
   return j;

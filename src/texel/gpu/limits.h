@@ -14,6 +14,7 @@ struct Limits {
   int max_array_layers = 0;
   int64_t max_ssbo_bytes = 0;         // GL_MAX_SHADER_STORAGE_BLOCK_SIZE
   int64_t max_renderbuffer_size = 0;
+  int64_t max_texture_buffer_texels = 0;  // GL_MAX_TEXTURE_BUFFER_SIZE
   std::optional<int64_t> total_bytes;  // device memory, where reported
   std::optional<int64_t> free_bytes;   // free device memory now, where reported
 };

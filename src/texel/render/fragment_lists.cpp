@@ -46,6 +46,7 @@ class ListsCompositor final : public CompositorPass {
   gpu::Texture heads_;
   int heads_w_ = 0, heads_h_ = 0;
   gpu::Buffer nodes_, links_, counter_, list_stats_;
+  gpu::Texture nodes_tex_, links_tex_;  // the node buffers as image buffers
   size_t capacity_ = 0;
 
   void ensure_heads(int w, int h) {
@@ -68,24 +69,27 @@ class ListsCompositor final : public CompositorPass {
       throw Error(fmt::format("fragment lists need {} nodes ({:.0f} MiB) for this view, over the list budget of {:.0f} "
                               "MiB (raise --list-budget, lower --samples or the image size, or use --max-scans)",
                               wanted, need_mib, budget_mib));
-    const int64_t node_bytes = static_cast<int64_t>(wanted) * 16;
-    if (node_bytes > limits.max_ssbo_bytes || wanted >= 0xffffffffu)
-      throw Error(fmt::format("fragment lists need {} nodes ({:.0f} MiB), over the GPU's storage block limit of {:.0f} "
-                              "MiB (lower --samples or the image size, or use --max-scans)",
-                              wanted, node_bytes / kMiB, limits.max_ssbo_bytes / kMiB));
+    if (static_cast<int64_t>(wanted) > limits.max_texture_buffer_texels || wanted >= 0xffffffffu)
+      throw Error(fmt::format("fragment lists need {} nodes, over the GPU's buffer texture limit of {} texels (lower "
+                              "--samples or the image size, or use --max-scans)",
+                              wanted, limits.max_texture_buffer_texels));
     gpu::check_fits(static_cast<int64_t>(wanted * kListNodeBytes), "the fragment lists");
     nodes_ = gpu::make_buffer();
     links_ = gpu::make_buffer();
     glNamedBufferStorage(nodes_.id(), static_cast<GLsizeiptr>(wanted * 16), nullptr, 0);
     glNamedBufferStorage(links_.id(), static_cast<GLsizeiptr>(wanted * 8), nullptr, 0);
+    nodes_tex_ = gpu::make_texture(GL_TEXTURE_BUFFER);
+    glTextureBuffer(nodes_tex_.id(), GL_RGBA32UI, nodes_.id());
+    links_tex_ = gpu::make_texture(GL_TEXTURE_BUFFER);
+    glTextureBuffer(links_tex_.id(), GL_RG32UI, links_.id());
     gpu::check_gl("allocating fragment lists");
     capacity_ = wanted;
   }
 
   void bind(GLuint capacity_uniform_program) const {
     glBindBufferBase(GL_ATOMIC_COUNTER_BUFFER, 0, counter_.id());
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, nodes_.id());
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 5, links_.id());
+    glBindImageTexture(1, nodes_tex_.id(), 0, GL_FALSE, 0, GL_READ_WRITE, GL_RGBA32UI);
+    glBindImageTexture(2, links_tex_.id(), 0, GL_FALSE, 0, GL_READ_WRITE, GL_RG32UI);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 6, list_stats_.id());
     glBindImageTexture(0, heads_.id(), 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
     glProgramUniform1ui(capacity_uniform_program, glGetUniformLocation(capacity_uniform_program, "u_capacity"),

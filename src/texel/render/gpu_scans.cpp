@@ -107,6 +107,16 @@ GpuScans::GpuScans(const TexelModel& model) {
     list.push_back(static_cast<int>(i));
   }
 
+  // Before allocating: will it fit where the driver says how much is free? (An upper estimate:
+  // textures, and all levels' triangles at 1.5x the full grid's two per cell.)
+  int64_t estimate = 0;
+  for (const TexelImage& s : model.scans) {
+    const int64_t samples = int64_t{s.grid.w} * s.grid.h;
+    estimate += samples * (8 + 3 + (s.grid.model == DepthModel::Xyz ? 16 : 0)) + int64_t{s.color.w} * s.color.h * 16 / 3 +
+                samples * 3 * 16;
+  }
+  gpu::check_fits(estimate, fmt::format("uploading {} scans", n).c_str());
+
   std::vector<ScanGpu> params(n);
   memory_.assign(n, ScanMemory{});
   bounds_.assign(n, ScanBounds{});
@@ -219,12 +229,16 @@ GpuScans::GpuScans(const TexelModel& model) {
   glNamedBufferStorage(params_.id(), static_cast<GLsizeiptr>(std::max<size_t>(1, n) * sizeof(ScanGpu)), params.data(), 0);
   if (a_t.empty()) a_t.push_back(0);  // an SSBO may not be empty
   const gpu::Limits limits = gpu::query_limits();
-  if (static_cast<int64_t>(a_t.size() * sizeof(float)) > limits.max_ssbo_bytes)
-    throw Error(fmt::format("the model's {} triangles (all levels) need a {:.0f} MiB a_t buffer; the GPU's storage "
-                            "block limit is {:.0f} MiB (drop scans or use a smaller grid)",
-                            a_t.size(), a_t.size() * 4.0 / (1 << 20), limits.max_ssbo_bytes / double(1 << 20)));
+  if (static_cast<int64_t>(a_t.size()) > limits.max_texture_buffer_texels)
+    throw Error(fmt::format("the model's {} triangles (all levels of detail) exceed the GPU's buffer texture limit of {} "
+                            "texels (drop scans or use smaller grids)",
+                            a_t.size(), limits.max_texture_buffer_texels));
+  if (static_cast<int64_t>(n * sizeof(ScanGpu)) > limits.max_ssbo_bytes)
+    throw Error(fmt::format("{} scans' parameters exceed the GPU's storage block limit", n));
   triangle_a_t_ = gpu::make_buffer();
   glNamedBufferStorage(triangle_a_t_.id(), static_cast<GLsizeiptr>(a_t.size() * sizeof(float)), a_t.data(), 0);
+  triangle_a_t_texture_ = gpu::make_texture(GL_TEXTURE_BUFFER);
+  glTextureBuffer(triangle_a_t_texture_.id(), GL_R32F, triangle_a_t_.id());
   scan_attribs_ = gpu::make_buffer();
   glNamedBufferStorage(scan_attribs_.id(), static_cast<GLsizeiptr>(attribs.size() * sizeof(int32_t)), attribs.data(), 0);
   vao_ = gpu::make_vertex_array();

@@ -60,8 +60,8 @@ class GpuScans {
   explicit GpuScans(const TexelModel& model);
   const std::vector<ScanGroup>& groups() const { return groups_; }
   GLuint params() const { return params_.id(); }
-  // float a_t per surviving triangle, all scans (ScanTriangles::triangle_base).
-  GLuint triangle_reliability() const { return triangle_a_t_.id(); }
+  // Buffer texture (R32F) of a_t per surviving triangle, all scans and levels (ScanTriangles::triangle_base).
+  GLuint triangle_reliability() const { return triangle_a_t_texture_.id(); }
   // Vertex array of the scan draws: attribute 0 (ivec4 scan index, triangle base, level) per
   // instance, indexed by baseInstance = lod_instance(scan, level); draw_group sets the elements.
   GLuint vao() const { return vao_.id(); }
@@ -77,6 +77,7 @@ class GpuScans {
  private:
   std::vector<ScanGroup> groups_;
   gpu::Buffer params_, triangle_a_t_, scan_attribs_;
+  gpu::Texture triangle_a_t_texture_;
   gpu::VertexArray vao_;
   std::vector<ScanMemory> memory_;
   std::vector<ScanBounds> bounds_;

@@ -113,7 +113,7 @@ struct Renderer::Impl {
     glBindBufferBase(GL_UNIFORM_BUFFER, 0, frame_ubo.id());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, scans.params());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, draw_list.id());
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, scans.triangle_reliability());
+    glBindTextureUnit(9, scans.triangle_reliability());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, scan_levels.id());
   }
 

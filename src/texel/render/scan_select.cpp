@@ -149,28 +149,34 @@ std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, cons
         }
       }
     }
-    // The finest cell on screen over the samples in view (all samples in front of the eye when
-    // none is in view), in output pixels; and where the scan's visible part is, for ranking.
-    double finest = 0, finest_front = 0;
+    // Cell sizes on screen (output pixels) over the samples in view (all samples in front of the
+    // eye when none is in view). The level keeps the 90th percentile under lod_pixels and the
+    // largest under twice that: a scan's nearest few samples should not hold all of it fine.
+    std::vector<double> px_in_view, px_front;
     Vec3d visible_sum = Vec3d::Zero();
-    size_t visible = 0;
     for (size_t j = 0; j < b.samples.size(); ++j) {
       const Vec3d pw = b.samples[j].cast<double>();
       const Vec3d pc = (cam_from_world * pw.homogeneous()).head<3>();
       if (!(-pc.z() > kNear)) continue;
       const double px = b.cell[j] * f_eye / -pc.z();
-      finest_front = std::max(finest_front, px);
+      px_front.push_back(px);
       if (frustum.contains(pc)) {
-        finest = std::max(finest, px);
+        px_in_view.push_back(px);
         visible_sum += pw;
-        ++visible;
       }
     }
-    if (visible == 0) finest = finest_front;
+    const size_t visible = px_in_view.size();
+    std::vector<double>& px = visible ? px_in_view : px_front;
     c.drawn = true;
     c.level = 0;
-    if (opts.lod && finest > 0)
-      while (c.level + 1 < b.levels && finest * double(1 << (c.level + 1)) <= opts.lod_pixels) ++c.level;
+    if (opts.lod && !px.empty()) {
+      std::sort(px.begin(), px.end());
+      const double p90 = px[std::min(px.size() - 1, static_cast<size_t>(0.9 * static_cast<double>(px.size())))];
+      const double largest = px.back();
+      while (c.level + 1 < b.levels && p90 * double(1 << (c.level + 1)) <= opts.lod_pixels &&
+             largest * double(1 << (c.level + 1)) <= 2 * opts.lod_pixels)
+        ++c.level;
+    }
     const Vec3d target = visible ? Vec3d(visible_sum / double(visible)) : b.centre;
     const double eye_cell = (target - eye).norm() / f_eye;
     const double fraction = b.samples.empty() ? 1.0 : double(visible) / double(b.samples.size());

@@ -138,7 +138,12 @@ struct ViewerState {
     r.exclude_scans.clear();
     for (size_t i = 0; i < visible.size(); ++i)
       if (!visible[i]) r.exclude_scans.push_back(static_cast<int>(i));
-    if (fast) r.samples = 1;
+    if (fast) {
+      // Moving: one sample, and level of detail at about two pixels a cell even when it is off.
+      r.samples = 1;
+      r.lod = true;
+      r.lod_pixels = std::max(r.lod_pixels, 2.0);
+    }
     return r;
   }
 };
@@ -201,13 +206,15 @@ ImageU8 read_back_buffer(int w, int h) {
   return img;
 }
 
-void draw_panel(ViewerState& st, double ms) {
+void draw_panel(ViewerState& st, double ms, const render::FrameStats& frame) {
   ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
   ImGui::SetNextWindowSize(ImVec2(330, 0), ImGuiCond_FirstUseEver);
   ImGui::Begin("texel");
   ImGui::Text("%.1f ms  (%.1f FPS)%s", ms, ms > 0 ? 1000.0 / ms : 0.0, st.moving() ? "  moving" : "");
+  ImGui::Text("%.2f M triangles, %d scans drawn, %d culled", frame.triangles / 1e6, frame.scans_drawn,
+              frame.scans_culled);
   static const render::Mode modes[] = {render::Mode::Default, render::Mode::ScanId, render::Mode::Reliability,
-                                       render::Mode::Best, render::Mode::Blend};
+                                       render::Mode::Best, render::Mode::Blend, render::Mode::Xray};
   if (ImGui::BeginCombo("mode", render::to_string(st.ro.mode))) {
     for (auto m : modes)
       if (ImGui::Selectable(render::to_string(m), m == st.ro.mode)) {
@@ -263,6 +270,11 @@ void draw_panel(ViewerState& st, double ms) {
     if (ImGui::SliderFloat("k_tau", &kt, 0.0f, 10.0f)) { p.k_tau = kt; st.dirty = true; }
     if (ImGui::SliderFloat("c_tau", &ct, 0.0f, 10.0f)) { p.c_tau = ct; st.dirty = true; }
     if (ImGui::SliderInt("samples", &st.ro.samples, 1, 16)) st.dirty = true;
+    if (ImGui::Checkbox("level of detail", &st.ro.lod)) st.dirty = true;
+    float lp = static_cast<float>(st.ro.lod_pixels);
+    if (ImGui::SliderFloat("LOD pixels", &lp, 0.5f, 8.0f)) { st.ro.lod_pixels = lp; st.dirty = true; }
+    if (ImGui::SliderInt("max scans (0 = all)", &st.ro.max_scans, 0, static_cast<int>(st.model.scans.size())))
+      st.dirty = true;
   }
   if (ImGui::CollapsingHeader("scans")) {
     for (size_t i = 0; i < st.model.scans.size(); ++i) {
@@ -452,7 +464,7 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
       shown_ms = ms;
     }
     if (!st.hide_ui) {
-      draw_panel(st, shown_ms);
+      draw_panel(st, shown_ms, renderer.last_frame());
       ImGui::Render();
       ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
     } else {
