@@ -129,6 +129,8 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
     view.color_path.clear();  // the ground truth is of the original pose
   }
   j["dolly"] = opts.dolly;
+  // Only a held-out test view has a ground truth; a scan's own image is part of the model.
+  if (spec.rfind("test:", 0) != 0) view.color_path.clear();
   j["view"] = spec;
   j["width"] = view.intrinsics.w;
   j["height"] = view.intrinsics.h;
