@@ -1,5 +1,6 @@
 // `texel render` end to end, and its one-line errors.
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
@@ -108,4 +109,20 @@ TEST(RenderCli, ScaleOptionsAndGpuReport) {
   }
   EXPECT_EQ(j["total_bytes"].get<size_t>(), sum);
   EXPECT_GT(j["limits"]["max_texture_size"].get<int>(), 1000);
+}
+
+TEST(RenderCli, ModelThatDoesNotFitIsAClearError) {
+  const fs::path dir = temp_dir();
+  const fs::path ds = small_dataset(dir);
+  // TEXEL_GPU_MEMORY_MIB stands in for a driver that reports 10 KiB free (the child inherits it).
+  setenv("TEXEL_GPU_MEMORY_MIB", "0.01", 1);
+  for (const std::string cmd : {"info " + shell_quote(ds.string()) + " --gpu",
+                                "render " + shell_quote(ds.string()) + " --out " + shell_quote((dir / "x.png").string())}) {
+    const auto r = run_cli(cmd);
+    EXPECT_EQ(r.code, 1) << cmd << ": " << r.err;
+    EXPECT_NE(r.err.find("MiB free"), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+  unsetenv("TEXEL_GPU_MEMORY_MIB");
+  EXPECT_FALSE(fs::exists(dir / "x.png"));
 }

@@ -1,5 +1,8 @@
 #include "texel/gpu/limits.h"
 
+#include <algorithm>
+#include <cstdlib>
+
 #include <epoxy/gl.h>
 #include <fmt/format.h>
 
@@ -44,6 +47,14 @@ Limits query_limits() {
     l.free_bytes = int64_t{free4[0]} * 1024;
   }
   while (glGetError() != GL_NO_ERROR) {
+  }
+  if (const char* cap = std::getenv("TEXEL_GPU_MEMORY_MIB")) {
+    char* end = nullptr;
+    const double mib = std::strtod(cap, &end);
+    if (end == cap || *end != '\0' || !(mib >= 0))
+      throw Error(fmt::format("TEXEL_GPU_MEMORY_MIB: '{}' is not a number of MiB", cap));
+    const auto bytes = static_cast<int64_t>(mib * kMiB);
+    l.free_bytes = l.free_bytes ? std::min(*l.free_bytes, bytes) : bytes;
   }
   return l;
 }

@@ -19,7 +19,8 @@ struct Limits {
   std::optional<int64_t> free_bytes;   // free device memory now, where reported
 };
 
-// Reads the limits of the current context.
+// Reads the limits of the current context. TEXEL_GPU_MEMORY_MIB=N caps the free memory at N MiB
+// (for drivers that report none, llvmpipe among them, and to keep texel within a budget).
 Limits query_limits();
 
 nlohmann::json to_json(const Limits& l);
