@@ -13,7 +13,7 @@ uniform mat4 u_world_from_clip;  // inverse of the frame's clip_from_world
 uniform vec2 u_target_size;      // supersampled target size
 uniform float u_xray_opacity;
 
-layout(location = 0) out vec4 f_accum;  // best: (colour, w), depth = w; blend: (sum w c, sum w); xray: premultiplied
+#include "accumulation_out.glsl"  // f_accum; xray writes premultiplied colour and opacity
 
 void main() {
   ivec2 px = ivec2(gl_FragCoord.xy);
@@ -92,13 +92,6 @@ void main() {
     sum_w += w;
     sum_c += w * col;
   }
-#ifdef BEST
-  if (!(best_w > 0.0)) discard;
-  f_accum = vec4(best_c, best_w);
-  gl_FragDepth = best_w;
-#else
-  if (!(sum_w > 0.0)) discard;
-  f_accum = vec4(sum_c, sum_w);
-#endif
+  write_accumulation(best_c, best_w, sum_c, sum_w);
 #endif
 }

@@ -11,7 +11,7 @@
 uniform int u_list_offset;
 uniform int u_list_count;
 
-layout(location = 0) out vec4 f_accum;  // best: (colour, w), depth = w; blend: (sum w c, sum w)
+#include "accumulation_out.glsl"
 
 // Scan `id`'s triangle under p when drawn at LOD `level`: the coarsest whole cell at or below
 // that level containing p (model/lod.h), split as tessellate.cpp splits cells, (u,v)-(u,v+1)-(u+1,v)
@@ -126,12 +126,5 @@ void main() {
     sum_w += w;
     sum_c += w * col;
   }
-#ifdef BEST
-  if (!(best_w > 0.0)) discard;
-  f_accum = vec4(best_c, best_w);
-  gl_FragDepth = best_w;
-#else
-  if (!(sum_w > 0.0)) discard;
-  f_accum = vec4(sum_c, sum_w);
-#endif
+  write_accumulation(best_c, best_w, sum_c, sum_w);
 }

@@ -18,6 +18,7 @@ set(TEXEL_SHADERS
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/fragment_list.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/lists.frag.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/false_color.glsl
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/accumulation_out.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/reliability_check.comp.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/view_lines.vert.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/view_lines.frag.glsl
