@@ -26,11 +26,18 @@ bench: configure
 	@cmake --build $(BUILD) -j $(JOBS) --target texel_bench
 	@$(BUILD)/bin/texel_bench
 
+# The whole suite under ASan + UBSan with leak detection (docs/SANITIZE.md). -O1 -g1: a third of the
+# compile time of -O2 -g, and reports still have file:line. exitcode=86: a sanitizer report in a CLI
+# child that a test runs is never taken for texel's own exit 1.
+SANITIZE_ENV = ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:exitcode=86 \
+  LSAN_OPTIONS=suppressions=$(CURDIR)/scripts/lsan.supp \
+  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:exitcode=86
+
 sanitize: deps
-	@cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DTEXEL_SANITIZE=ON >/dev/null
+	@cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+	  -DTEXEL_SANITIZE=ON >/dev/null
 	@cmake --build build-asan -j $(JOBS)
-	@cd build-asan && ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 LSAN_OPTIONS=suppressions=$(CURDIR)/scripts/lsan.supp \
-	  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ctest --output-on-failure -j $(JOBS) $(CTEST_ARGS)
+	@cd build-asan && $(SANITIZE_ENV) ctest --output-on-failure -j $(JOBS) $(CTEST_ARGS)
 
 fuzz: build
 	@./scripts/install-deps.sh fuzz
