@@ -28,10 +28,11 @@ bench: configure
 
 # The whole suite under ASan + UBSan with leak detection (docs/SANITIZE.md). -O1 -g1: a third of the
 # compile time of -O2 -g, and reports still have file:line. exitcode=86: a sanitizer report in a CLI
-# child that a test runs is never taken for texel's own exit 1.
+# child that a test runs is never taken for texel's own exit 1. TEXEL_SANITIZE_RUN: the registration
+# tests refine fewer points (tests/register/analytic_scans.h).
 SANITIZE_ENV = ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:exitcode=86 \
   LSAN_OPTIONS=suppressions=$(CURDIR)/scripts/lsan.supp \
-  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:exitcode=86
+  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:exitcode=86 TEXEL_SANITIZE_RUN=1
 
 sanitize: deps
 	@cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \

@@ -4,6 +4,7 @@
 // pinhole sensors on a ring looking at the middle, with range noise sigma0 + sigma1 r^2 and a
 // checkerboard colour. No GL needed.
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <random>
 #include <string>
@@ -15,6 +16,11 @@
 #include "texel/synth/poses.h"
 
 namespace texel::test {
+
+// `make sanitize` sets TEXEL_SANITIZE_RUN: under ASan + UBSan the KD-tree searches of registration
+// run ~10x slower, so the registration tests then refine fewer points (same code, same checks;
+// docs/SANITIZE.md).
+inline bool sanitize_run() { return std::getenv("TEXEL_SANITIZE_RUN") != nullptr; }
 
 struct AnalyticOptions {
   int scans = 6;

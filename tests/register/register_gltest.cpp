@@ -69,6 +69,10 @@ TEST(RegisterSynth, ZDepth) { check_synth(DepthType::Z); }
 
 TEST(RegisterReal, SevenScenesIsNotMadeWorse) {
   TexelModel m = load_dataset(data_dir() / "7scenes-redkitchen-20");
+  if (sanitize_run()) {  // the first 10 frames (42 pairs, not 153): one held-out view, still refined
+    m.scans.resize(10);
+    m.finalize();
+  }
   eval::EvalOptions eo;
   eo.protocol = eval::Protocol::LeaveOneOut;
   eo.modes = {render::Mode::Blend};
@@ -78,11 +82,12 @@ TEST(RegisterReal, SevenScenesIsNotMadeWorse) {
   reg::RegisterOptions ro;
   const reg::RegisterReport r = reg::register_model(m, ro);
   std::fputs(reg::format_report(r).c_str(), stdout);
+  if (sanitize_run()) EXPECT_TRUE(r.refined) << r.message;  // the 10 frames do overlap: not a vacuous pass
   const eval::EvalReport after = r.refined ? eval::evaluate(m, eo, {}) : before;  // unchanged poses
   ASSERT_EQ(before.summary.size(), 1u);
   ASSERT_EQ(after.summary.size(), 1u);
-  std::printf("7-Scenes redkitchen (20 frames), leave-one-out blend PSNR: before %.3f dB, after %.3f dB (%+.3f), %s\n",
-              before.summary[0].psnr, after.summary[0].psnr, after.summary[0].psnr - before.summary[0].psnr,
+  std::printf("7-Scenes redkitchen (%zu frames), leave-one-out blend PSNR: before %.3f dB, after %.3f dB (%+.3f), %s\n",
+              m.scans.size(), before.summary[0].psnr, after.summary[0].psnr, after.summary[0].psnr - before.summary[0].psnr,
               r.refined ? "refined" : r.message.c_str());
   EXPECT_GE(after.summary[0].psnr, before.summary[0].psnr - 1e-9);
 }

@@ -56,6 +56,7 @@ void check_accuracy(DepthType type, reg::Method method, double noise_scale = 1, 
   const auto written = poses_of(sc.model);
   reg::RegisterOptions ro;
   ro.method = method;
+  if (sanitize_run()) ro.stride = 2;  // 4800 points per scan, not 19200: same accuracy bounds hold
   ro.progress = false;
   const reg::RegisterReport r = reg::register_model(sc.model, ro);
   std::fputs(reg::format_report(r).c_str(), stdout);
@@ -99,6 +100,7 @@ TEST(Register, FixedScanIsTheAnchor) {
   const auto written = poses_of(sc.model);
   reg::RegisterOptions ro;
   ro.fix_scan = 3;
+  if (sanitize_run()) ro.stride = 2;  // see check_accuracy
   const auto r = reg::register_model(sc.model, ro);
   ASSERT_TRUE(r.refined) << r.message;
   EXPECT_TRUE(sc.model.scans[3].world_from_color == written[3]);
