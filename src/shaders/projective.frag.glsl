@@ -2,7 +2,8 @@
 // every scan of this group, as into a shadow map. Scan i competes at p when its own tessellated
 // surface there (the triangle of the same cell split that p falls in, drawable by the same
 // discontinuity test) crosses the eye ray within tau of the front. Its normal, colour coordinate
-// and a_t come from that triangle, interpolated as the rasterizer would (3D barycentrics).
+// and a_t come from that triangle, interpolated as the rasterizer would (3D barycentrics); its
+// colour from the crossing point q projected into its colour image, as every pass does.
 // Defines: BEST or BLEND. Pinhole and spherical grids (xyz groups use the passes path).
 #include "scan_common.glsl"
 #include "scan_textures.glsl"
@@ -118,9 +119,7 @@ void main() {
 #ifdef BEST
     if (!(w > best_w)) continue;  // ties keep the lower scan index
 #endif
-    vec2 tc = bary.x * color_texcoord(id, ps[0]) + bary.y * color_texcoord(id, ps[1]) +
-              bary.z * color_texcoord(id, ps[2]);
-    vec3 col = scan_color(id, tc, q, t_q);
+    vec3 col = scan_color(id, q, t_q);
     best_w = w;
     best_c = col;
     sum_w += w;

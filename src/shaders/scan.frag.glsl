@@ -1,5 +1,6 @@
 // Fragments of the scans' triangles. One file, five passes chosen by #define:
-//   PASS_DIRECT (DIRECT_MODE 0 default, 1 scan-id, 2 reliability): a plain z-buffer writing colour;
+//   PASS_DIRECT (DIRECT_MODE 0 default, 1 scan-id, 2 reliability): a plain z-buffer; scan-id and
+//     reliability write their colour, default leaves it to the colour pass (color.frag.glsl);
 //   PASS_FRONT: the front surface for best / blend (back-facing fragments culled, DESIGN.md §4);
 //   PASS_ACCUM_BEST, PASS_ACCUM_BLEND: the passes compositor's second pass over the geometry;
 //   PASS_LIST: every fragment into the per-pixel fragment lists (the lists compositor, xray).
@@ -14,7 +15,6 @@
 in Fragment {
   vec3 world;
   vec3 normal;
-  vec2 tex;
   flat int scan;
   flat int triangle_base;
 } f_in;
@@ -34,7 +34,12 @@ layout(location = 0) out vec4 f_accum;  // best: (colour, w), depth = w; blend: 
 #else
 layout(location = 0) out vec4 f_g0;  // world point, z-depth
 layout(location = 1) out vec4 f_g1;  // unit normal, scan index
+#if defined(PASS_DIRECT) && DIRECT_MODE != 0
 layout(location = 2) out vec4 f_g2;  // linear colour of this fragment
+#endif
+// Default and the front pass write no colour: on llvmpipe a trilinear sRGB fetch per fragment of
+// sub-pixel triangles (shaded in 4x4 blocks) cost about 40 % of the frame. The colour pass fetches
+// it once per covered (super)sample, for the front fragment only.
 #endif
 
 void main() {
@@ -43,13 +48,13 @@ void main() {
   vec3 n = normalize(f_in.normal);
   float t = -(u_frame.view_from_world * vec4(q, 1.0)).z;
 #if defined(PASS_LIST)
-  list_append(ivec2(gl_FragCoord.xy), t, n, scan_color(id, f_in.tex, q, t), triangle_a_t(), id);
+  list_append(ivec2(gl_FragCoord.xy), t, n, scan_color(id, q, t), triangle_a_t(), id);
 #elif defined(PASS_ACCUM_BEST) || defined(PASS_ACCUM_BLEND)
   Front front;
   if (!read_front(ivec2(gl_FragCoord.xy), front)) discard;
   float w = competing_weight(front, id, q, n, t, triangle_a_t());
   if (!(w > 0.0)) discard;
-  vec3 c = scan_color(id, f_in.tex, q, t);
+  vec3 c = scan_color(id, q, t);
 #ifdef PASS_ACCUM_BEST
   f_accum = vec4(c, w);
   gl_FragDepth = w;  // depth test GL_GREATER keeps the largest w; equal w keeps the earlier scan
@@ -60,20 +65,16 @@ void main() {
 #ifdef PASS_FRONT
   if (dot(n, u_frame.eye.xyz - q) <= 0.0) discard;  // back-facing: n.v <= 0
 #endif
-  vec3 c;
 #if defined(PASS_DIRECT) && DIRECT_MODE == 1
-  c = u_scans[id].id_color.rgb;
+  f_g2 = vec4(u_scans[id].id_color.rgb, 1.0);
 #elif defined(PASS_DIRECT) && DIRECT_MODE == 2
   vec4 terms = fragment_terms(id, q, n);
   int term = int(u_frame.rel_tau.z + 0.5);
   float value = term == 1 ? terms.x : term == 2 ? terms.y : term == 3 ? terms.z : term == 4 ? triangle_a_t()
               : reliability(terms.x, terms.y, terms.z, triangle_a_t(), frame_params());
-  c = false_color(value);
-#else
-  c = scan_color(id, f_in.tex, q, t);
+  f_g2 = vec4(false_color(value), 1.0);
 #endif
   f_g0 = vec4(q, t);
   f_g1 = vec4(n, float(id));
-  f_g2 = vec4(c, 1.0);
 #endif
 }

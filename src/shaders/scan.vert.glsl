@@ -10,7 +10,6 @@ layout(location = 0) in ivec4 a_scan;  // scan index, first triangle in u_triang
 out Fragment {
   vec3 world;
   vec3 normal;
-  vec2 tex;
   flat int scan;
   flat int triangle_base;
 } v_out;
@@ -26,7 +25,6 @@ void main() {
   vec3 world = (u_scans[id].world_from_sensor * vec4(ps, 1.0)).xyz;
   v_out.world = world;
   v_out.normal = sample_normal(id, uv);
-  v_out.tex = color_texcoord(id, ps);
   v_out.scan = id;
   v_out.triangle_base = a_scan.y;
   gl_Position = u_frame.clip_from_world * vec4(world, 1.0);

@@ -16,12 +16,19 @@ struct ScanGpu {
   vec4 dist_k;    // k1 k2 k3 k4
   vec4 dist_p;    // p1 p2 1/colour_w 1/colour_h
   vec4 origin;    // depth sensor origin (world), theta
-  vec4 noise;     // sigma0 sigma1
+  vec4 noise;     // sigma0 sigma1, group index (its textures), unused
   vec4 id_color;  // scan-id mode colour (linear)
   ivec4 info;     // depth model, layer in its group's texture arrays, grid w, grid h
 };
 
+// A uniform block when the scans fit one (SCANS_UBO = their count; render/renderer.cpp): on
+// llvmpipe every storage-block load is a per-lane gather, and the matrices read from u_scans
+// made the geometry and projective passes about 2x slower than from a uniform block.
+#ifdef SCANS_UBO
+layout(std140, binding = 1) uniform Scans { ScanGpu u_scans[SCANS_UBO]; };
+#else
 layout(std430, binding = 0) readonly buffer Scans { ScanGpu u_scans[]; };
+#endif
 // The scans drawn this frame, group by group (a group's slice starts at u_list_offset).
 layout(std430, binding = 1) readonly buffer DrawList { int u_draw_list[]; };
 
@@ -68,10 +75,12 @@ vec2 grid_position(int id, vec3 ps) {
   return vec2(g.x * ps.x / -ps.z + g.z, g.y * -ps.y / -ps.z + g.w);
 }
 
-// Normalised colour texture coordinate of a point in sensor axes (TexelImage::color_pixel:
-// depth_to_color, OpenCV distortion, intrinsics); (0, 0) behind the colour camera, as tessellate.
-vec2 color_texcoord(int id, vec3 ps) {
-  vec3 pc = (u_scans[id].color_from_sensor * vec4(ps, 1.0)).xyz;
+// Normalised colour texture coordinate of a point pc in the colour camera's axes
+// (TexelImage::color_pixel: OpenCV distortion, intrinsics); (0, 0) behind the colour camera, as
+// tessellate. Every pass projects the fragment's own world point into the colour camera rather
+// than interpolating per-vertex coordinates: exact for any triangle size (coarse LOD cells
+// included), and no texture-coordinate varying to set up per triangle.
+vec2 color_texcoord_camera(int id, vec3 pc) {
   float depth = -pc.z;
   if (!(depth > 1e-12)) return vec2(0.0);
   vec2 xy = vec2(pc.x / depth, -pc.y / depth);
@@ -85,11 +94,11 @@ vec2 color_texcoord(int id, vec3 ps) {
   return vec2(c.x * xy.x + c.z, c.y * xy.y + c.w) * u_scans[id].dist_p.zw;
 }
 
-// Mip level of the colour texture at world point q: colour texels per eye (sub)pixel. The same
-// analytic choice in every compositor, so they sample the same level.
-float color_lod(int id, vec3 q, float t_eye) {
-  float zc = max(-(u_scans[id].color_from_world * vec4(q, 1.0)).z, 1e-9);
-  float texels = (t_eye / u_frame.view.y) / (zc / u_scans[id].color_k.y);
+// Mip level of the colour texture for a point at colour-camera depth zc and eye z-depth t_eye:
+// colour texels per eye (sub)pixel. The same analytic choice in every compositor, so they sample
+// the same level.
+float color_lod(int id, float zc, float t_eye) {
+  float texels = (t_eye / u_frame.view.y) / (max(zc, 1e-9) / u_scans[id].color_k.y);
   return log2(max(texels, 1e-9));
 }
 

@@ -34,7 +34,10 @@ uint cell_triangles(int id, ivec2 uv, int level) {
 }
 float cell_child_a_t(uint cell) { return float(cell >> 2) / 16383.0; }
 
-// Linear-light colour of scan `id` at texture coordinate tc for world point q at eye depth t.
-vec3 scan_color(int id, vec2 tc, vec3 q, float t) {
-  return textureLod(u_color, vec3(tc, float(u_scans[id].info.y)), color_lod(id, q, t)).rgb;
+// Linear-light colour of scan `id` at world point q (eye z-depth t): q projected into the scan's
+// colour image (scan_common.glsl).
+vec3 scan_color(int id, vec3 q, float t) {
+  vec3 pc = (u_scans[id].color_from_world * vec4(q, 1.0)).xyz;
+  vec2 tc = color_texcoord_camera(id, pc);
+  return textureLod(u_color, vec3(tc, float(u_scans[id].info.y)), color_lod(id, -pc.z, t)).rgb;
 }

@@ -50,6 +50,8 @@ void FrameTargets::ensure(int width, int height, int samples_per_axis) {
   glNamedFramebufferTexture(geometry.id(), GL_DEPTH_ATTACHMENT, depth.id(), 0);
   const GLenum three[3] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2};
   glNamedFramebufferDrawBuffers(geometry.id(), 3, three);
+  color = gpu::make_framebuffer();
+  glNamedFramebufferTexture(color.id(), GL_COLOR_ATTACHMENT0, g2.id(), 0);
   accumulation = gpu::make_framebuffer();
   glNamedFramebufferTexture(accumulation.id(), GL_COLOR_ATTACHMENT0, accum.id(), 0);
   glNamedFramebufferTexture(accumulation.id(), GL_DEPTH_ATTACHMENT, accum_depth.id(), 0);
@@ -58,15 +60,18 @@ void FrameTargets::ensure(int width, int height, int samples_per_axis) {
   glNamedFramebufferTexture(output.id(), GL_COLOR_ATTACHMENT1, out_depth.id(), 0);
   glNamedFramebufferDrawBuffers(output.id(), 2, three);
   check_complete(geometry.id(), "geometry");
+  check_complete(color.id(), "colour");
   check_complete(accumulation.id(), "accumulation");
   check_complete(output.id(), "output");
   gpu::check_gl("creating render targets");
 }
 
 const gpu::Program& Shaders::get(const std::vector<std::string>& files, const std::vector<std::string>& defines) {
-  const std::string key = fmt::format("{}|{}", fmt::join(files, ","), fmt::join(defines, ","));
+  std::vector<std::string> all = common_;
+  all.insert(all.end(), defines.begin(), defines.end());
+  const std::string key = fmt::format("{}|{}", fmt::join(files, ","), fmt::join(all, ","));
   auto& slot = cache_[key];
-  if (!slot) slot = std::make_unique<gpu::Program>(files, defines);
+  if (!slot) slot = std::make_unique<gpu::Program>(files, all);
   return *slot;
 }
 

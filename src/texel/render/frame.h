@@ -20,7 +20,7 @@ struct FrameTargets {
   gpu::Texture g0, g1, g2, depth;  // front point + t, normal + scan, colour, depth (reverse z)
   gpu::Texture accum, accum_depth; // best: (colour, w) with depth = w; blend: (sum w c, sum w)
   gpu::Texture out_color, out_depth;
-  gpu::Framebuffer geometry, accumulation, output;
+  gpu::Framebuffer geometry, color, accumulation, output;  // color: g2 alone (the colour pass)
   void ensure(int width, int height, int samples_per_axis);
 };
 
@@ -48,9 +48,12 @@ class Shaders {
  public:
   // The program of these files and defines, compiled once.
   const gpu::Program& get(const std::vector<std::string>& files, const std::vector<std::string>& defines = {});
+  // Defines every program gets (set before the first get).
+  void set_common_defines(std::vector<std::string> defines) { common_ = std::move(defines); }
 
  private:
   std::map<std::string, std::unique_ptr<gpu::Program>> cache_;
+  std::vector<std::string> common_;
 };
 
 struct Frame {

@@ -41,7 +41,7 @@ int mip_levels(int w, int h) { return 1 + static_cast<int>(std::floor(std::log2(
 
 }  // namespace
 
-ScanGpu scan_params(const TexelImage& s, int layer, int index) {
+ScanGpu scan_params(const TexelImage& s, int layer, int index, int group) {
   ScanGpu p{};
   const Mat4d wfs = s.world_from_sensor();
   const Mat4d sfw = wfs.inverse();
@@ -74,6 +74,7 @@ ScanGpu scan_params(const TexelImage& s, int layer, int index) {
   p.origin[3] = static_cast<float>(s.theta);
   p.noise[0] = static_cast<float>(s.noise.sigma0);
   p.noise[1] = static_cast<float>(s.noise.sigma1);
+  p.noise[2] = static_cast<float>(group);  // the colour pass draws one group at a time
   id_color(index, p.id_color);
   p.info[0] = static_cast<int32_t>(s.grid.model);
   p.info[1] = layer;
@@ -210,7 +211,7 @@ GpuScans::GpuScans(const TexelModel& model) {
         TEXEL_CHECK(s.color.c == 1 || s.color.c == 3 || s.color.c == 4, "colour must have 1, 3 or 4 channels");
         glTextureSubImage3D(g.color.id(), 0, 0, 0, layer, g.color_w, g.color_h, 1, format, GL_UNSIGNED_BYTE,
                             s.color.data.data());
-        params[index] = scan_params(s, layer, index);
+        params[index] = scan_params(s, layer, index, static_cast<int>(groups_.size()));
         mem.textures += static_cast<size_t>(g.color_w) * g.color_h * 4 * 4 / 3;
         mem.params = sizeof(ScanGpu) + kMaxLodLevels * 4 * sizeof(int32_t);
         bounds_[static_cast<size_t>(index)] = scan_bounds(s, normals, g.levels);

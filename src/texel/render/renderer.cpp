@@ -26,9 +26,16 @@ struct Renderer::Impl {
   gpu::Buffer frame_ubo, draw_list, commands, scan_levels;
   size_t draw_list_capacity = 0, commands_capacity = 0, scan_levels_capacity = 0;
   FrameStats stats;
+  bool scans_in_ubo = false;
   std::unique_ptr<CompositorPass> lists = make_lists_compositor();  // keeps its buffers between frames
 
   Impl(gpu::Context& c, const TexelModel& m) : ctx(c), model(m), scans((c.make_current(), m)) {
+    // The scans' parameters as a uniform block when they fit one (scan_common.glsl says why).
+    GLint max_block = 0;
+    glGetIntegerv(GL_MAX_UNIFORM_BLOCK_SIZE, &max_block);
+    const size_t n = std::max<size_t>(1, m.scans.size());
+    scans_in_ubo = n * sizeof(ScanGpu) <= static_cast<size_t>(max_block);
+    if (scans_in_ubo) shaders.set_common_defines({fmt::format("SCANS_UBO {}", n)});
     frame_ubo = gpu::make_buffer();
     glNamedBufferStorage(frame_ubo.id(), sizeof(FrameUniforms), nullptr, GL_DYNAMIC_STORAGE_BIT);
   }
@@ -111,7 +118,8 @@ struct Renderer::Impl {
     for (int i = 0; i < 3; ++i) u.background[i] = bg[i];
     glNamedBufferSubData(frame_ubo.id(), 0, sizeof u, &u);
     glBindBufferBase(GL_UNIFORM_BUFFER, 0, frame_ubo.id());
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, scans.params());
+    if (scans_in_ubo) glBindBufferBase(GL_UNIFORM_BUFFER, 1, scans.params());
+    else glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, scans.params());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, draw_list.id());
     glBindTextureUnit(9, scans.triangle_reliability());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, scan_levels.id());
@@ -143,17 +151,41 @@ struct Renderer::Impl {
     glViewport(0, 0, w * ss, h * ss);
     const float zero[4] = {0, 0, 0, 0};
     const float depth_far = 0;
-    for (int i = 0; i < 3; ++i) glClearNamedFramebufferfv(targets.geometry.id(), GL_COLOR, i, zero);
+    const int direct = opts.mode == Mode::ScanId ? 1 : opts.mode == Mode::Reliability ? 2 : 0;
+    // Default and the front pass write no colour (scan.frag.glsl); the colour pass fills g2 where
+    // the front is (the resolve reads g2 nowhere else).
+    const bool color_pass = composite || direct == 0;
+    const GLenum buffers[3] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2};
+    const int geometry_buffers = color_pass ? 2 : 3;
+    glNamedFramebufferDrawBuffers(targets.geometry.id(), geometry_buffers, buffers);
+    for (int i = 0; i < geometry_buffers; ++i) glClearNamedFramebufferfv(targets.geometry.id(), GL_COLOR, i, zero);
     glClearNamedFramebufferfv(targets.geometry.id(), GL_DEPTH, 0, &depth_far);
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, targets.geometry.id());
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_GREATER);
     glDepthMask(GL_TRUE);
-    const int direct = opts.mode == Mode::ScanId ? 1 : opts.mode == Mode::Reliability ? 2 : 0;
     const gpu::Program& geometry = composite
         ? scan_program(shaders, "PASS_FRONT")
         : scan_program(shaders, "PASS_DIRECT", {fmt::format("DIRECT_MODE {}", direct)});
     for (const GroupDraw& d : f.draws) draw_group(f, geometry, d);
+
+    if (color_pass && opts.mode != Mode::Xray) {
+      glDisable(GL_DEPTH_TEST);
+      glDepthMask(GL_FALSE);
+      glBindFramebuffer(GL_DRAW_FRAMEBUFFER, targets.color.id());
+      const GLuint front[2] = {targets.g0.id(), targets.g1.id()};
+      glBindTextures(4, 2, front);
+      const gpu::Program& p = shaders.get({"fullscreen.vert.glsl", "color.frag.glsl"});
+      for (const GroupDraw& d : f.draws) {
+        if (d.count == 0) continue;
+        f.scans.bind(*d.group);
+        p.use();
+        p.set("u_group", static_cast<int>(d.group - f.scans.groups().data()));
+        glBindVertexArray(vao.id());
+        glDrawArrays(GL_TRIANGLES, 0, 3);
+      }
+      glDepthMask(GL_TRUE);
+    }
 
     if (composite) {
       glClearNamedFramebufferfv(targets.accumulation.id(), GL_COLOR, 0, zero);
