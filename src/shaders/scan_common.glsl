@@ -30,7 +30,14 @@ layout(std140, binding = 1) uniform Scans { ScanGpu u_scans[SCANS_UBO]; };
 layout(std430, binding = 0) readonly buffer Scans { ScanGpu u_scans[]; };
 #endif
 // The scans drawn this frame, group by group (a group's slice starts at u_list_offset).
+#ifdef SCANS_UBO
+// x: the draw list; y: the LOD level of scan i (scan_textures.glsl).
+layout(std140, binding = 2) uniform Draws { ivec4 u_draws[SCANS_UBO]; };
+int drawn_scan(int i) { return u_draws[i].x; }
+#else
 layout(std430, binding = 1) readonly buffer DrawList { int u_draw_list[]; };
+int drawn_scan(int i) { return u_draw_list[i]; }
+#endif
 
 // Everything a frame's passes share (std140; src/texel/render/frame_uniforms.h mirrors it).
 layout(std140, binding = 0) uniform Frame {
