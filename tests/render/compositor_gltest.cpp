@@ -5,6 +5,7 @@
 #include "render/render_support.h"
 #include "texel/core/error.h"
 #include "texel/io/dataset.h"
+#include "texel/render/gpu_scans.h"
 #include "texel/render/view_select.h"
 
 using namespace texel;
@@ -77,4 +78,39 @@ TEST(Compositors, AgreeOnSampleDatasets) {
     expect_agree(m, v, name);
   }
   if (tried == 0) GTEST_SKIP() << "no importer for the sample datasets yet";
+}
+
+// The scans' parameters go in a uniform block when they fit one (64 KiB on llvmpipe: 170 scans)
+// and in a storage block otherwise; both give the same image. Here the same four scans, once
+// alone and once followed by 196 small ones that are left out.
+TEST(Compositors, UniformAndStorageBlockScanParametersRenderTheSame) {
+  Scene s;
+  const Eigen::Vector3i a(230, 200, 60), b(30, 90, 160);
+  s.rects.push_back(Rect{2, 0.5, {-1.5, -1.0}, {0.0, 1.0}, a, b, 0.15});
+  s.rects.push_back(Rect{2, 0.0, {0.0, -1.0}, {1.5, 1.0}, b, a, 0.1});
+  std::vector<TexelImage> scans;
+  const Vec3d eyes[4] = {{0.3, 0, 3}, {2.5, 0.4, 1.2}, {-1, -1.5, 2.5}, {1.5, 1.5, 2}};
+  for (int i = 0; i < 4; ++i)
+    scans.push_back(scan_scene(s, look_at(eyes[i], {0, 0, 0.2}, Vec3d(0, 0, 1)), {96, 72, 80, 0.003, uint32_t(i + 1)}));
+  std::vector<TexelImage> many = scans;
+  std::vector<int> extra;
+  for (int i = 0; i < 196; ++i) {
+    many.push_back(scan_scene(s, look_at({0.1 * i, 0, 3}, {0, 0, 0}, Vec3d(0, 0, 1)), {8, 6, 8, 0, uint32_t(i + 9)}));
+    extra.push_back(4 + i);
+  }
+  const TexelModel m = make_model(std::move(scans)), big = make_model(std::move(many));
+  ASSERT_GT(big.scans.size() * sizeof(render::ScanGpu), size_t{65536});  // past any uniform block
+  const CameraView v = make_view(look_at({2.2, -1.0, 2.2}, {0, 0, 0.2}, Vec3d(0, 0, 1)), 128, 96, 110);
+  for (Mode mode : {Mode::Default, Mode::Best, Mode::Blend})
+    for (Compositor c : {Compositor::Projective, Compositor::Passes}) {
+      if (mode == Mode::Default && c == Compositor::Passes) continue;
+      const auto small_r = render_with(m, v, mode, c, 4);
+      const auto big_r = render_with(big, v, mode, c, 4, extra);
+      const double db = psnr_rgb(small_r.rgba, big_r.rgba);
+      std::printf("%s / %s: 4 scans (uniform block) vs 200 with 196 left out (storage block): %.2f dB, max %d\n",
+                  render::to_string(mode), render::to_string(c), db, max_abs_diff(small_r.rgba, big_r.rgba));
+      // The small scans change sigma_ref (DESIGN.md §4, a_r), so blend may round one level apart.
+      EXPECT_LE(max_abs_diff(small_r.rgba, big_r.rgba), 1) << render::to_string(mode);
+      EXPECT_GE(db, 80.0) << render::to_string(mode);
+    }
 }
