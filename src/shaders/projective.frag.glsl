@@ -14,12 +14,11 @@ uniform int u_list_count;
 
 #include "accumulation_out.glsl"
 
-// Scan `id`'s triangle under p when drawn at LOD `level`: the coarsest whole cell at or below
+// Scan `id`'s triangle under the point ps (sensor axes) when drawn at LOD `level`: the coarsest whole cell at or below
 // that level containing p (model/lod.h), split as tessellate.cpp splits cells, (u,v)-(u,v+1)-(u+1,v)
 // and (u+1,v)-(u,v+1)-(u+1,v+1); corners c[] in grid samples. Returns false where the geometry
 // pass draws no triangle (the fans along coarse edges are slivers and not looked up).
-bool scan_triangle(int id, int level, vec3 p, out ivec2 c[3], out float child_a_t, out int drawn_level) {
-  vec3 ps = (u_scans[id].sensor_from_world * vec4(p, 1.0)).xyz;
+bool scan_triangle(int id, int level, vec3 ps, out ivec2 c[3], out float child_a_t, out int drawn_level) {
   vec2 g0 = grid_position(id, ps) - 0.5;  // grid sample (u, v) sits at integer g0
   ivec2 size0 = u_scans[id].info.zw;
   for (int l = level; l >= 0; --l) {
@@ -68,16 +67,21 @@ void main() {
     // up to tau, so its projection may fall in a neighbouring cell), intersect the eye ray with
     // that triangle's plane at q, and accept when q lies inside the triangle; otherwise look
     // again under q. A plane crossing outside its triangle is not this scan's surface.
+    // The search runs in the scan's sensor axes (one transform of the eye ray per scan, none per
+    // step; the ray parameter s is the same in both frames, the map being affine).
+    mat4 sensor_from_world = u_scans[id].sensor_from_world;
+    vec3 eye_s = (sensor_from_world * vec4(eye, 1.0)).xyz;
+    vec3 dir_s = mat3(sensor_from_world) * dir;
     ivec2 c[3];
     vec3 ps[3];
-    vec3 q, bary;
-    float s, rho, child_a_t;
+    float r[3];
+    vec3 bary;
+    float s, child_a_t;
     int drawn;
     bool found = false;
-    vec3 probe = front.p;
+    vec3 probe = (sensor_from_world * vec4(front.p, 1.0)).xyz;
     for (int iter = 0; iter < 3 && !found; ++iter) {
       if (!scan_triangle(id, level, probe, c, child_a_t, drawn)) break;
-      float r[3];
       bool valid = true;
       for (int j = 0; j < 3; ++j) {
         r[j] = sample_range(id, c[j]);
@@ -85,20 +89,14 @@ void main() {
         ps[j] = sample_ray(id, c[j]) * r[j];
       }
       if (!valid) break;
-      float longest = max(max(distance(ps[0], ps[1]), distance(ps[1], ps[2])), distance(ps[2], ps[0]));
-      float rbar = (r[0] + r[1] + r[2]) / 3.0;
-      // The cell bits already hold the discontinuity test (at this level's pitch); rho gives a_t.
-      rho = triangle_rho(longest, rbar, u_scans[id].origin.w * float(1 << drawn), scan_sigma(id, rbar));
-      vec3 w0 = (u_scans[id].world_from_sensor * vec4(ps[0], 1.0)).xyz;
-      vec3 e1 = (u_scans[id].world_from_sensor * vec4(ps[1], 1.0)).xyz - w0;
-      vec3 e2 = (u_scans[id].world_from_sensor * vec4(ps[2], 1.0)).xyz - w0;
+      vec3 e1 = ps[1] - ps[0], e2 = ps[2] - ps[0];
       vec3 nrm = cross(e1, e2);
-      float denom = dot(nrm, dir);
+      float denom = dot(nrm, dir_s);
       if (abs(denom) < 1e-20) break;
-      s = dot(nrm, w0 - eye) / denom;
-      q = eye + s * dir;
+      s = dot(nrm, ps[0] - eye_s) / denom;
+      vec3 qs = eye_s + s * dir_s;
       // Barycentrics of q (in the plane).
-      vec3 d = q - w0;
+      vec3 d = qs - ps[0];
       float d11 = dot(e1, e1), d12 = dot(e1, e2), d22 = dot(e2, e2);
       float dq1 = dot(d, e1), dq2 = dot(d, e2);
       float det = d11 * d22 - d12 * d12;
@@ -106,13 +104,19 @@ void main() {
       bary = vec3(1.0 - b1 - b2, b1, b2);
       const float kEdge = -0.02;  // a little slack for rounding on shared edges
       found = all(greaterThanEqual(bary, vec3(kEdge)));
-      probe = q;
+      probe = qs;
     }
     if (!found) continue;
+    vec3 q = eye + s * dir;
     float t_q = s * z_per_m;
     if (!range_compliant(front, id, q, t_q)) continue;  // before the normal's fetches
-    vec3 n = normalize(bary.x * sample_normal(id, c[0]) + bary.y * sample_normal(id, c[1]) +
-                       bary.z * sample_normal(id, c[2]));
+    vec3 n = normalize(mat3(u_scans[id].world_from_sensor) *
+                       (bary.x * sample_normal_sensor(id, c[0]) + bary.y * sample_normal_sensor(id, c[1]) +
+                        bary.z * sample_normal_sensor(id, c[2])));
+    // The cell bits already hold the discontinuity test (at this level's pitch); rho gives a_t.
+    float longest = max(max(distance(ps[0], ps[1]), distance(ps[1], ps[2])), distance(ps[2], ps[0]));
+    float rbar = (r[0] + r[1] + r[2]) / 3.0;
+    float rho = triangle_rho(longest, rbar, u_scans[id].origin.w * float(1 << drawn), scan_sigma(id, rbar));
     float a_t = min(triangle_reliability(rho), child_a_t);
     float w = compliant_weight(id, q, n, a_t);
     if (!(w > 0.0)) continue;

@@ -26,11 +26,9 @@ float sample_range(int id, ivec2 uv) {
   return r > 0.0 ? r : 0.0;
 }
 
-// World-frame normal of a sample (estimate_normals, rotated by the sensor pose).
-vec3 sample_normal(int id, ivec2 uv) {
-  vec3 n = texelFetch(u_normals, ivec3(uv, u_scans[id].info.y), 0).xyz;
-  return mat3(u_scans[id].world_from_sensor) * n;
-}
+// Normal of a sample in sensor axes (estimate_normals) and in the world frame.
+vec3 sample_normal_sensor(int id, ivec2 uv) { return texelFetch(u_normals, ivec3(uv, u_scans[id].info.y), 0).xyz; }
+vec3 sample_normal(int id, ivec2 uv) { return mat3(u_scans[id].world_from_sensor) * sample_normal_sensor(id, uv); }
 
 // Cell (u, v) of a level's corner grid: which triangles are drawn (level 0: bit 0 lower, bit 1
 // upper; coarser: 3 when whole), and in bits 2..15 the least a_t of the triangles beneath it.
