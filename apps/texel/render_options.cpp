@@ -27,7 +27,7 @@ std::shared_ptr<RenderArgs> add_render_options(CLI::App& app, const RenderArgsSp
   if (spec.with_mode)
     app.add_option("--mode", a->mode, "default | scan-id | reliability | best | blend | xray (all fragments, on the lists)")
         ->capture_default_str();
-  app.add_option("--compositor", a->compositor, "projective (one geometry pass) | passes | lists (per-pixel sorted fragment lists)")
+  app.add_option("--compositor", a->compositor, "auto (the faster of projective and passes for the frame) | projective (one geometry pass) | passes | lists (per-pixel sorted fragment lists)")
       ->capture_default_str();
   app.add_option("--samples", o.samples, "Anti-aliasing samples per pixel: 1, 4, 9 or 16 (supersampling)")
       ->capture_default_str();
@@ -80,7 +80,7 @@ render::RenderOptions render_options(const RenderArgs& a) {
   if (auto m = render::parse_mode(a.mode)) o.mode = *m;
   else throw Error(fmt::format("--mode: unknown mode '{}' (default, scan-id, reliability, best, blend, xray)", a.mode));
   if (auto c = render::parse_compositor(a.compositor)) o.compositor = *c;
-  else throw Error(fmt::format("--compositor: unknown compositor '{}' (projective, passes, lists)", a.compositor));
+  else throw Error(fmt::format("--compositor: unknown compositor '{}' (auto, projective, passes, lists)", a.compositor));
   if (auto t = render::parse_reliability_term(a.term)) o.reliability_term = *t;
   else throw Error(fmt::format("--reliability-term: unknown term '{}' (w, normal, pov, range, triangle)", a.term));
   if (a.lod == "on") o.lod = true;

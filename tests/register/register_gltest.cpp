@@ -82,7 +82,9 @@ TEST(RegisterReal, SevenScenesIsNotMadeWorse) {
   reg::RegisterOptions ro;
   const reg::RegisterReport r = reg::register_model(m, ro);
   std::fputs(reg::format_report(r).c_str(), stdout);
-  if (sanitize_run()) EXPECT_TRUE(r.refined) << r.message;  // the 10 frames do overlap: not a vacuous pass
+  if (sanitize_run()) {  // the 10 frames do overlap: not a vacuous pass
+    EXPECT_TRUE(r.refined) << r.message;
+  }
   const eval::EvalReport after = r.refined ? eval::evaluate(m, eo, {}) : before;  // unchanged poses
   ASSERT_EQ(before.summary.size(), 1u);
   ASSERT_EQ(after.summary.size(), 1u);

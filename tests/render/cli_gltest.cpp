@@ -116,7 +116,7 @@ TEST(RenderCli, ModelThatDoesNotFitIsAClearError) {
   const fs::path ds = small_dataset(dir);
   // TEXEL_GPU_MEMORY_MIB stands in for a driver that reports 10 KiB free (the child inherits it).
   setenv("TEXEL_GPU_MEMORY_MIB", "0.01", 1);
-  for (const std::string cmd : {"info " + shell_quote(ds.string()) + " --gpu",
+  for (const std::string& cmd : {"info " + shell_quote(ds.string()) + " --gpu",
                                 "render " + shell_quote(ds.string()) + " --out " + shell_quote((dir / "x.png").string())}) {
     const auto r = run_cli(cmd);
     EXPECT_EQ(r.code, 1) << cmd << ": " << r.err;

@@ -5,6 +5,7 @@
 #include "render/render_support.h"
 #include "texel/core/error.h"
 #include "texel/io/dataset.h"
+#include "texel/render/compositor.h"
 #include "texel/render/gpu_scans.h"
 #include "texel/render/view_select.h"
 
@@ -113,4 +114,39 @@ TEST(Compositors, UniformAndStorageBlockScanParametersRenderTheSame) {
       EXPECT_LE(max_abs_diff(small_r.rgba, big_r.rgba), 1) << render::to_string(mode);
       EXPECT_GE(db, 80.0) << render::to_string(mode);
     }
+}
+
+// auto (the default) runs projective where few scans overlap a pixel per supersample and passes
+// where the per-supersample searches would cost more than a second geometry pass, and gives
+// exactly the image of the compositor it picked.
+TEST(Compositors, AutoRunsTheCheaperCompositorAndGivesItsImage) {
+  using render::choose_compositor;
+  // 10 scans of 640x480 at 1280x720: 1 sample -> projective, 4 samples -> passes (measured so).
+  EXPECT_EQ(choose_compositor(5'989'321, 1280 * 720, 10), Compositor::Projective);
+  EXPECT_EQ(choose_compositor(5'989'321, 1280 * 720 * 4, 10), Compositor::Passes);
+  EXPECT_EQ(choose_compositor(1'000, 1280 * 720, 1), Compositor::Passes);  // a tiny model
+  EXPECT_EQ(choose_compositor(0, 0, 0), Compositor::Passes);
+
+  Scene s;
+  s.rects.push_back(Rect{2, 0.0, {-1.5, -1.0}, {1.5, 1.0}, {230, 200, 60}, {30, 90, 160}, 0.15});
+  std::vector<TexelImage> scans;
+  for (int i = 0; i < 3; ++i)
+    scans.push_back(scan_scene(s, look_at({0.6 * i - 0.6, 0.2, 3}, {0, 0, 0}, Vec3d(0, 1, 0)), {96, 72, 80, 0.003, uint32_t(i + 1)}));
+  const TexelModel m = make_model(std::move(scans));
+  for (int samples : {1, 16}) {
+    const CameraView v = make_view(look_at({0.3, 0.1, 2.5}, {0, 0, 0}, Vec3d(0, 1, 0)), 96, 72, 90);
+    gpu::Context& ctx = gl();
+    render::Renderer r(ctx, m);
+    render::RenderOptions o;
+    o.mode = Mode::Blend;
+    o.samples = samples;
+    ASSERT_EQ(o.compositor, Compositor::Auto);
+    const auto a = r.render(v, o);
+    const Compositor picked = r.last_frame().compositor;
+    ASSERT_TRUE(picked == Compositor::Projective || picked == Compositor::Passes);
+    o.compositor = picked;
+    const auto b = r.render(v, o);
+    std::printf("%d samples: auto ran %s\n", samples, render::to_string(picked));
+    EXPECT_EQ(max_abs_diff(a.rgba, b.rgba), 0);
+  }
 }

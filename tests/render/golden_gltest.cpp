@@ -63,6 +63,7 @@ TEST(Golden, EveryMode) {
   for (Mode mode : {Mode::Default, Mode::ScanId, Mode::Reliability, Mode::Best, Mode::Blend}) {
     render::RenderOptions o;
     o.mode = mode;
+    o.compositor = render::Compositor::Projective;  // the references are its images (auto may pick passes)
     const auto res = r.render(v, o);
     // Same driver, same image; the thresholds leave room for another rasterizer's rounding.
     check_golden(render::to_string(mode), res.rgba, 40.0, 48);

@@ -68,7 +68,9 @@ TEST(Lod, CoarseCellsOverADepthJumpStayHoles) {
       EXPECT_LT(hi - lo, 0.01) << "level " << L << " triangle " << t / 3 << " bridges the step";
       ++drawn;
     }
-    if (lv.w >= 8) EXPECT_GT(drawn, 0u) << "level " << L;
+    if (lv.w >= 8) {
+      EXPECT_GT(drawn, 0u) << "level " << L;
+    }
     // A coarse cell is drawn only where its four children were whole.
     const LodLevel& fine = levels[L - 1];
     for (int v = 0; v + 1 < lv.h; ++v)

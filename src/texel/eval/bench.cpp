@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <optional>
 
 #include <epoxy/gl.h>
@@ -14,6 +15,7 @@
 #include "texel/eval/metrics.h"
 #include "texel/io/image_io.h"
 #include "texel/model/tessellate.h"
+#include "texel/render/compositor.h"
 #include "texel/render/view_select.h"
 
 namespace texel::eval {
@@ -113,10 +115,10 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
   // The CPU reference tessellation (normals, triangles, discontinuity test) of every scan; the
   // GPU builds vertices from the range texture, so this is the cost of the CPU paths (export).
   t0 = std::chrono::steady_clock::now();
-  size_t triangles = 0;
-  for (const TexelImage& s : model.scans) triangles += tessellate(s).indices.size() / 3;
+  size_t tessellated = 0;
+  for (const TexelImage& s : model.scans) tessellated += tessellate(s).indices.size() / 3;
   j["tessellate_ms"] = ms_since(t0);
-  j["triangles"] = triangles;
+  j["triangles"] = tessellated;
 
   const std::string spec = !opts.view.empty() ? opts.view : model.test_views.empty() ? "scan:0" : "test:0";
   CameraView view = render::resize_view(render::select_view(model, spec), opts.width, opts.height);
@@ -195,6 +197,11 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
     modes[render::to_string(m)] = {{"frame_ms", best_ms},   {"compositor", best_name}, {"compositors", comps},
                                    {"triangles", triangles}, {"scans_drawn", scans_drawn}};
     if (!lists.is_null()) modes[render::to_string(m)]["lists"] = lists;
+    if (uses_compositor(m)) {  // what --compositor auto (the default) runs for this frame
+      const size_t ss = static_cast<size_t>(std::lround(std::sqrt(opts.render.samples)));
+      const size_t supersamples = static_cast<size_t>(view.intrinsics.w) * view.intrinsics.h * ss * ss;
+      modes[render::to_string(m)]["auto"] = render::to_string(render::choose_compositor(triangles, supersamples, scans_drawn));
+    }
   }
   // Ratios to default from this run; default is measured even when not asked for.
   double default_ms = 0;
@@ -222,8 +229,9 @@ std::string format_bench(const json& j) {
   for (const auto& [name, m] : j["modes"].items()) {
     std::string comps;
     for (const auto& [c, ms] : m["compositors"].items()) comps += fmt::format(" {} {:.2f}", c, ms.get<double>());
-    s += fmt::format("{:<12} {:8.2f} ms  x{:.2f} default  ({} ms), {} triangles\n", name, m["frame_ms"].get<double>(),
-                     m["ratio_to_default"].get<double>(), comps.substr(1), m.value("triangles", size_t{0}));
+    const std::string picks = m.contains("auto") ? fmt::format(", auto runs {}", m["auto"].get<std::string>()) : "";
+    s += fmt::format("{:<12} {:8.2f} ms  x{:.2f} default  ({} ms), {} triangles{}\n", name, m["frame_ms"].get<double>(),
+                     m["ratio_to_default"].get<double>(), comps.substr(1), m.value("triangles", size_t{0}), picks);
     if (m.contains("lists"))
       s += fmt::format("{:<12} lists: {:.2f} fragments / pixel, {:.1f} bytes / pixel, at most {} in one supersample\n", "",
                        m["lists"]["nodes_per_pixel"].get<double>(), m["lists"]["bytes_per_pixel"].get<double>(),

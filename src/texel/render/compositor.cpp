@@ -1,5 +1,7 @@
 #include "texel/render/compositor.h"
 
+#include <algorithm>
+
 #include "texel/core/error.h"
 #include "texel/render/fragment_lists.h"
 
@@ -57,8 +59,17 @@ void accumulate_by_geometry(const Frame& f, const GroupDraw& d) {
   draw_group(f, scan_program(f.shaders, best ? "PASS_ACCUM_BEST" : "PASS_ACCUM_BLEND"), d);
 }
 
+Compositor choose_compositor(size_t triangles, size_t supersamples, int scans_drawn) {
+  // llvmpipe, 2 cores (docs/PERFORMANCE.md): a projective search costs ~0.33 us per supersample
+  // and scan; the passes compositor's extra pass ~0.43 us per triangle plus ~0.14 us per
+  // supersample and scan (its fragments). Projective wins when 0.19 S N < 0.43 T.
+  const double sn = static_cast<double>(supersamples) * std::max(0, scans_drawn);
+  return 0.19 * sn < 0.43 * static_cast<double>(triangles) ? Compositor::Projective : Compositor::Passes;
+}
+
 std::unique_ptr<CompositorPass> make_compositor(Compositor c) {
   switch (c) {
+    case Compositor::Auto: break;  // resolved per frame by the renderer
     case Compositor::Passes: return std::make_unique<PassesCompositor>();
     case Compositor::Projective: return std::make_unique<ProjectiveCompositor>();
     case Compositor::Lists: return make_lists_compositor();

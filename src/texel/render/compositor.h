@@ -24,6 +24,11 @@ void accumulation_state(Mode mode);
 // (xyz groups, which have no grid to project into, take the passes path).
 std::unique_ptr<CompositorPass> make_compositor(Compositor c);
 
+// The compositor `auto` runs: projective when its full-screen pass, one search per supersample
+// and drawn scan, is expected to cost less than the passes compositor's second geometry pass
+// (per triangle, plus its fragments). Constants measured on llvmpipe (docs/PERFORMANCE.md).
+Compositor choose_compositor(size_t triangles, size_t supersamples, int scans_drawn);
+
 // The passes path for one group, shared by both compositors.
 void accumulate_by_geometry(const Frame& f, const GroupDraw& d);
 

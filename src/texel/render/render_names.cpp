@@ -13,7 +13,8 @@ constexpr std::pair<Mode, const char*> kModes[] = {
     {Mode::Default, "default"}, {Mode::ScanId, "scan-id"}, {Mode::Reliability, "reliability"},
     {Mode::Best, "best"},       {Mode::Blend, "blend"},    {Mode::Xray, "xray"}};
 constexpr std::pair<Compositor, const char*> kCompositors[] = {
-    {Compositor::Projective, "projective"}, {Compositor::Passes, "passes"}, {Compositor::Lists, "lists"}};
+    {Compositor::Auto, "auto"}, {Compositor::Projective, "projective"}, {Compositor::Passes, "passes"},
+    {Compositor::Lists, "lists"}};
 constexpr std::pair<ReliabilityTerm, const char*> kTerms[] = {{ReliabilityTerm::W, "w"},
                                                               {ReliabilityTerm::Normal, "normal"},
                                                               {ReliabilityTerm::Pov, "pov"},

@@ -206,8 +206,12 @@ struct Renderer::Impl {
       const GLuint front[2] = {targets.g0.id(), targets.g1.id()};
       glBindTextures(4, 2, front);
       accumulation_state(opts.mode);
-      if (opts.mode == Mode::Xray || opts.compositor == Compositor::Lists) lists->accumulate(f);
-      else make_compositor(opts.compositor)->accumulate(f);
+      Compositor c = opts.mode == Mode::Xray ? Compositor::Lists : opts.compositor;
+      if (c == Compositor::Auto)
+        c = choose_compositor(stats.triangles, static_cast<size_t>(w * ss) * static_cast<size_t>(h * ss), stats.scans_drawn);
+      stats.compositor = c;
+      if (c == Compositor::Lists) lists->accumulate(f);
+      else make_compositor(c)->accumulate(f);
       glDisable(GL_BLEND);
     }
 

@@ -14,7 +14,9 @@
 namespace texel::render {
 
 enum class Mode { Default, ScanId, Reliability, Best, Blend, Xray };
-enum class Compositor { Projective, Passes, Lists };
+// Auto: per frame, whichever of projective and passes the cost model expects to be faster
+// (choose_compositor in compositor.h).
+enum class Compositor { Auto, Projective, Passes, Lists };
 // Which quantity `reliability` mode shows in false colour.
 enum class ReliabilityTerm { W, Normal, Pov, Range, Triangle };
 
@@ -27,7 +29,7 @@ std::optional<ReliabilityTerm> parse_reliability_term(const std::string& s);
 
 struct RenderOptions {
   Mode mode = Mode::Blend;                      // blend by default
-  Compositor compositor = Compositor::Projective;  // the faster one
+  Compositor compositor = Compositor::Auto;  // the faster one for the frame
   ReliabilityParams reliability;                // DESIGN.md §4 defaults
   ReliabilityTerm reliability_term = ReliabilityTerm::W;
   int samples = 4;                              // anti-aliasing samples per pixel (1 = off)
@@ -59,6 +61,7 @@ struct RenderResult {
 // What the last frame drew (for bench, the viewer's panel and tests).
 struct FrameStats {
   int scans_drawn = 0, scans_culled = 0;
+  Compositor compositor = Compositor::Auto;  // best / blend: the one that ran (auto resolved)
   size_t triangles = 0;         // triangles submitted
   std::vector<int> levels;      // per scan: LOD level drawn, -1 when not drawn
   size_t list_nodes = 0;        // lists: fragments stored (0 for the other compositors)

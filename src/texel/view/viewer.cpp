@@ -223,7 +223,8 @@ void draw_panel(ViewerState& st, double ms, const render::FrameStats& frame) {
       }
     ImGui::EndCombo();
   }
-  static const render::Compositor comps[] = {render::Compositor::Projective, render::Compositor::Passes};
+  static const render::Compositor comps[] = {render::Compositor::Auto, render::Compositor::Projective,
+                                             render::Compositor::Passes};
   if (ImGui::BeginCombo("compositor", render::to_string(st.ro.compositor))) {
     for (auto c : comps)
       if (ImGui::Selectable(render::to_string(c), c == st.ro.compositor)) {
@@ -269,7 +270,12 @@ void draw_panel(ViewerState& st, double ms, const render::FrameStats& frame) {
     float kt = static_cast<float>(p.k_tau), ct = static_cast<float>(p.c_tau);
     if (ImGui::SliderFloat("k_tau", &kt, 0.0f, 10.0f)) { p.k_tau = kt; st.dirty = true; }
     if (ImGui::SliderFloat("c_tau", &ct, 0.0f, 10.0f)) { p.c_tau = ct; st.dirty = true; }
-    if (ImGui::SliderInt("samples", &st.ro.samples, 1, 16)) st.dirty = true;
+    // Supersampling takes a square count (1, 4, 9, 16), as --samples does.
+    int per_axis = std::clamp(static_cast<int>(std::lround(std::sqrt(st.ro.samples))), 1, 4) - 1;
+    if (ImGui::Combo("samples", &per_axis, "1\0" "4\0" "9\0" "16\0")) {
+      st.ro.samples = (per_axis + 1) * (per_axis + 1);
+      st.dirty = true;
+    }
     if (ImGui::Checkbox("level of detail", &st.ro.lod)) st.dirty = true;
     float lp = static_cast<float>(st.ro.lod_pixels);
     if (ImGui::SliderFloat("LOD pixels", &lp, 0.5f, 8.0f)) { st.ro.lod_pixels = lp; st.dirty = true; }
