@@ -206,11 +206,14 @@ ImageU8 read_back_buffer(int w, int h) {
   return img;
 }
 
-void draw_panel(ViewerState& st, double ms, const render::FrameStats& frame) {
+void draw_panel(ViewerState& st, double ms, const render::FrameStats& frame, double moving_scale) {
   ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
   ImGui::SetNextWindowSize(ImVec2(330, 0), ImGuiCond_FirstUseEver);
   ImGui::Begin("texel");
-  ImGui::Text("%.1f ms  (%.1f FPS)%s", ms, ms > 0 ? 1000.0 / ms : 0.0, st.moving() ? "  moving" : "");
+  if (st.moving())
+    ImGui::Text("%.1f ms  (%.1f FPS)  moving, at %.0f %%", ms, ms > 0 ? 1000.0 / ms : 0.0, 100 * moving_scale);
+  else
+    ImGui::Text("%.1f ms  (%.1f FPS)", ms, ms > 0 ? 1000.0 / ms : 0.0);
   ImGui::Text("%.2f M triangles, %d scans drawn, %d culled", frame.triangles / 1e6, frame.scans_drawn,
               frame.scans_culled);
   static const render::Mode modes[] = {render::Mode::Default, render::Mode::ScanId, render::Mode::Reliability,
@@ -414,6 +417,7 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
   int frame = 0;
   auto prev = Clock::now();
   double shown_ms = 0;
+  double moving_scale = opts.moving_scale;  // adapted to opts.moving_target_ms while moving
   int exit_code = 0;
   bool quit = false;
 
@@ -449,8 +453,8 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
     const bool fast_path = st.moving() && !final_frame && st.screenshot_request.empty();
     const auto frame_start = Clock::now();
     SceneTarget& target = fast_path ? fast : full;
-    const int tw = fast_path ? std::max(1, static_cast<int>(w * opts.moving_scale)) : w;
-    const int th = fast_path ? std::max(1, static_cast<int>(h * opts.moving_scale)) : h;
+    const int tw = fast_path ? std::max(1, static_cast<int>(w * moving_scale)) : w;
+    const int th = fast_path ? std::max(1, static_cast<int>(h * moving_scale)) : h;
     bool rendered = false;
     if (st.dirty || fast_path || target.w != tw || target.h != th) {
       target.ensure(tw, th);
@@ -468,9 +472,14 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
       const double ms = std::chrono::duration<double, std::milli>(Clock::now() - frame_start).count();
       st.frame_ms.push_back(ms);
       shown_ms = ms;
+      // Dynamic resolution while moving: frame time goes about with the pixel count, so scale
+      // each axis by sqrt(target / measured), damped, between a fifth and --moving-scale.
+      if (fast_path && opts.moving_target_ms > 0 && ms > 0)
+        moving_scale = std::clamp(moving_scale * std::clamp(std::sqrt(opts.moving_target_ms / ms), 0.7, 1.15), 0.2,
+                                  opts.moving_scale);
     }
     if (!st.hide_ui) {
-      draw_panel(st, shown_ms, renderer.last_frame());
+      draw_panel(st, shown_ms, renderer.last_frame(), moving_scale);
       ImGui::Render();
       ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
     } else {

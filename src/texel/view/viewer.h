@@ -16,7 +16,10 @@ struct ViewerOptions {
   std::filesystem::path screenshot;        // with frames > 0: render `frames` frames, save, exit
   int frames = 0;                          // 0 = run until closed
   std::filesystem::path script;            // timed actions (view_script.h)
-  double moving_scale = 0.5;               // resolution scale while the camera moves
+  double moving_scale = 0.5;               // resolution scale while the camera moves (the largest, when
+                                           // adapting to moving_target_ms)
+  double moving_target_ms = 80;            // while moving, adapt the scale towards this frame time
+                                           // (down to a fifth of the window; 0 = fixed scale)
   std::filesystem::path stats;             // optional JSON of frame times, written on exit
 };
 
