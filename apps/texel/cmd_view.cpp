@@ -1,5 +1,8 @@
 // texel view: the interactive viewer (GLFW window + Dear ImGui panel) on the same renderer.
 #include "commands.h"
+
+#include <fmt/format.h>
+
 #include "render_options.h"
 #include "texel/gpu/context.h"
 #include "texel/io/dataset.h"
@@ -25,7 +28,8 @@ Runner add_view(CLI::App& app, Global&) {
   app.add_option("--moving-scale", o->v.moving_scale, "Resolution scale while the camera moves (1 = full)")
       ->capture_default_str()->check(CLI::Range(0.1, 1.0));
   app.add_option("--moving-target-ms", o->v.moving_target_ms,
-                 "While moving, lower the resolution scale (to 0.2) until frames take about this long (0 = fixed --moving-scale)")
+                 fmt::format("While moving, lower the resolution scale (to {}) until frames take about this long "
+                             "(0 = fixed --moving-scale)", view::kMinMovingScale))
       ->capture_default_str()->check(CLI::Range(0.0, 10000.0));
   app.add_option("--stats", o->stats, "Write frame times as JSON on exit");
   auto args = add_render_options(app, {true, render::Mode::Blend});

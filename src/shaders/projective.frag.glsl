@@ -60,8 +60,8 @@ void main() {
   float best_w = 0.0, sum_w = 0.0;
   vec3 best_c = vec3(0.0), sum_c = vec3(0.0);
   for (int k = 0; k < u_list_count; ++k) {
-    int id = drawn_scan(u_list_offset + k);
-    int level = scan_level(id);
+    int id = u_draw_list[u_list_offset + k];
+    int level = u_scan_level[id];
     // The triangle the eye ray crosses near p, as the rasterizer would draw it: start with the
     // triangle under p (p lies on the front scan's surface, which can differ from this scan's by
     // up to tau, so its projection may fall in a neighbouring cell), intersect the eye ray with

@@ -9,7 +9,6 @@ const int kXyz = 2;
 struct ScanGpu {
   mat4 world_from_sensor;
   mat4 sensor_from_world;
-  mat4 color_from_sensor;  // depth_to_color
   mat4 color_from_world;
   vec4 grid;      // pinhole: fx fy cx cy; spherical: az_min az_max el_min el_max
   vec4 color_k;   // fx fy cx cy of the colour image
@@ -30,14 +29,7 @@ layout(std140, binding = 1) uniform Scans { ScanGpu u_scans[SCANS_UBO]; };
 layout(std430, binding = 0) readonly buffer Scans { ScanGpu u_scans[]; };
 #endif
 // The scans drawn this frame, group by group (a group's slice starts at u_list_offset).
-#ifdef SCANS_UBO
-// x: the draw list; y: the LOD level of scan i (scan_textures.glsl).
-layout(std140, binding = 2) uniform Draws { ivec4 u_draws[SCANS_UBO]; };
-int drawn_scan(int i) { return u_draws[i].x; }
-#else
 layout(std430, binding = 1) readonly buffer DrawList { int u_draw_list[]; };
-int drawn_scan(int i) { return u_draw_list[i]; }
-#endif
 
 // Everything a frame's passes share (std140; src/texel/render/frame_uniforms.h mirrors it).
 layout(std140, binding = 0) uniform Frame {

@@ -9,12 +9,7 @@ layout(binding = 8) uniform usampler2DArray u_cells;   // R16UI: bit 0 lower, bi
                                                        // bits 2..15 least a_t beneath (model/lod.h)
 
 // The LOD level each scan is drawn at this frame (render/renderer.cpp).
-#ifdef SCANS_UBO
-int scan_level(int id) { return u_draws[id].y; }
-#else
 layout(std430, binding = 3) readonly buffer ScanLevels { int u_scan_level[]; };
-int scan_level(int id) { return u_scan_level[id]; }
-#endif
 
 vec3 sample_ray(int id, ivec2 uv) {
   if (u_scans[id].info.x == kXyz) return texelFetch(u_rays, ivec3(uv, u_scans[id].info.y), 0).xyz;

@@ -81,9 +81,9 @@ TEST(Compositors, AgreeOnSampleDatasets) {
   if (tried == 0) GTEST_SKIP() << "no importer for the sample datasets yet";
 }
 
-// The scans' parameters go in a uniform block when they fit one (64 KiB on llvmpipe: 170 scans)
+// The scans' parameters go in a uniform block when they fit one (64 KiB on llvmpipe: 204 scans)
 // and in a storage block otherwise; both give the same image. Here the same four scans, once
-// alone and once followed by 196 small ones that are left out.
+// alone and once followed by 206 small ones that are left out.
 TEST(Compositors, UniformAndStorageBlockScanParametersRenderTheSame) {
   Scene s;
   const Eigen::Vector3i a(230, 200, 60), b(30, 90, 160);
@@ -95,7 +95,7 @@ TEST(Compositors, UniformAndStorageBlockScanParametersRenderTheSame) {
     scans.push_back(scan_scene(s, look_at(eyes[i], {0, 0, 0.2}, Vec3d(0, 0, 1)), {96, 72, 80, 0.003, uint32_t(i + 1)}));
   std::vector<TexelImage> many = scans;
   std::vector<int> extra;
-  for (int i = 0; i < 196; ++i) {
+  for (int i = 0; i < 206; ++i) {
     many.push_back(scan_scene(s, look_at({0.1 * i, 0, 3}, {0, 0, 0}, Vec3d(0, 0, 1)), {8, 6, 8, 0, uint32_t(i + 9)}));
     extra.push_back(4 + i);
   }
@@ -108,7 +108,7 @@ TEST(Compositors, UniformAndStorageBlockScanParametersRenderTheSame) {
       const auto small_r = render_with(m, v, mode, c, 4);
       const auto big_r = render_with(big, v, mode, c, 4, extra);
       const double db = psnr_rgb(small_r.rgba, big_r.rgba);
-      std::printf("%s / %s: 4 scans (uniform block) vs 200 with 196 left out (storage block): %.2f dB, max %d\n",
+      std::printf("%s / %s: 4 scans (uniform block) vs 210 with 206 left out (storage block): %.2f dB, max %d\n",
                   render::to_string(mode), render::to_string(c), db, max_abs_diff(small_r.rgba, big_r.rgba));
       // The small scans change sigma_ref (DESIGN.md §4, a_r), so blend may round one level apart.
       EXPECT_LE(max_abs_diff(small_r.rgba, big_r.rgba), 1) << render::to_string(mode);
@@ -144,6 +144,9 @@ TEST(Compositors, AutoRunsTheCheaperCompositorAndGivesItsImage) {
     const auto a = r.render(v, o);
     const Compositor picked = r.last_frame().compositor;
     ASSERT_TRUE(picked == Compositor::Projective || picked == Compositor::Passes);
+    // What ran is what the cost model says for this frame, and more samples tip it to passes.
+    EXPECT_EQ(picked, render::choose_compositor(r.last_frame(), v.intrinsics.w, v.intrinsics.h, samples));
+    EXPECT_EQ(picked, samples == 1 ? Compositor::Projective : Compositor::Passes) << samples << " samples";
     o.compositor = picked;
     const auto b = r.render(v, o);
     std::printf("%d samples: auto ran %s\n", samples, render::to_string(picked));

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cmath>
 #include <optional>
 
 #include <epoxy/gl.h>
@@ -197,11 +196,9 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
     modes[render::to_string(m)] = {{"frame_ms", best_ms},   {"compositor", best_name}, {"compositors", comps},
                                    {"triangles", triangles}, {"scans_drawn", scans_drawn}};
     if (!lists.is_null()) modes[render::to_string(m)]["lists"] = lists;
-    if (uses_compositor(m)) {  // what --compositor auto (the default) runs for this frame
-      const size_t ss = static_cast<size_t>(std::lround(std::sqrt(opts.render.samples)));
-      const size_t supersamples = static_cast<size_t>(view.intrinsics.w) * view.intrinsics.h * ss * ss;
-      modes[render::to_string(m)]["auto"] = render::to_string(render::choose_compositor(triangles, supersamples, scans_drawn));
-    }
+    if (uses_compositor(m))  // what --compositor auto (the default) runs for this frame
+      modes[render::to_string(m)]["auto"] = render::to_string(
+          render::choose_compositor(renderer.last_frame(), view.intrinsics.w, view.intrinsics.h, opts.render.samples));
   }
   // Ratios to default from this run; default is measured even when not asked for.
   double default_ms = 0;

@@ -1,6 +1,7 @@
 #include "texel/render/compositor.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "texel/core/error.h"
 #include "texel/render/fragment_lists.h"
@@ -65,6 +66,12 @@ Compositor choose_compositor(size_t triangles, size_t supersamples, int scans_dr
   // supersample and scan (its fragments). Projective wins when 0.19 S N < 0.43 T.
   const double sn = static_cast<double>(supersamples) * std::max(0, scans_drawn);
   return 0.19 * sn < 0.43 * static_cast<double>(triangles) ? Compositor::Projective : Compositor::Passes;
+}
+
+Compositor choose_compositor(const FrameStats& frame, int width, int height, int samples) {
+  const auto ss = static_cast<size_t>(std::lround(std::sqrt(samples)));
+  const size_t supersamples = static_cast<size_t>(std::max(0, width)) * static_cast<size_t>(std::max(0, height)) * ss * ss;
+  return choose_compositor(frame.triangles, supersamples, frame.scans_drawn);
 }
 
 std::unique_ptr<CompositorPass> make_compositor(Compositor c) {

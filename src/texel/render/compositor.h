@@ -28,6 +28,9 @@ std::unique_ptr<CompositorPass> make_compositor(Compositor c);
 // and drawn scan, is expected to cost less than the passes compositor's second geometry pass
 // (per triangle, plus its fragments). Constants measured on llvmpipe (docs/PERFORMANCE.md).
 Compositor choose_compositor(size_t triangles, size_t supersamples, int scans_drawn);
+// The same for a frame of width x height output pixels at `samples` supersamples that drew
+// frame.triangles of frame.scans_drawn scans (the renderer's choice, and bench's report of it).
+Compositor choose_compositor(const FrameStats& frame, int width, int height, int samples);
 
 // The passes path for one group, shared by both compositors.
 void accumulate_by_geometry(const Frame& f, const GroupDraw& d);

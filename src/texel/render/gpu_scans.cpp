@@ -47,7 +47,6 @@ ScanGpu scan_params(const TexelImage& s, int layer, int index, int group) {
   const Mat4d sfw = wfs.inverse();
   put(p.world_from_sensor, wfs);
   put(p.sensor_from_world, sfw);
-  put(p.color_from_sensor, s.color_from_depth);
   put(p.color_from_world, s.color_from_depth * sfw);
   if (s.grid.model == DepthModel::Spherical) {
     const auto& g = s.grid.sphere;

@@ -19,11 +19,11 @@ namespace texel::render {
 
 // std430 mirror of ScanGpu in src/shaders/scan_common.glsl.
 struct ScanGpu {
-  float world_from_sensor[16], sensor_from_world[16], color_from_sensor[16], color_from_world[16];
+  float world_from_sensor[16], sensor_from_world[16], color_from_world[16];
   float grid[4], color_k[4], dist_k[4], dist_p[4], origin[4], noise[4], id_color[4];  // noise: sigma0, sigma1, group, -
   int32_t info[4];  // depth model, layer, grid w, grid h
 };
-static_assert(sizeof(ScanGpu) == 4 * 64 + 8 * 16, "ScanGpu must match the std430 layout");
+static_assert(sizeof(ScanGpu) == 3 * 64 + 8 * 16, "ScanGpu must match the std430 layout");
 
 // One scan's slice, at one level, of its group's element buffer and of the a_t buffer.
 struct ScanTriangles {

@@ -3,7 +3,6 @@
 #include "texel/render/renderer.h"
 
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <cmath>
 
@@ -77,15 +76,8 @@ struct Renderer::Impl {
     if (cmds.empty()) cmds.push_back({});
     upload(commands, commands_capacity, cmds);
     if (list.empty()) list.push_back(0);  // an SSBO may not be empty
-    if (scans_in_ubo) {  // one block: x the draw list, y each scan's level (scan_common.glsl)
-      std::vector<std::array<int32_t, 4>> draws_block(std::max<size_t>(1, model.scans.size()), {0, 0, 0, 0});
-      for (size_t i = 0; i < list.size() && i < draws_block.size(); ++i) draws_block[i][0] = list[i];
-      for (size_t i = 0; i < levels.size() && i < draws_block.size(); ++i) draws_block[i][1] = levels[i];
-      upload(draw_list, draw_list_capacity, draws_block);
-    } else {
-      upload(draw_list, draw_list_capacity, list);
-      upload(scan_levels, scan_levels_capacity, levels);
-    }
+    upload(draw_list, draw_list_capacity, list);
+    upload(scan_levels, scan_levels_capacity, levels);
     return draws;
   }
 
@@ -128,13 +120,9 @@ struct Renderer::Impl {
     glBindBufferBase(GL_UNIFORM_BUFFER, 0, frame_ubo.id());
     if (scans_in_ubo) glBindBufferBase(GL_UNIFORM_BUFFER, 1, scans.params());
     else glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, scans.params());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, draw_list.id());
     glBindTextureUnit(9, scans.triangle_reliability());
-    if (scans_in_ubo) {
-      glBindBufferBase(GL_UNIFORM_BUFFER, 2, draw_list.id());
-    } else {
-      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, draw_list.id());
-      glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, scan_levels.id());
-    }
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, scan_levels.id());
   }
 
   // Everything up to the resolve; returns the frame's passes' shared state.
@@ -207,8 +195,7 @@ struct Renderer::Impl {
       glBindTextures(4, 2, front);
       accumulation_state(opts.mode);
       Compositor c = opts.mode == Mode::Xray ? Compositor::Lists : opts.compositor;
-      if (c == Compositor::Auto)
-        c = choose_compositor(stats.triangles, static_cast<size_t>(w * ss) * static_cast<size_t>(h * ss), stats.scans_drawn);
+      if (c == Compositor::Auto) c = choose_compositor(stats, w, h, opts.samples);
       stats.compositor = c;
       if (c == Compositor::Lists) lists->accumulate(f);
       else make_compositor(c)->accumulate(f);

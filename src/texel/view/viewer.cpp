@@ -473,10 +473,10 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
       st.frame_ms.push_back(ms);
       shown_ms = ms;
       // Dynamic resolution while moving: frame time goes about with the pixel count, so scale
-      // each axis by sqrt(target / measured), damped, between a fifth and --moving-scale.
+      // each axis by sqrt(target / measured), damped, between kMinMovingScale and --moving-scale.
       if (fast_path && opts.moving_target_ms > 0 && ms > 0)
-        moving_scale = std::clamp(moving_scale * std::clamp(std::sqrt(opts.moving_target_ms / ms), 0.7, 1.15), 0.2,
-                                  opts.moving_scale);
+        moving_scale = std::clamp(moving_scale * std::clamp(std::sqrt(opts.moving_target_ms / ms), 0.7, 1.15),
+                                  std::min(kMinMovingScale, opts.moving_scale), opts.moving_scale);
     }
     if (!st.hide_ui) {
       draw_panel(st, shown_ms, renderer.last_frame(), moving_scale);

@@ -8,6 +8,9 @@
 
 namespace texel::view {
 
+// The smallest resolution scale dynamic resolution goes to while the camera moves.
+inline constexpr double kMinMovingScale = 0.2;
+
 struct ViewerOptions {
   int width = 1280, height = 720;          // window size
   render::RenderOptions render;            // blend, black background by default (as texel render)
@@ -19,7 +22,7 @@ struct ViewerOptions {
   double moving_scale = 0.5;               // resolution scale while the camera moves (the largest, when
                                            // adapting to moving_target_ms)
   double moving_target_ms = 80;            // while moving, adapt the scale towards this frame time
-                                           // (down to a fifth of the window; 0 = fixed scale)
+                                           // (down to kMinMovingScale; 0 = fixed scale)
   std::filesystem::path stats;             // optional JSON of frame times, written on exit
 };
 

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# The viewer while the camera moves (issue 6): a scripted orbit of 40 steps on a dataset (ICL
+# living room by default) in a 1280x720 window under Xvfb, then the median render time of the
+# moving frames after the first 10 (dynamic resolution settles in a few frames).
+#   scripts/bench-viewer.sh [BUILD_DIR] [DATASET]
+set -euo pipefail
+build=${1:-build}
+dataset=${2:-tests/data/open3d-icl-livingroom-5}
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+/usr/bin/python3 - "$work/orbit.json" <<'PY'
+import json, sys
+actions = [{"frame": i, "orbit": [0.02, 0]} for i in range(1, 41)] + [{"frame": 42, "quit": True}]
+json.dump({"actions": actions}, open(sys.argv[1], "w"))
+PY
+xvfb-run -a -s "-screen 0 1280x720x24" "$build/bin/texel" view "$dataset" --script "$work/orbit.json" \
+  --stats "$work/stats.json" >/dev/null 2>&1
+/usr/bin/python3 - "$work/stats.json" <<'PY'
+import json, statistics, sys
+f = json.load(open(sys.argv[1]))["frame_ms"]
+moving = f[10:41]
+print(f"moving frames: median {statistics.median(moving):.0f} ms ({1000 / statistics.median(moving):.1f} FPS), "
+      f"range {min(moving):.0f}-{max(moving):.0f} ms over {len(moving)} frames; first frames {[round(x) for x in f[:5]]}")
+PY
