@@ -38,7 +38,7 @@ sanitize: deps
 	@cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
 	  -DTEXEL_SANITIZE=ON >/dev/null
 	@cmake --build build-asan -j $(JOBS)
-	@cd build-asan && $(SANITIZE_ENV) ctest --output-on-failure -j $(JOBS) $(CTEST_ARGS)
+	@$(SANITIZE_ENV) ./scripts/sanitize-ctest.sh build-asan -j $(JOBS) $(CTEST_ARGS)
 
 fuzz: build
 	@./scripts/install-deps.sh fuzz
