@@ -28,8 +28,9 @@ Runner add_view(CLI::App& app, Global&) {
   app.add_option("--moving-scale", o->v.moving_scale, "Resolution scale while the camera moves (1 = full)")
       ->capture_default_str()->check(CLI::Range(0.1, 1.0));
   app.add_option("--moving-target-ms", o->v.moving_target_ms,
-                 fmt::format("While moving, lower the resolution scale (to {}) until frames take about this long "
-                             "(0 = fixed --moving-scale)", view::kMinMovingScale))
+                 fmt::format("While moving, lower the resolution scale (to {}), then draw fewer scans (to {}), "
+                             "until whole frames take about this long (0 = fixed --moving-scale, all scans)",
+                             view::kMinMovingScale, view::kMinMovingScans))
       ->capture_default_str()->check(CLI::Range(0.0, 10000.0));
   app.add_option("--stats", o->stats, "Write frame times as JSON on exit");
   auto args = add_render_options(app, {true, render::Mode::Blend});

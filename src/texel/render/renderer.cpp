@@ -6,6 +6,8 @@
 #include <chrono>
 #include <cmath>
 
+#include <spdlog/spdlog.h>
+
 #include "texel/core/error.h"
 #include "texel/gpu/context.h"
 #include "texel/render/compositor.h"
@@ -68,6 +70,7 @@ struct Renderer::Impl {
         ++stats.scans_drawn;
         const ScanTriangles& t = g.triangles[layer][static_cast<size_t>(level)];
         stats.triangles += t.index_count / 3;
+        spdlog::debug("scan {}: level {} of {}, {} triangles", s, level, g.levels, t.index_count / 3);
         cmds.push_back({t.index_count, 1, t.first_index, 0, lod_instance(s, level)});
       }
       d.count = static_cast<int>(list.size()) - d.offset;

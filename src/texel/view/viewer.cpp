@@ -59,7 +59,11 @@ struct ViewerState {
   double last_x = 0, last_y = 0;
   std::string screenshot_request;
   std::string status;
-  std::vector<double> frame_ms;
+  std::vector<double> frame_ms;     // render time of each rendered frame (glFinish'ed)
+  std::vector<double> interval_ms;  // whole loop iteration of each rendered frame: input, render, blit,
+                                    // panel, swap; what the user sees as the frame rate
+  std::vector<double> scale;        // resolution scale of each rendered frame (1 when still)
+  std::vector<int> scans;           // scans drawn in each rendered frame
   // At a jump to a scan or test view, that view's own intrinsics (principal point included), so
   // the window shows exactly what `texel render --view` does; any camera motion drops them.
   std::optional<CameraView> exact_view;
@@ -133,7 +137,8 @@ struct ViewerState {
     return v;
   }
 
-  render::RenderOptions effective_options(bool fast) const {
+  // fast: a moving frame, at most moving_max_scans scans (0 = all).
+  render::RenderOptions effective_options(bool fast, int moving_max_scans = 0) const {
     render::RenderOptions r = ro;
     r.exclude_scans.clear();
     for (size_t i = 0; i < visible.size(); ++i)
@@ -143,6 +148,7 @@ struct ViewerState {
       r.samples = 1;
       r.lod = true;
       r.lod_pixels = std::max(r.lod_pixels, 2.0);
+      if (moving_max_scans > 0 && (r.max_scans == 0 || moving_max_scans < r.max_scans)) r.max_scans = moving_max_scans;
     }
     return r;
   }
@@ -206,14 +212,20 @@ ImageU8 read_back_buffer(int w, int h) {
   return img;
 }
 
-void draw_panel(ViewerState& st, double ms, const render::FrameStats& frame, double moving_scale) {
+// render_ms: the renderer's part; frame_ms: the whole previous frame (panel and swap included).
+void draw_panel(ViewerState& st, double render_ms, double frame_ms, const render::FrameStats& frame,
+                const MovingBudget& budget) {
   ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
   ImGui::SetNextWindowSize(ImVec2(330, 0), ImGuiCond_FirstUseEver);
   ImGui::Begin("texel");
-  if (st.moving())
-    ImGui::Text("%.1f ms  (%.1f FPS)  moving, at %.0f %%", ms, ms > 0 ? 1000.0 / ms : 0.0, 100 * moving_scale);
-  else
-    ImGui::Text("%.1f ms  (%.1f FPS)", ms, ms > 0 ? 1000.0 / ms : 0.0);
+  ImGui::Text("%.1f FPS  frame %.1f ms, render %.1f ms", frame_ms > 0 ? 1000.0 / frame_ms : 0.0, frame_ms,
+              render_ms);
+  if (st.moving()) {
+    if (budget.max_scans() > 0)
+      ImGui::Text("moving: %.0f %% resolution, %d scans at most", 100 * budget.scale(), budget.max_scans());
+    else
+      ImGui::Text("moving: %.0f %% resolution", 100 * budget.scale());
+  }
   ImGui::Text("%.2f M triangles, %d scans drawn, %d culled", frame.triangles / 1e6, frame.scans_drawn,
               frame.scans_culled);
   static const render::Mode modes[] = {render::Mode::Default, render::Mode::ScanId, render::Mode::Reliability,
@@ -416,8 +428,8 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
   const auto start = Clock::now();
   int frame = 0;
   auto prev = Clock::now();
-  double shown_ms = 0;
-  double moving_scale = opts.moving_scale;  // adapted to opts.moving_target_ms while moving
+  double shown_ms = 0, shown_interval_ms = 0;
+  MovingBudget budget(opts.moving_scale, opts.moving_target_ms);
   int exit_code = 0;
   bool quit = false;
 
@@ -453,13 +465,13 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
     const bool fast_path = st.moving() && !final_frame && st.screenshot_request.empty();
     const auto frame_start = Clock::now();
     SceneTarget& target = fast_path ? fast : full;
-    const int tw = fast_path ? std::max(1, static_cast<int>(w * moving_scale)) : w;
-    const int th = fast_path ? std::max(1, static_cast<int>(h * moving_scale)) : h;
+    const int tw = fast_path ? std::max(1, static_cast<int>(w * budget.scale())) : w;
+    const int th = fast_path ? std::max(1, static_cast<int>(h * budget.scale())) : h;
     bool rendered = false;
     if (st.dirty || fast_path || target.w != tw || target.h != th) {
       target.ensure(tw, th);
       const CameraView view = st.current_view(tw, th);
-      renderer.draw(view, st.effective_options(fast_path), target.fbo.id());
+      renderer.draw(view, st.effective_options(fast_path, budget.max_scans()), target.fbo.id());
       if (st.show_sensors) overlay.draw(view, target.fbo.id());
       rendered = true;
       if (!fast_path) st.dirty = false;
@@ -472,14 +484,9 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
       const double ms = std::chrono::duration<double, std::milli>(Clock::now() - frame_start).count();
       st.frame_ms.push_back(ms);
       shown_ms = ms;
-      // Dynamic resolution while moving: frame time goes about with the pixel count, so scale
-      // each axis by sqrt(target / measured), damped, between kMinMovingScale and --moving-scale.
-      if (fast_path && opts.moving_target_ms > 0 && ms > 0)
-        moving_scale = std::clamp(moving_scale * std::clamp(std::sqrt(opts.moving_target_ms / ms), 0.7, 1.15),
-                                  std::min(kMinMovingScale, opts.moving_scale), opts.moving_scale);
     }
     if (!st.hide_ui) {
-      draw_panel(st, shown_ms, renderer.last_frame(), moving_scale);
+      draw_panel(st, shown_ms, shown_interval_ms, renderer.last_frame(), budget);
       ImGui::Render();
       ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
     } else {
@@ -502,12 +509,23 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
       st.screenshot_request.clear();
     }
     glfwSwapBuffers(win);
+    if (rendered) {
+      // The whole frame as the user sees it, swap included (glFinish: under Xvfb or a compositor the
+      // swap may otherwise return before the copy is done).
+      glFinish();
+      const double ms = std::chrono::duration<double, std::milli>(Clock::now() - now).count();
+      st.interval_ms.push_back(ms);
+      st.scale.push_back(fast_path ? static_cast<double>(tw) / w : 1.0);
+      st.scans.push_back(renderer.last_frame().scans_drawn);
+      shown_interval_ms = ms;
+      if (fast_path) budget.update(ms, renderer.last_frame().scans_drawn);
+    }
     ++frame;
     if (opts.frames > 0 && frame >= opts.frames) break;
     if (!st.dirty && !st.moving() && script.empty() && opts.frames == 0) glfwWaitEventsTimeout(0.05);
   }
   if (!opts.stats.empty()) {
-    nlohmann::json j = {{"frames", frame}, {"frame_ms", st.frame_ms}};
+    nlohmann::json j = {{"frames", frame}, {"frame_ms", st.frame_ms}, {"interval_ms", st.interval_ms}, {"scale", st.scale}, {"scans", st.scans}};
     write_file_atomic(opts.stats, j.dump(2));
   }
   ImGui_ImplOpenGL3_Shutdown();

@@ -5,11 +5,9 @@
 #include <string>
 
 #include "texel/render/renderer.h"
+#include "texel/view/moving_budget.h"
 
 namespace texel::view {
-
-// The smallest resolution scale dynamic resolution goes to while the camera moves.
-inline constexpr double kMinMovingScale = 0.2;
 
 struct ViewerOptions {
   int width = 1280, height = 720;          // window size
@@ -21,8 +19,9 @@ struct ViewerOptions {
   std::filesystem::path script;            // timed actions (view_script.h)
   double moving_scale = 0.5;               // resolution scale while the camera moves (the largest, when
                                            // adapting to moving_target_ms)
-  double moving_target_ms = 80;            // while moving, adapt the scale towards this frame time
-                                           // (down to kMinMovingScale; 0 = fixed scale)
+  double moving_target_ms = 66;            // while moving, adapt towards this whole-frame time: the
+                                           // scale down to kMinMovingScale, then fewer scans
+                                           // (moving_budget.h; 0 = fixed scale, all scans)
   std::filesystem::path stats;             // optional JSON of frame times, written on exit
 };
 
