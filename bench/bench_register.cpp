@@ -2,6 +2,8 @@
 // room (CPU ray casting, range noise on) with 1 degree / 2 cm pose error, refined from scratch.
 #include <benchmark/benchmark.h>
 
+#include <cstdlib>
+
 #include "../tests/register/analytic_scans.h"
 #include "texel/register/register.h"
 
@@ -17,6 +19,7 @@ static void BM_Register10x640x480(benchmark::State& state) {
   const test::AnalyticScene scene = test::make_analytic_scene(o);
   reg::RegisterOptions ro;
   ro.progress = false;
+  if (const char* s = std::getenv("BENCH_STRIDE")) ro.stride = std::atoi(s);
   ro.degenerate_ratio = 0;  // this scene's weakest scan sits near the threshold (docs/REGISTER.md)
   for (auto _ : state) {
     state.PauseTiming();

@@ -22,7 +22,7 @@ Runner add_register(CLI::App& app, Global&) {
   app.add_option("--max-iterations", o->max_iterations, "Gauss-Newton iterations per stage")->capture_default_str();
   app.add_option("--max-correspondence-distance", o->max_distance, "Coarsest correspondence distance (metres)")
       ->capture_default_str();
-  app.add_option("--stride", o->stride, "Use every N-th range sample (0 = automatic: about 20k points per scan, at most 4)")
+  app.add_option("--stride", o->stride, "Use every N-th range sample (0 = automatic: about 80k points per scan, at most 4)")
       ->capture_default_str();
   app.add_flag("--json", o->json, "Print the report as JSON on stdout");
   return [o] {

@@ -29,17 +29,24 @@ Mat4d matrix_of(const json& rows) {
   return m;
 }
 
-void check_synth(DepthType type) {
+// max_m: the translation bound (the 2 mm at the default 160x120 grid).
+void check_synth(DepthType type, int depth_w = 0, int depth_h = 0, int scans = 0, double max_m = 0.002, int stride = 0) {
   const fs::path dir = temp_dir();
   synth::SynthOptions o;
   o.seed = 3;
   o.depth_type = type;
+  if (depth_w > 0) {
+    o.depth_w = depth_w, o.depth_h = depth_h;
+    o.color_w = depth_w / 2, o.color_h = depth_h / 2;  // colour plays no part in point-to-plane
+  }
+  if (scans > 0) o.scans = scans;
   o.pose_error_deg = 1;
   o.pose_error_m = 0.02;
   synth::synthesize(o, dir / "in");
   std::ifstream tf(dir / "in" / "true_poses.json");
   const json truth = json::parse(tf);
   reg::RegisterOptions ro;
+  ro.stride = stride;
   const reg::RegisterReport r = reg::register_dataset(dir / "in", dir / "out", ro);
   std::fputs(reg::format_report(r).c_str(), stdout);
   ASSERT_TRUE(r.refined) << r.message;
@@ -59,13 +66,19 @@ void check_synth(DepthType type) {
   std::printf("synth (%s depth, noise + beam): worst pose error relative to scan 0: before %.3f deg %.1f mm, after %.4f deg %.2f mm\n",
               type == DepthType::Z ? "z" : "range", before_deg, 1e3 * before_m, worst_deg, 1e3 * worst_m);
   EXPECT_LT(worst_deg, 0.1);
-  EXPECT_LT(worst_m, 0.002);
+  EXPECT_LT(worst_m, max_m);
 }
 
 }  // namespace
 
 TEST(RegisterSynth, RangeDepth) { check_synth(DepthType::Range); }
 TEST(RegisterSynth, ZDepth) { check_synth(DepthType::Z); }
+// 640x480 grids at stride 4 (sources every 4th sample, targets every 2nd): a smoothing window as
+// wide as the stride once rejected every point near an edge and let pairs slide (7.5 degrees /
+// 275 mm on 10 scans, 1.77 degrees / 53 mm on these 6). The translation error left is noise along
+// the ring's weak direction: 1.0-3.5 mm over the seeds, scan counts and strides measured
+// (docs/REGISTER.md), hence 4 mm here; the automatic stride (2 at 640x480) gives 1.6-2.2 mm.
+TEST(RegisterSynth, Vga640x480GridsAtStride4) { check_synth(DepthType::Range, 640, 480, 6, 0.004, 4); }
 
 TEST(RegisterReal, SevenScenesIsNotMadeWorse) {
   TexelModel m = load_dataset(data_dir() / "7scenes-redkitchen-20");
@@ -80,6 +93,7 @@ TEST(RegisterReal, SevenScenesIsNotMadeWorse) {
   eo.every = 10;  // 2 of the 20 frames held out: the two evaluations dominate the run time
   const eval::EvalReport before = eval::evaluate(m, eo, {});
   reg::RegisterOptions ro;
+  ro.stride = 4;  // 60 s here; the automatic stride (2) takes 170 s for the same +1.1 dB (docs/REGISTER.md)
   const reg::RegisterReport r = reg::register_model(m, ro);
   std::fputs(reg::format_report(r).c_str(), stdout);
   if (sanitize_run()) {  // the 10 frames do overlap: not a vacuous pass

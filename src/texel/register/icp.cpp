@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
@@ -56,11 +57,18 @@ struct ScanCloud::Tree {
   std::unique_ptr<KdTree> index;
 };
 
-bool ScanCloud::nearest(const Vec3d& q, uint32_t& index, double& dist2) const {
+bool ScanCloud::nearest(const Vec3d& q, uint32_t& index, double& dist2, double max_dist2) const {
   if (!tree || p.empty()) return false;
   const float qf[3] = {static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())};
   float d2 = 0;
-  if (tree->index->knnSearch(qf, 1, &index, &d2) == 0) return false;
+  nanoflann::KNNResultSet<float, uint32_t> result(1);
+  result.init(&index, &d2);
+  // The search prunes every branch farther than the bound: a point of the source that lies off
+  // the target's surface (most of them, where a pair overlaps little) then costs a few nodes, not
+  // a walk to whatever is nearest.
+  if (max_dist2 < std::numeric_limits<double>::max()) d2 = static_cast<float>(max_dist2);
+  tree->index->findNeighbors(result, qf, nanoflann::SearchParams());
+  if (result.size() == 0) return false;
   dist2 = d2;
   return true;
 }
@@ -69,7 +77,10 @@ ScanCloud make_cloud(const TexelImage& s, int stride, bool with_intensity) {
   stride = std::max(1, stride);
   const int w = s.grid.w, h = s.grid.h;
   const std::vector<Vec3f> normals = estimate_normals(s);
-  const int k = std::max(2, stride);  // normal and position smoothing radius (grid samples)
+  // Normal and position smoothing radius in grid samples, whatever the stride: a window as wide as
+  // a stride of 4 rejects every point near a crease or an object as biased, and a synth room of
+  // 640x480 scans then kept mostly wall and floor, which let pairs slide (7.5 degrees / 275 mm off).
+  const int k = 2;
   ScanCloud c;
   std::vector<int> grid_to_cloud(static_cast<size_t>(w) * h, -1);
   auto jump = [&](int u, int v, int uj, int vj, double r, double sigma) {
@@ -177,6 +188,8 @@ ScanCloud make_cloud(const TexelImage& s, int stride, bool with_intensity) {
     std::vector<float> sg = c.sigma;
     std::nth_element(sg.begin(), sg.begin() + sg.size() / 2, sg.end());
     c.median_sigma = sg[sg.size() / 2];
+    c.max_sigma = *std::max_element(c.sigma.begin(), c.sigma.end());
+    c.max_spacing = *std::max_element(c.spacing.begin(), c.spacing.end());
   }
   auto tree = std::make_shared<ScanCloud::Tree>();
   tree->data.pts.reserve(c.p.size());
@@ -197,8 +210,9 @@ void PairTerms::add(const PairTerms& o) {
   shape_dst += o.shape_dst;
 }
 
-PairTerms accumulate(const ScanCloud& src, const Mat4d& T_src, const ScanCloud& dst, const Mat4d& T_dst, double distance,
+PairTerms accumulate(const ScanCloud& src, const Mat4d& T_src, const ScanCloud& dst_in, const Mat4d& T_dst, double distance,
                      const IcpParams& prm, const ShapeFrame* shape_src, const ShapeFrame* shape_dst) {
+  const ScanCloud& dst = dst_in.dense ? *dst_in.dense : dst_in;
   const Mat3d R_src = T_src.block<3, 3>(0, 0), R_dst = T_dst.block<3, 3>(0, 0);
   const Vec3d t_src = T_src.block<3, 1>(0, 3), t_dst = T_dst.block<3, 1>(0, 3);
   const Mat3d R_inv = R_dst.transpose();
@@ -221,7 +235,10 @@ PairTerms accumulate(const ScanCloud& src, const Mat4d& T_src, const ScanCloud& 
           const double s_est2 = 2 * s2;  // the pair's variance when dst's noise is alike
           const double c_min = std::max(distance, kTukey * std::sqrt(s_est2));
           const double outlier_loss = c_min * c_min / (6 * s_est2);
-          if (!dst.nearest(q_dst, j, d2) || dst.boundary[j]) {
+          // No match beyond the widest gate any of dst's points could have (below).
+          const double widest = std::max(distance, 3 * std::sqrt(s2 + double(dst.max_sigma) * dst.max_sigma) +
+                                                       dst.max_spacing);
+          if (!dst.nearest(q_dst, j, d2, widest * widest * 1.0001) || dst.boundary[j]) {
             acc.cost += outlier_loss;
             continue;
           }

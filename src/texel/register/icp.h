@@ -9,6 +9,7 @@
 // xi = (omega, t) applied on the left: T <- [R(omega) | t] T, so a world point moves by
 // p' ~ p + omega x p + t.
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -50,9 +51,15 @@ struct ScanCloud {
   double median_sigma = 0;
   struct Tree;                     // nanoflann k-d tree over p (float copies)
   std::shared_ptr<const Tree> tree;
+  // The same scan sampled more densely, matched into when this cloud is the target (accumulate):
+  // sparse sources against a dense target keep the subsampling's spacing out of the residuals.
+  std::shared_ptr<const ScanCloud> dense;
   size_t size() const { return p.size(); }
-  // Index of the nearest point to q (sensor axes) and its squared distance; false when empty.
-  bool nearest(const Vec3d& q, uint32_t& index, double& dist2) const;
+  float max_sigma = 0, max_spacing = 0;  // the largest sigma and spacing: bound a correspondence's gate
+  // Index of the nearest point to q (sensor axes) and its squared distance; false when empty or
+  // when none lies within sqrt(max_dist2).
+  bool nearest(const Vec3d& q, uint32_t& index, double& dist2,
+               double max_dist2 = std::numeric_limits<double>::max()) const;
 };
 
 // Every `stride`-th sample of every `stride`-th row with a usable normal.

@@ -99,16 +99,26 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
   prm.max_iterations = opts.max_iterations;
   prm.max_distance = opts.max_correspondence_distance;
 
-  // Subsampled clouds.
+  // Subsampled clouds. The automatic stride keeps about 80k points per scan: the error left along a
+  // weakly constrained direction falls with the square root of the point count (640x480 scans of
+  // the synth room: worst 3.5 mm at stride 4, 1.6 mm at stride 2; docs/REGISTER.md).
   int stride = opts.stride;
   if (stride == 0) {
     size_t valid = 0;
     for (const auto& s : model.scans) valid = std::max(valid, s.valid_count());
-    stride = std::clamp(static_cast<int>(std::lround(std::sqrt(valid / 20000.0))), 1, 4);
+    stride = std::clamp(static_cast<int>(std::lround(std::sqrt(valid / 80000.0))), 1, 4);
   }
   rep.stride = stride;
+  // Beyond stride 2 each cloud is matched into at half its stride (ScanCloud::dense): 4.2 -> 3.5 mm
+  // at stride 4 there; at stride 2 a denser target changed nothing and cost half the time again.
+  const int target_stride = stride > 2 ? stride / 2 : stride;
   std::vector<ScanCloud> clouds(n);
-  tbb::parallel_for(size_t(0), n, [&](size_t k) { clouds[k] = make_cloud(model.scans[k], stride, opts.method == Method::Colored); });
+  tbb::parallel_for(size_t(0), n, [&](size_t k) {
+    clouds[k] = make_cloud(model.scans[k], stride, opts.method == Method::Colored);
+    if (target_stride < stride)
+      clouds[k].dense = std::make_shared<const ScanCloud>(
+          make_cloud(model.scans[k], target_stride, opts.method == Method::Colored));
+  });
   for (const auto& c : clouds) rep.points += c.size();
 
   // Internal frame: the model's point centroid at the origin.

@@ -20,7 +20,7 @@ struct RegisterOptions {
   Method method = Method::PointToPlane;
   int max_iterations = 20;                   // per coarse-to-fine stage, and of the joint step
   double max_correspondence_distance = 0.1;  // metres: the coarsest stage and the overlap test
-  int stride = 0;                            // subsampling of the range grid; 0 = automatic: about 20k points per scan, 1..4
+  int stride = 0;                            // subsampling of the range grid; 0 = automatic: about 80k points per scan, 1..4
   double min_overlap = 0.1;                  // a pair is used when this fraction of its points correspond
   double degenerate_ratio = 1e-4;            // a scan whose point-to-plane shape matrix has a smaller
                                              // min / max eigenvalue ratio leaves a direction unconstrained
