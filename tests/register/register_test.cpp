@@ -141,14 +141,17 @@ TEST(Register, NoOverlapIsNothingToRefine) {
   expect_unchanged(sc.model, before);
 }
 
-TEST(Register, APlaneLeavesADegreeOfFreedom) {
+// A plane at three noise levels. Normal noise lifts a plane's free directions (eigenvalue ratio
+// 3e-5 at a quarter of the default noise, 9e-4 at the default, 4e-3 at twice it): the ratio to the
+// normal-noise floor stays at 0.5-0.6 (rooms and real captures: 1.6 and up, docs/REGISTER.md).
+class PlaneNoise : public ::testing::TestWithParam<double> {};
+
+TEST_P(PlaneNoise, APlaneLeavesADegreeOfFreedom) {
   AnalyticOptions o;
   o.scans = 4;
   o.plane_only = true;
-  // Low noise: normal noise alone lifts a plane's smallest eigenvalue ratio (about 8e-4 at the
-  // default 2 mm + 1.5 mm/m^2), above the 1e-4 threshold (docs/REGISTER.md).
-  o.sigma0 = 0.0005;
-  o.sigma1 = 0.0001;
+  o.sigma0 *= GetParam();
+  o.sigma1 *= GetParam();
   o.pose_error_deg = 0.5;
   o.pose_error_m = 0.01;
   AnalyticScene sc = make_analytic_scene(o);
@@ -157,7 +160,26 @@ TEST(Register, APlaneLeavesADegreeOfFreedom) {
   EXPECT_FALSE(r.refined);
   EXPECT_NE(r.message.find("unconstrained"), std::string::npos) << r.message;
   EXPECT_EQ(r.message.find('\n'), std::string::npos);
+  std::printf("plane, noise x%.2f: %s\n", GetParam(), r.message.c_str());
   expect_unchanged(sc.model, before);
+}
+
+INSTANTIATE_TEST_SUITE_P(Register, PlaneNoise, ::testing::Values(0.25, 1.0, 2.0));
+
+TEST(Register, TheRoomIsWellAboveTheNoiseFloor) {
+  AnalyticOptions o;
+  o.scans = 6;
+  o.pose_error_deg = 1;
+  o.pose_error_m = 0.02;
+  AnalyticScene sc = make_analytic_scene(o);
+  reg::RegisterOptions ro;
+  if (sanitize_run()) ro.stride = 2;
+  const auto r = reg::register_model(sc.model, ro);
+  ASSERT_TRUE(r.refined) << r.message;
+  for (const auto& s : r.scans) {
+    std::printf("scan %zu: eigenvalue ratio %.3g, noise ratio %.3g\n", s.index, s.eigen_ratio, s.noise_ratio);
+    EXPECT_GT(s.noise_ratio, 10.0) << s.index;  // 23-32 measured
+  }
 }
 
 TEST(Register, BadOptionsAreErrors) {
@@ -218,3 +240,4 @@ TEST(Register, CliWritesTheDatasetAndTheReport) {
   EXPECT_NE(r2.err.find("--fix-scan 9 is out of range"), std::string::npos) << r2.err;
   EXPECT_FALSE(fs::exists(dir / "x"));
 }
+

@@ -208,6 +208,7 @@ void PairTerms::add(const PairTerms& o) {
   sq_sum += o.sq_sum;
   shape_src += o.shape_src;
   shape_dst += o.shape_dst;
+  normal_gap2 += o.normal_gap2;
 }
 
 PairTerms accumulate(const ScanCloud& src, const Mat4d& T_src, const ScanCloud& dst_in, const Mat4d& T_dst, double distance,
@@ -275,6 +276,7 @@ PairTerms accumulate(const ScanCloud& src, const Mat4d& T_src, const ScanCloud& 
             acc.H.noalias() += wc * Jc * Jc.transpose();
             acc.g.noalias() += wc * rc * Jc;
           }
+          if (shape_src || shape_dst) acc.normal_gap2 += (R_src * src.n[i] - nd).squaredNorm();
           if (shape_src) {
             const auto Js = row_of((pw - shape_src->c) / shape_src->L, nd);
             acc.shape_src.noalias() += Js * Js.transpose();

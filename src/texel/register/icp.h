@@ -75,6 +75,8 @@ struct PairTerms {
   double sq_sum = 0;      // sum of squared point-to-plane residuals of the inliers (m^2)
   // Degeneracy: sum of outer products of [(p - c) x n / L, n] over inliers, per scan of the pair.
   Mat6 shape_src = Mat6::Zero(), shape_dst = Mat6::Zero();
+  // With shape_*: over the same inliers, the sum of |n_src - n_dst|^2 (world frame).
+  double normal_gap2 = 0;
   void add(const PairTerms& o);
 };
 

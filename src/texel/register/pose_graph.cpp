@@ -75,4 +75,11 @@ double eigen_ratio(const Mat6& m) {
   return std::max(0.0, ev.minCoeff()) / hi;
 }
 
+double noise_ratio(const Mat6& m, double noise_floor) {
+  const Eigen::SelfAdjointEigenSolver<Mat6> es(m, Eigen::EigenvaluesOnly);
+  const double lo = std::max(0.0, es.eigenvalues().minCoeff());
+  if (!(noise_floor > 0)) return lo > 0 ? std::numeric_limits<double>::infinity() : 0.0;
+  return lo / noise_floor;
+}
+
 }  // namespace texel::reg

@@ -37,5 +37,7 @@ struct JointSystem {
 // Smallest over largest eigenvalue of a symmetric 6x6 shape matrix (1: all six directions
 // constrained alike, ~0: a direction is unconstrained).
 double eigen_ratio(const Mat6& m);
+// The smallest eigenvalue of m over noise_floor (infinity when the floor is 0: noise-free).
+double noise_ratio(const Mat6& m, double noise_floor);
 
 }  // namespace texel::reg

@@ -175,6 +175,7 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
   };
   std::vector<Edge> edges;
   std::vector<Mat6> shape_sum(n, Mat6::Zero());
+  std::vector<double> gap2(n, 0);  // per scan: sum of |n_a - n_b|^2 over its shape correspondences
   for (const auto& [a, b] : candidates) {
     const PairTerms ab = accumulate(clouds[a], pose[a], clouds[b], pose[b], M, prm, &shape[a], &shape[b]);
     const PairTerms ba = accumulate(clouds[b], pose[b], clouds[a], pose[a], M, prm, &shape[b], &shape[a]);
@@ -185,6 +186,7 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     edges.push_back({a, b, distance_schedule(prm, floor_d)});
     shape_sum[a] += ab.shape_src + ba.shape_dst;
     shape_sum[b] += ab.shape_dst + ba.shape_src;
+    for (size_t k : {a, b}) gap2[k] += ab.normal_gap2 + ba.normal_gap2;
   }
   if (edges.empty())
     return finish(fmt::format("nothing to refine: no two scans overlap (less than {:.0f} % of points within {} m)",
@@ -208,12 +210,23 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     return finish(fmt::format("nothing to refine: no scan overlaps the fixed scan {}", opts.fix_scan));
   std::erase_if(edges, [&](const Edge& e) { return fixed[e.a] && fixed[e.b]; });
 
+  // Degeneracy (docs/REGISTER.md): per scan, its overlap's point-to-plane shape matrix. Noise in the
+  // normals alone lifts a plane's free directions to sigma_n^2 per correspondence, where sigma_n
+  // (per tangent axis) comes from the pairs themselves: |n_a - n_b|^2 averages 4 sigma_n^2. The
+  // anchor is checked too: the others' poses are relative to it.
   for (size_t k = 0; k < n; ++k) {
     rep.scans[k].eigen_ratio = eigen_ratio(shape_sum[k]);
-    if (!fixed[k] && rep.scans[k].eigen_ratio < opts.degenerate_ratio)
+    rep.scans[k].noise_ratio = noise_ratio(shape_sum[k], gap2[k] / 4);
+    if (fixed[k] && k != opts.fix_scan) continue;  // not connected to the anchor: kept as it is
+    if (rep.scans[k].eigen_ratio < opts.degenerate_ratio)
       return finish(fmt::format("nothing to refine: scan {} ({}) leaves a degree of freedom unconstrained (its overlap "
                                 "looks like a plane: eigenvalue ratio {:.2g} < {:.2g})",
                                 k, model.scans[k].name, rep.scans[k].eigen_ratio, opts.degenerate_ratio));
+    if (rep.scans[k].noise_ratio < opts.degenerate_noise_ratio)
+      return finish(fmt::format("nothing to refine: scan {} ({}) leaves a degree of freedom unconstrained (its overlap "
+                                "looks like a plane: its weakest direction is held {:.2f} times as much as normal "
+                                "noise alone would, < {:.2f})",
+                                k, model.scans[k].name, rep.scans[k].noise_ratio, opts.degenerate_noise_ratio));
   }
 
   // Pairwise ICP (a moves onto b), then the pose graph over the results.
@@ -349,7 +362,8 @@ json report_json(const RegisterReport& r) {
                           {"refined", s.refined},
                           {"rotation_deg", s.rotation_deg},
                           {"translation_m", s.translation_m},
-                          {"eigen_ratio", s.eigen_ratio}});
+                          {"eigen_ratio", s.eigen_ratio},
+                          {"noise_ratio", std::isfinite(s.noise_ratio) ? json(s.noise_ratio) : json(nullptr)}});
   return j;
 }
 
