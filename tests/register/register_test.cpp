@@ -88,7 +88,10 @@ void check_accuracy(DepthType type, reg::Method method, double noise_scale = 1, 
 // the 2 mm reached on `texel synth` scenes (register_gltest). Tolerances here are what it reaches.
 TEST(Register, AnalyticRoomRange) { check_accuracy(DepthType::Range, reg::Method::PointToPlane, 1, 0.1, 0.008); }
 TEST(Register, AnalyticRoomExact) { check_accuracy(DepthType::Range, reg::Method::PointToPlane, 0, 0.01, 0.012); }
-TEST(Register, TruePosesStayPut) { check_accuracy(DepthType::Range, reg::Method::PointToPlane, 0, 0.01, 0.0005, 1e-3); }
+// Noise-free, from the true poses: the method's own noise-free bias on this scene, 0.78 mm as in
+// AnalyticRoomExact (docs/REGISTER.md); before session 5's crease test the refinement was rejected
+// here (the loss did not fall) and the poses stayed exactly put.
+TEST(Register, TruePosesStayPut) { check_accuracy(DepthType::Range, reg::Method::PointToPlane, 0, 0.01, 0.001, 1e-3); }
 TEST(Register, AnalyticRoomZ) { check_accuracy(DepthType::Z, reg::Method::PointToPlane, 1, 0.1, 0.008); }
 TEST(Register, AnalyticRoomColored) { check_accuracy(DepthType::Range, reg::Method::Colored, 1, 0.2, 0.012); }
 

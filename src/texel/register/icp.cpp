@@ -7,6 +7,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <nanoflann.hpp>
+#include <spdlog/spdlog.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
 
@@ -88,18 +89,40 @@ ScanCloud make_cloud(const TexelImage& s, int stride, bool with_intensity) {
     const double off = std::max(std::abs(uj - u), std::abs(vj - v));
     return std::abs(s.range[s.index(uj, vj)] - r) > 4 * sigma + 8 * r * s.theta * off;
   };
-  for (int v = stride / 2; v < h; v += stride)
-    for (int u = stride / 2; u < w; u += stride) {
+  // Each sample's smoothed normal: the mean of the window's sample normals on the same surface
+  // (within 60 degrees, no depth jump); zero where there is none.
+  std::vector<Vec3f> smooth(normals.size(), Vec3f::Zero());
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
       if (!s.valid(u, v)) continue;
       const size_t i = s.index(u, v);
       const Vec3d n0 = normals[i].cast<double>();
       if (n0.squaredNorm() < 0.5) continue;
+      const double r = s.range[i], sigma = s.noise.total(r, s.theta);
+      Vec3d n = Vec3d::Zero();
+      for (int dv = -k; dv <= k; ++dv)
+        for (int du = -k; du <= k; ++du) {
+          const int uj = u + du, vj = v + dv;
+          if (uj < 0 || vj < 0 || uj >= w || vj >= h || !s.valid(uj, vj)) continue;
+          const Vec3d nj = normals[s.index(uj, vj)].cast<double>();
+          if (nj.squaredNorm() < 0.5 || nj.dot(n0) < 0.5 || jump(u, v, uj, vj, r, sigma)) continue;
+          n += nj;
+        }
+      if (n.norm() > 1e-9) smooth[i] = n.normalized().cast<float>();
+    }
+  for (int v = stride / 2; v < h; v += stride)
+    for (int u = stride / 2; u < w; u += stride) {
+      if (!s.valid(u, v)) continue;
+      const size_t i = s.index(u, v);
+      if (smooth[i].squaredNorm() < 0.5) continue;
       const double r = s.range[i];
       const double sigma = s.noise.total(r, s.theta), sensor_sigma = s.noise.sensor(r);
       // Smoothed normal and position: the mean over the window's samples on the same surface,
       // the position then moved onto the centre sample's ray plane (n . (p - mean) = 0), so range
       // noise does not steer the nearest-neighbour search.
-      Vec3d n = Vec3d::Zero(), mean = Vec3d::Zero();
+      const Vec3d n = smooth[i].cast<double>();
+      const Vec3d n0 = normals[i].cast<double>();
+      Vec3d mean = Vec3d::Zero();
       int count = 0;
       for (int dv = -k; dv <= k; ++dv)
         for (int du = -k; du <= k; ++du) {
@@ -108,22 +131,28 @@ ScanCloud make_cloud(const TexelImage& s, int stride, bool with_intensity) {
           const Vec3d nj = normals[s.index(uj, vj)].cast<double>();
           if (nj.squaredNorm() < 0.5 || nj.dot(n0) < 0.5) continue;
           if (jump(u, v, uj, vj, r, sigma)) continue;
-          n += nj;
           mean += s.point_sensor(uj, vj);
           ++count;
         }
-      if (n.norm() < 1e-9 || count == 0) continue;
-      n.normalize();
+      if (count == 0) continue;
       mean /= count;
       // A crease or strong curvature inside the window (a room corner, a box edge): the smoothed
-      // normal and position are biased there, so such points are kept out like boundaries.
+      // normal and position are biased there, so such points are kept out like boundaries: a
+      // smoothed normal of the window more than 25 degrees off, or a sample normal more than 25
+      // degrees plus the sample normals' expected noise angle (central differences: about
+      // atan(sigma / 2 spacing)), at most 37. Noise-free that is the 25 degrees that keeps exact data
+      // unbiased; with range noise a fixed 25 degrees fired on noise and dropped information
+      // (docs/REGISTER.md "Crease test").
+      const double raw_deg = std::min(37.0, 25.0 + std::atan(sigma / (2 * r * s.theta)) * 180 / M_PI);
+      const double raw_cos = std::cos(raw_deg * M_PI / 180);
       bool crease = false;
       for (int dv = -k; dv <= k && !crease; ++dv)
         for (int du = -k; du <= k && !crease; ++du) {
           const int uj = u + du, vj = v + dv;
           if (uj < 0 || vj < 0 || uj >= w || vj >= h || !s.valid(uj, vj)) continue;
-          const Vec3d nj = normals[s.index(uj, vj)].cast<double>();
-          if (nj.squaredNorm() > 0.5 && !jump(u, v, uj, vj, r, sigma) && nj.dot(n) < 0.9) crease = true;
+          const size_t j = s.index(uj, vj);
+          if (normals[j].squaredNorm() < 0.5 || jump(u, v, uj, vj, r, sigma)) continue;
+          if (smooth[j].cast<double>().dot(n) < 0.9 || normals[j].cast<double>().dot(n) < raw_cos) crease = true;
         }
       // A second surface in the window (a step, a box top over the floor): samples off the plane.
       for (int dv = -k; dv <= k && !crease; ++dv)
@@ -196,6 +225,8 @@ ScanCloud make_cloud(const TexelImage& s, int stride, bool with_intensity) {
   for (const Vec3d& p : c.p) tree->data.pts.push_back(p.cast<float>());
   tree->index = std::make_unique<KdTree>(3, tree->data, nanoflann::KDTreeSingleIndexAdaptorParams(10));
   c.tree = std::move(tree);
+  spdlog::debug("cloud of {}x{} at stride {}: {} points, {} on a boundary, crease or second surface", w, h, stride,
+                c.size(), std::count(c.boundary.begin(), c.boundary.end(), uint8_t{1}));
   return c;
 }
 
