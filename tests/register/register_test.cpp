@@ -146,7 +146,7 @@ TEST(Register, NoOverlapIsNothingToRefine) {
 
 // A plane at three noise levels. Normal noise lifts a plane's free directions (eigenvalue ratio
 // 3e-5 at a quarter of the default noise, 9e-4 at the default, 4e-3 at twice it): the ratio to the
-// normal-noise floor stays at 0.5-0.6 (rooms and real captures: 1.6 and up, docs/REGISTER.md).
+// normal-noise floor stays at 0.47-0.55 (rooms and real captures: 1.27 and up, docs/REGISTER.md).
 class PlaneNoise : public ::testing::TestWithParam<double> {};
 
 TEST_P(PlaneNoise, APlaneLeavesADegreeOfFreedom) {
@@ -181,7 +181,7 @@ TEST(Register, TheRoomIsWellAboveTheNoiseFloor) {
   ASSERT_TRUE(r.refined) << r.message;
   for (const auto& s : r.scans) {
     std::printf("scan %zu: eigenvalue ratio %.3g, noise ratio %.3g\n", s.index, s.eigen_ratio, s.noise_ratio);
-    EXPECT_GT(s.noise_ratio, 10.0) << s.index;  // 23-32 measured
+    EXPECT_GT(s.noise_ratio, 10.0) << s.index;  // 33-59 measured
   }
 }
 

@@ -230,6 +230,36 @@ ScanCloud make_cloud(const TexelImage& s, int stride, bool with_intensity) {
   return c;
 }
 
+void GapHistogram::add(double gap2) {
+  const double bin = (std::log2(std::max(gap2, 1e-30)) + 24) * 8;
+  ++count[static_cast<size_t>(std::clamp(bin, 0.0, double(kBins - 1)))];
+}
+
+void GapHistogram::add(const GapHistogram& o) {
+  for (int b = 0; b < kBins; ++b) count[b] += o.count[b];
+}
+
+uint64_t GapHistogram::total() const {
+  uint64_t t = 0;
+  for (uint32_t c : count) t += c;
+  return t;
+}
+
+double GapHistogram::median() const {
+  const uint64_t t = total();
+  if (t == 0) return 0;
+  uint64_t below = 0;
+  for (int b = 0; b < kBins; ++b) {
+    if (2 * (below + count[b]) >= t) {
+      // Within the bin, log-linearly by the fraction of its count below the half.
+      const double f = count[b] ? (0.5 * double(t) - double(below)) / double(count[b]) : 0.5;
+      return std::exp2((b + std::clamp(f, 0.0, 1.0)) / 8.0 - 24);
+    }
+    below += count[b];
+  }
+  return 4;
+}
+
 void PairTerms::add(const PairTerms& o) {
   H += o.H;
   g += o.g;
@@ -239,7 +269,7 @@ void PairTerms::add(const PairTerms& o) {
   sq_sum += o.sq_sum;
   shape_src += o.shape_src;
   shape_dst += o.shape_dst;
-  normal_gap2 += o.normal_gap2;
+  gaps.add(o.gaps);
 }
 
 PairTerms accumulate(const ScanCloud& src, const Mat4d& T_src, const ScanCloud& dst_in, const Mat4d& T_dst, double distance,
@@ -307,7 +337,7 @@ PairTerms accumulate(const ScanCloud& src, const Mat4d& T_src, const ScanCloud& 
             acc.H.noalias() += wc * Jc * Jc.transpose();
             acc.g.noalias() += wc * rc * Jc;
           }
-          if (shape_src || shape_dst) acc.normal_gap2 += (R_src * src.n[i] - nd).squaredNorm();
+          if (shape_src || shape_dst) acc.gaps.add((R_src * src.n[i] - nd).squaredNorm());
           if (shape_src) {
             const auto Js = row_of((pw - shape_src->c) / shape_src->L, nd);
             acc.shape_src.noalias() += Js * Js.transpose();

@@ -8,6 +8,7 @@
 // (rotations are then linearised about a nearby point). A pose update is a world-frame twist
 // xi = (omega, t) applied on the left: T <- [R(omega) | t] T, so a world point moves by
 // p' ~ p + omega x p + t.
+#include <array>
 #include <cstdint>
 #include <limits>
 #include <memory>
@@ -66,6 +67,16 @@ struct ScanCloud {
 ScanCloud make_cloud(const TexelImage& scan, int stride, bool with_intensity);
 
 // Sums of one directed pair (points of src matched into dst) at the given poses.
+// Log-binned histogram of squared normal gaps, 2^-24 .. 4 (|n_a - n_b|^2 <= 4).
+struct GapHistogram {
+  static constexpr int kBins = 208;  // 8 bins per octave over 26 octaves
+  std::array<uint32_t, kBins> count{};
+  void add(double gap2);
+  void add(const GapHistogram& o);
+  uint64_t total() const;
+  double median() const;  // 0 when empty
+};
+
 struct PairTerms {
   Mat6 H = Mat6::Zero();  // J^T W J for src's twist (dst's is -J: blocks H, -H, -H, H)
   Vec6 g = Vec6::Zero();  // J^T W r for src's twist
@@ -75,8 +86,9 @@ struct PairTerms {
   double sq_sum = 0;      // sum of squared point-to-plane residuals of the inliers (m^2)
   // Degeneracy: sum of outer products of [(p - c) x n / L, n] over inliers, per scan of the pair.
   Mat6 shape_src = Mat6::Zero(), shape_dst = Mat6::Zero();
-  // With shape_*: over the same inliers, the sum of |n_src - n_dst|^2 (world frame).
-  double normal_gap2 = 0;
+  // With shape_*: over the same inliers, a histogram of |n_src - n_dst|^2 (world frame), for its
+  // median (gap_median): the mean is dragged up by the few pairs of normals across a crease.
+  GapHistogram gaps;
   void add(const PairTerms& o);
 };
 

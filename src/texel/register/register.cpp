@@ -175,7 +175,7 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
   };
   std::vector<Edge> edges;
   std::vector<Mat6> shape_sum(n, Mat6::Zero());
-  std::vector<double> gap2(n, 0);  // per scan: sum of |n_a - n_b|^2 over its shape correspondences
+  std::vector<GapHistogram> gaps(n);  // per scan: |n_a - n_b|^2 over its shape correspondences
   for (const auto& [a, b] : candidates) {
     const PairTerms ab = accumulate(clouds[a], pose[a], clouds[b], pose[b], M, prm, &shape[a], &shape[b]);
     const PairTerms ba = accumulate(clouds[b], pose[b], clouds[a], pose[a], M, prm, &shape[b], &shape[a]);
@@ -186,7 +186,7 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     edges.push_back({a, b, distance_schedule(prm, floor_d)});
     shape_sum[a] += ab.shape_src + ba.shape_dst;
     shape_sum[b] += ab.shape_dst + ba.shape_src;
-    for (size_t k : {a, b}) gap2[k] += ab.normal_gap2 + ba.normal_gap2;
+    for (size_t k : {a, b}) gaps[k].add(ab.gaps), gaps[k].add(ba.gaps);
   }
   if (edges.empty())
     return finish(fmt::format("nothing to refine: no two scans overlap (less than {:.0f} % of points within {} m)",
@@ -212,11 +212,13 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
 
   // Degeneracy (docs/REGISTER.md): per scan, its overlap's point-to-plane shape matrix. Noise in the
   // normals alone lifts a plane's free directions to sigma_n^2 per correspondence, where sigma_n
-  // (per tangent axis) comes from the pairs themselves: |n_a - n_b|^2 averages 4 sigma_n^2. The
-  // anchor is checked too: the others' poses are relative to it.
+  // (per tangent axis) comes from the pairs themselves: |n_a - n_b|^2 is then exponential with
+  // mean 4 sigma_n^2, median 4 ln 2 sigma_n^2 (the median: robust to normals across creases).
+  // The anchor is checked too: the others' poses are relative to it.
   for (size_t k = 0; k < n; ++k) {
     rep.scans[k].eigen_ratio = eigen_ratio(shape_sum[k]);
-    rep.scans[k].noise_ratio = noise_ratio(shape_sum[k], gap2[k] / 4);
+    const double sigma_n2 = gaps[k].median() / (4 * std::log(2.0));
+    rep.scans[k].noise_ratio = noise_ratio(shape_sum[k], sigma_n2 * double(gaps[k].total()));
     if (fixed[k] && k != opts.fix_scan) continue;  // not connected to the anchor: kept as it is
     if (rep.scans[k].eigen_ratio < opts.degenerate_ratio)
       return finish(fmt::format("nothing to refine: scan {} ({}) leaves a degree of freedom unconstrained (its overlap "

@@ -24,9 +24,9 @@ struct RegisterOptions {
   double min_overlap = 0.1;                  // a pair is used when this fraction of its points correspond
   double degenerate_ratio = 1e-4;            // a scan whose point-to-plane shape matrix has a smaller
                                              // min / max eigenvalue ratio leaves a direction unconstrained
-  double degenerate_noise_ratio = 1.0;       // ... or whose weakest direction is constrained less than
+  double degenerate_noise_ratio = 0.9;       // ... or whose weakest direction is constrained less than
                                              // this many times what its normals' noise alone gives
-                                             // (a noisy plane: 0.5-0.6; docs/REGISTER.md)
+                                             // (a noisy plane: 0.47-0.64; docs/REGISTER.md)
   bool progress = true;                      // a progress bar on stderr (terminals only)
   // Throws texel::Error with a one-line message on a bad value.
   void check(size_t scans) const;
