@@ -20,7 +20,8 @@ static void BM_Register10x640x480(benchmark::State& state) {
   reg::RegisterOptions ro;
   ro.progress = false;
   if (const char* s = std::getenv("BENCH_STRIDE")) ro.stride = std::atoi(s);
-  ro.degenerate_ratio = 0;  // this scene's weakest scan sits near the threshold (docs/REGISTER.md)
+  ro.degenerate_ratio = 0;  // this scene's weakest scan sits near the thresholds (docs/REGISTER.md)
+  ro.degenerate_noise_ratio = 0;
   for (auto _ : state) {
     state.PauseTiming();
     TexelModel m = scene.model;

@@ -214,7 +214,10 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
   // normals alone lifts a plane's free directions to sigma_n^2 per correspondence, where sigma_n
   // (per tangent axis) comes from the pairs themselves: |n_a - n_b|^2 is then exponential with
   // mean 4 sigma_n^2, median 4 ln 2 sigma_n^2 (the median: robust to normals across creases).
-  // The anchor is checked too: the others' poses are relative to it.
+  // For a plane both lambda_min and the floor grow with the normals' noise, but a constrained
+  // scene's lambda_min does not, so its noise ratio falls as the noise grows: the noise ratio
+  // decides only where the eigenvalue ratio is plane-like too (< degenerate_noise_eigen). The
+  // anchor is checked too: the others' poses are relative to it.
   for (size_t k = 0; k < n; ++k) {
     rep.scans[k].eigen_ratio = eigen_ratio(shape_sum[k]);
     const double sigma_n2 = gaps[k].median() / (4 * std::log(2.0));
@@ -224,7 +227,7 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
       return finish(fmt::format("nothing to refine: scan {} ({}) leaves a degree of freedom unconstrained (its overlap "
                                 "looks like a plane: eigenvalue ratio {:.2g} < {:.2g})",
                                 k, model.scans[k].name, rep.scans[k].eigen_ratio, opts.degenerate_ratio));
-    if (rep.scans[k].noise_ratio < opts.degenerate_noise_ratio)
+    if (rep.scans[k].noise_ratio < opts.degenerate_noise_ratio && rep.scans[k].eigen_ratio < opts.degenerate_noise_eigen)
       return finish(fmt::format("nothing to refine: scan {} ({}) leaves a degree of freedom unconstrained (its overlap "
                                 "looks like a plane: its weakest direction is held {:.2f} times as much as normal "
                                 "noise alone would, < {:.2f})",

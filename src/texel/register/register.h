@@ -26,7 +26,9 @@ struct RegisterOptions {
                                              // min / max eigenvalue ratio leaves a direction unconstrained
   double degenerate_noise_ratio = 0.9;       // ... or whose weakest direction is constrained less than
                                              // this many times what its normals' noise alone gives
-                                             // (a noisy plane: 0.47-0.64; docs/REGISTER.md)
+                                             // (a noisy plane: 0.47-0.64; docs/REGISTER.md) while
+  double degenerate_noise_eigen = 0.01;      // its eigenvalue ratio is below this (planes to 2x the
+                                             // default synth noise: 4e-3; rooms, captures: 0.017+)
   bool progress = true;                      // a progress bar on stderr (terminals only)
   // Throws texel::Error with a one-line message on a bad value.
   void check(size_t scans) const;
