@@ -138,11 +138,11 @@ ScanCloud make_cloud(const TexelImage& s, int stride, bool with_intensity) {
       mean /= count;
       // A crease or strong curvature inside the window (a room corner, a box edge): the smoothed
       // normal and position are biased there, so such points are kept out like boundaries: a
-      // smoothed normal of the window more than 25 degrees off, or a sample normal more than 25
-      // degrees plus the sample normals' expected noise angle (central differences: about
-      // atan(sigma / 2 spacing)), at most 37. Noise-free that is the 25 degrees that keeps exact data
-      // unbiased; with range noise a fixed 25 degrees fired on noise and dropped information
-      // (docs/REGISTER.md "Crease test").
+      // sample normal more than 25 degrees off the window's, plus the sample normals' expected
+      // noise angle (central differences: about atan(sigma / 2 spacing)), at most 37 degrees. A
+      // fixed 25 degrees fired on range noise and dropped information (docs/REGISTER.md "Crease
+      // test"); a test on the smoothed normals as well dropped more and let the noise-free analytic
+      // room slide 24 mm at stride 2.
       const double raw_deg = std::min(37.0, 25.0 + std::atan(sigma / (2 * r * s.theta)) * 180 / M_PI);
       const double raw_cos = std::cos(raw_deg * M_PI / 180);
       bool crease = false;
@@ -152,7 +152,7 @@ ScanCloud make_cloud(const TexelImage& s, int stride, bool with_intensity) {
           if (uj < 0 || vj < 0 || uj >= w || vj >= h || !s.valid(uj, vj)) continue;
           const size_t j = s.index(uj, vj);
           if (normals[j].squaredNorm() < 0.5 || jump(u, v, uj, vj, r, sigma)) continue;
-          if (smooth[j].cast<double>().dot(n) < 0.9 || normals[j].cast<double>().dot(n) < raw_cos) crease = true;
+          if (normals[j].cast<double>().dot(n) < raw_cos) crease = true;
         }
       // A second surface in the window (a step, a box top over the floor): samples off the plane.
       for (int dv = -k; dv <= k && !crease; ++dv)
