@@ -89,40 +89,18 @@ ScanCloud make_cloud(const TexelImage& s, int stride, bool with_intensity) {
     const double off = std::max(std::abs(uj - u), std::abs(vj - v));
     return std::abs(s.range[s.index(uj, vj)] - r) > 4 * sigma + 8 * r * s.theta * off;
   };
-  // Each sample's smoothed normal: the mean of the window's sample normals on the same surface
-  // (within 60 degrees, no depth jump); zero where there is none.
-  std::vector<Vec3f> smooth(normals.size(), Vec3f::Zero());
-  for (int v = 0; v < h; ++v)
-    for (int u = 0; u < w; ++u) {
-      if (!s.valid(u, v)) continue;
-      const size_t i = s.index(u, v);
-      const Vec3d n0 = normals[i].cast<double>();
-      if (n0.squaredNorm() < 0.5) continue;
-      const double r = s.range[i], sigma = s.noise.total(r, s.theta);
-      Vec3d n = Vec3d::Zero();
-      for (int dv = -k; dv <= k; ++dv)
-        for (int du = -k; du <= k; ++du) {
-          const int uj = u + du, vj = v + dv;
-          if (uj < 0 || vj < 0 || uj >= w || vj >= h || !s.valid(uj, vj)) continue;
-          const Vec3d nj = normals[s.index(uj, vj)].cast<double>();
-          if (nj.squaredNorm() < 0.5 || nj.dot(n0) < 0.5 || jump(u, v, uj, vj, r, sigma)) continue;
-          n += nj;
-        }
-      if (n.norm() > 1e-9) smooth[i] = n.normalized().cast<float>();
-    }
   for (int v = stride / 2; v < h; v += stride)
     for (int u = stride / 2; u < w; u += stride) {
       if (!s.valid(u, v)) continue;
       const size_t i = s.index(u, v);
-      if (smooth[i].squaredNorm() < 0.5) continue;
+      const Vec3d n0 = normals[i].cast<double>();
+      if (n0.squaredNorm() < 0.5) continue;
       const double r = s.range[i];
       const double sigma = s.noise.total(r, s.theta), sensor_sigma = s.noise.sensor(r);
       // Smoothed normal and position: the mean over the window's samples on the same surface,
       // the position then moved onto the centre sample's ray plane (n . (p - mean) = 0), so range
       // noise does not steer the nearest-neighbour search.
-      const Vec3d n = smooth[i].cast<double>();
-      const Vec3d n0 = normals[i].cast<double>();
-      Vec3d mean = Vec3d::Zero();
+      Vec3d n = Vec3d::Zero(), mean = Vec3d::Zero();
       int count = 0;
       for (int dv = -k; dv <= k; ++dv)
         for (int du = -k; du <= k; ++du) {
@@ -131,10 +109,12 @@ ScanCloud make_cloud(const TexelImage& s, int stride, bool with_intensity) {
           const Vec3d nj = normals[s.index(uj, vj)].cast<double>();
           if (nj.squaredNorm() < 0.5 || nj.dot(n0) < 0.5) continue;
           if (jump(u, v, uj, vj, r, sigma)) continue;
+          n += nj;
           mean += s.point_sensor(uj, vj);
           ++count;
         }
-      if (count == 0) continue;
+      if (n.norm() < 1e-9 || count == 0) continue;
+      n.normalize();
       mean /= count;
       // A crease or strong curvature inside the window (a room corner, a box edge): the smoothed
       // normal and position are biased there, so such points are kept out like boundaries: a
