@@ -29,8 +29,10 @@ bench: configure
 # The whole suite under ASan + UBSan with leak detection (docs/SANITIZE.md). -O1 -g1: a third of the
 # compile time of -O2 -g, and reports still have file:line. exitcode=86: a sanitizer report in a CLI
 # child that a test runs is never taken for texel's own exit 1. TEXEL_SANITIZE_RUN: the registration
-# tests refine fewer points (tests/register/analytic_scans.h).
-SANITIZE_ENV = ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:exitcode=86 \
+# tests refine fewer points (tests/register/analytic_scans.h). intercept_tls_get_addr=0: with it, GCC
+# 12's LeakSanitizer records a bogus dynamic-TLS range on Debian 12's glibc and its tracer segfaults
+# at exit (docs/SANITIZE.md); dynamic TLS blocks stay reachable through the malloc'd DTV without it.
+SANITIZE_ENV = ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:exitcode=86:intercept_tls_get_addr=0 \
   LSAN_OPTIONS=suppressions=$(CURDIR)/scripts/lsan.supp \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:exitcode=86 TEXEL_SANITIZE_RUN=1
 
@@ -38,7 +40,7 @@ sanitize: deps
 	@cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
 	  -DTEXEL_SANITIZE=ON >/dev/null
 	@cmake --build build-asan -j $(JOBS)
-	@$(SANITIZE_ENV) ./scripts/sanitize-ctest.sh build-asan -j $(JOBS) $(CTEST_ARGS)
+	@$(SANITIZE_ENV) ctest --test-dir build-asan --output-on-failure -j $(JOBS) $(CTEST_ARGS)
 
 fuzz: build
 	@./scripts/install-deps.sh fuzz
