@@ -1,6 +1,7 @@
 // `texel register` on `texel synth` datasets (GL): refined poses against true_poses.json, for
 // z and range depth with the default ladar noise and beam; and on the real 7-Scenes sample, where
 // refinement must not make the leave-one-out blend PSNR worse.
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -54,12 +55,20 @@ void check_synth(DepthType type, int depth_w = 0, int depth_h = 0, int scans = 0
   const json& f = truth.at("frames");
   ASSERT_EQ(m.scans.size(), f.size());
   const Mat4d t0 = matrix_of(f[0].at("transform_matrix_true")), w0 = matrix_of(f[0].at("transform_matrix_written"));
-  double worst_deg = 0, worst_m = 0, before_deg = 0, before_m = 0;
+  double worst_deg = 0, worst_m = 0, before_deg = 0, before_m = 0, ratio2 = 0;
   for (size_t k = 0; k < f.size(); ++k) {
     const Mat4d tk = matrix_of(f[k].at("transform_matrix_true")), wk = matrix_of(f[k].at("transform_matrix_written"));
     const auto [d, t] = relative_pose_error(m.scans[0].world_from_color, m.scans[k].world_from_color, t0, tk);
     const auto [db, tb] = relative_pose_error(w0, wk, t0, tk);
-    std::printf("  scan %zu: before %.3f deg %.1f mm, after %.4f deg %.2f mm\n", k, db, 1e3 * tb, d, 1e3 * t);
+    const reg::ScanReport& sr = r.scans[k];
+    std::printf("  scan %zu: before %.3f deg %.1f mm, after %.4f deg %.2f mm, reported 1-sigma %.4f deg %.2f mm\n", k,
+                db, 1e3 * tb, d, 1e3 * t, sr.sigma_deg, 1e3 * sr.sigma_m);
+    if (k > 0) {
+      // The reported uncertainty must cover the error (the seeds' RMS of error / sigma is 0.9).
+      EXPECT_LT(t, 3.5 * sr.sigma_m) << "scan " << k;
+      EXPECT_LT(d, 3.5 * sr.sigma_deg) << "scan " << k;
+      ratio2 += t * t / (sr.sigma_m * sr.sigma_m) / double(f.size() - 1);
+    }
     worst_deg = std::max(worst_deg, d), worst_m = std::max(worst_m, t);
     before_deg = std::max(before_deg, db), before_m = std::max(before_m, tb);
   }
@@ -67,6 +76,9 @@ void check_synth(DepthType type, int depth_w = 0, int depth_h = 0, int scans = 0
               type == DepthType::Z ? "z" : "range", before_deg, 1e3 * before_m, worst_deg, 1e3 * worst_m);
   EXPECT_LT(worst_deg, 0.1);
   EXPECT_LT(worst_m, max_m);
+  // ... and not be inflated: errors that sit far inside it would make it useless.
+  std::printf("RMS of translation error / reported sigma: %.2f\n", std::sqrt(ratio2));
+  EXPECT_GT(std::sqrt(ratio2), 0.2);
 }
 
 }  // namespace

@@ -217,6 +217,11 @@ TEST(Register, CliWritesTheDatasetAndTheReport) {
     EXPECT_LE(p.at("rms_after_m").get<double>(), p.at("rms_before_m").get<double>());
     EXPECT_GE(p.at("overlap_after").get<double>(), p.at("overlap_before").get<double>());
   }
+  for (const json& js : rep.at("scans")) {  // the fixed scan is the reference: no uncertainty
+    const double sigma = js.at("sigma_m").get<double>();
+    if (js.at("fixed").get<bool>()) EXPECT_EQ(sigma, 0.0);
+    else EXPECT_TRUE(sigma > 0 && sigma < 0.01) << sigma;  // noisy scans, refined to millimetres
+  }
   const TexelModel in = load_dataset(dir / "in"), out = load_dataset(dir / "out");
   ASSERT_EQ(out.scans.size(), 4u);
   for (size_t k = 1; k < 4; ++k) {

@@ -250,10 +250,16 @@ void PairTerms::add(const PairTerms& o) {
   shape_src += o.shape_src;
   shape_dst += o.shape_dst;
   gaps.add(o.gaps);
+  for (const auto& [key, v] : o.scores) scores.try_emplace(key, Vec6::Zero()).first->second += v;
+}
+
+uint64_t score_cell_key(const Vec3d& p, double cell) {
+  auto axis = [&](double x) { return static_cast<uint64_t>(static_cast<int64_t>(std::floor(x / cell)) + (1 << 20)) & 0x1FFFFF; };
+  return axis(p.x()) | axis(p.y()) << 21 | axis(p.z()) << 42;
 }
 
 PairTerms accumulate(const ScanCloud& src, const Mat4d& T_src, const ScanCloud& dst_in, const Mat4d& T_dst, double distance,
-                     const IcpParams& prm, const ShapeFrame* shape_src, const ShapeFrame* shape_dst) {
+                     const IcpParams& prm, const ShapeFrame* shape_src, const ShapeFrame* shape_dst, double score_cell) {
   const ScanCloud& dst = dst_in.dense ? *dst_in.dense : dst_in;
   const Mat3d R_src = T_src.block<3, 3>(0, 0), R_dst = T_dst.block<3, 3>(0, 0);
   const Vec3d t_src = T_src.block<3, 1>(0, 3), t_dst = T_dst.block<3, 1>(0, 3);
@@ -307,6 +313,7 @@ PairTerms accumulate(const ScanCloud& src, const Mat4d& T_src, const ScanCloud& 
           acc.g.noalias() += wgt * r * J;
           ++acc.inliers;
           acc.sq_sum += r * r;
+          Vec6 score = wgt * r * J;
           if (colored && src.intensity[i] >= 0 && dst.intensity[j] >= 0) {
             const Vec3d& grad = dst.gradient[j];
             const double rc = dst.intensity[j] + grad.dot(q_dst - dst.p[j]) - src.intensity[i];
@@ -316,7 +323,9 @@ PairTerms accumulate(const ScanCloud& src, const Mat4d& T_src, const ScanCloud& 
             const auto Jc = row_of(pw, Vec3d(R_dst * grad));
             acc.H.noalias() += wc * Jc * Jc.transpose();
             acc.g.noalias() += wc * rc * Jc;
+            score += wc * rc * Jc;
           }
+          if (score_cell > 0) acc.scores.try_emplace(score_cell_key(pw, score_cell), Vec6::Zero()).first->second += score;
           if (shape_src || shape_dst) acc.gaps.add((R_src * src.n[i] - nd).squaredNorm());
           if (shape_src) {
             const auto Js = row_of((pw - shape_src->c) / shape_src->L, nd);

@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <unordered_map>
 #include <vector>
 
 #include <Eigen/Core>
@@ -89,6 +90,9 @@ struct PairTerms {
   // With shape_*: over the same inliers, a histogram of |n_src - n_dst|^2 (world frame), for its
   // median (gap_median): the mean is dragged up by the few pairs of normals across a crease.
   GapHistogram gaps;
+  // With score_cell > 0: per world cell of that size (packed cell coordinates), the sum of the
+  // inliers' score w r J for src's twist, for the cluster-robust covariance (register.cpp).
+  std::unordered_map<uint64_t, Vec6> scores;
   void add(const PairTerms& o);
 };
 
@@ -99,7 +103,10 @@ struct ShapeFrame {  // a scan's point centroid (internal world) and RMS radius,
 
 PairTerms accumulate(const ScanCloud& src, const Mat4d& T_src, const ScanCloud& dst, const Mat4d& T_dst,
                      double distance, const IcpParams& params, const ShapeFrame* shape_src = nullptr,
-                     const ShapeFrame* shape_dst = nullptr);
+                     const ShapeFrame* shape_dst = nullptr, double score_cell = 0);
+
+// The cell key accumulate() files a world point under (21 bits per axis).
+uint64_t score_cell_key(const Vec3d& p, double cell);
 
 // H plus the damping above.
 Mat6 damped(const Mat6& H, const IcpParams& params);

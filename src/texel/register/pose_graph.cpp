@@ -67,6 +67,42 @@ std::vector<Vec6> JointSystem::solve(const std::vector<bool>& fixed, const IcpPa
   return solve_free(Hd, -g, fixed);
 }
 
+void JointSystem::add_scores(size_t src, size_t dst, const PairTerms& t) {
+  for (const auto& [key, v] : t.scores) {
+    Eigen::VectorXd& x = scores.try_emplace(key, Eigen::VectorXd::Zero(H.rows())).first->second;
+    x.segment<6>(6 * static_cast<Eigen::Index>(src)) += v;
+    x.segment<6>(6 * static_cast<Eigen::Index>(dst)) -= v;
+  }
+}
+
+std::vector<Mat6> JointSystem::covariance(const std::vector<bool>& fixed) const {
+  const size_t n = fixed.size();
+  std::vector<Mat6> out(n, Mat6::Zero());
+  std::vector<Eigen::Index> rows;
+  for (size_t k = 0; k < n; ++k)
+    if (!fixed[k])
+      for (Eigen::Index j = 0; j < 6; ++j) rows.push_back(6 * static_cast<Eigen::Index>(k) + j);
+  if (rows.empty()) return out;
+  const Eigen::Index m = static_cast<Eigen::Index>(rows.size());
+  Eigen::MatrixXd A(m, m), B = Eigen::MatrixXd::Zero(m, m);
+  for (Eigen::Index i = 0; i < m; ++i)
+    for (Eigen::Index j = 0; j < m; ++j) A(i, j) = H(rows[i], rows[j]);
+  Eigen::VectorXd s(m);
+  for (const auto& [key, x] : scores) {
+    for (Eigen::Index i = 0; i < m; ++i) s(i) = x(rows[i]);
+    B.selfadjointView<Eigen::Lower>().rankUpdate(s);
+  }
+  B = B.selfadjointView<Eigen::Lower>();
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(A);
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive()) return out;
+  const Eigen::MatrixXd Ainv = ldlt.solve(Eigen::MatrixXd::Identity(m, m));
+  const Eigen::MatrixXd C = Ainv * B * Ainv;
+  Eigen::Index slot = 0;
+  for (size_t k = 0; k < n; ++k)
+    if (!fixed[k]) out[k] = C.block<6, 6>(6 * slot, 6 * slot), ++slot;
+  return out;
+}
+
 double eigen_ratio(const Mat6& m) {
   const Eigen::SelfAdjointEigenSolver<Mat6> es(m, Eigen::EigenvaluesOnly);
   const auto ev = es.eigenvalues();

@@ -88,7 +88,7 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     rep.message = std::move(message);
     rep.refined = rep.message.empty();
     if (!rep.refined)
-      for (auto& s : rep.scans) s.refined = false, s.rotation_deg = 0, s.translation_m = 0;
+      for (auto& s : rep.scans) s.refined = false, s.rotation_deg = 0, s.translation_m = 0, s.sigma_deg = 0, s.sigma_m = 0;
     rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return rep;
   };
@@ -278,6 +278,37 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     }
   }
   rep.joint_iterations = joint;
+  // Uncertainty (docs/REGISTER.md "Uncertainty"): the cluster-robust sandwich covariance at the
+  // final poses. The residuals of neighbouring points are correlated (their smoothing windows
+  // share samples) and both directions of a pair reuse the same samples, so H^-1 alone would be
+  // off by the stride-dependent overlap; summing the scores per world cell of 15 sample pitches
+  // (three windows) before their outer product accounts for both, and uses the actual residuals
+  // instead of the noise model.
+  if (joint > 0) {
+    std::vector<float> pitch;
+    for (const ScanCloud& c : clouds)
+      if (!c.spacing.empty()) pitch.push_back(c.spacing[c.spacing.size() / 2] / float(std::max(1, rep.stride)));
+    std::nth_element(pitch.begin(), pitch.begin() + pitch.size() / 2, pitch.end());
+    const double cell = 15.0 * pitch[pitch.size() / 2];
+    JointSystem cov_sys(n);
+    for (const Edge& e : edges)
+      for (const auto& [a, b] : {std::pair{e.a, e.b}, std::pair{e.b, e.a}}) {
+        const PairTerms t = accumulate(clouds[a], pose[a], clouds[b], pose[b], e.schedule.back(), prm, nullptr, nullptr, cell);
+        cov_sys.add(a, b, t);
+        cov_sys.add_scores(a, b, t);
+      }
+    const std::vector<Mat6> cov = cov_sys.covariance(fixed);
+    for (size_t k = 0; k < n; ++k) {
+      if (fixed[k]) continue;
+      const Mat6& C = cov[k];
+      const Vec3d o = pose[k].block<3, 1>(0, 3);  // sensor origin; the twist is about the frame's origin
+      Eigen::Matrix<double, 3, 6> J;
+      J.leftCols<3>() << 0, o.z(), -o.y(), -o.z(), 0, o.x(), o.y(), -o.x(), 0;  // -[o]x: d(o) = omega x o + t
+      J.rightCols<3>() = Mat3d::Identity();
+      rep.scans[k].sigma_deg = std::sqrt(std::max(0.0, C.topLeftCorner<3, 3>().trace())) * 180 / M_PI;
+      rep.scans[k].sigma_m = std::sqrt(std::max(0.0, (J * C * J.transpose()).trace()));
+    }
+  }
 
   // Before / after, at each pair's finest distance.
   double loss_b = 0, loss_a = 0;
@@ -368,7 +399,9 @@ json report_json(const RegisterReport& r) {
                           {"rotation_deg", s.rotation_deg},
                           {"translation_m", s.translation_m},
                           {"eigen_ratio", s.eigen_ratio},
-                          {"noise_ratio", std::isfinite(s.noise_ratio) ? json(s.noise_ratio) : json(nullptr)}});
+                          {"noise_ratio", std::isfinite(s.noise_ratio) ? json(s.noise_ratio) : json(nullptr)},
+                          {"sigma_deg", s.sigma_deg},
+                          {"sigma_m", s.sigma_m}});
   return j;
 }
 
@@ -382,10 +415,12 @@ std::string format_report(const RegisterReport& r) {
       s += fmt::format("{:>3}-{:<3}   {:>6.3f} -> {:<6.3f}          {:>7.2f} -> {:<7.2f}          {:.1f}\n", p.a, p.b,
                        p.overlap_before, p.overlap_after, 1e3 * p.rms_before, 1e3 * p.rms_after, 1e3 * p.distance);
   }
-  s += "scan  name                  correction (deg)  (mm)\n";
-  for (const auto& c : r.scans)
-    s += fmt::format("{:>4}  {:<20}  {:>10.4f}  {:>10.2f}{}\n", c.index, c.name, c.rotation_deg, 1e3 * c.translation_m,
-                     c.fixed ? "  (fixed)" : (c.refined ? "" : "  (unchanged)"));
+  s += "scan  name                  correction (deg)  (mm)    1-sigma (deg)  (mm)\n";
+  for (const auto& c : r.scans) {
+    s += fmt::format("{:>4}  {:<20}  {:>10.4f}  {:>10.2f}", c.index, c.name, c.rotation_deg, 1e3 * c.translation_m);
+    if (c.refined) s += fmt::format("    {:>9.4f}  {:>6.2f}", c.sigma_deg, 1e3 * c.sigma_m);
+    s += c.fixed ? "  (fixed)\n" : (c.refined ? "\n" : "  (unchanged)\n");
+  }
   if (!r.pairs.empty())
     s += fmt::format("mean loss {:.4f} -> {:.4f}, {} joint iterations\n", r.loss_before, r.loss_after, r.joint_iterations);
   return s;

@@ -49,6 +49,9 @@ struct ScanReport {
   double rotation_deg = 0, translation_m = 0;  // the correction: rotation angle, sensor-origin shift
   double eigen_ratio = 0;               // constraint of its pairs (min / max eigenvalue, see above)
   double noise_ratio = 0;               // weakest constraint / normal-noise floor (0 = no overlap)
+  // 1-sigma uncertainty of the refined pose relative to the fixed scan, from the sensors' range
+  // noise model (the joint step's Fisher information): rotation angle, sensor-origin position.
+  double sigma_deg = 0, sigma_m = 0;
 };
 
 struct RegisterReport {
