@@ -92,6 +92,25 @@ TEST(RegisterSynth, ZDepth) { check_synth(DepthType::Z); }
 // (docs/REGISTER.md), hence 4 mm here; the automatic stride (2 at 640x480) gives 1.6-2.2 mm.
 TEST(RegisterSynth, Vga640x480GridsAtStride4) { check_synth(DepthType::Range, 640, 480, 6, 0.004, 4); }
 
+// The anchor of the BoxTextured scans sees one face of the box, so the others can slide along it:
+// the checks at the input poses pass (noise ratio 1.10), the refined poses are 60-85 mm off, and
+// the joint step is still moving 0.6 mm per iteration at its limit. The report must say so rather
+// than hand out a millimetre 1-sigma as if it held (docs/REGISTER.md "Uncertainty").
+TEST(RegisterSynth, ASlideAlongAOneFaceAnchorIsFlagged) {
+  const fs::path dir = temp_dir();
+  synth::SynthOptions o;
+  o.scene = data_dir() / "gltf-boxtextured";
+  o.pose_error_deg = 1;
+  o.pose_error_m = 0.02;
+  synth::synthesize(o, dir / "in");
+  const reg::RegisterReport r = reg::register_dataset(dir / "in", dir / "out", reg::RegisterOptions{});
+  const std::string text = reg::format_report(r);
+  std::fputs(text.c_str(), stdout);
+  if (!r.refined) GTEST_SKIP() << "caught as degenerate before refinement: " << r.message;
+  EXPECT_FALSE(r.joint_converged);
+  EXPECT_NE(text.find("had not converged"), std::string::npos);
+}
+
 TEST(RegisterReal, SevenScenesIsNotMadeWorse) {
   TexelModel m = load_dataset(data_dir() / "7scenes-redkitchen-20");
   if (sanitize_run()) {  // the first 10 frames (42 pairs, not 153): one held-out view, still refined

@@ -257,6 +257,7 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
 
   // Joint refinement over all pairs at the finest distance.
   int joint = 0;
+  double last_step = 0;
   for (; joint < opts.max_iterations; ++joint) {
     JointSystem sys(n);
     for (const Edge& e : edges) {
@@ -272,12 +273,16 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
       biggest = std::max({biggest, step[k].head<3>().norm(), step[k].tail<3>().norm()});
     }
     progress.step();
+    spdlog::debug("joint iteration {}: largest step {:.3g} (rad or m)", joint + 1, biggest);
+    last_step = biggest;
     if (biggest < prm.convergence) {
       ++joint;
       break;
     }
   }
   rep.joint_iterations = joint;
+  rep.joint_converged = last_step < prm.convergence;
+  rep.joint_last_step = last_step;
   // Uncertainty (docs/REGISTER.md "Uncertainty"): the cluster-robust sandwich covariance at the
   // final poses. The residuals of neighbouring points are correlated (their smoothing windows
   // share samples) and both directions of a pair reuse the same samples, so H^-1 alone would be
@@ -379,6 +384,8 @@ json report_json(const RegisterReport& r) {
   j["loss_before"] = r.loss_before;
   j["loss_after"] = r.loss_after;
   j["joint_iterations"] = r.joint_iterations;
+  j["joint_converged"] = r.joint_converged;
+  j["joint_last_step"] = r.joint_last_step;
   j["seconds"] = r.seconds;
   j["pairs"] = json::array();
   for (const auto& p : r.pairs)
@@ -423,6 +430,11 @@ std::string format_report(const RegisterReport& r) {
   }
   if (!r.pairs.empty())
     s += fmt::format("mean loss {:.4f} -> {:.4f}, {} joint iterations\n", r.loss_before, r.loss_after, r.joint_iterations);
+  if (r.refined && !r.joint_converged)
+    s += fmt::format("warning: the joint step had not converged after {} iterations (still moving {:.2g} m or rad per "
+                     "iteration): the overlap leaves a direction weakly constrained, and the poses may have slid along "
+                     "it further than their 1-sigma says\n",
+                     r.joint_iterations, r.joint_last_step);
   return s;
 }
 

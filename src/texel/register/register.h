@@ -65,6 +65,10 @@ struct RegisterReport {
   std::vector<ScanReport> scans;
   double loss_before = 0, loss_after = 0;  // mean Tukey loss over all pairs' points (noise units)
   int joint_iterations = 0;
+  // The joint step's last move was below the convergence threshold. A slow drift to the iteration
+  // limit (a one-face view of a box: 0.5 mm per iteration after 20) marks a weakly constrained direction.
+  bool joint_converged = true;
+  double joint_last_step = 0;  // largest rotation (rad) or translation (m) of that last move
   double seconds = 0;
 };
 
