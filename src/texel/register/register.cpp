@@ -289,12 +289,16 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
   // off by the stride-dependent overlap; summing the scores per world cell of 15 sample pitches
   // (three windows) before their outer product accounts for both, and uses the actual residuals
   // instead of the noise model.
-  if (joint > 0) {
-    std::vector<float> pitch;
-    for (const ScanCloud& c : clouds)
-      if (!c.spacing.empty()) pitch.push_back(c.spacing[c.spacing.size() / 2] / float(std::max(1, rep.stride)));
-    std::nth_element(pitch.begin(), pitch.begin() + pitch.size() / 2, pitch.end());
-    const double cell = 15.0 * pitch[pitch.size() / 2];
+  auto median = [](std::vector<float> v) {
+    if (v.empty()) return 0.0f;
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  std::vector<float> pitch;  // per scan: the median sample pitch (m)
+  for (const ScanCloud& c : clouds)
+    if (!c.spacing.empty()) pitch.push_back(median(c.spacing) / float(std::max(1, rep.stride)));
+  const double cell = 15.0 * double(median(pitch));
+  if (joint > 0 && cell > 0) {
     JointSystem cov_sys(n);
     for (const Edge& e : edges)
       for (const auto& [a, b] : {std::pair{e.a, e.b}, std::pair{e.b, e.a}}) {
