@@ -5,12 +5,24 @@
 // and a_t come from that triangle, interpolated as the rasterizer would (3D barycentrics); its
 // colour from the crossing point q projected into its colour image, as every pass does.
 // Defines: BEST or BLEND. Pinhole and spherical grids (xyz groups use the passes path).
+// blend with supersampling (docs/PERFORMANCE.md "Pixel-rate compositing") runs twice per group:
+// PIXEL_PASS at the output size, once per pixel whose S x S front samples lie on one continuous
+// surface (the search and w at their mean point, the colour fetched at each sample's front point
+// moved by the crossing's offset), writing w < 0 where they do not or where a scan's coverage
+// begins or ends inside the pixel; then per supersample with USE_PIXEL_RESULT, which copies the
+// pixel's result where there is one and searches only the others (edges, silhouettes, seams).
 #include "scan_common.glsl"
 #include "scan_textures.glsl"
 #include "composite.glsl"
 
 uniform int u_list_offset;
 uniform int u_list_count;
+#if defined(PIXEL_PASS) || defined(USE_PIXEL_RESULT)
+uniform int u_ss;  // supersamples per axis
+#endif
+#ifdef USE_PIXEL_RESULT
+layout(binding = 10) uniform sampler2D u_pixel;  // the pixel pass's result; w < 0: not uniform
+#endif
 
 #include "accumulation_out.glsl"
 
@@ -49,10 +61,61 @@ bool scan_triangle(int id, int level, vec3 ps, out ivec2 c[3], out float child_a
   return false;
 }
 
+#ifdef PIXEL_PASS
+vec3 g_sub_dir[16];     // the supersamples' eye rays (world, unit)
+vec3 g_sub_p[16];       // their front points (world)
+float g_sub_z_per_m[16];  // their z-depth per metre
+int g_subs = 0;
+
+// The pixel's front as one sample: every supersample covered, their z-depths within two pixel
+// footprints plus 3 sigma of the range noise of each other (one surface; which scan is in front
+// flips between overlapping scans from sample to sample, so that is not asked).
+bool pixel_front(ivec2 pixel, out Front f) {
+  ivec2 base = pixel * u_ss;
+  vec4 a0 = texelFetch(u_g0, base, 0), b0 = texelFetch(u_g1, base, 0);
+  if (!(a0.w > 0.0)) return false;
+  vec3 p_sum = vec3(0.0), n_sum = vec3(0.0);
+  float t_sum = 0.0, t_lo = a0.w, t_hi = a0.w;
+  for (int y = 0; y < u_ss; ++y)
+    for (int x = 0; x < u_ss; ++x) {
+      vec4 a = texelFetch(u_g0, base + ivec2(x, y), 0), b = texelFetch(u_g1, base + ivec2(x, y), 0);
+      if (!(a.w > 0.0)) return false;
+      vec3 dir = normalize(a.xyz - u_frame.eye.xyz);
+      g_sub_dir[g_subs] = dir;
+      g_sub_p[g_subs] = a.xyz;
+      g_sub_z_per_m[g_subs] = -(mat3(u_frame.view_from_world) * dir).z;
+      ++g_subs;
+      p_sum += a.xyz;
+      n_sum += b.xyz;
+      t_sum += a.w;
+      t_lo = min(t_lo, a.w);
+      t_hi = max(t_hi, a.w);
+    }
+  float count = float(u_ss * u_ss);
+  f = make_front(p_sum / count, t_sum / count, normalize(n_sum), int(b0.w + 0.5));
+  float footprint = f.t / (u_frame.view.x * max(abs(f.n_dot_v), cos(80.0 * kDeg)));
+  return t_hi - t_lo <= 2.0 * footprint + 3.0 * f.sigma;
+}
+#endif
+
 void main() {
   ivec2 px = ivec2(gl_FragCoord.xy);
   Front front;
+#ifdef PIXEL_PASS
+  if (!pixel_front(px, front)) {
+    f_accum = vec4(0.0, 0.0, 0.0, -1.0);
+    return;
+  }
+#else
+#ifdef USE_PIXEL_RESULT
+  vec4 shared_result = texelFetch(u_pixel, px / u_ss, 0);
+  if (shared_result.w >= 0.0) {
+    write_accumulation(shared_result.rgb, shared_result.w, shared_result.rgb, shared_result.w);
+    return;
+  }
+#endif
   if (!read_front(px, front)) discard;
+#endif
   vec3 eye = u_frame.eye.xyz;
   vec3 dir = normalize(front.p - eye);
   // z-depth per metre along the eye ray, to turn a ray parameter into t.
@@ -77,11 +140,13 @@ void main() {
     float r[3];
     vec3 bary;
     float s, child_a_t;
+    vec3 plane_n, plane_p;  // the crossed triangle's plane (sensor axes)
     int drawn;
-    bool found = false;
+    bool found = false, first_drawn = false;
     vec3 probe = (sensor_from_world * vec4(front.p, 1.0)).xyz;
     for (int iter = 0; iter < 3 && !found; ++iter) {
       if (!scan_triangle(id, level, probe, c, child_a_t, drawn)) break;
+      first_drawn = true;
       bool valid = true;
       for (int j = 0; j < 3; ++j) {
         r[j] = sample_range(id, c[j]);
@@ -105,7 +170,23 @@ void main() {
       const float kEdge = -0.02;  // a little slack for rounding on shared edges
       found = all(greaterThanEqual(bary, vec3(kEdge)));
       probe = qs;
+      plane_n = nrm;
+      plane_p = ps[0];
     }
+#ifdef PIXEL_PASS
+    // This scan's coverage may begin inside the pixel: a drawn triangle under a sample's front
+    // point where there is none under the mean one. The pixel is then left to the supersamples.
+    if (!found && !first_drawn)
+      for (int i = 0; i < g_subs; ++i) {
+        ivec2 cc[3];
+        float a_t_i;
+        int level_i;
+        if (scan_triangle(id, level, (sensor_from_world * vec4(g_sub_p[i], 1.0)).xyz, cc, a_t_i, level_i)) {
+          f_accum = vec4(0.0, 0.0, 0.0, -1.0);
+          return;
+        }
+      }
+#endif
     if (!found) continue;
     vec3 q = eye + s * dir;
     float t_q = s * z_per_m;
@@ -120,14 +201,44 @@ void main() {
     float a_t = min(triangle_reliability(rho), child_a_t);
     float w = compliant_weight(id, q, n, a_t);
     if (!(w > 0.0)) continue;
+#ifdef PIXEL_PASS
+    // ... or end inside it: no drawn triangle under a sample's front point moved by q - p (the
+    // crossing's offset from the mean front point; no extrapolation of a noisy triangle's plane).
+    vec3 shift = q - front.p;
+    for (int i = 0; i < g_subs; ++i) {
+      vec3 qi = (sensor_from_world * vec4(g_sub_p[i] + shift, 1.0)).xyz;
+      ivec2 cc[3];
+      float a_t_i;
+      int level_i;
+      if (!scan_triangle(id, level, qi, cc, a_t_i, level_i)) {
+        f_accum = vec4(0.0, 0.0, 0.0, -1.0);
+        return;
+      }
+    }
+#endif
 #ifdef BEST
     if (!(w > best_w)) continue;  // ties keep the lower scan index
 #endif
+#ifdef PIXEL_PASS
+    // Colour as the supersamples would fetch it, at each one's front point moved by q - p (the
+    // search and w are the pixel's; texture detail inside the pixel is kept).
+    vec3 col = vec3(0.0);
+    for (int i = 0; i < g_subs; ++i) {
+      vec3 qi = g_sub_p[i] + shift;
+      col += scan_color(id, qi, dot(qi - eye, g_sub_dir[i]) * g_sub_z_per_m[i]);
+    }
+    col /= float(g_subs);
+#else
     vec3 col = scan_color(id, q, t_q);
+#endif
     best_w = w;
     best_c = col;
     sum_w += w;
     sum_c += w * col;
   }
+#ifdef PIXEL_PASS
+  f_accum = vec4(sum_c, sum_w);
+#else
   write_accumulation(best_c, best_w, sum_c, sum_w);
+#endif
 }

@@ -77,6 +77,8 @@ TEST(Compositors, AgreeOnSampleDatasets) {
     m = first_scans(m, 5);
     CameraView v = render::resize_view(m.scan_view(m.scans.size() / 2), 160, 120);
     expect_agree(m, v, name);
+    // 4 samples: blend's pixel-rate pass (projective.frag.glsl PIXEL_PASS) against per-sample passes.
+    expect_agree(m, v, std::string(name) + " (4 samples)", 4);
   }
   if (tried == 0) GTEST_SKIP() << "no importer for the sample datasets yet";
 }

@@ -19,9 +19,19 @@ class PassesCompositor final : public CompositorPass {
 
 class ProjectiveCompositor final : public CompositorPass {
  public:
+  // blend with supersampling: each group first runs at the output size over the pixels whose
+  // supersamples share one surface (projective.frag.glsl PIXEL_PASS), then per supersample over the
+  // rest: most pixels are searched once, not S x S times (docs/PERFORMANCE.md "Pixel-rate compositing").
   void accumulate(const Frame& f) override {
     const bool best = f.opts.mode == Mode::Best;
-    const gpu::Program& p = f.shaders.get({"fullscreen.vert.glsl", "projective.frag.glsl"}, {best ? "BEST" : "BLEND"});
+    const std::string mode = best ? "BEST" : "BLEND";
+    const FrameTargets& t = f.targets;
+    // best stays per supersample: where two scans' w are close its winner changes from sample to
+    // sample (each one's normal), and one pixel-wide winner then differs by a whole texture.
+    const bool pixel_rate = t.ss > 1 && !best;
+    const std::vector<std::string> files{"fullscreen.vert.glsl", "projective.frag.glsl"};
+    const gpu::Program& p = f.shaders.get(files, pixel_rate ? std::vector<std::string>{mode, "USE_PIXEL_RESULT"}
+                                                            : std::vector<std::string>{mode});
     for (const GroupDraw& d : f.draws) {
       if (d.count == 0) continue;
       if (d.group->model == DepthModel::Xyz) {
@@ -29,11 +39,29 @@ class ProjectiveCompositor final : public CompositorPass {
         continue;
       }
       f.scans.bind(*d.group);
+      glBindVertexArray(f.vao);
+      if (pixel_rate) {
+        const gpu::Program& pp = f.shaders.get(files, {mode, "PIXEL_PASS"});
+        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, t.pixel.id());
+        glViewport(0, 0, t.w, t.h);
+        glDisable(GL_BLEND);
+        glDisable(GL_DEPTH_TEST);
+        pp.use();
+        pp.set("u_list_offset", d.offset);
+        pp.set("u_list_count", d.count);
+        pp.set("u_ss", t.ss);
+        glDrawArrays(GL_TRIANGLES, 0, 3);
+        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, t.accumulation.id());
+        glViewport(0, 0, t.w * t.ss, t.h * t.ss);
+        accumulation_state(f.opts.mode);
+        glBindTextureUnit(10, t.pixel_accum.id());
+      }
       p.use();
       p.set("u_list_offset", d.offset);
       p.set("u_list_count", d.count);
-      glBindVertexArray(f.vao);
+      if (pixel_rate) p.set("u_ss", t.ss);
       glDrawArrays(GL_TRIANGLES, 0, 3);
+      if (pixel_rate) glBindTextureUnit(10, 0);
     }
   }
 };

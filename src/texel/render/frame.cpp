@@ -43,6 +43,7 @@ void FrameTargets::ensure(int width, int height, int samples_per_axis) {
   accum_depth = target(GL_DEPTH_COMPONENT32F, sw, sh);
   out_color = target(GL_RGBA8, w, h);
   out_depth = target(GL_R32F, w, h);
+  pixel_accum = target(GL_RGBA32F, w, h);
   geometry = gpu::make_framebuffer();
   glNamedFramebufferTexture(geometry.id(), GL_COLOR_ATTACHMENT0, g0.id(), 0);
   glNamedFramebufferTexture(geometry.id(), GL_COLOR_ATTACHMENT1, g1.id(), 0);
@@ -55,6 +56,8 @@ void FrameTargets::ensure(int width, int height, int samples_per_axis) {
   accumulation = gpu::make_framebuffer();
   glNamedFramebufferTexture(accumulation.id(), GL_COLOR_ATTACHMENT0, accum.id(), 0);
   glNamedFramebufferTexture(accumulation.id(), GL_DEPTH_ATTACHMENT, accum_depth.id(), 0);
+  pixel = gpu::make_framebuffer();
+  glNamedFramebufferTexture(pixel.id(), GL_COLOR_ATTACHMENT0, pixel_accum.id(), 0);
   output = gpu::make_framebuffer();
   glNamedFramebufferTexture(output.id(), GL_COLOR_ATTACHMENT0, out_color.id(), 0);
   glNamedFramebufferTexture(output.id(), GL_COLOR_ATTACHMENT1, out_depth.id(), 0);
@@ -63,6 +66,7 @@ void FrameTargets::ensure(int width, int height, int samples_per_axis) {
   check_complete(color.id(), "colour");
   check_complete(accumulation.id(), "accumulation");
   check_complete(output.id(), "output");
+  check_complete(pixel.id(), "pixel");
   gpu::check_gl("creating render targets");
 }
 
