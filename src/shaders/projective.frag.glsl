@@ -62,9 +62,7 @@ bool scan_triangle(int id, int level, vec3 ps, out ivec2 c[3], out float child_a
 }
 
 #ifdef PIXEL_PASS
-vec3 g_sub_dir[16];     // the supersamples' eye rays (world, unit)
-vec3 g_sub_p[16];       // their front points (world)
-float g_sub_z_per_m[16];  // their z-depth per metre
+vec3 g_sub_p[16];  // the supersamples' front points (world)
 int g_subs = 0;
 
 // The pixel's front as one sample: every supersample covered, their z-depths within two pixel
@@ -72,19 +70,13 @@ int g_subs = 0;
 // flips between overlapping scans from sample to sample, so that is not asked).
 bool pixel_front(ivec2 pixel, out Front f) {
   ivec2 base = pixel * u_ss;
-  vec4 a0 = texelFetch(u_g0, base, 0), b0 = texelFetch(u_g1, base, 0);
-  if (!(a0.w > 0.0)) return false;
   vec3 p_sum = vec3(0.0), n_sum = vec3(0.0);
-  float t_sum = 0.0, t_lo = a0.w, t_hi = a0.w;
+  float t_sum = 0.0, t_lo = 3.0e38, t_hi = 0.0;
   for (int y = 0; y < u_ss; ++y)
     for (int x = 0; x < u_ss; ++x) {
       vec4 a = texelFetch(u_g0, base + ivec2(x, y), 0), b = texelFetch(u_g1, base + ivec2(x, y), 0);
       if (!(a.w > 0.0)) return false;
-      vec3 dir = normalize(a.xyz - u_frame.eye.xyz);
-      g_sub_dir[g_subs] = dir;
-      g_sub_p[g_subs] = a.xyz;
-      g_sub_z_per_m[g_subs] = -(mat3(u_frame.view_from_world) * dir).z;
-      ++g_subs;
+      g_sub_p[g_subs++] = a.xyz;
       p_sum += a.xyz;
       n_sum += b.xyz;
       t_sum += a.w;
@@ -92,7 +84,7 @@ bool pixel_front(ivec2 pixel, out Front f) {
       t_hi = max(t_hi, a.w);
     }
   float count = float(u_ss * u_ss);
-  f = make_front(p_sum / count, t_sum / count, normalize(n_sum), int(b0.w + 0.5));
+  f = make_front(p_sum / count, t_sum / count, normalize(n_sum), int(texelFetch(u_g1, base, 0).w + 0.5));
   float footprint = f.t / (u_frame.view.x * max(abs(f.n_dot_v), cos(80.0 * kDeg)));
   return t_hi - t_lo <= 2.0 * footprint + 3.0 * f.sigma;
 }
@@ -225,7 +217,7 @@ void main() {
     vec3 col = vec3(0.0);
     for (int i = 0; i < g_subs; ++i) {
       vec3 qi = g_sub_p[i] + shift;
-      col += scan_color(id, qi, dot(qi - eye, g_sub_dir[i]) * g_sub_z_per_m[i]);
+      col += scan_color(id, qi, -(u_frame.view_from_world * vec4(qi, 1.0)).z);
     }
     col /= float(g_subs);
 #else

@@ -298,14 +298,23 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
   for (const ScanCloud& c : clouds)
     if (!c.spacing.empty()) pitch.push_back(median(c.spacing) / float(std::max(1, rep.stride)));
   const double cell = 15.0 * double(median(pitch));
+  // Every pair's terms at the final poses, both directions: for the covariance and the report.
+  std::vector<std::pair<PairTerms, PairTerms>> final_terms;
+  final_terms.reserve(edges.size());
+  for (const Edge& e : edges) {
+    const double d = e.schedule.back();
+    final_terms.emplace_back(accumulate(clouds[e.a], pose[e.a], clouds[e.b], pose[e.b], d, prm, nullptr, nullptr, cell),
+                             accumulate(clouds[e.b], pose[e.b], clouds[e.a], pose[e.a], d, prm, nullptr, nullptr, cell));
+  }
   if (joint > 0 && cell > 0) {
     JointSystem cov_sys(n);
-    for (const Edge& e : edges)
-      for (const auto& [a, b] : {std::pair{e.a, e.b}, std::pair{e.b, e.a}}) {
-        const PairTerms t = accumulate(clouds[a], pose[a], clouds[b], pose[b], e.schedule.back(), prm, nullptr, nullptr, cell);
-        cov_sys.add(a, b, t);
-        cov_sys.add_scores(a, b, t);
-      }
+    for (size_t i = 0; i < edges.size(); ++i) {
+      const Edge& e = edges[i];
+      cov_sys.add(e.a, e.b, final_terms[i].first);
+      cov_sys.add_scores(e.a, e.b, final_terms[i].first);
+      cov_sys.add(e.b, e.a, final_terms[i].second);
+      cov_sys.add_scores(e.b, e.a, final_terms[i].second);
+    }
     const std::vector<Mat6> cov = cov_sys.covariance(fixed);
     for (size_t k = 0; k < n; ++k) {
       if (fixed[k]) continue;
@@ -327,8 +336,7 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     const double d = e.schedule.back();
     const PairMetrics mb = metrics_of(accumulate(clouds[e.a], before[e.a], clouds[e.b], before[e.b], d, prm),
                                       accumulate(clouds[e.b], before[e.b], clouds[e.a], before[e.a], d, prm));
-    const PairMetrics ma = metrics_of(accumulate(clouds[e.a], pose[e.a], clouds[e.b], pose[e.b], d, prm),
-                                      accumulate(clouds[e.b], pose[e.b], clouds[e.a], pose[e.a], d, prm));
+    const PairMetrics ma = metrics_of(final_terms[i].first, final_terms[i].second);
     pairs[i].overlap_before = mb.overlap;
     pairs[i].overlap_after = ma.overlap;
     pairs[i].rms_before = mb.rms;
