@@ -118,40 +118,67 @@ TEST(Compositors, UniformAndStorageBlockScanParametersRenderTheSame) {
     }
 }
 
-// auto (the default) runs projective where few scans overlap a pixel per supersample and passes
-// where the per-supersample searches would cost more than a second geometry pass, and gives
-// exactly the image of the compositor it picked.
+// auto (the default) runs projective where its searches (covered supersamples x drawn scans)
+// cost less than passes' second geometry pass, picks the faster one in the measured
+// configurations, and gives exactly the image of the compositor it picked. The frame's covered
+// supersamples are counted exactly.
 TEST(Compositors, AutoRunsTheCheaperCompositorAndGivesItsImage) {
   using render::choose_compositor;
-  // 10 scans of 640x480 at 1280x720: 1 sample -> projective, 4 samples -> passes (measured so).
-  EXPECT_EQ(choose_compositor(5'989'321, 1280 * 720, 10), Compositor::Projective);
-  EXPECT_EQ(choose_compositor(5'989'321, 1280 * 720 * 4, 10), Compositor::Passes);
-  EXPECT_EQ(choose_compositor(1'000, 1280 * 720, 1), Compositor::Passes);  // a tiny model
-  EXPECT_EQ(choose_compositor(0, 0, 0), Compositor::Passes);
+  // Measured with texel bench (docs/PERFORMANCE.md "Which compositor is faster"; ms, projective vs
+  // passes): the 10-scan synth room at 1280x720, 6.0 M triangles, every pixel covered ...
+  const size_t room = 5'989'321, room_px = 921'600;
+  EXPECT_EQ(choose_compositor(Mode::Blend, room, room_px, 1, 10), Compositor::Projective);      // 3235 vs 4172
+  EXPECT_EQ(choose_compositor(Mode::Blend, room, room_px * 4, 2, 10), Compositor::Projective);  // 6381 vs 8379
+  EXPECT_EQ(choose_compositor(Mode::Best, room, room_px * 4, 2, 10), Compositor::Passes);       // 10800 vs 8677
+  // ... dollied back 3x: 2.5 M triangles at coarser levels covering 17 % of the frame ...
+  EXPECT_EQ(choose_compositor(Mode::Best, 2'496'889, 154'181, 1, 10), Compositor::Projective);  // 980 vs 1447
+  // ... 7-Scenes' 20 frames at 640x480, 4 samples ...
+  EXPECT_EQ(choose_compositor(Mode::Blend, 10'495'965, 1'165'001, 2, 20), Compositor::Projective);  // 4209 vs 4987
+  EXPECT_EQ(choose_compositor(Mode::Best, 10'495'965, 1'165'001, 2, 20), Compositor::Passes);       // 5266 vs 5077
+  // ... KITTI's lidar strip, one scan of 34 k triangles covering 37 % of 1224x370 ...
+  EXPECT_EQ(choose_compositor(Mode::Blend, 33'556, 166'851, 1, 1), Compositor::Passes);  // 98 vs 66
+  // ... and the Stanford bunny's 18 k triangles in a 2x2 view, where the full-screen passes' fixed cost decides.
+  EXPECT_EQ(choose_compositor(Mode::Blend, 18'398, 4, 1, 3), Compositor::Passes);  // 9.4 vs 9.2, 10.5 vs 8.4
+  EXPECT_EQ(choose_compositor(Mode::Blend, 0, 0, 1, 0), Compositor::Passes);
 
   Scene s;
   s.rects.push_back(Rect{2, 0.0, {-1.5, -1.0}, {1.5, 1.0}, {230, 200, 60}, {30, 90, 160}, 0.15});
   std::vector<TexelImage> scans;
   for (int i = 0; i < 3; ++i)
-    scans.push_back(scan_scene(s, look_at({0.6 * i - 0.6, 0.2, 3}, {0, 0, 0}, Vec3d(0, 1, 0)), {96, 72, 80, 0.003, uint32_t(i + 1)}));
+    scans.push_back(scan_scene(s, look_at({0.6 * i - 0.6, 0.2, 3}, {0, 0, 0}, Vec3d(0, 1, 0)), {192, 144, 160, 0.003, uint32_t(i + 1)}));
   const TexelModel m = make_model(std::move(scans));
-  for (int samples : {1, 16}) {
-    const CameraView v = make_view(look_at({0.3, 0.1, 2.5}, {0, 0, 0}, Vec3d(0, 1, 0)), 96, 72, 90);
-    gpu::Context& ctx = gl();
-    render::Renderer r(ctx, m);
-    render::RenderOptions o;
-    o.mode = Mode::Blend;
-    o.samples = samples;
-    ASSERT_EQ(o.compositor, Compositor::Auto);
-    const auto a = r.render(v, o);
-    const Compositor picked = r.last_frame().compositor;
-    ASSERT_TRUE(picked == Compositor::Projective || picked == Compositor::Passes);
-    // What ran is what the cost model says for this frame, and more samples tip it to passes.
-    EXPECT_EQ(picked, render::choose_compositor(r.last_frame(), v.intrinsics.w, v.intrinsics.h, samples));
-    EXPECT_EQ(picked, samples == 1 ? Compositor::Projective : Compositor::Passes) << samples << " samples";
-    o.compositor = picked;
-    const auto b = r.render(v, o);
-    std::printf("%d samples: auto ran %s\n", samples, render::to_string(picked));
-    EXPECT_EQ(max_abs_diff(a.rgba, b.rgba), 0);
-  }
+  gpu::Context& ctx = gl();
+  render::Renderer r(ctx, m);
+  const CameraView v = make_view(look_at({0.3, 0.1, 2.5}, {0, 0, 0}, Vec3d(0, 1, 0)), 128, 96, 120);
+  const size_t px = size_t(v.intrinsics.w) * size_t(v.intrinsics.h);
+  for (Mode mode : {Mode::Best, Mode::Blend})
+    for (int samples : {1, 16}) {
+      render::RenderOptions o;
+      o.mode = mode;
+      o.samples = samples;
+      ASSERT_EQ(o.compositor, Compositor::Auto);
+      const auto a = r.render(v, o);
+      const render::FrameStats& st = r.last_frame();
+      const Compositor picked = st.compositor;
+      ASSERT_TRUE(picked == Compositor::Projective || picked == Compositor::Passes);
+      if (samples == 1) {  // covered supersamples = the pixels with alpha
+        size_t opaque = 0;
+        for (size_t i = 3; i < a.rgba.data.size(); i += 4) opaque += a.rgba.data[i] > 0;
+        EXPECT_EQ(st.covered_samples, opaque);
+        EXPECT_GT(opaque, px / 2);
+      } else {
+        EXPECT_GT(st.covered_samples, px * 16 / 2);
+        EXPECT_LE(st.covered_samples, px * 16);
+      }
+      // What ran is what the cost model says for this frame: 16 supersamples tip best to passes,
+      // not blend, whose pixel pass searches most pixels once.
+      EXPECT_EQ(picked, render::choose_compositor(st, mode, samples));
+      const Compositor expected = samples == 16 && mode == Mode::Best ? Compositor::Passes : Compositor::Projective;
+      EXPECT_EQ(picked, expected) << render::to_string(mode) << ", " << samples << " samples, " << st.triangles
+                                  << " triangles, " << st.covered_samples << " covered";
+      o.compositor = picked;
+      const auto b = r.render(v, o);
+      std::printf("%s, %d samples: auto ran %s\n", render::to_string(mode), samples, render::to_string(picked));
+      EXPECT_EQ(max_abs_diff(a.rgba, b.rgba), 0);
+    }
 }

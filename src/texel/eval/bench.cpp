@@ -156,7 +156,7 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
   Progress progress("bench", opts.modes.size() * 2);
   for (Mode m : opts.modes) {
     json comps = json::object(), lists;
-    size_t triangles = 0;
+    size_t triangles = 0, covered = 0;
     int scans_drawn = 0;
     double best_ms = 0;
     std::string best_name;
@@ -188,17 +188,19 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
                  {"max_fragments", st.list_max_fragments}};
       }
       triangles = st.triangles;
+      covered = st.covered_samples;
       scans_drawn = st.scans_drawn;
       if (best_name.empty() || med < best_ms) best_ms = med, best_name = name;
       spdlog::info("bench: {} / {}: {:.2f} ms (median of {})", render::to_string(m), name, med, opts.frames);
     }
     progress.step(2);
     modes[render::to_string(m)] = {{"frame_ms", best_ms},   {"compositor", best_name}, {"compositors", comps},
-                                   {"triangles", triangles}, {"scans_drawn", scans_drawn}};
+                                   {"triangles", triangles}, {"scans_drawn", scans_drawn},
+                                   {"covered_samples", covered}};
     if (!lists.is_null()) modes[render::to_string(m)]["lists"] = lists;
     if (uses_compositor(m))  // what --compositor auto (the default) runs for this frame
       modes[render::to_string(m)]["auto"] = render::to_string(
-          render::choose_compositor(renderer.last_frame(), view.intrinsics.w, view.intrinsics.h, opts.render.samples));
+          render::choose_compositor(renderer.last_frame(), m, opts.render.samples));
   }
   // Ratios to default from this run; default is measured even when not asked for.
   double default_ms = 0;
@@ -210,7 +212,12 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
     default_ms = time_frames(renderer, view, ro, opts);
     j["default_frame_ms"] = default_ms;
   }
-  for (auto& [name, m] : modes.items()) m["ratio_to_default"] = m["frame_ms"].get<double>() / default_ms;
+  for (auto& [name, m] : modes.items()) {
+    m["ratio_to_default"] = m["frame_ms"].get<double>() / default_ms;
+    // What a user gets without --compositor: the time of the compositor auto picks.
+    if (m.contains("auto") && m["compositors"].contains(m["auto"].get<std::string>()))
+      m["auto_ratio_to_default"] = m["compositors"][m["auto"].get<std::string>()].get<double>() / default_ms;
+  }
   j["modes"] = modes;
   if (opts.render.lod && opts.lod_compare) j["lod"] = lod_section(renderer, view, modes, opts);
   return j;
@@ -226,7 +233,12 @@ std::string format_bench(const json& j) {
   for (const auto& [name, m] : j["modes"].items()) {
     std::string comps;
     for (const auto& [c, ms] : m["compositors"].items()) comps += fmt::format(" {} {:.2f}", c, ms.get<double>());
-    const std::string picks = m.contains("auto") ? fmt::format(", auto runs {}", m["auto"].get<std::string>()) : "";
+    std::string picks;
+    if (m.contains("auto_ratio_to_default"))
+      picks = fmt::format(", auto runs {} (x{:.2f} default)", m["auto"].get<std::string>(),
+                          m["auto_ratio_to_default"].get<double>());
+    else if (m.contains("auto"))
+      picks = fmt::format(", auto runs {}", m["auto"].get<std::string>());
     s += fmt::format("{:<12} {:8.2f} ms  x{:.2f} default  ({} ms), {} triangles{}\n", name, m["frame_ms"].get<double>(),
                      m["ratio_to_default"].get<double>(), comps.substr(1), m.value("triangles", size_t{0}), picks);
     if (m.contains("lists"))

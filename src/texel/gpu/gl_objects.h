@@ -57,6 +57,11 @@ inline Buffer make_buffer() {
   glCreateBuffers(1, &id);
   return Buffer(id);
 }
+inline Query make_query(GLenum target) {
+  GLuint id = 0;
+  glCreateQueries(target, 1, &id);
+  return Query(id);
+}
 inline Texture make_texture(GLenum target) {
   GLuint id = 0;
   glCreateTextures(target, 1, &id);

@@ -88,18 +88,23 @@ void accumulate_by_geometry(const Frame& f, const GroupDraw& d) {
   draw_group(f, scan_program(f.shaders, best ? "PASS_ACCUM_BEST" : "PASS_ACCUM_BLEND"), d);
 }
 
-Compositor choose_compositor(size_t triangles, size_t supersamples, int scans_drawn) {
-  // llvmpipe, 2 cores (docs/PERFORMANCE.md): a projective search costs ~0.33 us per supersample
-  // and scan; the passes compositor's extra pass ~0.43 us per triangle plus ~0.14 us per
-  // supersample and scan (its fragments). Projective wins when 0.19 S N < 0.43 T.
-  const double sn = static_cast<double>(supersamples) * std::max(0, scans_drawn);
-  return 0.19 * sn < 0.43 * static_cast<double>(triangles) ? Compositor::Projective : Compositor::Passes;
+Compositor choose_compositor(Mode mode, size_t triangles, size_t covered_samples, int ss, int scans_drawn) {
+  // Fitted on llvmpipe, 2 cores, to 16 bench configurations x best / blend (docs/PERFORMANCE.md
+  // "Choosing the compositor"): passes' second geometry pass costs ~kTriangle ms per million
+  // triangles; projective's searches, net of the fragments passes shades instead, ~kSearch ms per
+  // million covered supersamples x drawn scans, and ~kSearchPixelRate for blend with supersampling
+  // (most pixels searched once, the colour per sample), plus ~kFixed ms for its full-screen passes.
+  constexpr double kTriangle = 150.0, kSearch = 70.0, kSearchPixelRate = 15.0, kFixed = 4.0;
+  const bool pixel_rate = mode == Mode::Blend && ss > 1;
+  const double searches = 1e-6 * static_cast<double>(covered_samples) * std::max(0, scans_drawn);
+  const double passes_extra = kTriangle * 1e-6 * static_cast<double>(triangles);
+  const double projective_extra = (pixel_rate ? kSearchPixelRate : kSearch) * searches + kFixed;
+  return projective_extra < passes_extra ? Compositor::Projective : Compositor::Passes;
 }
 
-Compositor choose_compositor(const FrameStats& frame, int width, int height, int samples) {
-  const auto ss = static_cast<size_t>(std::lround(std::sqrt(samples)));
-  const size_t supersamples = static_cast<size_t>(std::max(0, width)) * static_cast<size_t>(std::max(0, height)) * ss * ss;
-  return choose_compositor(frame.triangles, supersamples, frame.scans_drawn);
+Compositor choose_compositor(const FrameStats& frame, Mode mode, int samples) {
+  const int ss = static_cast<int>(std::lround(std::sqrt(samples)));
+  return choose_compositor(mode, frame.triangles, frame.covered_samples, ss, frame.scans_drawn);
 }
 
 std::unique_ptr<CompositorPass> make_compositor(Compositor c) {

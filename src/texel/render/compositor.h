@@ -24,13 +24,14 @@ void accumulation_state(Mode mode);
 // (xyz groups, which have no grid to project into, take the passes path).
 std::unique_ptr<CompositorPass> make_compositor(Compositor c);
 
-// The compositor `auto` runs: projective when its full-screen pass, one search per supersample
-// and drawn scan, is expected to cost less than the passes compositor's second geometry pass
-// (per triangle, plus its fragments). Constants measured on llvmpipe (docs/PERFORMANCE.md).
-Compositor choose_compositor(size_t triangles, size_t supersamples, int scans_drawn);
-// The same for a frame of width x height output pixels at `samples` supersamples that drew
-// frame.triangles of frame.scans_drawn scans (the renderer's choice, and bench's report of it).
-Compositor choose_compositor(const FrameStats& frame, int width, int height, int samples);
+// The compositor `auto` runs: projective when its full-screen pass (a search per covered
+// supersample and drawn scan; for blend with supersampling mostly one per pixel) is expected to
+// cost less than the passes compositor's second geometry pass (per triangle, plus its fragments).
+// Constants fitted on llvmpipe (docs/PERFORMANCE.md "Which compositor is faster").
+Compositor choose_compositor(Mode mode, size_t triangles, size_t covered_samples, int ss, int scans_drawn);
+// The same for a frame the renderer drew (frame.triangles of frame.scans_drawn scans, its
+// covered supersamples) at `samples` per pixel: the renderer's choice, and bench's report of it.
+Compositor choose_compositor(const FrameStats& frame, Mode mode, int samples);
 
 // The passes path for one group, shared by both compositors.
 void accumulate_by_geometry(const Frame& f, const GroupDraw& d);

@@ -25,6 +25,7 @@ struct Renderer::Impl {
   Shaders shaders;
   FrameTargets targets;
   gpu::VertexArray vao = gpu::make_vertex_array();
+  gpu::Query covered_query = gpu::make_query(GL_SAMPLES_PASSED);
   gpu::Buffer frame_ubo, draw_list, commands, scan_levels;
   size_t draw_list_capacity = 0, commands_capacity = 0, scan_levels_capacity = 0;
   FrameStats stats;
@@ -179,6 +180,9 @@ struct Renderer::Impl {
       const GLuint front[2] = {targets.g0.id(), targets.g1.id()};
       glBindTextures(4, 2, front);
       const gpu::Program& p = shaders.get({"fullscreen.vert.glsl", "color.frag.glsl"});
+      // The pass keeps exactly the covered supersamples, once each over the groups: their count
+      // is what the compositors' per-sample work scales with (choose_compositor).
+      if (composite) glBeginQuery(GL_SAMPLES_PASSED, covered_query.id());
       for (const GroupDraw& d : f.draws) {
         if (d.count == 0) continue;
         f.scans.bind(*d.group);
@@ -186,6 +190,12 @@ struct Renderer::Impl {
         p.set("u_group", static_cast<int>(d.group - f.scans.groups().data()));
         glBindVertexArray(vao.id());
         glDrawArrays(GL_TRIANGLES, 0, 3);
+      }
+      if (composite) {
+        glEndQuery(GL_SAMPLES_PASSED);
+        GLuint64 covered = 0;
+        glGetQueryObjectui64v(covered_query.id(), GL_QUERY_RESULT, &covered);
+        stats.covered_samples = static_cast<size_t>(covered);
       }
       glDepthMask(GL_TRUE);
     }
@@ -198,7 +208,7 @@ struct Renderer::Impl {
       glBindTextures(4, 2, front);
       accumulation_state(opts.mode);
       Compositor c = opts.mode == Mode::Xray ? Compositor::Lists : opts.compositor;
-      if (c == Compositor::Auto) c = choose_compositor(stats, w, h, opts.samples);
+      if (c == Compositor::Auto) c = choose_compositor(stats, opts.mode, opts.samples);
       stats.compositor = c;
       if (c == Compositor::Lists) lists->accumulate(f);
       else make_compositor(c)->accumulate(f);

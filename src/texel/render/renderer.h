@@ -63,6 +63,7 @@ struct FrameStats {
   int scans_drawn = 0, scans_culled = 0;
   Compositor compositor = Compositor::Auto;  // best / blend: the one that ran (auto resolved)
   size_t triangles = 0;         // triangles submitted
+  size_t covered_samples = 0;   // best / blend: supersamples with a front (counted by the colour pass)
   std::vector<int> levels;      // per scan: LOD level drawn, -1 when not drawn
   size_t list_nodes = 0;        // lists: fragments stored (0 for the other compositors)
   size_t list_capacity = 0;     // lists: nodes the buffer holds
