@@ -111,6 +111,31 @@ TEST(RegisterSynth, ASlideAlongAOneFaceAnchorIsFlagged) {
   EXPECT_NE(text.find("had not converged"), std::string::npos);
 }
 
+// The WaterBottle glTF (../shared/data, not copied into tests/data: 8.6 MB) is nearly a surface of
+// revolution: its turn about the axis is held only by the cap and the shoulder. Seed 1 passes the
+// degeneracy checks at the input poses (eigenvalue ratios 0.015-0.029) and used to be "refined"
+// into a 90-degree, 0.7 m wrong minimum with a lower loss; the divergence check (a pair that loses
+// its overlap) now stops it, poses unchanged.
+TEST(RegisterSynth, ASurfaceOfRevolutionIsNotRefinedIntoAWrongMinimum) {
+  const fs::path scene = fs::path(TEXEL_TEST_DATA).parent_path().parent_path().parent_path() / "shared" / "data" / "gltf-waterbottle";
+  if (!fs::exists(scene / "SOURCE.md")) GTEST_SKIP() << "no " << scene;
+  const fs::path dir = temp_dir();
+  synth::SynthOptions o;
+  o.scene = scene;
+  o.seed = 1;
+  o.pose_error_deg = 1;
+  o.pose_error_m = 0.02;
+  synth::synthesize(o, dir / "in");
+  const reg::RegisterReport r = reg::register_dataset(dir / "in", dir / "out", reg::RegisterOptions{});
+  std::fputs(reg::format_report(r).c_str(), stdout);
+  EXPECT_FALSE(r.refined);
+  EXPECT_NE(r.message.find("diverged"), std::string::npos) << r.message;
+  const TexelModel in = load_dataset(dir / "in"), out = load_dataset(dir / "out");
+  ASSERT_EQ(in.scans.size(), out.scans.size());
+  for (size_t k = 0; k < in.scans.size(); ++k)
+    EXPECT_LT((in.scans[k].world_from_color - out.scans[k].world_from_color).norm(), 1e-9) << k;
+}
+
 TEST(RegisterReal, SevenScenesIsNotMadeWorse) {
   TexelModel m = load_dataset(data_dir() / "7scenes-redkitchen-20");
   if (sanitize_run()) {  // the first 10 frames (42 pairs, not 153): one held-out view, still refined

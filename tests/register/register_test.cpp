@@ -249,3 +249,19 @@ TEST(Register, CliWritesTheDatasetAndTheReport) {
   EXPECT_FALSE(fs::exists(dir / "x"));
 }
 
+
+// A refinement that lowers the loss can still have left the right minimum: a pair that overlapped
+// at the input and lost most of it (rooms and captures keep 97 % or more) marks it.
+TEST(Register, APairThatLosesItsOverlapMarksADivergence) {
+  auto pair = [](double before, double after) {
+    reg::PairReport p;
+    p.overlap_before = before, p.overlap_after = after;
+    return p;
+  };
+  EXPECT_FALSE(reg::diverged_pair({pair(0.74, 0.72), pair(0.03, 0.57), pair(0.30, 0.29)}, 0.5));
+  EXPECT_FALSE(reg::diverged_pair({pair(0.05, 0.0)}, 0.5));  // too little overlap at the input to judge
+  EXPECT_FALSE(reg::diverged_pair({}, 0.5));
+  const auto i = reg::diverged_pair({pair(0.74, 0.72), pair(0.68, 0.0), pair(0.4, 0.1)}, 0.5);
+  ASSERT_TRUE(i);
+  EXPECT_EQ(*i, 1u);
+}

@@ -70,6 +70,12 @@ void RegisterOptions::check(size_t scans) const {
   if (!(min_overlap >= 0 && min_overlap <= 1)) throw Error(fmt::format("min_overlap must be in [0, 1], got {}", min_overlap));
 }
 
+std::optional<size_t> diverged_pair(const std::vector<PairReport>& pairs, double fraction) {
+  for (size_t i = 0; i < pairs.size(); ++i)
+    if (pairs[i].overlap_before >= 0.1 && pairs[i].overlap_after < fraction * pairs[i].overlap_before) return i;
+  return std::nullopt;
+}
+
 RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
   const auto t0 = std::chrono::steady_clock::now();
   const size_t n = model.scans.size();
@@ -360,6 +366,15 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     return finish(fmt::format("nothing to refine: the refinement did not lower the residual (mean loss {:.4f} -> {:.4f}); "
                               "poses unchanged",
                               rep.loss_before, rep.loss_after));
+  // A lower loss can still be a wrong minimum: on a surface of revolution a scan can turn about
+  // the axis until it rests on another part of the object, and pairs that overlapped at the input
+  // then lose their overlap (rooms and captures keep 97 % of it or more; docs/REGISTER.md).
+  if (const auto i = diverged_pair(rep.pairs, opts.diverged_overlap)) {
+    const PairReport& pr = rep.pairs[*i];
+    return finish(fmt::format("nothing to refine: the refinement diverged (scans {} and {} overlapped {:.0f} % at "
+                              "the input poses and {:.0f} % after it); poses unchanged",
+                              pr.a, pr.b, 100 * pr.overlap_before, 100 * pr.overlap_after));
+  }
 
   for (size_t k = 0; k < n; ++k) {
     if (fixed[k]) continue;

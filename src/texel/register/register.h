@@ -5,6 +5,7 @@
 // fixed. Degenerate input (one scan, no overlapping pair, a degree of freedom left unconstrained,
 // or a refinement that does not lower the residual) leaves every pose unchanged and says why.
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,8 @@ struct RegisterOptions {
                                              // (a noisy plane: 0.47-0.64; docs/REGISTER.md) while
   double degenerate_noise_eigen = 0.01;      // its eigenvalue ratio is below this (planes to 2x the
                                              // default synth noise: 4e-3; rooms, captures: 0.017+)
+  double diverged_overlap = 0.5;             // a pair overlapping >= 10 % at the input that keeps less
+                                             // than this fraction of its overlap: the refinement diverged
   bool progress = true;                      // a progress bar on stderr (terminals only)
   // Throws texel::Error with a one-line message on a bad value.
   void check(size_t scans) const;
@@ -41,6 +44,10 @@ struct PairReport {
   double distance = 0;                           // correspondence distance these are measured at (m)
   int iterations = 0;                            // pairwise ICP iterations
 };
+
+// The first pair that overlapped at least 10 % at the input poses and kept less than `fraction`
+// of that overlap after refinement (a refinement that diverged into a wrong minimum), if any.
+std::optional<size_t> diverged_pair(const std::vector<PairReport>& pairs, double fraction);
 
 struct ScanReport {
   size_t index = 0;
