@@ -111,17 +111,15 @@ TEST(RegisterSynth, ASlideAlongAOneFaceAnchorIsFlagged) {
   EXPECT_NE(text.find("had not converged"), std::string::npos);
 }
 
-// The WaterBottle glTF (../shared/data, not copied into tests/data: 8.6 MB) is nearly a surface of
+// The WaterBottle glTF (its geometry in tests/data, with a small texture) is nearly a surface of
 // revolution: its turn about the axis is held only by the cap and the shoulder. Seed 1 passes the
 // degeneracy checks at the input poses (eigenvalue ratios 0.015-0.029) and used to be "refined"
 // into a 90-degree, 0.7 m wrong minimum with a lower loss; the divergence check (a pair that loses
 // its overlap) now stops it, poses unchanged.
 TEST(RegisterSynth, ASurfaceOfRevolutionIsNotRefinedIntoAWrongMinimum) {
-  const fs::path scene = fs::path(TEXEL_TEST_DATA).parent_path().parent_path().parent_path() / "shared" / "data" / "gltf-waterbottle";
-  if (!fs::exists(scene / "SOURCE.md")) GTEST_SKIP() << "no " << scene;
   const fs::path dir = temp_dir();
   synth::SynthOptions o;
-  o.scene = scene;
+  o.scene = data_dir() / "gltf-waterbottle-geometry";
   o.seed = 1;
   o.pose_error_deg = 1;
   o.pose_error_m = 0.02;
