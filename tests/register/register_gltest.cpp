@@ -81,6 +81,18 @@ void check_synth(DepthType type, int depth_w = 0, int depth_h = 0, int scans = 0
   EXPECT_GT(std::sqrt(ratio2), 0.2);
 }
 
+// `texel synth --scene SCENE --seed SEED --pose-error 1,0.02` into DIR/in; returns DIR.
+fs::path synth_with_pose_error(const fs::path& scene, uint64_t seed) {
+  const fs::path dir = temp_dir();
+  synth::SynthOptions o;
+  o.scene = scene;
+  o.seed = seed;
+  o.pose_error_deg = 1;
+  o.pose_error_m = 0.02;
+  synth::synthesize(o, dir / "in");
+  return dir;
+}
+
 }  // namespace
 
 TEST(RegisterSynth, RangeDepth) { check_synth(DepthType::Range); }
@@ -97,12 +109,7 @@ TEST(RegisterSynth, Vga640x480GridsAtStride4) { check_synth(DepthType::Range, 64
 // the joint step is still moving 0.6 mm per iteration at its limit. The report must say so rather
 // than hand out a millimetre 1-sigma as if it held (docs/REGISTER.md "Uncertainty").
 TEST(RegisterSynth, ASlideAlongAOneFaceAnchorIsFlagged) {
-  const fs::path dir = temp_dir();
-  synth::SynthOptions o;
-  o.scene = data_dir() / "gltf-boxtextured";
-  o.pose_error_deg = 1;
-  o.pose_error_m = 0.02;
-  synth::synthesize(o, dir / "in");
+  const fs::path dir = synth_with_pose_error(data_dir() / "gltf-boxtextured", 1);
   const reg::RegisterReport r = reg::register_dataset(dir / "in", dir / "out", reg::RegisterOptions{});
   const std::string text = reg::format_report(r);
   std::fputs(text.c_str(), stdout);
@@ -117,13 +124,7 @@ TEST(RegisterSynth, ASlideAlongAOneFaceAnchorIsFlagged) {
 // into a 90-degree, 0.7 m wrong minimum with a lower loss; the divergence check (a pair that loses
 // its overlap) now stops it, poses unchanged.
 TEST(RegisterSynth, ASurfaceOfRevolutionIsNotRefinedIntoAWrongMinimum) {
-  const fs::path dir = temp_dir();
-  synth::SynthOptions o;
-  o.scene = data_dir() / "gltf-waterbottle-geometry";
-  o.seed = 1;
-  o.pose_error_deg = 1;
-  o.pose_error_m = 0.02;
-  synth::synthesize(o, dir / "in");
+  const fs::path dir = synth_with_pose_error(data_dir() / "gltf-waterbottle-geometry", 1);
   const reg::RegisterReport r = reg::register_dataset(dir / "in", dir / "out", reg::RegisterOptions{});
   std::fputs(reg::format_report(r).c_str(), stdout);
   EXPECT_FALSE(r.refined);
