@@ -124,7 +124,7 @@ TEST(Compositors, UniformAndStorageBlockScanParametersRenderTheSame) {
 // supersamples are counted exactly.
 TEST(Compositors, AutoRunsTheCheaperCompositorAndGivesItsImage) {
   using render::choose_compositor;
-  // Measured with texel bench (docs/PERFORMANCE.md "Which compositor is faster"; ms, projective vs
+  // Measured with texel bench (docs/PERFORMANCE.md "Choosing the compositor"; ms, projective vs
   // passes): the 10-scan synth room at 1280x720, 6.0 M triangles, every pixel covered ...
   const size_t room = 5'989'321, room_px = 921'600;
   EXPECT_EQ(choose_compositor(Mode::Blend, room, room_px, 1, 10), Compositor::Projective);      // 3235 vs 4172

@@ -27,7 +27,7 @@ std::unique_ptr<CompositorPass> make_compositor(Compositor c);
 // The compositor `auto` runs: projective when its full-screen pass (a search per covered
 // supersample and drawn scan; for blend with supersampling mostly one per pixel) is expected to
 // cost less than the passes compositor's second geometry pass (per triangle, plus its fragments).
-// Constants fitted on llvmpipe (docs/PERFORMANCE.md "Which compositor is faster").
+// Constants fitted on llvmpipe (docs/PERFORMANCE.md "Choosing the compositor").
 Compositor choose_compositor(Mode mode, size_t triangles, size_t covered_samples, int ss, int scans_drawn);
 // The same for a frame the renderer drew (frame.triangles of frame.scans_drawn scans, its
 // covered supersamples) at `samples` per pixel: the renderer's choice, and bench's report of it.

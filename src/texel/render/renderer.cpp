@@ -29,6 +29,7 @@ struct Renderer::Impl {
   gpu::Buffer frame_ubo, draw_list, commands, scan_levels;
   size_t draw_list_capacity = 0, commands_capacity = 0, scan_levels_capacity = 0;
   FrameStats stats;
+  bool covered_pending = false;  // covered_query's result not read into stats yet (read_covered)
   bool scans_in_ubo = false;
   std::unique_ptr<CompositorPass> lists = make_lists_compositor();  // keeps its buffers between frames
 
@@ -50,6 +51,7 @@ struct Renderer::Impl {
         throw Error(fmt::format("--exclude-scan {}: the model has {} scans (0-based)", k, model.scans.size()));
     const std::vector<ScanChoice> choice = select_scans(scans.bounds(), view, opts, composite);
     stats = FrameStats{};
+    covered_pending = false;  // a query not read for the last frame is dropped with it
     stats.levels.assign(model.scans.size(), -1);
     std::vector<int> list;
     std::vector<int> levels(std::max<size_t>(1, model.scans.size()), 0);
@@ -129,6 +131,15 @@ struct Renderer::Impl {
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, scan_levels.id());
   }
 
+  void read_covered() {
+    if (!covered_pending) return;
+    ctx.make_current();
+    GLuint64 covered = 0;
+    glGetQueryObjectui64v(covered_query.id(), GL_QUERY_RESULT, &covered);
+    stats.covered_samples = static_cast<size_t>(covered);
+    covered_pending = false;
+  }
+
   // Everything up to the resolve; returns the frame's passes' shared state.
   void frame(const CameraView& view, const RenderOptions& opts, GLuint target_fbo, bool opaque) {
     check_options(opts);
@@ -193,9 +204,10 @@ struct Renderer::Impl {
       }
       if (composite) {
         glEndQuery(GL_SAMPLES_PASSED);
-        GLuint64 covered = 0;
-        glGetQueryObjectui64v(covered_query.id(), GL_QUERY_RESULT, &covered);
-        stats.covered_samples = static_cast<size_t>(covered);
+        covered_pending = true;
+        // auto needs the count now (a wait for the colour pass); otherwise it is read only if
+        // someone asks for the frame's stats, after the frame.
+        if (opts.compositor == Compositor::Auto) read_covered();
       }
       glDepthMask(GL_TRUE);
     }
@@ -273,7 +285,10 @@ void Renderer::draw(const CameraView& view, const RenderOptions& opts, unsigned 
   impl_->frame(view, opts, target_fbo, true);
 }
 
-const FrameStats& Renderer::last_frame() const { return impl_->stats; }
+const FrameStats& Renderer::last_frame() const {
+  impl_->read_covered();
+  return impl_->stats;
+}
 size_t Renderer::gpu_bytes(size_t scan) const { return impl_->scans.bytes(scan); }
 const TexelModel& Renderer::model() const { return impl_->model; }
 
