@@ -54,6 +54,8 @@ CmdResult run_cli(const std::string& args) {
   r.err = slurp(err);
   fs::remove(out);
   fs::remove(err);
+  std::error_code ec;
+  fs::remove(dir, ec);  // only when empty: another call of this process may still be writing there
   return r;
 }
 
