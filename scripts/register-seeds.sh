@@ -3,7 +3,8 @@
 # --pose-error 1,0.02` (the built-in room, 6 scans of 160x120, default noise and beam), `texel
 # register --json`, then each scan's pose error against true_poses.json relative to scan 0, the
 # worst per seed, and over all refined scans the RMS of error / reported 1-sigma.
-# Usage: scripts/register-seeds.sh [TEXEL] [SEEDS...] [-- extra register options]
+# Usage: [SCENE=glTF] scripts/register-seeds.sh [TEXEL] [SEEDS...] [-- extra register options]
+# (SCENE: synthesise that scene instead of the built-in room.)
 set -euo pipefail
 texel=${1:-build/bin/texel}
 shift || true
@@ -14,7 +15,7 @@ while [ $# -gt 0 ] && [ "$1" != "--" ]; do seeds+=("$1"); shift; done
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 for s in "${seeds[@]}"; do
-  "$texel" synth --out "$work/in$s" --seed "$s" --pose-error 1,0.02 >/dev/null 2>&1
+  "$texel" synth --out "$work/in$s" --seed "$s" --pose-error 1,0.02 ${SCENE:+--scene "$SCENE"} >/dev/null 2>&1
   "$texel" register "$work/in$s" --out "$work/out$s" --json "$@" >"$work/report$s.json" 2>/dev/null
 done
 /usr/bin/python3 - "$work" "${seeds[@]}" <<'EOF'
