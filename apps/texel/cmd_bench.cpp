@@ -20,9 +20,11 @@ Runner add_bench(CLI::App& app, Global&) {
   app.add_option("--view", o->b.view, "scan:K or test:K (default: test:0 when there are test views, else scan:0)");
   app.add_option("--width", o->b.width, "Frame width (keeps the vertical field of view; 0 = the view's)");
   app.add_option("--height", o->b.height, "Frame height (0 = the view's)");
-  app.add_option("--frames", o->b.frames, "Timed frames per mode and compositor (median reported)")
+  app.add_option("--frames", o->b.frames,
+                 fmt::format("Timed frames per mode and compositor (median reported), 1..{}", eval::BenchOptions::kMaxFrames))
       ->capture_default_str();
-  app.add_option("--warmup", o->b.warmup, "Untimed frames before timing")->capture_default_str();
+  app.add_option("--warmup", o->b.warmup, fmt::format("Untimed frames before timing, 0..{}", eval::BenchOptions::kMaxWarmup))
+      ->capture_default_str();
   app.add_option("--modes", o->modes, "Comma-separated modes to time")->capture_default_str();
   app.add_option("--json", o->json, "Write the figures as JSON to FILE ('-' = stdout)");
   app.add_flag("--no-lod-compare", [o](std::int64_t) { o->b.lod_compare = false; },
@@ -32,6 +34,7 @@ Runner add_bench(CLI::App& app, Global&) {
   auto args = add_render_options(app, {.with_mode = false});
   return [o, args] {
     o->b.render = render_options(*args);
+    if (!o->json.empty() && o->json != "-") check_output_file(o->json);  // before the (long) run
     o->b.modes.clear();
     std::stringstream in(o->modes);
     std::string item;

@@ -1,6 +1,7 @@
 #include <cstdio>
 
 #include "commands.h"
+#include "texel/io/atomic_file.h"
 #include "texel/io/dataset.h"
 
 namespace texel::app {
@@ -14,6 +15,7 @@ Runner add_convert(CLI::App& app, Global&) {
   app.add_option("OUT", o->out, "Output folder (native format; replaced atomically)")->required();
   app.add_option("--trajectory", o->trajectory, "Redwood: the trajectory .log to use");
   return [o] {
+    check_output_folder(o->out);  // before the load
     LoadOptions lo;
     if (!o->trajectory.empty()) lo.trajectory = o->trajectory;
     const TexelModel m = load_dataset(o->in, lo);

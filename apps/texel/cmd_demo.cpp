@@ -14,7 +14,7 @@ Runner add_demo(CLI::App& app, Global&) {
   };
   auto o = std::make_shared<Opts>();
   app.add_option("--out", o->out, "Output folder (replaced atomically)")->capture_default_str();
-  app.add_option("--seed", o->seed, "Synthesis seed")->capture_default_str();
+  app.add_option("--seed", o->seed, "Synthesis seed")->check(non_negative())->capture_default_str();
   return [o] {
     gpu::tune_allocator_for_rendering();
     const eval::DemoResult r = eval::run_demo(o->out, o->seed);

@@ -6,6 +6,7 @@
 #include "render_options.h"
 #include "texel/core/error.h"
 #include "texel/eval/evaluate.h"
+#include "texel/io/atomic_file.h"
 #include "texel/io/dataset.h"
 
 namespace texel::app {
@@ -54,6 +55,7 @@ Runner add_eval(CLI::App& app, Global&) {
     e.every = o->every;
     e.ablate = o->ablate;
     e.images = !o->no_images;
+    check_output_folder(o->out);  // before the load
     const TexelModel model = load_dataset(o->dataset);
     const eval::EvalReport r = eval::evaluate_to_dir(model, e, o->out);
     if (o->json) std::printf("%s\n", eval::report_json(r).dump(2).c_str());

@@ -1,6 +1,7 @@
 #include <cstdio>
 
 #include "commands.h"
+#include "texel/io/atomic_file.h"
 #include "texel/io/dataset.h"
 #include "texel/io/ply_export.h"
 
@@ -17,6 +18,7 @@ Runner add_export(CLI::App& app, Global&) {
   app.add_flag("--per-scan", o->per_scan, "One PLY per scan: OUT's stem + _<scan>.ply");
   app.add_option("--trajectory", o->trajectory, "Redwood: the trajectory .log to use");
   return [o] {
+    if (!o->per_scan) check_output_file(o->ply);  // before the load (per-scan names need the scans)
     LoadOptions lo;
     if (!o->trajectory.empty()) lo.trajectory = o->trajectory;
     const TexelModel m = load_dataset(o->dataset, lo);

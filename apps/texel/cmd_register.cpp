@@ -1,6 +1,7 @@
 #include <cstdio>
 
 #include "commands.h"
+#include "texel/io/atomic_file.h"
 #include "texel/register/register.h"
 
 namespace texel::app {
@@ -16,7 +17,9 @@ Runner add_register(CLI::App& app, Global&) {
   auto o = std::make_shared<Opts>();
   app.add_option("DATASET", o->dataset, "Dataset folder or transforms.json")->required();
   app.add_option("--out", o->out, "Output native dataset folder (written atomically)")->required();
-  app.add_option("--fix-scan", o->fix_scan, "The scan whose pose is kept (0-based)")->capture_default_str();
+  app.add_option("--fix-scan", o->fix_scan, "The scan whose pose is kept (0-based)")
+      ->check(non_negative())
+      ->capture_default_str();
   app.add_option("--method", o->method, "point-to-plane or colored (adds an intensity-gradient term)")
       ->capture_default_str();
   app.add_option("--max-iterations", o->max_iterations, "Gauss-Newton iterations per stage")->capture_default_str();
@@ -33,6 +36,7 @@ Runner add_register(CLI::App& app, Global&) {
     ro.max_correspondence_distance = o->max_distance;
     ro.stride = o->stride;
     ro.check(0);
+    check_output_folder(o->out);  // before the load
     const reg::RegisterReport r = reg::register_dataset(o->dataset, o->out, ro);
     // "Nothing to refine" is not an error: the output holds the unchanged poses, exit 0.
     if (!r.refined) std::fprintf(stderr, "texel register: %s\n", r.message.c_str());

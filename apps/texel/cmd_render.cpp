@@ -1,16 +1,38 @@
 // texel render: one view of a model to a PNG (and optionally its z-depth to EXR).
 #include <cstdio>
+#include <filesystem>
+#include <optional>
 
 #include "commands.h"
 #include "render_options.h"
+#include "texel/core/error.h"
 #include "texel/core/log.h"
 #include "texel/gpu/context.h"
+#include "texel/io/atomic_file.h"
 #include "texel/io/dataset.h"
 #include "texel/io/image_io.h"
 #include "texel/render/renderer.h"
 #include "texel/render/view_select.h"
 
 namespace texel::app {
+
+namespace {
+
+// Whether two output paths name the same file (after symlinks; hard links too when both exist).
+// A device or FIFO (/dev/null) may take both: it is written in place, nothing is replaced.
+bool same_output(const std::filesystem::path& a, const std::filesystem::path& b) {
+  namespace fs = std::filesystem;
+  std::error_code ec1, ec2;
+  const fs::file_status st = fs::status(a, ec1);
+  if (fs::exists(st) && !fs::is_regular_file(st) && !fs::is_directory(st)) return false;
+  const fs::path ra = fs::weakly_canonical(fs::absolute(resolve_output_path(a)), ec1);
+  const fs::path rb = fs::weakly_canonical(fs::absolute(resolve_output_path(b)), ec2);
+  if (!ec1 && !ec2 && ra == rb) return true;
+  std::error_code ec;
+  return fs::exists(a, ec) && fs::exists(b, ec) && fs::equivalent(a, b, ec);
+}
+
+}  // namespace
 
 Runner add_render(CLI::App& app, Global&) {
   struct Opts {
@@ -22,7 +44,8 @@ Runner add_render(CLI::App& app, Global&) {
   app.add_option("--out", o->out, "Output PNG (RGBA, straight alpha: 0 where no scan covers)")->required();
   app.add_option("--view", o->view, "scan:K (scan K's colour camera) or test:K (a test view), 0-based")
       ->capture_default_str();
-  app.add_option("--camera", o->camera, "A JSON frame object (transform_matrix + intrinsics) to render from")
+  app.add_option("--camera", o->camera,
+                 "JSON file holding one frame object (transform_matrix + intrinsics keys) to render from")
       ->excludes(app.get_option("--view"));
   app.add_option("--width", o->width, "Output width (keeps the vertical field of view)");
   app.add_option("--height", o->height, "Output height");
@@ -31,6 +54,13 @@ Runner add_render(CLI::App& app, Global&) {
   return [o, args] {
     gpu::tune_allocator_for_rendering();
     const render::RenderOptions opts = render_options(*args);
+    // Refuse bad output paths before the (possibly long) load and render.
+    check_output_file(o->out);
+    if (!o->depth_out.empty()) {
+      check_output_file(o->depth_out);
+      if (same_output(o->out, o->depth_out))
+        fail(o->depth_out, "--out and --depth-out name the same file (" + o->out + ")");
+    }
     const TexelModel model = load_dataset(o->dataset);
     CameraView view = o->camera.empty() ? render::select_view(model, o->view) : load_camera_json(o->camera);
     view = render::resize_view(view, o->width, o->height);
@@ -39,8 +69,12 @@ Runner add_render(CLI::App& app, Global&) {
     const render::RenderResult r = renderer.render(view, opts);
     spdlog::info("rendered {}x{} {} ({}) in {:.1f} ms", view.intrinsics.w, view.intrinsics.h,
                  render::to_string(opts.mode), render::to_string(opts.compositor), r.gpu_ms);
-    save_png(o->out, r.rgba);
-    if (!o->depth_out.empty()) save_exr(o->depth_out, r.depth);
+    // Both outputs are written to temporaries first and put in place only when both succeeded,
+    // so a failure leaves neither (and any older files stay as they were).
+    StagedFile png(o->out, encode_png(r.rgba));
+    std::optional<StagedFile> exr;
+    if (!o->depth_out.empty()) exr.emplace(o->depth_out, encode_exr(r.depth));
+    commit_together({&png, exr ? &*exr : nullptr});
     return 0;
   };
 }

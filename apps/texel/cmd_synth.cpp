@@ -5,6 +5,7 @@
 #include "commands.h"
 #include "texel/core/error.h"
 #include "texel/gpu/context.h"
+#include "texel/io/atomic_file.h"
 #include "texel/synth/synthesize.h"
 
 namespace texel::app {
@@ -54,7 +55,9 @@ Runner add_synth(CLI::App& app, Global&) {
   const synth::SynthOptions d;
   app.add_option("--out", o->out, "Output dataset folder (replaced atomically)")->required();
   app.add_option("--scene", o->scene, "glTF / GLB / OBJ file or a folder holding one (default: built-in room corner)");
-  app.add_option("--seed", o->s.seed, "Random seed: noise, dropout, cap poses, pose error")->capture_default_str();
+  app.add_option("--seed", o->s.seed, "Random seed: noise, dropout, cap poses, pose error")
+      ->check(non_negative())
+      ->capture_default_str();
   app.add_option("--scans", o->s.scans, "Number of texel images")->capture_default_str();
   app.add_option("--test-views", o->s.test_views, "Number of ground-truth views between the scans")->capture_default_str();
   app.add_option("--color-size", o->color_size, fmt::format("EO camera image size WxH [{}x{}]", d.color_w, d.color_h));
@@ -64,7 +67,10 @@ Runner add_synth(CLI::App& app, Global&) {
   app.add_option("--depth-size", o->depth_size, fmt::format("Ladar grid size WxH, co-axial [{}x{}]", d.depth_w, d.depth_h));
   app.add_option("--depth-type", o->depth_type, "Depth files hold 'range' (along the ray) or 'z'")->capture_default_str();
   app.add_option("--depth-format", o->depth_format, "Depth files: 'exr' (float metres) or 'png16'")->capture_default_str();
-  app.add_option("--depth-unit", o->s.depth_unit, "Metres per 16-bit PNG depth unit")->capture_default_str();
+  app.add_option("--depth-unit", o->s.depth_unit,
+                 "Metres per 16-bit PNG depth unit. Refused when a scan's depth exceeds 65534 units, or when the rounding "
+                 "error (unit / sqrt(12)) exceeds both the range noise and 0.1% of the depth at the nearest return")
+      ->capture_default_str();
   app.add_option("--noise", o->noise,
                  fmt::format("Range noise SIGMA0,SIGMA1: sigma = SIGMA0 + SIGMA1 r^2, metres [{},{}]", d.ladar.sigma0, d.ladar.sigma1));
   app.add_option("--beam", o->s.ladar.beam_sigma, "Gaussian beam footprint sigma, ladar pixels (0 = exact rays)")->capture_default_str();
@@ -116,6 +122,7 @@ Runner add_synth(CLI::App& app, Global&) {
       s.poses.look_at = Vec3d(v[0], v[1], v[2]);
     }
     s.Check();
+    check_output_folder(o->out);
     gpu::tune_allocator_for_rendering();
     synth::synthesize(s, o->out);
     std::fprintf(stderr, "wrote %s\n", o->out.c_str());

@@ -13,6 +13,17 @@ struct Global {
 
 using Runner = std::function<int()>;
 
+// For options held in unsigned integers: CLI11 would wrap "-1" around to 2^64 - 1; this refuses
+// it as given ("--fix-scan: must be >= 0, got -1").
+inline CLI::Validator non_negative() {
+  return CLI::Validator(
+      [](std::string& v) -> std::string {
+        const auto first = v.find_first_not_of(" \t");
+        return first != std::string::npos && v[first] == '-' ? "must be >= 0, got " + v : std::string();
+      },
+      "", "NON-NEGATIVE");
+}
+
 Runner add_info(CLI::App& app, Global& g);
 Runner add_convert(CLI::App& app, Global& g);
 Runner add_export(CLI::App& app, Global& g);

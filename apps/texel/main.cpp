@@ -17,10 +17,12 @@ int main(int argc, char** argv) {
   app.add_flag("-v,--verbose", g.verbosity, "More log output on stderr (-vv for debug)");
 
   std::map<CLI::App*, texel::app::Runner> runners;
+  std::string command_names;  // in --help's order
   auto add = [&](const char* name, const char* help, auto fn) {
     CLI::App* sub = app.add_subcommand(name, help);
     sub->add_flag("-v,--verbose", g.verbosity, "More log output on stderr (-vv for debug)");
     runners[sub] = fn(*sub, g);
+    command_names += (command_names.empty() ? "" : ", ") + std::string(name);
   };
   add("info", "Summarise and validate a dataset", texel::app::add_info);
   add("convert", "Convert any supported dataset into the native format", texel::app::add_convert);
@@ -33,10 +35,31 @@ int main(int argc, char** argv) {
   add("demo", "Synthesise the built-in room, render every mode at a held-out view, measure them", texel::app::add_demo);
   add("register", "Refine the scans' registration (point-to-plane ICP + pose graph)", texel::app::add_register);
 
+  // An unknown command is named as such (CLI11 would only say that a subcommand is required):
+  // the first argument that is not an option (the global ones take no value) is the command.
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a.empty() || a[0] == '-') continue;
+    bool known = false;
+    for (const auto& entry : runners) known = known || entry.first->check_name(a);
+    if (!known) {
+      std::fprintf(stderr, "texel: error: unknown command '%s' (one of %s; texel --help lists them)\n", a.c_str(),
+                   command_names.c_str());
+      return 1;
+    }
+    break;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    // A command-line error is bad input like any other: one line, "texel CMD: error: ...", exit 1.
+    std::string cmd = "texel";
+    for (const CLI::App* sub : app.get_subcommands()) cmd += " " + sub->get_name();
+    std::string msg = e.what();
+    if (const auto nl = msg.find_first_of("\r\n"); nl != std::string::npos) msg.resize(nl);
+    std::fprintf(stderr, "%s: error: %s (%s --help lists the options)\n", cmd.c_str(), msg.c_str(), cmd.c_str());
+    return 1;
   }
   texel::init_logging(g.verbosity);
   texel::install_interrupt_handlers();

@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include "commands.h"
 #include "texel/core/error.h"
 
 namespace texel::app {
@@ -33,7 +34,7 @@ std::shared_ptr<RenderArgs> add_render_options(CLI::App& app, const RenderArgsSp
       ->capture_default_str();
   app.add_option("--background", a->background, "Background colour R,G,B (sRGB, 0..1 or 0..255); alpha is 0 there")
       ->capture_default_str();
-  app.add_option("--exclude-scan", o.exclude_scans, "Leave scan K out (0-based; repeatable)");
+  app.add_option("--exclude-scan", o.exclude_scans, "Leave scan K out (0-based; repeatable)")->check(non_negative());
   app.add_option("--alpha", o.reliability.alpha, "Exponent of normal accuracy a_n (0 = off)")->default_val(r.alpha);
   app.add_option("--beta", o.reliability.beta, "Exponent of point-of-view confidence a_p (0 = off)")->default_val(r.beta);
   app.add_option("--gamma", o.reliability.gamma, "Exponent of range confidence a_r (0 = off)")->default_val(r.gamma);

@@ -1,6 +1,7 @@
 #include "texel/core/camera.h"
 
 #include <cmath>
+#include <cstdio>
 
 namespace texel {
 
@@ -10,6 +11,32 @@ Vec2d Distortion::apply(const Vec2d& xy) const {
   const double radial = 1 + r2 * (k1 + r2 * (k2 + r2 * (k3 + r2 * k4)));
   return {x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x),
           y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y};
+}
+
+std::string implausible_intrinsics(const Intrinsics& k) {
+  constexpr double kMinFocal = 1e-3, kMaxFocal = 1e5, kMaxOutside = 100;
+  char buf[256];
+  const struct {
+    const char* f;
+    const char* c;
+    double fv, cv;
+    int size;
+  } axes[2] = {{"fl_x", "cx", k.fx, k.cx, k.w}, {"fl_y", "cy", k.fy, k.cy, k.h}};
+  for (const auto& a : axes) {
+    if (a.size <= 0) continue;
+    const double n = a.size;
+    if (!std::isfinite(a.fv) || !(a.fv >= kMinFocal * n && a.fv <= kMaxFocal * n)) {
+      std::snprintf(buf, sizeof buf, "focal length %s %g is implausible for an image %d pixels across (expected %g..%g)", a.f,
+                    a.fv, a.size, kMinFocal * n, kMaxFocal * n);
+      return buf;
+    }
+    if (!std::isfinite(a.cv) || !(a.cv >= -kMaxOutside * n && a.cv <= (kMaxOutside + 1) * n)) {
+      std::snprintf(buf, sizeof buf, "principal point %s %g is far outside the image (%d pixels across; expected %g..%g)", a.c,
+                    a.cv, a.size, -kMaxOutside * n, (kMaxOutside + 1) * n);
+      return buf;
+    }
+  }
+  return "";
 }
 
 Intrinsics Intrinsics::scaled_to(int new_w, int new_h) const {

@@ -5,6 +5,7 @@
 // looking along -z).
 #include <array>
 #include <optional>
+#include <string>
 
 #include "texel/core/types.h"
 
@@ -34,6 +35,13 @@ struct Intrinsics {
   // applying distortion. nullopt when the point is behind the camera.
   std::optional<Vec2d> project(const Vec3d& p_cam) const;
 };
+
+// Why a pinhole camera's intrinsics are absurd (a typo, a unit mix-up), or "" when they are
+// plausible. Deliberately wide, so real wide and narrow lenses pass: each focal length must be
+// finite and within [1e-3, 1e5] times the image size along its axis (fields of view from about
+// 179.9 degrees down to about 0.0006 degrees), and the principal point within 100 image sizes of
+// the image.
+std::string implausible_intrinsics(const Intrinsics& k);
 
 enum class DepthModel { Pinhole, Spherical, Xyz };
 enum class DepthType { Z, Range };

@@ -15,8 +15,9 @@ namespace texel::eval {
 struct BenchOptions {
   std::string view;            // "scan:K" / "test:K"; empty = test:0 when there are test views, else scan:0
   int width = 0, height = 0;   // frame size (0 = the view's; one given keeps the aspect ratio)
-  int frames = 20;             // timed frames per mode and compositor (the median is reported)
-  int warmup = 2;              // untimed frames first (shader compilation, allocation)
+  static constexpr int kMaxFrames = 10000, kMaxWarmup = 1000;
+  int frames = 20;             // timed frames per mode and compositor (the median is reported), 1..kMaxFrames
+  int warmup = 2;              // untimed frames first (shader compilation, allocation), 0..kMaxWarmup
   std::vector<render::Mode> modes{render::Mode::Default, render::Mode::Best, render::Mode::Blend};
   render::RenderOptions render;  // everything but mode and compositor
   bool lod_compare = true;       // with LOD on: time every mode at full resolution too

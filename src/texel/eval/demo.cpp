@@ -13,6 +13,7 @@ namespace texel::eval {
 
 DemoResult run_demo(const fs::path& dir, uint64_t seed) {
   // Each part is written atomically in turn, so the report's paths name the final files.
+  check_output_folder(dir);  // an existing file there is refused, as by every folder output
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) fail(dir, "cannot create the output folder: " + ec.message());

@@ -1,10 +1,13 @@
 #include "texel/io/atomic_file.h"
 
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
+#include <cstring>
 #include <fstream>
-#include <random>
 
 #include "texel/core/error.h"
 
@@ -12,10 +15,45 @@ namespace fs = std::filesystem;
 
 namespace texel {
 
-static std::string unique_tag() {
+namespace {
+
+std::string unique_tag() {
   static std::atomic<unsigned> counter{0};
   return fmt::format("{}-{}", static_cast<long>(getpid()), counter++);
 }
+
+std::string errno_text(int e) { return std::strerror(e); }
+
+// "out/" -> "out" (a folder named with its separator); "/" and "" stay.
+fs::path without_trailing_separator(const fs::path& p) {
+  if (p.has_filename() || !p.has_parent_path() || p == p.root_path()) return p;
+  return p.parent_path();
+}
+
+// Writes all of `bytes` to fd; returns 0 or the errno of the failure.
+int write_all(int fd, std::string_view bytes) {
+  const char* data = bytes.data();
+  size_t left = bytes.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd, data, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return errno;
+    }
+    if (n == 0) return EIO;
+    data += n;
+    left -= static_cast<size_t>(n);
+  }
+  return 0;
+}
+
+// A file output's name must end in a file name ("x.png/" is a folder's).
+void check_file_name(const fs::path& target) {
+  if (target.empty()) fail(target, "empty output file name");
+  if (!target.has_filename()) fail(target, "names a folder (it ends with a separator), expected a file");
+}
+
+}  // namespace
 
 fs::path temp_sibling(const fs::path& target) {
   fs::path dir = target.parent_path();
@@ -23,34 +61,121 @@ fs::path temp_sibling(const fs::path& target) {
   return dir.empty() ? fs::path(name) : dir / name;
 }
 
-void write_file_atomic(const fs::path& target, std::string_view bytes) {
-  const fs::path tmp = temp_sibling(target);
-  const TempRegistration registration(tmp);
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) fail(target, "cannot open for writing");
-    f.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    f.flush();
-    if (!f) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      fail(target, "write failed");
-    }
+fs::path resolve_output_path(const fs::path& target) {
+  fs::path p = without_trailing_separator(target);
+  for (int hops = 0; hops < 40; ++hops) {
+    std::error_code ec;
+    const fs::file_status st = fs::symlink_status(p, ec);
+    if (ec || st.type() != fs::file_type::symlink) return p;
+    const fs::path link = fs::read_symlink(p, ec);
+    if (ec) fail(target, "cannot read the symbolic link: " + ec.message());
+    p = link.is_absolute() ? link : p.parent_path() / link;
   }
+  fail(target, "too many levels of symbolic links");
+}
+
+void check_output_file(const fs::path& target) {
+  check_file_name(target);
+  const fs::path r = resolve_output_path(target);
   std::error_code ec;
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    fail(target, "cannot rename into place: " + ec.message());
+  const fs::file_status st = fs::status(r, ec);
+  if (fs::is_directory(st)) fail(target, "is a folder, expected a file");
+  fs::path parent = r.parent_path();
+  if (parent.empty()) parent = ".";
+  if (!fs::is_directory(parent, ec)) failf(target, "cannot write there: {} is not an existing folder", parent.string());
+}
+
+void check_output_folder(const fs::path& target) {
+  if (target.empty()) fail(target, "empty output folder name");
+  const fs::path r = resolve_output_path(target);
+  std::error_code ec;
+  const fs::file_status st = fs::status(r, ec);
+  if (fs::exists(st) && !fs::is_directory(st)) fail(target, "exists and is not a folder");
+}
+
+StagedFile::StagedFile(fs::path target, std::string_view bytes) : target_(std::move(target)) {
+  check_file_name(target_);
+  resolved_ = resolve_output_path(target_);
+  struct stat st {};
+  const bool exists = ::stat(resolved_.c_str(), &st) == 0;
+  if (exists && S_ISDIR(st.st_mode)) fail(target_, "is a folder, expected a file");
+  if (exists && !S_ISREG(st.st_mode)) {
+    // A device, FIFO or socket: written in place at commit(), never replaced.
+    in_place_bytes_.assign(bytes);
+    return;
+  }
+  tmp_ = temp_sibling(resolved_);
+  registration_ = std::make_unique<TempRegistration>(tmp_);
+  const int fd = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  if (fd < 0) {
+    const int e = errno;
+    fail(target_, "cannot open for writing: " + errno_text(e));
+  }
+  // Replacing a file keeps its permissions.
+  if (exists) (void)::fchmod(fd, st.st_mode & 07777);
+  int e = write_all(fd, bytes);
+  if (::close(fd) != 0 && e == 0) e = errno;
+  if (e != 0) {
+    std::error_code ignored;
+    fs::remove(tmp_, ignored);
+    fail(target_, "write failed: " + errno_text(e));
   }
 }
 
+StagedFile::~StagedFile() {
+  if (!committed_ && !tmp_.empty()) {
+    std::error_code ignored;
+    fs::remove(tmp_, ignored);
+  }
+}
+
+void StagedFile::commit() {
+  if (committed_) return;
+  if (tmp_.empty()) {
+    const int fd = ::open(resolved_.c_str(), O_WRONLY | O_NOCTTY | O_CLOEXEC);
+    if (fd < 0) {
+      const int e = errno;
+      fail(target_, "cannot open for writing: " + errno_text(e));
+    }
+    int e = write_all(fd, in_place_bytes_);
+    if (::close(fd) != 0 && e == 0) e = errno;
+    if (e != 0) fail(target_, "write failed: " + errno_text(e));
+    committed_ = true;
+    return;
+  }
+  std::error_code ec;
+  fs::rename(tmp_, resolved_, ec);
+  if (ec) {
+    const std::string why = ec.message();  // before the clean-up can touch errno
+    std::error_code ignored;
+    fs::remove(tmp_, ignored);
+    fail(target_, "cannot rename into place: " + why);
+  }
+  committed_ = true;
+  registration_.reset();
+}
+
+void commit_together(std::initializer_list<StagedFile*> files) {
+  for (StagedFile* f : files)
+    if (f && f->tmp_.empty()) f->commit();
+  for (StagedFile* f : files)
+    if (f) f->commit();
+}
+
+void write_file_atomic(const fs::path& target, std::string_view bytes) {
+  StagedFile f(target, bytes);
+  f.commit();
+}
+
 AtomicDir::AtomicDir(fs::path target) : target_(std::move(target)) {
-  fs::path parent = target_.parent_path();
+  check_output_folder(target_);
+  resolved_ = resolve_output_path(target_);
+  fs::path parent = resolved_.parent_path();
   if (parent.empty()) parent = ".";
   std::error_code ec;
   fs::create_directories(parent, ec);
-  tmp_ = parent / ("." + target_.filename().string() + ".tmp-" + unique_tag());
+  if (ec) failf(target_, "cannot create the folder {}: {}", parent.string(), ec.message());
+  tmp_ = parent / ("." + resolved_.filename().string() + ".tmp-" + unique_tag());
   registration_ = std::make_unique<TempRegistration>(tmp_);
   fs::create_directories(tmp_, ec);
   if (ec) fail(target_, "cannot create output folder: " + ec.message());
@@ -66,14 +191,22 @@ AtomicDir::~AtomicDir() {
 void AtomicDir::commit() {
   std::error_code ec;
   fs::path old;
-  if (fs::exists(target_)) {
-    old = target_.parent_path() / ("." + target_.filename().string() + ".old-" + unique_tag());
-    fs::rename(target_, old, ec);
+  throw_if_interrupted();  // the last moment to stop without leaving a new output
+  const fs::file_status st = fs::symlink_status(resolved_, ec);
+  if (fs::exists(st)) {
+    // Checked again: something may have appeared there while the output was being written.
+    if (!fs::is_directory(st)) fail(target_, "exists and is not a folder");
+    old = resolved_.parent_path() / ("." + resolved_.filename().string() + ".old-" + unique_tag());
+    fs::rename(resolved_, old, ec);
     if (ec) fail(target_, "cannot replace existing output: " + ec.message());
   }
-  throw_if_interrupted();  // the last moment to stop without leaving a new output
-  fs::rename(tmp_, target_, ec);
-  if (ec) fail(target_, "cannot rename output into place: " + ec.message());
+  fs::rename(tmp_, resolved_, ec);
+  if (ec) {
+    const std::string why = ec.message();
+    std::error_code ignored;
+    if (!old.empty()) fs::rename(old, resolved_, ignored);  // put the old output back
+    fail(target_, "cannot rename output into place: " + why);
+  }
   committed_ = true;
   registration_.reset();
   if (!old.empty()) fs::remove_all(old, ec);

@@ -1,7 +1,18 @@
 #pragma once
 // Outputs are written to a temporary name in the target folder and renamed into place, so an
 // interrupted run leaves no partial file or folder.
+//
+// What an output path may name (every single-file and folder output goes through here):
+//  - nothing, or a regular file: a temporary sibling is written, then renamed over it;
+//  - a symbolic link: it is followed (to the end of a chain) and the file it names is the target:
+//    the temporary is written beside that file and renamed onto it, the link stays;
+//  - something that exists and is not a regular file or folder (a character device such as
+//    /dev/null or /dev/stdout, a FIFO): a file output is opened and written in place, never
+//    replaced (it cannot be partial in the sense a file can);
+//  - a folder where a file is expected, or a non-folder where a folder is expected: an error,
+//    and nothing is touched.
 #include <filesystem>
+#include <initializer_list>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -13,11 +24,48 @@ namespace texel {
 // A temporary sibling path of `target` that keeps its extension (codecs choose by it).
 std::filesystem::path temp_sibling(const std::filesystem::path& target);
 
-// Writes bytes to target atomically (temp file + rename). Throws texel::Error.
+// Where an output named `target` really goes: symbolic links followed (a dangling link names the
+// file it would create), a trailing separator dropped. Throws texel::Error on a link loop.
+std::filesystem::path resolve_output_path(const std::filesystem::path& target);
+
+// Up-front checks, so a command refuses a bad output path before it does any work. Throws
+// texel::Error naming `target`:
+//  - file outputs: an existing folder, or a folder to write into that does not exist;
+//  - folder outputs: something that exists and is not a folder.
+void check_output_file(const std::filesystem::path& target);
+void check_output_folder(const std::filesystem::path& target);
+
+// One file output, staged: the constructor writes the bytes to a temporary sibling (or, for a
+// target that is not a regular file, keeps them to write in place); commit() puts them in place.
+// Not committed, the destructor removes the temporary and the target is unchanged.
+class StagedFile {
+ public:
+  StagedFile(std::filesystem::path target, std::string_view bytes);
+  ~StagedFile();
+  void commit();
+  StagedFile(const StagedFile&) = delete;
+  StagedFile& operator=(const StagedFile&) = delete;
+
+ private:
+  friend void commit_together(std::initializer_list<StagedFile*> files);
+  std::filesystem::path target_;    // as the user named it (for messages)
+  std::filesystem::path resolved_;  // what is written or replaced
+  std::filesystem::path tmp_;       // empty when written in place
+  std::string in_place_bytes_;
+  std::unique_ptr<TempRegistration> registration_;
+  bool committed_ = false;
+};
+
+// Commits several staged outputs: the in-place ones first (a failure there leaves every file
+// untouched), then the renames. Null entries are skipped.
+void commit_together(std::initializer_list<StagedFile*> files);
+
+// Writes bytes to target atomically (temp file + rename; see above). Throws texel::Error.
 void write_file_atomic(const std::filesystem::path& target, std::string_view bytes);
 
 // A temporary folder beside `target`; commit() renames it into place (replacing an existing
-// folder); the destructor removes it when not committed.
+// folder); the destructor removes it when not committed. An existing `target` that is not a
+// folder is refused (texel::Error), never replaced.
 class AtomicDir {
  public:
   explicit AtomicDir(std::filesystem::path target);
@@ -28,7 +76,7 @@ class AtomicDir {
   AtomicDir& operator=(const AtomicDir&) = delete;
 
  private:
-  std::filesystem::path target_, tmp_;
+  std::filesystem::path target_, resolved_, tmp_;
   std::unique_ptr<TempRegistration> registration_;  // removed by a forced exit on SIGINT/SIGTERM
   bool committed_ = false;
 };

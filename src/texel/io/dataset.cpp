@@ -1,5 +1,9 @@
 #include "texel/io/dataset.h"
 
+#include <algorithm>
+
+#include <spdlog/spdlog.h>
+
 #include "texel/core/error.h"
 #include "texel/io/importers.h"
 
@@ -32,6 +36,24 @@ std::string detect_format(const fs::path& path) {
   fail(path, "no dataset found (expected transforms.json, or a Redwood, 7-Scenes, TUM, Stanford or KITTI layout)");
 }
 
+namespace {
+
+// A range grid under 2x2 has no cell: the scan loads and keeps its index (for --view,
+// --exclude-scan) but contributes no triangles; one warning each. None usable is an error.
+void check_tessellable(const TexelModel& m, const fs::path& path) {
+  const bool any = std::any_of(m.scans.begin(), m.scans.end(), [](const TexelImage& s) { return s.tessellable(); });
+  if (!any)
+    failf(path, "no scan can be tessellated: every range grid is under 2 samples wide or high ({} is {}x{})",
+          (m.scans[0].depth_path.empty() ? fs::path(m.scans[0].name) : m.scans[0].depth_path).filename().string(),
+          m.scans[0].grid.w, m.scans[0].grid.h);
+  for (const TexelImage& s : m.scans)
+    if (!s.tessellable())
+      spdlog::warn("{}: range grid {}x{} is too small to tessellate (at least 2x2 needed): the scan contributes no triangles",
+                   (s.depth_path.empty() ? fs::path(s.name) : s.depth_path).string(), s.grid.w, s.grid.h);
+}
+
+}  // namespace
+
 TexelModel load_dataset(const fs::path& path, const LoadOptions& opts) {
   const std::string fmt = detect_format(path);
   for (const auto& imp : importers())
@@ -39,6 +61,7 @@ TexelModel load_dataset(const fs::path& path, const LoadOptions& opts) {
       TexelModel m = imp.load(path, opts);
       m.source_format = fmt;
       if (m.scans.empty()) fail(path, "dataset has no scans");
+      check_tessellable(m, path);
       m.finalize();
       return m;
     }

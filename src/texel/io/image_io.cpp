@@ -10,6 +10,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <spdlog/spdlog.h>
+
 #include "texel/core/error.h"
 #include "texel/io/atomic_file.h"
 
@@ -136,21 +138,32 @@ DepthImage load_depth(const fs::path& p, std::optional<double> scale, int channe
   }
   if (channels == 3) cv::cvtColor(m, m, cv::COLOR_BGR2RGB);  // OpenCV decodes EXR as BGR
   d.values = ImageF(m.cols, m.rows, channels);
+  size_t returns = 0, lost = 0;  // samples with a value, and those the scale made invalid
+  auto scaled = [&](double raw) {
+    const float v = static_cast<float>(raw * s);
+    ++returns;
+    if (!(std::isfinite(v) && v != 0.0f)) ++lost;  // overflow to infinity or underflow to 0
+    return v;
+  };
   for (int y = 0; y < m.rows; ++y) {
     float* dst = d.values.row(y);
     const int n = m.cols * channels;
     if (d.integer) {
       const uint16_t* src = m.ptr<uint16_t>(y);
-      for (int i = 0; i < n; ++i) dst[i] = (src[i] == 0 || src[i] == 65535) ? 0.0f : static_cast<float>(src[i] * s);
+      for (int i = 0; i < n; ++i) dst[i] = (src[i] == 0 || src[i] == 65535) ? 0.0f : scaled(src[i]);
     } else {
       const float* src = m.ptr<float>(y);
       for (int i = 0; i < n; ++i) {
         const float v = src[i];
-        if (channels == 1) dst[i] = (std::isfinite(v) && v > 0) ? static_cast<float>(v * s) : 0.0f;
-        else dst[i] = std::isfinite(v) ? static_cast<float>(v * s) : std::numeric_limits<float>::quiet_NaN();
+        if (channels == 1) dst[i] = (std::isfinite(v) && v > 0) ? scaled(v) : 0.0f;
+        else dst[i] = std::isfinite(v) ? (v != 0 ? scaled(v) : 0.0f) : std::numeric_limits<float>::quiet_NaN();
       }
     }
   }
+  if (lost > 0)
+    spdlog::warn("{}: the depth scale {} m per unit turns {} of its {} depth values into invalid ones (beyond float range "
+                 "or 0){}: check depth_unit_scale_factor",
+                 p.string(), s, lost, returns, lost == returns ? ", the scan has no returns" : "");
   return d;
 }
 
@@ -185,7 +198,7 @@ void save_png16(const fs::path& p, const ImageU16& img) {
   write_file_atomic(p, {reinterpret_cast<const char*>(buf.data()), buf.size()});
 }
 
-void save_exr(const fs::path& p, const ImageF& img) {
+std::string encode_exr(const ImageF& img) {
   configure_opencv();
   cv::Mat m(img.h, img.w, img.c == 1 ? CV_32FC1 : CV_32FC3, const_cast<float*>(img.data.data()));
   cv::Mat out;
@@ -193,8 +206,10 @@ void save_exr(const fs::path& p, const ImageF& img) {
   else out = m;
   std::vector<uchar> buf;
   const std::vector<int> params = {cv::IMWRITE_EXR_TYPE, cv::IMWRITE_EXR_TYPE_FLOAT};
-  if (!cv::imencode(".exr", out, buf, params)) fail(p, "EXR encoding failed");
-  write_file_atomic(p, {reinterpret_cast<const char*>(buf.data()), buf.size()});
+  if (!cv::imencode(".exr", out, buf, params)) throw Error("EXR encoding failed");
+  return {reinterpret_cast<const char*>(buf.data()), buf.size()};
 }
+
+void save_exr(const fs::path& p, const ImageF& img) { write_file_atomic(p, encode_exr(img)); }
 
 }  // namespace texel

@@ -37,6 +37,8 @@ ImageHeader probe_depth_file(const std::filesystem::path& p, int channels = 1);
 void save_png(const std::filesystem::path& p, const ImageU8& img);
 void save_png16(const std::filesystem::path& p, const ImageU16& img);
 void save_exr(const std::filesystem::path& p, const ImageF& img);  // 1 or 3 channels, float32
+// The bytes those writers write (for outputs committed together: atomic_file.h StagedFile).
 std::string encode_png(const ImageU8& img);
+std::string encode_exr(const ImageF& img);
 
 }  // namespace texel

@@ -118,6 +118,7 @@ TexelImage load_frame(const fs::path& dir, const std::string& id) {
   s.color = load_color(image);
   const double fx = c.p2(0, 0), fy = c.p2(1, 1), cx = c.p2(0, 2), cy = c.p2(1, 2);
   s.color_intrinsics = importer::from_opencv_intrinsics(fx, fy, cx, cy, s.color.w, s.color.h);
+  if (const std::string why = implausible_intrinsics(s.color_intrinsics); !why.empty()) fail(calib_path, "P2: " + why);
   // P2 = K [I | t2]: t2 is the rectified camera 2's offset from the reference camera 0.
   const double t2z = c.p2(2, 3), t2y = (c.p2(1, 3) - cy * t2z) / fy, t2x = (c.p2(0, 3) - cx * t2z) / fx;
   Mat4d cam_from_rect = Mat4d::Identity(), rect_from_ref = Mat4d::Identity(), ref_from_lidar = Mat4d::Identity();

@@ -1,6 +1,8 @@
 // Redwood / Open3D RGB-D layout: color/ + depth/ folders (paired by rgbd.match or by sorted
 // name), a trajectory .log (camera-to-world, 5 lines per frame) and an Open3D
 // PinholeCameraIntrinsic JSON. Conventions: tests/data/open3d-icl-livingroom-5/SOURCE.md.
+#include <cmath>
+
 #include <nlohmann/json.hpp>
 
 #include "texel/core/error.h"
@@ -47,18 +49,28 @@ fs::path choose_trajectory(const fs::path& dir, const LoadOptions& opts) {
   return logs.front();
 }
 
-// Redwood .log: per frame a metadata line "i i i+1", then a 4x4 row-major camera-to-world matrix.
-std::vector<Mat4d> read_log(const fs::path& p) {
+struct LogEntry {
+  Mat4d pose;
+  double id = 0;  // the metadata line's first number: the 0-based frame the pose belongs to
+  int line = 0;   // of the metadata line
+};
+
+// Redwood .log: per frame a metadata line "i i i+1" (Open3D; Redwood's own files end with the
+// frame count), then a 4x4 row-major camera-to-world matrix.
+std::vector<LogEntry> read_log(const fs::path& p) {
   const auto rows = importer::read_text_rows(p);
   if (rows.size() % 5 != 0)
     failf(p, "expected 5 lines per frame (a metadata line and 4 matrix rows), found {} lines", rows.size());
-  std::vector<Mat4d> poses;
+  std::vector<LogEntry> poses;
   for (size_t f = 0; f < rows.size() / 5; ++f) {
     const TextRow& meta = rows[5 * f];
     if (meta.tokens.size() != 3)
       failf(p.string() + ":" + std::to_string(meta.line), "frame {}: metadata line must hold 3 integers, found {} fields", f,
             meta.tokens.size());
-    importer::row_numbers(meta, 0, 3, p, "metadata line");
+    const auto ids = importer::row_numbers(meta, 0, 3, p, "metadata line");
+    for (const double v : ids)
+      if (v != std::floor(v))
+        failf(p.string() + ":" + std::to_string(meta.line), "frame {}: metadata line must hold 3 integers, found {}", f, v);
     Mat4d m;
     for (int r = 0; r < 4; ++r) {
       const TextRow& row = rows[5 * f + 1 + static_cast<size_t>(r)];
@@ -68,9 +80,28 @@ std::vector<Mat4d> read_log(const fs::path& p) {
       const auto v = importer::row_numbers(row, 0, 4, p, "matrix row");
       for (int c = 0; c < 4; ++c) m(r, c) = v[static_cast<size_t>(c)];
     }
-    poses.push_back(m);
+    poses.push_back({m, ids[0], meta.line});
   }
   if (poses.empty()) fail(p, "trajectory holds no poses");
+  return poses;
+}
+
+// Each frame's pose by the metadata's frame id: every id names one of the `frames` frames
+// (0-based), and no two name the same one.
+std::vector<Mat4d> poses_by_frame_id(const std::vector<LogEntry>& log, size_t frames, const fs::path& p) {
+  std::vector<Mat4d> poses(frames);
+  std::vector<int> seen(frames, 0);  // line of the entry that claimed the frame
+  for (size_t f = 0; f < log.size(); ++f) {
+    const LogEntry& e = log[f];
+    const std::string at = p.string() + ":" + std::to_string(e.line);
+    if (!(e.id >= 0 && e.id < static_cast<double>(frames)))
+      failf(at, "frame {}: metadata frame id {} is out of range: the dataset has {} frames (ids 0..{})", f, e.id, frames,
+            frames - 1);
+    const size_t k = static_cast<size_t>(e.id);
+    if (seen[k]) failf(at, "frame {}: metadata frame id {} repeats (line {} has it too)", f, k, seen[k]);
+    seen[k] = e.line;
+    poses[k] = e.pose;
+  }
   return poses;
 }
 
@@ -102,7 +133,9 @@ Intrinsics read_intrinsics_json(const fs::path& p, int img_w, int img_h) {
     if (j.contains(key) && !j[key].is_number_integer()) failf(p, "'{}' must be an integer", key);
   const int w = j.value("width", img_w), h = j.value("height", img_h);
   if (w != img_w || h != img_h) failf(p, "intrinsics are for {}x{} but the colour images are {}x{}", w, h, img_w, img_h);
-  return importer::from_opencv_intrinsics(k[0], k[4], k[6], k[7], w, h);
+  const Intrinsics in = importer::from_opencv_intrinsics(k[0], k[4], k[6], k[7], w, h);
+  if (const std::string why = implausible_intrinsics(in); !why.empty()) fail(p, why);
+  return in;
 }
 
 std::vector<Pair> read_match(const fs::path& dir) {
@@ -138,9 +171,10 @@ TexelModel load_redwood(const fs::path& dir, const LoadOptions& opts) {
   const std::vector<Pair> pairs = fs::exists(dir / "rgbd.match", ec) ? read_match(dir) : sorted_pairs(dir);
   if (pairs.empty()) fail(dir, "no frames (color/ is empty)");
   const fs::path traj = choose_trajectory(dir, opts);
-  const std::vector<Mat4d> poses = read_log(traj);
-  if (poses.size() != pairs.size())
-    failf(traj, "holds {} poses but the dataset has {} frames", poses.size(), pairs.size());
+  const std::vector<LogEntry> log = read_log(traj);
+  if (log.size() != pairs.size())
+    failf(traj, "holds {} poses but the dataset has {} frames", log.size(), pairs.size());
+  const std::vector<Mat4d> poses = poses_by_frame_id(log, pairs.size(), traj);
   const std::optional<fs::path> kfile = find_intrinsics_json(dir);
   if (!kfile) spdlog::warn("{}: no PinholeCameraIntrinsic JSON; assuming Open3D's PrimeSense default (f 525)", dir.string());
   spdlog::info("redwood: {} frames, trajectory {}", pairs.size(), traj.filename().string());

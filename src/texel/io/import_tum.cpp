@@ -107,6 +107,7 @@ Intrinsics read_camera_txt(const fs::path& p, int w, int h) {
     failf(p, "expected 'fx fy cx cy' or 'fx fy cx cy k1 k2 p1 p2 k3' (4 or 9 numbers), found {}", v.size());
   if (!(v[0] > 0) || !(v[1] > 0)) failf(p, "focal lengths must be > 0 (fx {}, fy {})", v[0], v[1]);
   Intrinsics k = importer::from_opencv_intrinsics(v[0], v[1], v[2], v[3], w, h);
+  if (const std::string why = implausible_intrinsics(k); !why.empty()) fail(p, why);
   if (v.size() == 9) {
     k.distortion.k1 = v[4];
     k.distortion.k2 = v[5];

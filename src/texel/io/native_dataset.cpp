@@ -150,6 +150,7 @@ Intrinsics color_intrinsics(const Keys& k, int img_w, int img_h, const fs::path&
     k.bad("missing camera intrinsics (give 'fl_x' or 'camera_angle_x')");
   }
   if (!(in.fx > 0) || !(in.fy > 0)) k.bad(fmt::format("focal length must be > 0 (fl_x {}, fl_y {})", in.fx, in.fy));
+  if (const std::string why = implausible_intrinsics(in); !why.empty()) k.bad(why);
   const std::string model = k.string("camera_model").value_or("PINHOLE");
   if (model == "OPENCV") {
     in.distortion.k1 = k.number("k1").value_or(0);
@@ -225,6 +226,10 @@ void load_depth_into(TexelImage& s, const Keys& k, const fs::path& base, const j
       s.grid.sphere = {*dkeys.number("az_min"), *dkeys.number("az_max"), *dkeys.number("el_min"), *dkeys.number("el_max")};
       if (!(s.grid.sphere.az_max > s.grid.sphere.az_min) || !(s.grid.sphere.el_max > s.grid.sphere.el_min))
         dkeys.bad("needs az_max > az_min and el_max > el_min");
+      // Radians: a grid spans at most one turn in azimuth and pole to pole in elevation.
+      if (s.grid.sphere.az_max - s.grid.sphere.az_min > 2 * M_PI + 1e-6 || s.grid.sphere.el_max - s.grid.sphere.el_min > M_PI + 1e-6)
+        dkeys.bad(fmt::format("spans {:.4g} rad in azimuth and {:.4g} rad in elevation: at most 2 pi and pi (radians)",
+                              s.grid.sphere.az_max - s.grid.sphere.az_min, s.grid.sphere.el_max - s.grid.sphere.el_min));
       s.source_depth_type = DepthType::Range;
       s.range = std::move(d.values.data);
     } else if (model == "pinhole") {

@@ -53,6 +53,9 @@ struct TexelImage {
   // Sets theta (and checks sizes); call after filling the fields.
   void finalize();
   size_t valid_count() const;
+  // Whether the range grid has a cell to tessellate (at least 2x2). A thinner scan loads (its
+  // points count) but contributes no triangles to renders and exports.
+  bool tessellable() const { return grid.w >= 2 && grid.h >= 2; }
 };
 
 // A ground-truth (or any) camera view: intrinsics and camera-to-world pose.

@@ -39,6 +39,18 @@ void id_color(int index, float* out) {
 
 int mip_levels(int w, int h) { return 1 + static_cast<int>(std::floor(std::log2(std::max(w, h)))); }
 
+// A scan whose range grid is too small to tessellate (under 2x2: load_dataset warned) is
+// uploaded as a 2x2 grid without returns: it keeps its index, colour and parameters, has no
+// triangles and empty bounds (culled in every view), like a scan with no valid depth.
+TexelImage untessellable_placeholder(const TexelImage& s) {
+  TexelImage p = s;
+  p.grid.w = p.grid.h = 2;
+  p.grid.pinhole.w = p.grid.pinhole.h = 2;
+  p.range.assign(4, 0.0f);
+  if (p.grid.model == DepthModel::Xyz) p.xyz_rays.assign(4, Vec3f::Zero());
+  return p;  // theta kept: the scan's own angular pitch
+}
+
 }  // namespace
 
 ScanGpu scan_params(const TexelImage& s, int layer, int index, int group) {
@@ -91,13 +103,20 @@ GpuScans::GpuScans(const TexelModel& model) {
   glGetIntegerv(GL_MAX_ARRAY_TEXTURE_LAYERS, &max_layers);
   glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
 
+  std::map<size_t, TexelImage> placeholders;  // scans too small to tessellate, by index
+  for (size_t i = 0; i < n; ++i)
+    if (!model.scans[i].tessellable()) placeholders.emplace(i, untessellable_placeholder(model.scans[i]));
+  auto scan = [&](size_t i) -> const TexelImage& {
+    const auto it = placeholders.find(i);
+    return it == placeholders.end() ? model.scans[i] : it->second;
+  };
+
   // Group scans by what their texture arrays must share.
   using Key = std::tuple<int, int, int, int, int>;
   std::map<Key, std::vector<int>> by_key;
   std::vector<Key> order;
   for (size_t i = 0; i < n; ++i) {
-    const TexelImage& s = model.scans[i];
-    if (s.grid.w < 2 || s.grid.h < 2) fail(s.depth_path, fmt::format("range grid {}x{} is too small to tessellate", s.grid.w, s.grid.h));
+    const TexelImage& s = scan(i);
     if (s.color.empty()) fail(s.color_path, "scan has no colour image");
     if (std::max({s.grid.w, s.grid.h, s.color.w, s.color.h}) > max_size)
       fail(s.color_path, fmt::format("image larger than the GPU's texture limit {}", max_size));
@@ -110,7 +129,8 @@ GpuScans::GpuScans(const TexelModel& model) {
   // Before allocating: will it fit where the driver says how much is free? (An upper estimate:
   // textures, and all levels' triangles at 1.5x the full grid's two per cell.)
   int64_t estimate = 0;
-  for (const TexelImage& s : model.scans) {
+  for (size_t i = 0; i < n; ++i) {
+    const TexelImage& s = scan(i);
     const int64_t samples = int64_t{s.grid.w} * s.grid.h;
     estimate += samples * (8 + 3 + (s.grid.model == DepthModel::Xyz ? 16 : 0)) + int64_t{s.color.w} * s.color.h * 16 / 3 +
                 samples * 3 * 16;
@@ -167,7 +187,7 @@ GpuScans::GpuScans(const TexelModel& model) {
       glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
       for (GLsizei layer = 0; layer < layers; ++layer) {
         const int index = g.scans[layer];
-        const TexelImage& s = model.scans[index];
+        const TexelImage& s = scan(static_cast<size_t>(index));
         std::vector<float> range(samples);
         for (size_t i = 0; i < samples; ++i) range[i] = is_return(s.range[i]) ? s.range[i] : 0.0f;
         glTextureSubImage3D(g.range.id(), 0, 0, 0, layer, g.grid_w, g.grid_h, 1, GL_RED, GL_FLOAT, range.data());

@@ -1,6 +1,8 @@
 #include "texel/synth/synthesize.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -27,6 +29,31 @@ constexpr uint64_t kLadarStream = 1, kPoseErrorStream = 2;
 
 [[noreturn]] void bad_option(const std::string& msg) { throw Error("synth: " + msg); }
 
+// 16-bit PNG depth: refuses a --depth-unit that cannot hold this scan's values (`d`, metres, 0 =
+// no return) faithfully (SynthOptions::depth_unit): a value beyond 65534 units, or a rounding
+// error (uniform, sigma unit / sqrt(12)) above both the range noise at the nearest return and
+// 0.1 % of its distance.
+void check_png16_unit(const SynthOptions& o, const std::string& name, const ImageF& d) {
+  double near = std::numeric_limits<double>::infinity(), far = 0;
+  for (const float v : d.data)
+    if (v > 0) {
+      near = std::min(near, static_cast<double>(v));
+      far = std::max(far, static_cast<double>(v));
+    }
+  if (far == 0) return;  // no return at all: nothing to represent
+  const double u = o.depth_unit;
+  if (std::round(far / u) > 65534)
+    bad_option(fmt::format("--depth-unit {} m: {} has depth up to {:.4g} m, beyond the 16-bit PNG's 65534 units ({:.4g} m); "
+                           "use --depth-unit >= {:.3g} (or --max-range)",
+                           u, name, far, 65534 * u, far / 65534));
+  const double sigma_q = u / std::sqrt(12.0);
+  const double allowed = std::max(o.ladar.sigma0 + o.ladar.sigma1 * near * near, 0.001 * near);
+  if (sigma_q > allowed)
+    bad_option(fmt::format("--depth-unit {} m is too coarse for {}: its rounding error ({:.3g} m) exceeds the range noise "
+                           "and 0.1% of the nearest depth ({:.4g} m); use --depth-unit <= {:.3g}",
+                           u, name, sigma_q, near, allowed * std::sqrt(12.0)));
+}
+
 // Writes a scan's range image as the configured depth type and file format; returns the file
 // name relative to the dataset.
 std::string write_depth(const fs::path& root, const std::string& name, const ImageF& range, const Intrinsics& k,
@@ -42,15 +69,13 @@ std::string write_depth(const fs::path& root, const std::string& name, const Ima
     save_exr(root / rel, d);
     return rel;
   }
+  check_png16_unit(o, name, d);
   ImageU16 png(d.w, d.h, 1, 0);
-  size_t clipped = 0;
   for (size_t i = 0; i < d.data.size(); ++i) {
     if (!(d.data[i] > 0)) continue;
-    const double units = std::round(d.data[i] / o.depth_unit);
-    if (units >= 65535) ++clipped;  // 65535 means "no return": beyond the format's reach
-    else png.data[i] = static_cast<uint16_t>(std::max(1.0, units));
+    const double units = std::round(d.data[i] / o.depth_unit);  // < 65535 (checked): 65535 is "no return"
+    png.data[i] = static_cast<uint16_t>(std::clamp(units, 1.0, 65534.0));
   }
-  if (clipped) spdlog::warn("synth: {}: {} depth samples beyond {} m dropped (16-bit PNG range)", name, clipped, 65534 * o.depth_unit);
   const std::string rel = "depth/" + name + ".png";
   save_png16(root / rel, png);
   return rel;
@@ -66,8 +91,9 @@ void SynthOptions::Check() const {
     bad_option(fmt::format("--test-size must be between 1x1 and 16384x16384, got {}x{}", test_w, test_h));
   if (color_w < 1 || color_h < 1 || color_w > 16384 || color_h > 16384)
     bad_option(fmt::format("--color-size must be between 1x1 and 16384x16384, got {}x{}", color_w, color_h));
-  if (depth_w < 1 || depth_h < 1 || depth_w > 16384 || depth_h > 16384)
-    bad_option(fmt::format("--depth-size must be between 1x1 and 16384x16384, got {}x{}", depth_w, depth_h));
+  if (depth_w < 2 || depth_h < 2 || depth_w > 16384 || depth_h > 16384)
+    bad_option(fmt::format("--depth-size must be between 2x2 (a range grid needs a cell to tessellate) and 16384x16384, got {}x{}",
+                           depth_w, depth_h));
   if (!(fov_x_deg > 1 && fov_x_deg < 170)) bad_option(fmt::format("--fov must be in (1, 170) degrees, got {}", fov_x_deg));
   if (supersample < 1 || supersample > 8) bad_option(fmt::format("--supersample must be in 1..8, got {}", supersample));
   if (!(depth_unit > 0) || !std::isfinite(depth_unit)) bad_option(fmt::format("--depth-unit must be > 0, got {}", depth_unit));

@@ -31,7 +31,9 @@ struct SynthOptions {
   int depth_w = 160, depth_h = 120;  // ladar grid (co-axial with the camera, same field of view)
   DepthType depth_type = DepthType::Range;  // what the depth files hold: range (ladar) or z
   DepthFormat depth_format = DepthFormat::Exr;  // float EXR (metres) or 16-bit PNG (depth_unit)
-  double depth_unit = 0.001;         // metres per 16-bit PNG unit
+  double depth_unit = 0.001;         // metres per 16-bit PNG unit (synthesize refuses one that cannot hold
+                                     // a scan's depth faithfully: beyond 65534 units, or rounding error
+                                     // unit/sqrt(12) above both the noise and 0.1 % at the nearest return)
   LadarOptions ladar;                // noise, beam, dropout, maximum range
   double pose_error_deg = 0;         // registration error written into transforms.json: rotation
   double pose_error_m = 0;           //   and translation of each written pose (true in true_poses)
