@@ -2,6 +2,7 @@
 // the round trip through the native format, the CLI on every format, and refusal of broken input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <fstream>
 
@@ -440,3 +441,50 @@ TEST_P(EveryFormat, CliInfoConvertExport) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Importers, EveryFormat, ::testing::Values("redwood", "7scenes", "tum", "stanford", "kitti"));
+
+// The metadata line's frame id says which frame a pose belongs to (robustness sweep B8).
+TEST(Importers, RedwoodTrajectoryFrameIds) {
+  const fs::path dir = test::temp_dir() / "redwood";
+  test::copy_sample(test::redwood_dir(), dir);
+  const std::string log = slurp(dir / "trajectory.log");
+  std::vector<std::string> lines;
+  for (size_t a = 0, b; a < log.size(); a = b + 1) {
+    b = log.find('\n', a);
+    if (b == std::string::npos) b = log.size();
+    lines.push_back(log.substr(a, b - a));
+  }
+  ASSERT_EQ(lines.size(), 25u);
+  auto with = [&](std::vector<std::string> l) {
+    std::string s;
+    for (const auto& x : l) s += x + "\n";
+    return s;
+  };
+  // A repeated id (line 6 claims frame 0 again), and one beyond the 5 frames.
+  auto dup = lines;
+  dup[5] = "0 0 1";
+  write_text(dir / "trajectory.log", with(dup));
+  std::string e = error_of([&] { load_dataset(dir); });
+  EXPECT_NE(e.find("trajectory.log:6: frame 1: metadata frame id 0 repeats (line 1 has it too)"), std::string::npos) << e;
+  auto far = lines;
+  far[5] = "99 99 100";
+  write_text(dir / "trajectory.log", with(far));
+  e = error_of([&] { load_dataset(dir); });
+  EXPECT_NE(e.find("trajectory.log:6: frame 1: metadata frame id 99 is out of range: the dataset has 5 frames (ids 0..4)"),
+            std::string::npos)
+      << e;
+  auto frac = lines;
+  frac[5] = "1.5 1 2";
+  write_text(dir / "trajectory.log", with(frac));
+  e = error_of([&] { load_dataset(dir); });
+  EXPECT_NE(e.find("trajectory.log:6: frame 1: metadata line must hold 3 integers"), std::string::npos) << e;
+  // Entries out of order are placed by their ids: the same poses as the file in order.
+  write_text(dir / "trajectory.log", log);
+  const TexelModel in_order = load_dataset(dir);
+  auto swapped = lines;
+  std::swap_ranges(swapped.begin(), swapped.begin() + 5, swapped.begin() + 5);
+  write_text(dir / "trajectory.log", with(swapped));
+  const TexelModel out_of_order = load_dataset(dir);
+  ASSERT_EQ(out_of_order.scans.size(), 5u);
+  for (size_t i = 0; i < 5; ++i)
+    EXPECT_TRUE(out_of_order.scans[i].world_from_color.isApprox(in_order.scans[i].world_from_color, 1e-12)) << i;
+}

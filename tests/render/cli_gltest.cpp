@@ -1,8 +1,13 @@
 // `texel render` end to end, and its one-line errors.
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
+
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "render/render_support.h"
 #include "support/test_support.h"
@@ -125,4 +130,107 @@ TEST(RenderCli, ModelThatDoesNotFitIsAClearError) {
   }
   unsetenv("TEXEL_GPU_MEMORY_MIB");
   EXPECT_FALSE(fs::exists(dir / "x.png"));
+}
+
+// Robustness sweep B1, B5: an --out that is a device or FIFO is written in place (never
+// replaced), a symbolic link is followed, a folder is a clear error.
+TEST(RenderCli, OutputsThatAreNotRegularFiles) {
+  const fs::path dir = temp_dir();
+  const fs::path ds = small_dataset(dir);
+  const std::string base = "render " + shell_quote(ds.string()) + " --width 32 --height 24 --samples 1 --out ";
+  const fs::path node = dir / "null";
+  if (::mknod(node.c_str(), S_IFCHR | 0666, makedev(1, 3)) == 0) {
+    const auto r = run_cli(base + shell_quote(node.string()) + " --depth-out " + shell_quote(node.string()));
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(fs::is_character_file(fs::symlink_status(node))) << "the device node was replaced";
+  }
+  const fs::path fifo = dir / "pipe.png";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  std::string png;
+  std::thread reader([&] {
+    std::ifstream f(fifo, std::ios::binary);
+    png.assign(std::istreambuf_iterator<char>(f), {});
+  });
+  const auto r = run_cli(base + shell_quote(fifo.string()));
+  reader.join();
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(fs::is_fifo(fs::symlink_status(fifo)));
+  EXPECT_EQ(png.substr(1, 3), "PNG");
+  fs::create_directories(dir / "real");
+  std::ofstream(dir / "real" / "o.png") << "old";
+  fs::create_symlink("real/o.png", dir / "link.png");
+  EXPECT_EQ(run_cli(base + shell_quote((dir / "link.png").string())).code, 0);
+  EXPECT_TRUE(fs::is_symlink(dir / "link.png"));
+  EXPECT_EQ(load_color(dir / "real" / "o.png", true).w, 32);
+  fs::create_directories(dir / "target");
+  const auto folder = run_cli(base + shell_quote((dir / "target").string()));
+  EXPECT_EQ(folder.code, 1);
+  EXPECT_NE(folder.err.find("target: is a folder, expected a file"), std::string::npos) << folder.err;
+  EXPECT_TRUE(fs::is_directory(dir / "target"));
+}
+
+// Robustness sweep B2, B3: --out and --depth-out are committed together or not at all, and may
+// not name the same file.
+TEST(RenderCli, OutAndDepthOutTogether) {
+  const fs::path dir = temp_dir();
+  const fs::path ds = small_dataset(dir);
+  const fs::path out = dir / "o.png";
+  std::ofstream(out) << "old";
+  const std::string base = "render " + shell_quote(ds.string()) + " --width 32 --height 24 --samples 1 --out " +
+                           shell_quote(out.string()) + " --depth-out ";
+  auto old_kept = [&] {
+    std::ifstream f(out, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(f), {}) == "old";
+  };
+  const auto missing = run_cli(base + shell_quote((dir / "nodir" / "d.exr").string()));
+  EXPECT_EQ(missing.code, 1);
+  EXPECT_NE(missing.err.find("d.exr"), std::string::npos) << missing.err;
+  EXPECT_TRUE(old_kept()) << "a failed render replaced --out";
+  for (const fs::path& same : {out, dir / "." / "o.png"}) {
+    const auto r = run_cli(base + shell_quote(same.string()));
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find("--out and --depth-out name the same file"), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_TRUE(old_kept());
+  }
+  fs::create_symlink("o.png", dir / "alias.exr");
+  EXPECT_NE(run_cli(base + shell_quote((dir / "alias.exr").string())).err.find("name the same file"), std::string::npos);
+  EXPECT_TRUE(old_kept());
+  size_t entries = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir)) ++entries;
+  EXPECT_EQ(entries, 3u) << "only ds, o.png and alias.exr: no temporaries left";
+  const auto ok = run_cli(base + shell_quote((dir / "d.exr").string()));
+  EXPECT_EQ(ok.code, 0) << ok.err;
+  EXPECT_EQ(load_color(out, true).w, 32);
+  EXPECT_EQ(load_depth(dir / "d.exr", 1.0).values.w, 32);
+}
+
+// Robustness sweep B6: a scan whose range grid has no cell (1x1) is drawn as nothing, with one
+// warning, and the others render; excluding it works; info --gpu agrees.
+TEST(RenderCli, TooSmallScanRendersWithTheOthers) {
+  const fs::path dir = temp_dir();
+  const Eigen::Vector3i red(200, 40, 40);
+  Scene s;
+  s.rects.push_back(Rect{2, 0.0, {-1.5, -1.5}, {1.5, 1.5}});
+  std::vector<TexelImage> scans;
+  scans.push_back(scan_scene(s, look_at({0, 0, 2}, {0, 0, 0}), {1, 1, 1, 0, 1}, &red));
+  scans.push_back(scan_scene(s, look_at({0.5, 0, 2}, {0, 0, 0}), {64, 48, 60, 0, 2}, &red));
+  const fs::path ds = write_dataset(make_model(std::move(scans)), dir / "ds");
+  const std::string base = "render " + shell_quote(ds.string()) + " --width 32 --height 24 --samples 1 --view scan:1 --out " +
+                           shell_quote((dir / "x.png").string());
+  for (const char* extra : {"", " --exclude-scan 0", " --mode default", " --compositor passes"}) {
+    const auto r = run_cli(base + extra);
+    ASSERT_EQ(r.code, 0) << extra << ": " << r.err;
+    EXPECT_NE(r.err.find("range grid 1x1 is too small to tessellate"), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    const ImageU8 img = load_color(dir / "x.png", true);
+    EXPECT_EQ(img.at(16, 12, 3), 255) << extra;
+    EXPECT_TRUE(near_color(img, 16, 12, red)) << extra;
+  }
+  const auto info = run_cli("info " + shell_quote(ds.string()) + " --gpu --json");
+  ASSERT_EQ(info.code, 0) << info.err;
+  const auto j = nlohmann::json::parse(info.out);
+  ASSERT_EQ(j["scans"].size(), 2u);
+  EXPECT_EQ(j["scans"][0]["triangle_count"].get<size_t>(), 0u);
+  EXPECT_GT(j["scans"][1]["triangle_count"].get<size_t>(), 1000u);
 }

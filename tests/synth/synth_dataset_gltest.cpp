@@ -168,3 +168,29 @@ TEST(SynthCli, WritesADatasetThatInfoLoads) {
   EXPECT_EQ(missing.code, 1);
   EXPECT_NE(missing.err.find("/nonexistent.gltf"), std::string::npos) << missing.err;
 }
+
+// Robustness sweep B7: a 16-bit PNG depth unit that cannot hold the scene's depth faithfully is
+// an option error (nothing written); a fine one still works.
+TEST(SynthCli, Png16DepthUnitMustRepresentTheRanges) {
+  const auto dir = test::temp_dir();
+  const std::string base = " --scans 1 --test-views 0 --color-size 32x24 --depth-size 16x12 --depth-format png16";
+  const std::pair<const char*, const char*> cases[] = {
+      {" --depth-unit 100", "--depth-unit 100 m is too coarse for scan_000"},
+      {" --depth-unit 0.1", "--depth-unit 0.1 m is too coarse for scan_000"},
+      {" --depth-unit 1e-9", "beyond the 16-bit PNG's 65534 units"},
+  };
+  for (const auto& [unit, message] : cases) {
+    const auto r = test::run_cli("synth --out " + test::shell_quote((dir / "x").string()) + base + unit);
+    EXPECT_EQ(r.code, 1) << unit << ": " << r.err;
+    EXPECT_NE(r.err.find(message), std::string::npos) << unit << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "x")) << unit;
+  }
+  // Noise-free ranges: 0.1 % of the nearest (about 2 m) bounds the rounding error instead.
+  const auto fine = test::run_cli("synth --out " + test::shell_quote((dir / "x").string()) + base +
+                                  " --depth-unit 0.004 --noise 0,0");
+  EXPECT_EQ(fine.code, 0) << fine.err;
+  EXPECT_EQ(fine.err.find("warning"), std::string::npos) << fine.err;
+  const auto help = test::run_cli("synth --help");
+  EXPECT_NE(help.out.find("rounding"), std::string::npos);
+}

@@ -1,0 +1,160 @@
+// The command line's own bad input (robustness sweep B4, B6, B9, B10, B11): folder outputs that
+// name a file, unusable grids, unbounded counts, absurd intrinsics and CLI11's parse errors, all
+// refused in one line without touching anything. None of these needs a GL context: each is
+// refused before any rendering.
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+
+#include "bad_input_fixture.h"
+
+using namespace texel;
+using test::BadInput;
+using test::CmdResult;
+using test::expect_refused;
+using test::run_cli;
+using test::shell_quote;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string pfm(int w, int h, float value) {
+  std::string s = "Pf\n" + std::to_string(w) + " " + std::to_string(h) + "\n-1.0\n";
+  for (int i = 0; i < w * h; ++i) s.append(reinterpret_cast<const char*>(&value), sizeof value);
+  return s;
+}
+
+size_t lines(const std::string& s) { return static_cast<size_t>(std::count(s.begin(), s.end(), '\n')); }
+
+}  // namespace
+
+TEST_F(BadInput, FolderOutputsNeverReplaceAFile) {
+  const fs::path notes = dir_.parent_path() / "notes.txt";
+  std::ofstream(notes) << "precious\n";
+  const std::string ds = shell_quote(dir_.string()), out = shell_quote(notes.string());
+  for (const std::string& cmd : {"convert " + ds + " " + out, "eval " + ds + " --out " + out, "register " + ds + " --out " + out,
+                                 "synth --scans 1 --out " + out, "demo --out " + out}) {
+    const CmdResult r = run_cli(cmd);
+    expect_refused(r, "notes.txt", {"exists and is not a folder"});
+    EXPECT_EQ(lines(r.err), 1u) << cmd << ": " << r.err;
+    EXPECT_EQ(read("../notes.txt"), "precious\n") << cmd;
+    EXPECT_TRUE(fs::is_regular_file(notes)) << cmd;
+  }
+}
+
+TEST_F(BadInput, TooSmallRangeGridContributesNothingButLoads) {
+  write_text("depth/b.pfm", pfm(1, 1, 2.0f));
+  frame(1)["depth_file_path"] = "depth/b.pfm";
+  frame(1).erase("depth_intrinsics");
+  write_json();
+  const CmdResult r = info("--json");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("b.pfm: range grid 1x1 is too small to tessellate"), std::string::npos) << r.err;
+  EXPECT_EQ(lines(r.err), 1u) << r.err;  // one warning
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["scans"].size(), 2u);
+  // export agrees: the other scan's triangles, the same warning.
+  const fs::path ply = dir_.parent_path() / "m.ply";
+  const CmdResult e = run_cli("export " + shell_quote(dir_.string()) + " --ply " + shell_quote(ply.string()));
+  EXPECT_EQ(e.code, 0) << e.err;
+  EXPECT_NE(e.err.find("b.pfm: range grid 1x1 is too small"), std::string::npos) << e.err;
+  EXPECT_TRUE(fs::is_regular_file(ply));
+  // Every scan unusable: a clear error.
+  write_text("depth/a.pfm", pfm(5, 1, 2.0f));
+  frame(0)["depth_file_path"] = "depth/a.pfm";
+  frame(0).erase("depth_intrinsics");
+  write_json();
+  const CmdResult none = info();
+  expect_refused(none, "ds", {"no scan can be tessellated"});
+  EXPECT_EQ(lines(none.err), 1u) << none.err;
+}
+
+TEST_F(BadInput, CountsAndSizesAreBounded) {
+  const std::string ds = shell_quote(dir_.string());
+  const std::pair<std::string, const char*> cases[] = {
+      {"bench " + ds + " --frames 2000000000", "--frames must be in 1..10000, got 2000000000"},
+      {"bench " + ds + " --warmup 5000", "--warmup must be in 0..1000, got 5000"},
+      {"synth --out " + shell_quote((dir_.parent_path() / "s").string()) + " --depth-size 1x1", "--depth-size must be between 2x2"},
+      {"synth --out " + shell_quote((dir_.parent_path() / "s").string()) + " --depth-size 40x1", "--depth-size must be between 2x2"},
+  };
+  for (const auto& [cmd, message] : cases) {
+    const CmdResult r = run_cli(cmd);
+    EXPECT_EQ(r.code, 1) << cmd << ": " << r.err;
+    EXPECT_NE(r.err.find(message), std::string::npos) << cmd << ": " << r.err;
+    EXPECT_EQ(lines(r.err), 1u) << cmd << ": " << r.err;
+  }
+  EXPECT_FALSE(fs::exists(dir_.parent_path() / "s"));
+}
+
+TEST_F(BadInput, AbsurdIntrinsicsAreRefused) {
+  const nlohmann::json original = j_;
+  const std::pair<nlohmann::json, const char*> cases[] = {
+      {{{"fl_x", 1e-300}, {"fl_y", 1e-300}}, "focal length fl_x 1e-300 is implausible"},
+      {{{"fl_x", 1e300}, {"fl_y", 1e300}}, "focal length fl_x 1e+300 is implausible"},
+      {{{"cx", 1e12}}, "principal point cx 1e+12 is far outside the image"},
+      {{{"cy", -1e12}}, "principal point cy -1e+12 is far outside the image"},
+  };
+  for (const auto& [keys, message] : cases) {
+    j_ = original;
+    for (auto& f : j_["frames"]) f.update(keys);
+    write_json();
+    const CmdResult r = info();
+    expect_refused(r, "transforms.json", {message});
+  }
+  // Wide and narrow lenses that exist still load: a 170-degree fisheye as pinhole, a 0.5-degree telephoto.
+  for (const double f : {16 / (2 * std::tan(85 * M_PI / 180)), 16 / (2 * std::tan(0.25 * M_PI / 180))}) {
+    j_ = original;
+    for (auto& fr : j_["frames"]) {
+      fr["fl_x"] = f;
+      fr["fl_y"] = f;
+    }
+    write_json();
+    EXPECT_EQ(info().code, 0) << f << ": " << info().err;
+  }
+  // A depth scale that turns every sample invalid loads, with a warning naming the file.
+  j_ = original;
+  frame(0)["depth_unit_scale_factor"] = 1e300;
+  write_json();
+  const CmdResult r = info();
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("a.exr: the depth scale 1e+300 m per unit turns 192 of its 192 depth values into invalid ones"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("depth_unit_scale_factor"), std::string::npos) << r.err;
+}
+
+TEST_F(BadInput, SphericalGridWiderThanATurnIsRefused) {
+  frame(0)["depth_model"] = "spherical";
+  frame(0)["depth_intrinsics"] = {{"az_min", -100.0}, {"az_max", 100.0}, {"el_min", -0.3}, {"el_max", 0.3}};
+  write_json();
+  expect_refused(info(), "transforms.json", {"at most 2 pi"});
+  frame(0)["depth_intrinsics"] = {{"az_min", -M_PI}, {"az_max", M_PI}, {"el_min", -0.3}, {"el_max", 0.3}};
+  write_json();
+  EXPECT_EQ(info().code, 0) << info().err;  // a full turn is fine
+}
+
+TEST_F(BadInput, CommandLineErrorsAreOneLineWithTheCommand) {
+  const std::string ds = shell_quote(dir_.string()), out = shell_quote((dir_.parent_path() / "o").string());
+  const std::pair<std::string, const char*> cases[] = {
+      {"frob", "texel: error: unknown command 'frob'"},
+      {"-v frob " + ds, "texel: error: unknown command 'frob'"},
+      {"", "texel: error: A subcommand is required"},
+      {"register " + ds + " --out " + out + " --fix-scan -1", "texel register: error: --fix-scan: must be >= 0, got -1"},
+      {"synth --out " + out + " --seed -1", "texel synth: error: --seed: must be >= 0, got -1"},
+      {"render " + ds + " --out x.png --exclude-scan -2", "texel render: error: --exclude-scan: must be >= 0, got -2"},
+      {"render " + ds + " --out x.png --width abc", "texel render: error: Could not convert: --width = abc"},
+      {"render " + ds, "texel render: error: --out is required"},
+      {"info " + ds + " --no-such-flag", "texel info: error: The following argument was not expected: --no-such-flag"},
+  };
+  for (const auto& [cmd, message] : cases) {
+    const CmdResult r = run_cli(cmd);
+    EXPECT_EQ(r.code, 1) << cmd << ": " << r.err;
+    EXPECT_EQ(r.err.rfind(message, 0), 0u) << cmd << ": " << r.err;
+    EXPECT_EQ(lines(r.err), 1u) << cmd << ": " << r.err;
+  }
+  EXPECT_FALSE(fs::exists(dir_.parent_path() / "o"));
+  const CmdResult help = run_cli("render --help");
+  EXPECT_EQ(help.code, 0);
+  EXPECT_NE(help.out.find("JSON file holding one frame object"), std::string::npos) << help.out;
+  EXPECT_EQ(run_cli("--version").code, 0);
+}

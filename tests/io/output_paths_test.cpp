@@ -1,0 +1,187 @@
+// What an output path may name (atomic_file.h): regular files are replaced atomically, devices
+// and FIFOs written in place and never replaced, symbolic links followed, a folder where a file
+// is expected (and the other way round) refused with the target left alone.
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <fstream>
+#include <optional>
+#include <thread>
+
+#include "support/test_support.h"
+#include "texel/core/error.h"
+#include "texel/io/atomic_file.h"
+
+using namespace texel;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(f), {}};
+}
+
+void write_text(const fs::path& p, const std::string& s) { std::ofstream(p, std::ios::binary) << s; }
+
+template <typename F>
+std::string error_of(F&& fn) {
+  try {
+    fn();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// Names in `dir` other than `keep` (left-over temporaries).
+std::vector<std::string> others(const fs::path& dir, std::initializer_list<const char*> keep) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string n = e.path().filename().string();
+    if (std::find(keep.begin(), keep.end(), n) == keep.end()) out.push_back(n);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(OutputPaths, RegularFileReplacedKeepingItsMode) {
+  const fs::path dir = test::temp_dir();
+  write_text(dir / "o.txt", "old");
+  ASSERT_EQ(::chmod((dir / "o.txt").c_str(), 0640), 0);
+  write_file_atomic(dir / "o.txt", "new");
+  EXPECT_EQ(slurp(dir / "o.txt"), "new");
+  struct stat st {};
+  ASSERT_EQ(::stat((dir / "o.txt").c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 07777, 0640u);
+  EXPECT_TRUE(others(dir, {"o.txt"}).empty());
+}
+
+TEST(OutputPaths, CharacterDeviceIsWrittenInPlaceNotReplaced) {
+  const fs::path dir = test::temp_dir();
+  const fs::path node = dir / "null";
+  if (::mknod(node.c_str(), S_IFCHR | 0666, makedev(1, 3)) != 0) GTEST_SKIP() << "mknod needs root";
+  write_file_atomic(node, std::string(40000, 'x'));
+  EXPECT_TRUE(fs::is_character_file(fs::symlink_status(node))) << "the device node was replaced";
+  EXPECT_TRUE(others(dir, {"null"}).empty());
+  // /dev/full's twin: the write fails with a clear message, the node stays.
+  const fs::path full = dir / "full";
+  ASSERT_EQ(::mknod(full.c_str(), S_IFCHR | 0666, makedev(1, 7)), 0);
+  const std::string e = error_of([&] { write_file_atomic(full, "x"); });
+  EXPECT_NE(e.find("full: write failed: No space left on device"), std::string::npos) << e;
+  EXPECT_TRUE(fs::is_character_file(fs::symlink_status(full)));
+}
+
+TEST(OutputPaths, FifoIsWrittenInPlace) {
+  const fs::path dir = test::temp_dir();
+  const fs::path fifo = dir / "pipe";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  std::string got;
+  std::thread reader([&] { got = slurp(fifo); });
+  write_file_atomic(fifo, "through the pipe");
+  reader.join();
+  EXPECT_EQ(got, "through the pipe");
+  EXPECT_TRUE(fs::is_fifo(fs::symlink_status(fifo)));
+  EXPECT_TRUE(others(dir, {"pipe"}).empty());
+}
+
+TEST(OutputPaths, SymlinkIsFollowed) {
+  const fs::path dir = test::temp_dir();
+  fs::create_directories(dir / "real");
+  write_text(dir / "real" / "target.png", "old");
+  fs::create_symlink("real/target.png", dir / "link.png");
+  write_file_atomic(dir / "link.png", "new");
+  EXPECT_TRUE(fs::is_symlink(dir / "link.png")) << "the link was replaced";
+  EXPECT_EQ(slurp(dir / "real" / "target.png"), "new");
+  EXPECT_TRUE(others(dir / "real", {"target.png"}).empty()) << "the temporary belongs beside the target";
+  // A chain of links, and a dangling one (it names the file to create).
+  fs::create_symlink("link.png", dir / "link2.png");
+  write_file_atomic(dir / "link2.png", "newer");
+  EXPECT_EQ(slurp(dir / "real" / "target.png"), "newer");
+  fs::create_symlink("real/fresh.png", dir / "dangling.png");
+  write_file_atomic(dir / "dangling.png", "fresh");
+  EXPECT_TRUE(fs::is_symlink(dir / "dangling.png"));
+  EXPECT_EQ(slurp(dir / "real" / "fresh.png"), "fresh");
+  // A loop is an error, not a hang.
+  fs::create_symlink("loop_b", dir / "loop_a");
+  fs::create_symlink("loop_a", dir / "loop_b");
+  EXPECT_NE(error_of([&] { write_file_atomic(dir / "loop_a", "x"); }).find("symbolic links"), std::string::npos);
+}
+
+TEST(OutputPaths, FolderAtAFileOutputIsAClearError) {
+  const fs::path dir = test::temp_dir();
+  fs::create_directories(dir / "target");
+  write_text(dir / "target" / "keep", "kept");
+  const std::string e = error_of([&] { write_file_atomic(dir / "target", "x"); });
+  EXPECT_NE(e.find("target: is a folder, expected a file"), std::string::npos) << e;
+  EXPECT_EQ(e.find("Success"), std::string::npos) << e;
+  EXPECT_EQ(slurp(dir / "target" / "keep"), "kept");
+  EXPECT_TRUE(others(dir, {"target"}).empty());
+  EXPECT_NE(error_of([&] { check_output_file(dir / "target"); }).find("is a folder"), std::string::npos);
+  // A missing folder to write into is named up front.
+  const std::string m = error_of([&] { check_output_file(dir / "nodir" / "d.exr"); });
+  EXPECT_NE(m.find("nodir is not an existing folder"), std::string::npos) << m;
+  EXPECT_NE(error_of([&] { write_file_atomic(dir / "nodir" / "d.exr", "x"); }).find("cannot open for writing"),
+            std::string::npos);
+}
+
+TEST(OutputPaths, StagedFilesCommitTogetherOrNotAtAll) {
+  const fs::path dir = test::temp_dir();
+  write_text(dir / "o.png", "old png");
+  {
+    // The second output cannot be written: the first must not be replaced.
+    std::optional<StagedFile> png;
+    const std::string e = error_of([&] {
+      png.emplace(dir / "o.png", "new png");
+      StagedFile exr(dir / "nodir" / "d.exr", "exr");
+      commit_together({&*png, &exr});
+    });
+    EXPECT_NE(e.find("d.exr: cannot open for writing"), std::string::npos) << e;
+  }
+  EXPECT_EQ(slurp(dir / "o.png"), "old png");
+  EXPECT_TRUE(others(dir, {"o.png"}).empty()) << "a temporary was left";
+  {
+    StagedFile png(dir / "o.png", "new png");
+    StagedFile exr(dir / "d.exr", "exr");
+    EXPECT_EQ(slurp(dir / "o.png"), "old png");  // nothing in place before the commit
+    commit_together({&png, &exr, nullptr});
+  }
+  EXPECT_EQ(slurp(dir / "o.png"), "new png");
+  EXPECT_EQ(slurp(dir / "d.exr"), "exr");
+  EXPECT_TRUE(others(dir, {"o.png", "d.exr"}).empty());
+}
+
+TEST(OutputPaths, FolderOutputNeverReplacesAFile) {
+  const fs::path dir = test::temp_dir();
+  write_text(dir / "notes.txt", "precious");
+  const std::string e = error_of([&] { AtomicDir d(dir / "notes.txt"); d.commit(); });
+  EXPECT_NE(e.find("notes.txt: exists and is not a folder"), std::string::npos) << e;
+  EXPECT_EQ(slurp(dir / "notes.txt"), "precious");
+  EXPECT_TRUE(others(dir, {"notes.txt"}).empty());
+  EXPECT_NE(error_of([&] { check_output_folder(dir / "notes.txt"); }).find("exists and is not a folder"), std::string::npos);
+  // A folder is replaced; a trailing separator names the same folder; a link to a folder is followed.
+  fs::create_directories(dir / "out");
+  write_text(dir / "out" / "old", "old");
+  {
+    AtomicDir d(dir / "out/");
+    write_text(d.path() / "new", "new");
+    d.commit();
+  }
+  EXPECT_FALSE(fs::exists(dir / "out" / "old"));
+  EXPECT_EQ(slurp(dir / "out" / "new"), "new");
+  fs::create_directory_symlink("out", dir / "out_link");
+  {
+    AtomicDir d(dir / "out_link");
+    write_text(d.path() / "newer", "newer");
+    d.commit();
+  }
+  EXPECT_TRUE(fs::is_symlink(dir / "out_link"));
+  EXPECT_EQ(slurp(dir / "out" / "newer"), "newer");
+  EXPECT_TRUE(others(dir, {"notes.txt", "out", "out_link"}).empty());
+}
