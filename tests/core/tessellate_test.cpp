@@ -3,6 +3,7 @@
 
 #include "support/test_support.h"
 #include "texel/io/dataset.h"
+#include "texel/model/free_space.h"
 #include "texel/model/reliability.h"
 #include "texel/model/tessellate.h"
 
@@ -104,4 +105,72 @@ TEST(Reliability, TermsOnKnownValues) {
   EXPECT_NEAR(powe(std::cos(24 * kDeg), p.beta), 0.49, 0.01);
   p.beta = 0;
   EXPECT_DOUBLE_EQ(reliability(0.5, 0.0, 1.0, 1.0, p), 0.5);  // pow(0, 0) coded as 1
+}
+
+namespace {
+// Scan 0: a 0.3 m z-step at x = 0 (its triangles across the step are stretched but kept,
+// rho about 5); scan 1: the far plane seen from 0.3 m to the side, which looks past the step's
+// skirt to the plane behind it. Little noise, so that the margins are clear.
+TexelModel skirt_model() {
+  TexelModel m;
+  m.scans.push_back(step_scan(2.0, 2.3));
+  test::PlaneSpec far;
+  far.w = 40;
+  far.h = 30;
+  far.distance = 2.3;
+  m.scans.push_back(test::make_plane_scan(far));
+  m.scans[1].world_from_color.block<3, 1>(0, 3) = Vec3d(0.3, 0, 0);
+  for (TexelImage& s : m.scans) s.noise = {0.001, 0};
+  return m;
+}
+}  // namespace
+
+TEST(FreeSpace, APointInFrontOfAnotherScansSurfaceIsSeenThrough) {
+  const TexelModel m = skirt_model();
+  const FreeSpace fs(m);
+  const TexelImage& a = m.scans[0];
+  // Scan 1 sees the plane z = -2.3 around x = 0: a point 0.2 m in front of it is free space, one
+  // on it or behind it is not, and nothing is seen through by its own scan.
+  EXPECT_TRUE(fs.seen_through(a, Vec3d(0.0, 0.0, -2.1)));
+  EXPECT_FALSE(fs.seen_through(a, Vec3d(0.0, 0.0, -2.3)));
+  EXPECT_FALSE(fs.seen_through(a, Vec3d(0.0, 0.0, -2.5)));
+  // Within the noise and footprint margin (about 0.12 m here): not evidence.
+  EXPECT_FALSE(fs.seen_through(a, Vec3d(0.0, 0.0, -2.22)));
+  EXPECT_FALSE(fs.seen_through(m.scans[1], Vec3d(0.0, 0.0, -2.1)));
+  // Outside scan 1's grid, or with scan 1 left out: no evidence.
+  EXPECT_FALSE(fs.seen_through(a, Vec3d(5.0, 0.0, -2.1)));
+  EXPECT_FALSE(FreeSpace(m, {1}).seen_through(a, Vec3d(0.0, 0.0, -2.1)));
+}
+
+TEST(FreeSpace, DropsTheSkirtAnotherScanSeesThroughAndNothingElse) {
+  const TexelModel m = skirt_model();
+  std::vector<uint32_t> idx;
+  std::vector<float> a_t;
+  const size_t rejected_alone = surviving_triangles(m.scans[0], idx, a_t);
+  const size_t kept_alone = a_t.size();
+  // The skirt (rho about 5) is drawn without evidence...
+  EXPECT_EQ(rejected_alone, 0u);
+  size_t skirt = 0;
+  for (float x : a_t) skirt += x < 0.99f;
+  EXPECT_EQ(skirt, static_cast<size_t>(2 * (30 - 1)));
+  // ...and with scan 1's, its triangles nearer scan 0 (centres 0.2 m in front of the far plane)
+  // are dropped, those centred 0.1 m in front (within the margin) and every flat one are kept.
+  const FreeSpace fs(m);
+  idx.clear();
+  a_t.clear();
+  const size_t rejected = surviving_triangles(m.scans[0], idx, a_t, &fs);
+  EXPECT_GE(rejected, static_cast<size_t>(20));
+  EXPECT_LE(rejected, static_cast<size_t>(30 - 1));
+  EXPECT_EQ(a_t.size() + rejected, kept_alone);
+  size_t flat = 0;
+  for (float x : a_t) flat += x >= 0.99f;
+  EXPECT_EQ(flat, kept_alone - skirt);
+  // Scan 1 left out of the evidence: as without it; scan 1's own flat triangles: all kept.
+  const FreeSpace without(m, {1});
+  idx.clear();
+  a_t.clear();
+  EXPECT_EQ(surviving_triangles(m.scans[0], idx, a_t, &without), 0u);
+  idx.clear();
+  a_t.clear();
+  EXPECT_EQ(surviving_triangles(m.scans[1], idx, a_t, &fs), 0u);
 }

@@ -110,7 +110,7 @@ TEST_F(BadInput, WrongTypes) {
 }
 
 TEST_F(BadInput, NonIntegerOrHugeImageSize) {
-  for (const json v : {json(16.5), json(1e300), json(-16), json(0)}) {
+  for (const json& v : {json(16.5), json(1e300), json(-16), json(0)}) {
     SetUp();
     frame(0)["w"] = v;
     write_json();

@@ -183,3 +183,45 @@ TEST(Ranking, StretchedTrianglesAreDroppedAndAnotherScanFillsTheHole) {
     EXPECT_EQ(green, static_cast<int>(wall.size()));
   }
 }
+
+TEST(Ranking, ASkirtAnotherScanSeesThroughIsNotDrawnUnlessThatScanIsExcluded) {
+  // A slab (z = 0.35, x < 0) over a floor with nothing between them. A looks down from above the
+  // slab: its mesh hangs a skirt from the slab's edge down to the floor (rho about 4: kept by the
+  // discontinuity test alone). B, on the floor's side and lower, looks under the edge at the floor
+  // behind the skirt, so the skirt is free space.
+  Scene s;
+  s.rects.push_back(Rect{2, 0.35, {-1.5, -1.0}, {0.0, 1.0}});  // slab
+  s.rects.push_back(Rect{2, 0.0, {-3.0, -3.0}, {1.5, 3.0}});   // floor
+  CameraSpec spec{80, 60, 60, 0, 1};
+  TexelImage a = scan_scene(s, look_at({-0.3, 0, 3.0}, {-0.3, 0, 0}), spec, &kRed);
+  TexelImage b = scan_scene(s, look_at({2.0, 0, 0.6}, {-0.5, 0, 0}, Vec3d(0, 0, 1)), spec, &kGreen);
+  const CameraView v = make_view(look_at({2.0, 0, 1.2}, {-0.2, 0, 0.1}, Vec3d(0, 0, 1)), 64, 64, 70);
+  const TexelModel only_a = make_model({a});
+  const TexelModel both = make_model({a, b});
+  const auto ra = render_with(only_a, v, Mode::Best);
+  // Pixels whose ray meets the floor under the slab (x < 0) before anything else: A cannot see
+  // that floor, so where A alone covers them, it is its skirt.
+  const Vec3d eye = v.world_from_camera.block<3, 1>(0, 3);
+  std::vector<std::pair<int, int>> skirt;
+  for (int y = 0; y < 64; ++y)
+    for (int x = 0; x < 64; ++x) {
+      const Vec3d d = (v.world_from_camera.block<3, 3>(0, 0) * v.intrinsics.ray(x + 0.5, y + 0.5)).normalized();
+      const double t_slab = (0.35 - eye.z()) / d.z(), t_floor = -eye.z() / d.z();
+      const Vec3d ps = eye + t_slab * d, pf = eye + t_floor * d;
+      const bool hits_slab = t_slab > 0 && ps.x() < 0 && std::abs(ps.y()) < 1.0;
+      if (!hits_slab && t_floor > 0 && pf.x() < -0.05 && std::abs(pf.y()) < 0.8 && ra.rgba.at(x, y, 3) == 255)
+        skirt.emplace_back(x, y);
+    }
+  std::printf("A alone: its skirt covers %zu pixels of the floor under the slab\n", skirt.size());
+  ASSERT_GT(skirt.size(), 40u);
+  for (Mode mode : {Mode::Best, Mode::Blend, Mode::Default}) {
+    const auto r = render_with(both, v, mode);
+    int red = 0;
+    for (auto [x, y] : skirt) red += r.rgba.at(x, y, 3) == 255 && near_color(r.rgba, x, y, kRed, 40);
+    std::printf("A + B %s: %d of them still show A\n", render::to_string(mode), red);
+    EXPECT_EQ(red, 0) << render::to_string(mode);
+  }
+  // With B excluded, B's free space does not count either: the image is A's alone, skirt included.
+  const auto rx = render_with(both, v, Mode::Best, render::Compositor::Projective, 1, {1});
+  EXPECT_EQ(max_abs_diff(rx.rgba, ra.rgba), 0);
+}

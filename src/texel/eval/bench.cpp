@@ -13,6 +13,7 @@
 #include "texel/io/dataset.h"
 #include "texel/eval/metrics.h"
 #include "texel/io/image_io.h"
+#include "texel/model/free_space.h"
 #include "texel/model/tessellate.h"
 #include "texel/render/compositor.h"
 #include "texel/render/view_select.h"
@@ -112,11 +113,13 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
   j["load_ms"] = ms_since(t0);
   j["scans"] = model.scans.size();
 
-  // The CPU reference tessellation (normals, triangles, discontinuity test) of every scan; the
-  // GPU builds vertices from the range texture, so this is the cost of the CPU paths (export).
+  // The CPU reference tessellation (normals, triangles, discontinuity and free-space tests) of
+  // every scan; the GPU builds vertices from the range texture, so this is the cost of the CPU
+  // paths (export).
   t0 = std::chrono::steady_clock::now();
   size_t tessellated = 0;
-  for (const TexelImage& s : model.scans) tessellated += tessellate(s).indices.size() / 3;
+  const FreeSpace free_space(model);
+  for (const TexelImage& s : model.scans) tessellated += tessellate(s, &free_space).indices.size() / 3;
   j["tessellate_ms"] = ms_since(t0);
   j["triangles"] = tessellated;
 

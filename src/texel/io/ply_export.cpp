@@ -4,6 +4,7 @@
 
 #include "texel/core/error.h"
 #include "texel/io/atomic_file.h"
+#include "texel/model/free_space.h"
 #include "texel/model/tessellate.h"
 
 namespace fs = std::filesystem;
@@ -35,8 +36,9 @@ void sample_color(const ImageU8& img, float s, float t, uint8_t out[3]) {
   }
 }
 
-void append_scan(MeshBuffer& b, const TexelImage& s) {
-  const ScanMesh m = tessellate(s);
+// The triangles the renderer draws: the discontinuity and free-space tests of DESIGN.md §4.
+void append_scan(MeshBuffer& b, const TexelImage& s, const FreeSpace& free_space) {
+  const ScanMesh m = tessellate(s, &free_space);
   std::vector<int64_t> remap(m.positions.size(), -1);
   for (uint32_t i : m.indices) {
     if (remap[i] >= 0) continue;
@@ -81,17 +83,18 @@ void write_ply(const fs::path& out, const MeshBuffer& b, const std::string& comm
 
 std::vector<fs::path> export_ply(const TexelModel& model, const fs::path& out, const PlyExportOptions& opts) {
   std::vector<fs::path> written;
+  const FreeSpace free_space(model);
   if (opts.per_scan) {
     for (const TexelImage& s : model.scans) {
       MeshBuffer b;
-      append_scan(b, s);
+      append_scan(b, s, free_space);
       fs::path p = out.parent_path() / (out.stem().string() + "_" + s.name + ".ply");
       write_ply(p, b, "texel scan " + s.name);
       written.push_back(p);
     }
   } else {
     MeshBuffer b;
-    for (const TexelImage& s : model.scans) append_scan(b, s);
+    for (const TexelImage& s : model.scans) append_scan(b, s, free_space);
     write_ply(out, b, fmt::format("texel model, {} scans", model.scans.size()));
     written.push_back(out);
   }

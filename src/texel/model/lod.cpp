@@ -21,7 +21,7 @@ int lod_level_count(int w, int h, int max_levels) {
   return n;
 }
 
-std::vector<LodLevel> build_lod(const TexelImage& s, int max_levels) {
+std::vector<LodLevel> build_lod(const TexelImage& s, int max_levels, const FreeSpace* free_space) {
   const int W = s.grid.w, H = s.grid.h;
   const int count = lod_level_count(W, H, max_levels);
   std::vector<LodLevel> levels(static_cast<size_t>(count));
@@ -42,7 +42,7 @@ std::vector<LodLevel> build_lod(const TexelImage& s, int max_levels) {
         unsigned bits = 0;
         float lo = 1.0f;
         auto emit = [&](uint32_t a, uint32_t b, uint32_t c, unsigned bit) {
-          const double rho = triangle_rho_of(s, a, b, c);
+          const double rho = triangle_rho_of(s, a, b, c, free_space);
           if (!(rho < kRhoDrop)) return;
           const float a_t = static_cast<float>(triangle_reliability(rho));
           lv.indices.insert(lv.indices.end(), {a, b, c});

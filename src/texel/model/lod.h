@@ -15,6 +15,10 @@
 #include "texel/model/texel_image.h"
 
 namespace texel {
+class FreeSpace;
+}
+
+namespace texel {
 
 constexpr int kMaxLodLevels = 6;
 
@@ -36,7 +40,8 @@ inline uint16_t pack_cell(unsigned bits, float child_a_t) {
 inline float cell_child_a_t(uint16_t cell) { return static_cast<float>(cell >> 2) / 16383.0f; }
 
 // Levels 0 .. n-1; level 0 draws exactly surviving_triangles().
-std::vector<LodLevel> build_lod(const TexelImage& scan, int max_levels = kMaxLodLevels);
+std::vector<LodLevel> build_lod(const TexelImage& scan, int max_levels = kMaxLodLevels,
+                                const FreeSpace* free_space = nullptr);
 
 // How many levels a w x h grid has (at most max_levels; a level needs at least 2 x 2 corners).
 int lod_level_count(int w, int h, int max_levels = kMaxLodLevels);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "texel/model/free_space.h"
 #include "texel/model/reliability.h"
 
 namespace texel {
@@ -81,15 +82,20 @@ std::vector<Vec3f> estimate_normals(const TexelImage& s) {
   return out;
 }
 
-double triangle_rho_of(const TexelImage& s, uint32_t a, uint32_t b, uint32_t c) {
+double triangle_rho_of(const TexelImage& s, uint32_t a, uint32_t b, uint32_t c, const FreeSpace* free_space) {
   auto p = [&](uint32_t i) { return s.point_sensor(static_cast<int>(i % s.grid.w), static_cast<int>(i / s.grid.w)); };
   const Vec3d pa = p(a), pb = p(b), pc = p(c);
   const double longest = std::max({(pa - pb).norm(), (pb - pc).norm(), (pc - pa).norm()});
   const double rbar = (s.range[a] + s.range[b] + s.range[c]) / 3.0;
-  return triangle_rho(longest, rbar, s.theta, s.noise.total(rbar, s.theta));
+  const double rho = triangle_rho(longest, rbar, s.theta, s.noise.total(rbar, s.theta));
+  if (free_space && rho > kFreeSpaceRho && rho < kRhoDrop) {
+    const Vec3d centre = (s.world_from_sensor() * ((pa + pb + pc) / 3).homogeneous()).head<3>();
+    if (free_space->seen_through(s, centre)) return kRhoDrop;
+  }
+  return rho;
 }
 
-ScanMesh tessellate(const TexelImage& s) {
+ScanMesh tessellate(const TexelImage& s, const FreeSpace* free_space) {
   ScanMesh m;
   const int w = s.grid.w, h = s.grid.h;
   const Mat4d wfs = s.world_from_sensor();
@@ -108,15 +114,16 @@ ScanMesh tessellate(const TexelImage& s) {
       m.normals[i] = (rot * normals[i].cast<double>()).cast<float>();
       if (auto px = s.color_pixel(ps)) m.texcoords[i] = Eigen::Vector2f(px->x() / cw, px->y() / ch);
     }
-  m.rejected = surviving_triangles(s, m.indices, m.triangle_reliability);
+  m.rejected = surviving_triangles(s, m.indices, m.triangle_reliability, free_space);
   return m;
 }
 
-size_t surviving_triangles(const TexelImage& s, std::vector<uint32_t>& indices, std::vector<float>& a_t) {
+size_t surviving_triangles(const TexelImage& s, std::vector<uint32_t>& indices, std::vector<float>& a_t,
+                           const FreeSpace* free_space) {
   const int w = s.grid.w, h = s.grid.h;
   size_t rejected = 0;
   auto emit = [&](uint32_t a, uint32_t b, uint32_t c) {
-    const double rho = triangle_rho_of(s, a, b, c);
+    const double rho = triangle_rho_of(s, a, b, c, free_space);
     if (!(rho < kRhoDrop)) {
       ++rejected;
       return;

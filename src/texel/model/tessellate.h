@@ -8,6 +8,10 @@
 #include "texel/model/texel_image.h"
 
 namespace texel {
+class FreeSpace;
+}
+
+namespace texel {
 
 // Per-sample normals in sensor axes (zero where no return or no usable neighbours).
 std::vector<Vec3f> estimate_normals(const TexelImage& scan);
@@ -22,16 +26,20 @@ struct ScanMesh {
 };
 
 // Cell (u, v) is split into (u,v)-(u,v+1)-(u+1,v) and (u+1,v)-(u,v+1)-(u+1,v+1); the GPU draws
-// the same triangles in the same order (render/gpu_scans.cpp builds them at upload).
-ScanMesh tessellate(const TexelImage& scan);
+// the same triangles in the same order (render/gpu_scans.cpp builds them at upload). With
+// free-space evidence (free_space.h), triangles another scan sees through are dropped too.
+ScanMesh tessellate(const TexelImage& scan, const FreeSpace* free_space = nullptr);
 
 // The triangles the discontinuity test keeps (DESIGN.md §4), in that order and cell split: cells
 // in row order; a triangle touching a sample without a return is not drawn, nor one with rho >= 6.
 // Appends three grid indices and a_t per kept triangle; returns how many were rejected. The GPU
 // draws exactly these (render/gpu_scans.cpp).
-size_t surviving_triangles(const TexelImage& scan, std::vector<uint32_t>& indices, std::vector<float>& a_t);
+size_t surviving_triangles(const TexelImage& scan, std::vector<uint32_t>& indices, std::vector<float>& a_t,
+                           const FreeSpace* free_space = nullptr);
 
-// rho of the triangle with grid samples a, b, c (all valid), DESIGN.md §4.
-double triangle_rho_of(const TexelImage& scan, uint32_t a, uint32_t b, uint32_t c);
+// rho of the triangle with grid samples a, b, c (all valid), DESIGN.md §4; kRhoDrop (not drawn)
+// when rho > kFreeSpaceRho and free_space says another scan sees through its centre.
+double triangle_rho_of(const TexelImage& scan, uint32_t a, uint32_t b, uint32_t c,
+                       const FreeSpace* free_space = nullptr);
 
 }  // namespace texel

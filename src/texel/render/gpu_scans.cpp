@@ -9,6 +9,7 @@
 #include "texel/core/log.h"
 #include "texel/gpu/context.h"
 #include "texel/gpu/limits.h"
+#include "texel/model/free_space.h"
 #include "texel/model/reliability.h"
 #include "texel/model/tessellate.h"
 
@@ -94,8 +95,9 @@ ScanGpu scan_params(const TexelImage& s, int layer, int index, int group) {
   return p;
 }
 
-GpuScans::GpuScans(const TexelModel& model) {
+GpuScans::GpuScans(const TexelModel& model, const std::vector<int>& no_evidence) {
   StageTimer timer("upload scans");
+  const FreeSpace free_space(model, no_evidence);
   const size_t n = model.scans.size();
   static_assert(static_cast<int>(DepthModel::Pinhole) == 0 && static_cast<int>(DepthModel::Spherical) == 1 &&
                 static_cast<int>(DepthModel::Xyz) == 2, "scan_common.glsl codes depth models 0, 1, 2");
@@ -204,7 +206,7 @@ GpuScans::GpuScans(const TexelModel& model) {
         }
         ScanMemory& mem = memory_[static_cast<size_t>(index)];
         mem.textures += samples * (4 + 4 + (g.rays ? 16 : 0));
-        const std::vector<LodLevel> lod = build_lod(s, g.levels);
+        const std::vector<LodLevel> lod = build_lod(s, g.levels, &free_space);
         TEXEL_CHECK(static_cast<int>(lod.size()) == g.levels, "LOD levels of one group must agree");
         for (int L = 0; L < g.levels; ++L) {
           const LodLevel& lv = lod[static_cast<size_t>(L)];

@@ -56,8 +56,10 @@ inline GLuint lod_instance(int index, int level) { return static_cast<GLuint>(in
 
 class GpuScans {
  public:
-  // Uploads every scan (the context must be current).
-  explicit GpuScans(const TexelModel& model);
+  // Uploads every scan (the context must be current). Triangles another scan sees through are
+  // not drawn (model/free_space.h); the scans in `no_evidence` (those a frame excludes) give no
+  // such evidence, so an excluded scan does not shape what is drawn.
+  explicit GpuScans(const TexelModel& model, const std::vector<int>& no_evidence = {});
   const std::vector<ScanGroup>& groups() const { return groups_; }
   GLuint params() const { return params_.id(); }
   // Buffer texture (R32F) of a_t per surviving triangle, all scans and levels (ScanTriangles::triangle_base).
