@@ -14,20 +14,10 @@
 #include "texel/io/importers.h"
 
 using namespace texel;
+using test::error_of;
 namespace fs = std::filesystem;
 
 namespace {
-
-// Runs fn and returns the texel::Error message (empty when nothing was thrown).
-template <typename F>
-std::string error_of(F&& fn) {
-  try {
-    fn();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 void write_text(const fs::path& p, const std::string& s) { std::ofstream(p, std::ios::binary) << s; }
 

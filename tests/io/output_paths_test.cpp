@@ -18,6 +18,7 @@
 #include "texel/io/atomic_file.h"
 
 using namespace texel;
+using test::error_of;
 namespace fs = std::filesystem;
 
 namespace {
@@ -28,16 +29,6 @@ std::string slurp(const fs::path& p) {
 }
 
 void write_text(const fs::path& p, const std::string& s) { std::ofstream(p, std::ios::binary) << s; }
-
-template <typename F>
-std::string error_of(F&& fn) {
-  try {
-    fn();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 // Names in `dir` other than `keep` (left-over temporaries).
 std::vector<std::string> others(const fs::path& dir, std::initializer_list<const char*> keep) {

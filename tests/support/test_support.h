@@ -3,9 +3,21 @@
 #include <filesystem>
 #include <string>
 
+#include "texel/core/error.h"
 #include "texel/model/texel_image.h"
 
 namespace texel::test {
+
+// Runs fn and returns the texel::Error message (empty when nothing was thrown).
+template <typename F>
+std::string error_of(F&& fn) {
+  try {
+    fn();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
 
 // A fresh, empty folder for the running test (removed and recreated on each call with a new tag).
 std::filesystem::path temp_dir(const std::string& tag = "");
