@@ -1,4 +1,5 @@
 // texel render: one view of a model to a PNG (and optionally its z-depth to EXR).
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <optional>
@@ -62,6 +63,13 @@ Runner add_render(CLI::App& app, Global&) {
         fail(o->depth_out, "--out and --depth-out name the same file (" + o->out + ")");
     }
     const TexelModel model = load_dataset(o->dataset);
+    {
+      std::vector<int> ex = opts.exclude_scans;
+      std::sort(ex.begin(), ex.end());
+      ex.erase(std::unique(ex.begin(), ex.end()), ex.end());
+      if (!model.scans.empty() && ex.size() >= model.scans.size() && ex.back() < static_cast<int>(model.scans.size()))
+        spdlog::warn("--exclude-scan leaves out every scan: the image is the background only");
+    }
     CameraView view = o->camera.empty() ? render::select_view(model, o->view) : load_camera_json(o->camera);
     view = render::resize_view(view, o->width, o->height);
     auto ctx = gpu::create_headless_context();

@@ -173,6 +173,17 @@ TEST(Importers, SevenScenesBrokenInputNamesTheFile) {
   EXPECT_NE(e.find("camera-intrinsics.txt: focal lengths must be > 0"), std::string::npos) << e;
 }
 
+TEST(Importers, SevenScenesColourFramesWithoutAPoseAreReported) {
+  const fs::path dir = test::sevenscenes_subset(test::temp_dir() / "7s", {"frame-000200", "frame-000210"});
+  fs::remove(dir / "frame-000210.pose.txt");
+  const test::CmdResult r = test::run_cli("info " + test::shell_quote(dir.string()));
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("1 colour frame(s) without a .pose.txt are skipped (the first: frame-000210.color.jpg)"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.out.find("1 scans"), std::string::npos) << r.out;
+}
+
 TEST(Importers, TumReproducesTheSevenScenesFrames) {
   const std::vector<std::string> ids = {"frame-000200", "frame-000300", "frame-000390"};
   const auto fx = test::make_tum_fixture(test::temp_dir() / "tum", ids);

@@ -58,6 +58,20 @@ TexelModel load_7scenes(const fs::path& dir, const LoadOptions&) {
   if (fs::exists(kfile, ec)) k = read_intrinsics(kfile);
   else spdlog::warn("{}: no camera-intrinsics.txt; assuming the 7-Scenes Kinect values (f 585, c 320 240)", dir.string());
   spdlog::info("7scenes: {} frames", ids.size());
+  // A colour image without a pose file cannot be placed: say so rather than drop it unseen.
+  size_t unposed = 0;
+  std::string first;
+  for (const fs::path& p : importer::list_files(dir, {".png", ".jpg"})) {
+    const std::string n = p.filename().string();
+    const size_t dot = n.rfind(".color.");
+    if (n.rfind("frame-", 0) != 0 || dot == std::string::npos) continue;
+    const std::string id = n.substr(0, dot);
+    if (!std::binary_search(ids.begin(), ids.end(), id)) {
+      if (unposed++ == 0) first = n;
+    }
+  }
+  if (unposed > 0)
+    spdlog::warn("{}: {} colour frame(s) without a .pose.txt are skipped (the first: {})", dir.string(), unposed, first);
 
   TexelModel model;
   model.root = dir;

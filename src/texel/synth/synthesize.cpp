@@ -27,7 +27,7 @@ constexpr double kPi = 3.14159265358979323846;
 // Stream purposes for derive_seed: each kind of randomness has its own stream.
 constexpr uint64_t kLadarStream = 1, kPoseErrorStream = 2;
 
-[[noreturn]] void bad_option(const std::string& msg) { throw Error("synth: " + msg); }
+[[noreturn]] void bad_option(const std::string& msg) { throw Error(msg); }  // the CLI names the command
 
 // 16-bit PNG depth: refuses a --depth-unit that cannot hold this scan's values (`d`, metres, 0 =
 // no return) faithfully (SynthOptions::depth_unit): a value beyond 65534 units, or a rounding
