@@ -164,3 +164,26 @@ TEST(Camera, ClipFromCameraMatchesProjection) {
   EXPECT_NEAR((m * Vec4d(0, 0, -0.1, 1)).z() / 0.1, -1, 1e-9);
   EXPECT_NEAR((m * Vec4d(0, 0, -100, 1)).z() / 100, 1, 1e-9);
 }
+
+TEST(Camera, GridPositionInvertsUnitRay) {
+  DepthGrid pin;
+  pin.w = 40;
+  pin.h = 30;
+  pin.pinhole.fx = pin.pinhole.fy = 35;
+  pin.pinhole.cx = 20;
+  pin.pinhole.cy = 15;
+  DepthGrid sph;
+  sph.model = DepthModel::Spherical;
+  sph.w = 90;
+  sph.h = 16;
+  sph.sphere = {-1.5, 1.5, -0.3, 0.2};
+  for (const DepthGrid* g : {&pin, &sph})
+    for (int v : {0, 7, g->h - 1})
+      for (int u : {0, 13, g->w - 1}) {
+        const auto uv = g->position(2.5 * g->unit_ray(u, v));
+        ASSERT_TRUE(uv.has_value());
+        EXPECT_NEAR(uv->x(), u + 0.5, 1e-9);
+        EXPECT_NEAR(uv->y(), v + 0.5, 1e-9);
+      }
+  EXPECT_FALSE(pin.position(Vec3d(0, 0, 1)).has_value());  // behind the sensor
+}

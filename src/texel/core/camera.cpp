@@ -1,5 +1,6 @@
 #include "texel/core/camera.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -85,6 +86,21 @@ const char* to_string(DepthModel m) {
 }
 
 const char* to_string(DepthType t) { return t == DepthType::Z ? "z" : "range"; }
+
+std::optional<Vec2d> DepthGrid::position(const Vec3d& p) const {
+  if (model == DepthModel::Pinhole) {  // unit_ray's inverse: no distortion, as Intrinsics::ray
+    if (!(-p.z() > 1e-12)) return std::nullopt;
+    return Vec2d(pinhole.fx * p.x() / -p.z() + pinhole.cx, pinhole.fy * -p.y() / -p.z() + pinhole.cy);
+  }
+  if (model != DepthModel::Spherical) return std::nullopt;
+  const double r = p.norm();
+  if (!(r > 0)) return std::nullopt;
+  const double el = std::asin(std::clamp(p.y() / r, -1.0, 1.0)), az = std::atan2(p.x(), -p.z());
+  const Vec2d uv((az - sphere.az_min) / (sphere.az_max - sphere.az_min) * w,
+                 (sphere.el_max - el) / (sphere.el_max - sphere.el_min) * h);
+  if (!uv.allFinite()) return std::nullopt;
+  return uv;
+}
 
 Vec3d DepthGrid::unit_ray(int u, int v) const {
   if (model == DepthModel::Spherical) {

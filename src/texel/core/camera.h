@@ -63,6 +63,9 @@ struct DepthGrid {
 
   // Unit ray direction of sample (u, v), pinhole and spherical models.
   Vec3d unit_ray(int u, int v) const;
+  // Its inverse: the continuous grid position (u + 0.5, v + 0.5 at sample centres) of a point in
+  // sensor axes; nullopt behind a pinhole sensor, at the origin, or for an xyz grid.
+  std::optional<Vec2d> position(const Vec3d& p_sensor) const;
   // Angular pitch theta_i (DESIGN.md §3); for xyz grids it is measured, see TexelImage.
   double angular_pitch() const;
 };

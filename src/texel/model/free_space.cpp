@@ -1,32 +1,9 @@
 #include "texel/model/free_space.h"
 
 #include <cmath>
+#include <optional>
 
 namespace texel {
-
-namespace {
-
-// Continuous grid position (u + 0.5, v + 0.5 at sample centres) of a point in sensor axes;
-// false when the grid does not see it (behind a pinhole sensor, an xyz grid).
-bool grid_position(const DepthGrid& g, const Vec3d& q, double& u, double& v) {
-  if (g.model == DepthModel::Pinhole) {
-    if (!(-q.z() > 1e-9)) return false;
-    u = g.pinhole.fx * q.x() / -q.z() + g.pinhole.cx;
-    v = g.pinhole.fy * -q.y() / -q.z() + g.pinhole.cy;
-    return true;
-  }
-  if (g.model == DepthModel::Spherical) {
-    const double r = q.norm();
-    if (!(r > 0)) return false;
-    const double el = std::asin(std::clamp(q.y() / r, -1.0, 1.0)), az = std::atan2(q.x(), -q.z());
-    u = (az - g.sphere.az_min) / (g.sphere.az_max - g.sphere.az_min) * g.w;
-    v = (g.sphere.el_max - el) / (g.sphere.el_max - g.sphere.el_min) * g.h;
-    return std::isfinite(u) && std::isfinite(v);
-  }
-  return false;
-}
-
-}  // namespace
 
 FreeSpace::FreeSpace(const TexelModel& model, const std::vector<int>& without)
     : model_(model), use_(model.scans.size(), true) {
@@ -41,10 +18,10 @@ bool FreeSpace::seen_through(const TexelImage& self, const Vec3d& world) const {
     const TexelImage& j = model_.scans[k];
     if (!use_[k] || &j == &self || j.grid.w < 2 || j.grid.h < 2) continue;
     const Vec3d q = (sensor_from_world_[k] * world.homogeneous()).head<3>();
-    double u = 0, v = 0;
-    if (!grid_position(j.grid, q, u, v)) continue;
+    const std::optional<Vec2d> uv = j.grid.position(q);
+    if (!uv) continue;
     // The four samples whose centres surround the point.
-    const int u0 = static_cast<int>(std::floor(u - 0.5)), v0 = static_cast<int>(std::floor(v - 0.5));
+    const int u0 = static_cast<int>(std::floor(uv->x() - 0.5)), v0 = static_cast<int>(std::floor(uv->y() - 0.5));
     if (u0 < 0 || v0 < 0 || u0 + 1 >= j.grid.w || v0 + 1 >= j.grid.h) continue;
     const double d = q.norm();
     const double margin = 3 * std::sqrt(2.0) * j.noise.total(d, j.theta) + 2 * d * j.theta;

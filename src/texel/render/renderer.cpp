@@ -47,7 +47,11 @@ struct Renderer::Impl {
 
   // An excluded scan must not shape the others either: their triangles are dropped where other
   // scans see through them (model/free_space.h), so a new exclusion set uploads them again.
+  // Throws on an index outside the model.
   void use_exclusions(std::vector<int> excluded) {
+    for (int k : excluded)
+      if (k < 0 || k >= static_cast<int>(model.scans.size()))
+        throw Error(fmt::format("--exclude-scan {}: the model has {} scans (0-based)", k, model.scans.size()));
     std::sort(excluded.begin(), excluded.end());
     excluded.erase(std::unique(excluded.begin(), excluded.end()), excluded.end());
     if (excluded == evidence_excluded) return;
@@ -57,9 +61,6 @@ struct Renderer::Impl {
 
   // The scans drawn this frame, group by group, each at its level of detail (scan_select.h).
   std::vector<GroupDraw> plan(const CameraView& view, const RenderOptions& opts, bool composite) {
-    for (int k : opts.exclude_scans)
-      if (k >= static_cast<int>(model.scans.size()))
-        throw Error(fmt::format("--exclude-scan {}: the model has {} scans (0-based)", k, model.scans.size()));
     use_exclusions(opts.exclude_scans);
     const std::vector<ScanChoice> choice = select_scans(scans.bounds(), view, opts, composite);
     stats = FrameStats{};
@@ -271,10 +272,7 @@ Renderer::~Renderer() {
 RenderResult Renderer::render(const CameraView& view, const RenderOptions& opts) {
   // Before the clock: a new exclusion set's upload is not frame time.
   impl_->ctx.make_current();
-  const size_t n = impl_->model.scans.size();
-  if (std::all_of(opts.exclude_scans.begin(), opts.exclude_scans.end(),
-                  [n](int k) { return k >= 0 && static_cast<size_t>(k) < n; }))
-    impl_->use_exclusions(opts.exclude_scans);  // (a bad index is plan()'s error)
+  impl_->use_exclusions(opts.exclude_scans);  // plan() then finds it done
   const auto start = std::chrono::steady_clock::now();
   impl_->frame(view, opts, 0, false);
   glFinish();
