@@ -1,4 +1,5 @@
 // texel synth: synthetic texel images with ground-truth views (texel/synth/synthesize.h).
+#include <cmath>
 #include <cstdio>
 #include <sstream>
 
@@ -17,7 +18,7 @@ void parse_size(const std::string& flag, const std::string& s, int& w, int& h) {
   char x = 0, extra = 0;
   std::istringstream in(s);
   if (!(in >> w >> x >> h) || (x != 'x' && x != 'X') || (in >> extra))
-    throw Error(fmt::format("synth: {} expects WxH (e.g. 320x240), got '{}'", flag, s));
+    throw Error(fmt::format("{} expects WxH (e.g. 320x240), got '{}'", flag, s));
 }
 
 // "a,b,c" -> n numbers (n_min..n_max of them).
@@ -34,10 +35,10 @@ std::vector<double> parse_numbers(const std::string& flag, const std::string& s,
     } catch (const std::exception&) {
       used = 0;
     }
-    if (used == 0 || used != item.size()) throw Error(fmt::format("synth: {} expects {}, got '{}'", flag, form, s));
+    if (used == 0 || used != item.size()) throw Error(fmt::format("{} expects {}, got '{}'", flag, form, s));
     v.push_back(d);
   }
-  if (v.size() < n_min || v.size() > n_max) throw Error(fmt::format("synth: {} expects {}, got '{}'", flag, form, s));
+  if (v.size() < n_min || v.size() > n_max) throw Error(fmt::format("{} expects {}, got '{}'", flag, form, s));
   return v;
 }
 
@@ -47,7 +48,7 @@ Runner add_synth(CLI::App& app, Global&) {
   struct Opts {
     synth::SynthOptions s;
     std::string out, scene, color_size, test_size, depth_size, depth_type = "range", depth_format = "exr", noise, pose_error,
-        poses = "ring", radius, look_at;
+        pose_error_scans, poses = "ring", radius, look_at;
     double height = 0;
     bool has_height = false;
   };
@@ -77,6 +78,9 @@ Runner add_synth(CLI::App& app, Global&) {
   app.add_option("--dropout", o->s.ladar.dropout, "Probability that a return is lost")->capture_default_str();
   app.add_option("--max-range", o->s.ladar.max_range, "Maximum ladar range, metres (0 = no limit)")->capture_default_str();
   app.add_option("--pose-error", o->pose_error, "Registration error DEG,M written into transforms.json [0,0]");
+  app.add_option("--pose-error-scans", o->pose_error_scans,
+                 "Scans that get the pose error: 'all' or 0-based indices I,J,... [every scan but 0, the anchor "
+                 "`texel register` holds fixed by default, so a registered model stays in the truth's frame]");
   app.add_option("--poses", o->poses, "Pose generator: 'ring', 'cap' (random on a sphere cap) or a pose JSON file")
       ->capture_default_str();
   app.add_option("--radius", o->radius, "Camera distance R or range RMIN,RMAX from the look-at point (default: fit the scene)");
@@ -91,10 +95,10 @@ Runner add_synth(CLI::App& app, Global&) {
     if (!o->depth_size.empty()) parse_size("--depth-size", o->depth_size, s.depth_w, s.depth_h);
     if (o->depth_type == "z") s.depth_type = DepthType::Z;
     else if (o->depth_type == "range") s.depth_type = DepthType::Range;
-    else throw Error(fmt::format("synth: --depth-type must be 'z' or 'range', got '{}'", o->depth_type));
+    else throw Error(fmt::format("--depth-type must be 'z' or 'range', got '{}'", o->depth_type));
     if (o->depth_format == "exr") s.depth_format = synth::DepthFormat::Exr;
     else if (o->depth_format == "png16") s.depth_format = synth::DepthFormat::Png16;
-    else throw Error(fmt::format("synth: --depth-format must be 'exr' or 'png16', got '{}'", o->depth_format));
+    else throw Error(fmt::format("--depth-format must be 'exr' or 'png16', got '{}'", o->depth_format));
     if (!o->noise.empty()) {
       const auto v = parse_numbers("--noise", o->noise, 2, 2, "SIGMA0,SIGMA1");
       s.ladar.sigma0 = v[0];
@@ -105,6 +109,13 @@ Runner add_synth(CLI::App& app, Global&) {
       s.pose_error_deg = v[0];
       s.pose_error_m = v[1];
     }
+    if (o->pose_error_scans == "all") s.pose_error_all = true;
+    else if (!o->pose_error_scans.empty())
+      for (double v : parse_numbers("--pose-error-scans", o->pose_error_scans, 1, 1u << 20, "'all' or indices I,J,...")) {
+        if (v != std::floor(v) || v < 0 || v > 1e6)
+          throw Error(fmt::format("--pose-error-scans expects 'all' or 0-based indices, got '{}'", o->pose_error_scans));
+        s.pose_error_scans.push_back(static_cast<int>(v));
+      }
     if (o->poses == "ring") s.poses.kind = synth::PoseKind::Ring;
     else if (o->poses == "cap") s.poses.kind = synth::PoseKind::Cap;
     else {

@@ -81,14 +81,16 @@ void check_synth(DepthType type, int depth_w = 0, int depth_h = 0, int scans = 0
   EXPECT_GT(std::sqrt(ratio2), 0.2);
 }
 
-// `texel synth --scene SCENE --seed SEED --pose-error 1,0.02` into DIR/in; returns DIR.
-fs::path synth_with_pose_error(const fs::path& scene, uint64_t seed) {
+// `texel synth --scene SCENE --seed SEED --pose-error 1,0.02` into DIR/in; returns DIR. `all`:
+// scan 0 (the fixed one) gets the error too.
+fs::path synth_with_pose_error(const fs::path& scene, uint64_t seed, bool all = false) {
   const fs::path dir = temp_dir();
   synth::SynthOptions o;
   o.scene = scene;
   o.seed = seed;
   o.pose_error_deg = 1;
   o.pose_error_m = 0.02;
+  o.pose_error_all = all;
   synth::synthesize(o, dir / "in");
   return dir;
 }
@@ -121,18 +123,23 @@ TEST(RegisterSynth, ASlideAlongAOneFaceAnchorIsFlagged) {
 // The WaterBottle glTF (its geometry in tests/data, with a small texture) is nearly a surface of
 // revolution: its turn about the axis is held only by the cap and the shoulder. Seed 1 passes the
 // degeneracy checks at the input poses (eigenvalue ratios 0.015-0.029) and used to be "refined"
-// into a 90-degree, 0.7 m wrong minimum with a lower loss; the divergence check (a pair that loses
-// its overlap) now stops it, poses unchanged.
+// into a wrong minimum with a lower loss: a 90-degree, 0.7 m turn with scan 0 perturbed too (the
+// divergence check, a pair that loses its overlap, caught that one), 7.5 degrees / 61 mm with scan
+// 0 exact (every pair kept half its overlap). The joint step then moves scans by 4-10 finest
+// correspondence gates from the pose graph's solution (rooms and captures: 0.02-0.2), which now
+// stops it, poses unchanged.
 TEST(RegisterSynth, ASurfaceOfRevolutionIsNotRefinedIntoAWrongMinimum) {
-  const fs::path dir = synth_with_pose_error(data_dir() / "gltf-waterbottle-geometry", 1);
-  const reg::RegisterReport r = reg::register_dataset(dir / "in", dir / "out", reg::RegisterOptions{});
-  std::fputs(reg::format_report(r).c_str(), stdout);
-  EXPECT_FALSE(r.refined);
-  EXPECT_NE(r.message.find("diverged"), std::string::npos) << r.message;
-  const TexelModel in = load_dataset(dir / "in"), out = load_dataset(dir / "out");
-  ASSERT_EQ(in.scans.size(), out.scans.size());
-  for (size_t k = 0; k < in.scans.size(); ++k)
-    EXPECT_LT((in.scans[k].world_from_color - out.scans[k].world_from_color).norm(), 1e-9) << k;
+  for (const bool all : {false, true}) {
+    const fs::path dir = synth_with_pose_error(data_dir() / "gltf-waterbottle-geometry", 1, all);
+    const reg::RegisterReport r = reg::register_dataset(dir / "in", dir / "out", reg::RegisterOptions{});
+    std::fputs(reg::format_report(r).c_str(), stdout);
+    EXPECT_FALSE(r.refined) << "scan 0 perturbed: " << all;
+    EXPECT_NE(r.message.find("correspondence gate"), std::string::npos) << r.message;
+    const TexelModel in = load_dataset(dir / "in"), out = load_dataset(dir / "out");
+    ASSERT_EQ(in.scans.size(), out.scans.size());
+    for (size_t k = 0; k < in.scans.size(); ++k)
+      EXPECT_LT((in.scans[k].world_from_color - out.scans[k].world_from_color).norm(), 1e-9) << k;
+  }
 }
 
 TEST(RegisterReal, SevenScenesIsNotMadeWorse) {

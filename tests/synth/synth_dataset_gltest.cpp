@@ -126,15 +126,36 @@ TEST(SynthDataset, TruePosesRecordRegistrationError) {
       for (int c = 0; c < 4; ++c) m(r, c) = j[r][c].get<double>();
     return m;
   };
+  // Scan 0, the anchor `texel register` holds fixed by default, stays exact: registered with it
+  // fixed, the model lands in the truth's frame, where the test views are.
+  EXPECT_EQ(scans["texel_synth"]["pose_error_scans"], nlohmann::json::array({1, 2}));
   for (size_t i = 0; i < 3; ++i) {
     const auto& f = truth["frames"][i];
     EXPECT_EQ(f["file_path"], scans["frames"][i]["file_path"]);
     EXPECT_EQ(f["transform_matrix_written"], scans["frames"][i]["transform_matrix"]);
     const Mat4d t = mat(f["transform_matrix_true"]), w = mat(f["transform_matrix_written"]);
     const Eigen::AngleAxisd aa(Mat3d(t.block<3, 3>(0, 0).transpose() * w.block<3, 3>(0, 0)));
-    EXPECT_NEAR(aa.angle() * 180 / M_PI, 2.0, 1e-6);
-    EXPECT_NEAR((t.block<3, 1>(0, 3) - w.block<3, 1>(0, 3)).norm(), 0.03, 1e-9);
+    EXPECT_NEAR(aa.angle() * 180 / M_PI, i == 0 ? 0.0 : 2.0, 1e-6) << "scan " << i;
+    EXPECT_NEAR((t.block<3, 1>(0, 3) - w.block<3, 1>(0, 3)).norm(), i == 0 ? 0.0 : 0.03, 1e-9) << "scan " << i;
   }
+  // An explicit choice: the listed scans only, or every scan.
+  auto perturbed = [&](const SynthOptions& opts, const char* name) {
+    synthesize(opts, dir / name);
+    const auto t = nlohmann::json::parse(read_file(dir / name / "true_poses.json"));
+    std::vector<bool> moved;
+    for (const auto& f : t["frames"]) moved.push_back(f["transform_matrix_true"] != f["transform_matrix_written"]);
+    return moved;
+  };
+  SynthOptions listed = o;
+  listed.pose_error_scans = {0, 2};
+  EXPECT_EQ(perturbed(listed, "listed"), (std::vector<bool>{true, false, true}));
+  SynthOptions all = o;
+  all.pose_error_all = true;
+  EXPECT_EQ(perturbed(all, "all"), (std::vector<bool>{true, true, true}));
+  SynthOptions beyond = o;
+  beyond.pose_error_scans = {3};
+  EXPECT_THROW(synthesize(beyond, dir / "beyond"), Error);
+  EXPECT_FALSE(fs::exists(dir / "beyond"));
 }
 
 TEST(SynthCli, WritesADatasetThatInfoLoads) {
@@ -163,7 +184,17 @@ TEST(SynthCli, WritesADatasetThatInfoLoads) {
   EXPECT_EQ(bad.code, 1);
   EXPECT_NE(bad.err.find("--color-size"), std::string::npos) << bad.err;
   EXPECT_EQ(std::count(bad.err.begin(), bad.err.end(), '\n'), 1) << bad.err;
+  EXPECT_EQ(bad.err.find("synth: synth:"), std::string::npos) << bad.err;
   EXPECT_FALSE(fs::exists(dir / "x"));
+  for (const char* scans : {"1.5", "-1", "all,2", "9"}) {
+    const auto e = test::run_cli("synth --out " + test::shell_quote((dir / "x").string()) +
+                                 " --scans 2 --test-views 0 --color-size 32x24 --depth-size 16x12 --pose-error 1,0.01"
+                                 " --pose-error-scans " + scans);
+    EXPECT_EQ(e.code, 1) << scans << ": " << e.err;
+    EXPECT_NE(e.err.find("--pose-error-scans"), std::string::npos) << e.err;
+    EXPECT_EQ(std::count(e.err.begin(), e.err.end(), '\n'), 1) << e.err;
+    EXPECT_FALSE(fs::exists(dir / "x")) << scans;
+  }
   const auto missing = test::run_cli("synth --out " + test::shell_quote((dir / "y").string()) + " --scene /nonexistent.gltf");
   EXPECT_EQ(missing.code, 1);
   EXPECT_NE(missing.err.find("/nonexistent.gltf"), std::string::npos) << missing.err;

@@ -34,12 +34,12 @@ struct IcpParams {
   double max_normal_angle_deg = 45;  // correspondences whose normals differ more are dropped
   double lambda_geometric = 0.968;   // colored: weight of the geometric term (Park et al.)
   double sigma_intensity = 0.03;     // colored: intensity noise (0..1 grey levels)
-  double convergence = 1e-5;
+  double convergence = 1e-5;    // a stage ends when |omega| and |t| (rad, m) fall below this
   // Levenberg-Marquardt style damping: eps * (mean translation curvature) * diag(L^2 x3, 1 x3)
   // is added to every Gauss-Newton matrix, so directions a pair leaves (nearly) unconstrained (a
   // shared floor leaves two shifts and a turn free) do not drift on noise. L: rotation_scale.
   double damping = 1e-4;
-  double rotation_scale = 1;    // metres: RMS distance of the points from the internal origin    // a stage ends when |omega| and |t| (rad, m) fall below this
+  double rotation_scale = 1;    // metres: RMS distance of the points from the internal origin
 };
 
 // One scan's subsampled samples in its sensor frame.

@@ -262,8 +262,10 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     if (!fixed[k]) pose[k] = twist_to_matrix(xi[k]) * pose[k];
 
   // Joint refinement over all pairs at the finest distance.
+  const std::vector<Mat4d> graph_pose = pose;
   int joint = 0;
-  double last_step = 0;
+  double last_step = 0, finest = 0;
+  for (const Edge& e : edges) finest = std::max(finest, e.schedule.back());
   for (; joint < opts.max_iterations; ++joint) {
     JointSystem sys(n);
     for (const Edge& e : edges) {
@@ -286,6 +288,19 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
       break;
     }
   }
+  // How far the joint step moved each scan from the pose graph's solution, as the largest
+  // displacement of its points: a refinement stays well inside the correspondence gate (rooms and
+  // captures 0.02-0.2 of it, a slide along one face 0.3-0.45); a scan that left it was not held by
+  // the overlap and wandered (a surface of revolution turning about its axis: 3.8).
+  size_t wandered = n;
+  for (size_t k = 0; k < n; ++k) {
+    if (fixed[k]) continue;
+    const Vec6 d = matrix_to_twist(pose[k] * graph_pose[k].inverse());
+    const double moved = d.head<3>().norm() * prm.rotation_scale + d.tail<3>().norm();
+    if (moved > rep.joint_moved_m) rep.joint_moved_m = moved, wandered = k;
+  }
+  spdlog::debug("joint step moved points up to {:.4g} m from the pose graph's solution (finest gate {:.4g} m)",
+                rep.joint_moved_m, finest);
   rep.joint_iterations = joint;
   rep.joint_converged = last_step < prm.convergence;
   rep.joint_last_step = last_step;
@@ -366,6 +381,11 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     return finish(fmt::format("nothing to refine: the refinement did not lower the residual (mean loss {:.4f} -> {:.4f}); "
                               "poses unchanged",
                               rep.loss_before, rep.loss_after));
+  if (wandered < n && rep.joint_moved_m > opts.wandered_gate * finest)
+    return finish(fmt::format("nothing to refine: the joint refinement moved scan {} by {:.1f} mm from the pose graph's "
+                              "solution, beyond the {:.1f} mm correspondence gate: the overlap does not hold the poses "
+                              "(a surface of revolution, a slide); poses unchanged",
+                              wandered, 1e3 * rep.joint_moved_m, 1e3 * opts.wandered_gate * finest));
   // A lower loss can still be a wrong minimum: on a surface of revolution a scan can turn about
   // the axis until it rests on another part of the object, and pairs that overlapped at the input
   // then lose their overlap (rooms and captures keep 97 % of it or more; docs/REGISTER.md).
@@ -413,6 +433,7 @@ json report_json(const RegisterReport& r) {
   j["joint_iterations"] = r.joint_iterations;
   j["joint_converged"] = r.joint_converged;
   j["joint_last_step"] = r.joint_last_step;
+  j["joint_moved_m"] = r.joint_moved_m;
   j["seconds"] = r.seconds;
   j["pairs"] = json::array();
   for (const auto& p : r.pairs)

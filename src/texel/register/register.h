@@ -30,6 +30,8 @@ struct RegisterOptions {
                                              // (a noisy plane: 0.47-0.64; docs/REGISTER.md) while
   double degenerate_noise_eigen = 0.01;      // its eigenvalue ratio is below this (planes to 2x the
                                              // default synth noise: 4e-3; rooms, captures: 0.017+)
+  double wandered_gate = 1.0;                // the joint step may move a scan's points by at most this many
+                                             //   finest correspondence gates, else the overlap did not hold it
   double diverged_overlap = 0.5;             // a pair overlapping >= 10 % at the input that keeps less
                                              // than this fraction of its overlap: the refinement diverged
   bool progress = true;                      // a progress bar on stderr (terminals only)
@@ -76,6 +78,7 @@ struct RegisterReport {
   // limit (a one-face view of a box: 0.5 mm per iteration after 20) marks a weakly constrained direction.
   bool joint_converged = true;
   double joint_last_step = 0;  // largest rotation (rad) or translation (m) of that last move
+  double joint_moved_m = 0;    // largest displacement of a scan's points by the joint step (m)
   double seconds = 0;
 };
 

@@ -105,6 +105,8 @@ void SynthOptions::Check() const {
   if (!finite_nonneg(ladar.max_range)) bad_option(fmt::format("--max-range must be >= 0 (0 = no limit), got {}", ladar.max_range));
   if (!finite_nonneg(pose_error_deg) || !finite_nonneg(pose_error_m) || pose_error_deg > 180)
     bad_option(fmt::format("--pose-error must be DEG,M with 0 <= DEG <= 180 and M >= 0, got {},{}", pose_error_deg, pose_error_m));
+  for (int k : pose_error_scans)
+    if (k < 0) bad_option(fmt::format("--pose-error-scans takes 0-based scan indices, got {}", k));
   for (const auto& r : {poses.radius_min, poses.radius_max})
     if (r && !(*r > 0 && std::isfinite(*r))) bad_option(fmt::format("--radius must be > 0, got {}", *r));
   if (poses.radius_min && poses.radius_max && *poses.radius_min > *poses.radius_max)
@@ -155,6 +157,21 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
   spdlog::info("synth: scene {} ({} triangles), {} scans {}x{} colour / {}x{} depth (beam oversampling {}), {} test views",
                scene.name, scene.triangle_count(), poses.scans.size(), kc.w, kc.h, kd.w, kd.h, m, poses.tests.size());
 
+  // Which scans get the pose error: checked here, where the pose set gives the scan count.
+  std::vector<bool> perturb(poses.scans.size(), false);
+  if (opts.pose_error_deg > 0 || opts.pose_error_m > 0) {
+    if (opts.pose_error_all) std::fill(perturb.begin(), perturb.end(), true);
+    else if (opts.pose_error_scans.empty()) std::fill(perturb.begin() + (perturb.empty() ? 0 : 1), perturb.end(), true);
+    for (int k : opts.pose_error_all ? std::vector<int>{} : opts.pose_error_scans) {
+      if (k >= static_cast<int>(perturb.size()))
+        bad_option(fmt::format("--pose-error-scans {}: there are {} scans (0-based)", k, perturb.size()));
+      perturb[k] = true;
+    }
+  }
+  json perturbed_scans = json::array();
+  for (size_t i = 0; i < perturb.size(); ++i)
+    if (perturb[i]) perturbed_scans.push_back(i);
+
   AtomicDir dir(out);
   const fs::path root = dir.path();
   for (const char* sub : {"images", "depth", "images_test", "depth_test"}) fs::create_directories(root / sub);
@@ -176,7 +193,8 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
                         {"dropout", opts.ladar.dropout},
                         {"max_range", opts.ladar.max_range},
                         {"pose_error_deg", opts.pose_error_deg},
-                        {"pose_error_m", opts.pose_error_m}};
+                        {"pose_error_m", opts.pose_error_m},
+                        {"pose_error_scans", perturbed_scans}};
   top["frames"] = json::array();
   json truth = {{"frames", json::array()}};
 
@@ -189,9 +207,8 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
     // Co-axial ladar: the depth sensor's pose is the colour camera's.
     const ImageF range = simulate_ladar(renderer, kd, pose, opts.ladar, derive_seed(opts.seed, kLadarStream, i));
     const std::string depth = write_depth(root, name, range, kd, opts);
-    const bool perturbed = opts.pose_error_deg > 0 || opts.pose_error_m > 0;
     const Mat4d written =
-        perturbed ? perturb_pose(pose, opts.pose_error_deg, opts.pose_error_m, derive_seed(opts.seed, kPoseErrorStream, i)) : pose;
+        perturb[i] ? perturb_pose(pose, opts.pose_error_deg, opts.pose_error_m, derive_seed(opts.seed, kPoseErrorStream, i)) : pose;
     top["frames"].push_back({{"file_path", image}, {"depth_file_path", depth}, {"transform_matrix", matrix_to_json(written)}});
     truth["frames"].push_back(
         {{"file_path", image}, {"transform_matrix_true", matrix_to_json(pose)}, {"transform_matrix_written", matrix_to_json(written)}});

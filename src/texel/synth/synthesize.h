@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "texel/core/camera.h"
 #include "texel/gpu/context.h"
@@ -37,6 +38,10 @@ struct SynthOptions {
   LadarOptions ladar;                // noise, beam, dropout, maximum range
   double pose_error_deg = 0;         // registration error written into transforms.json: rotation
   double pose_error_m = 0;           //   and translation of each written pose (true in true_poses)
+  std::vector<int> pose_error_scans; // the scans that get it; empty = every scan but scan 0, which
+                                     //   stays exact so that a model registered with scan 0 fixed
+                                     //   (`texel register`'s default) lands in the truth's frame
+  bool pose_error_all = false;       // every scan, scan 0 too (overrides pose_error_scans)
   PoseOptions poses;                 // ring (default), cap, or a pose file
 
   // Throws texel::Error with a one-line message on a bad value.
