@@ -42,7 +42,10 @@ Runner add_render(CLI::App& app, Global&) {
   };
   auto o = std::make_shared<Opts>();
   app.add_option("DATASET", o->dataset, "Dataset folder or transforms.json")->required();
-  app.add_option("--out", o->out, "Output PNG (RGBA, straight alpha: 0 where no scan covers)")->required();
+  app.add_option("--out", o->out,
+                 "Output image: PNG (RGBA, straight alpha: 0 where no scan covers), or by its extension JPEG, BMP (RGB) "
+                 "or TIFF (RGBA)")
+      ->required();
   app.add_option("--view", o->view, "scan:K (scan K's colour camera) or test:K (a test view), 0-based")
       ->capture_default_str();
   app.add_option("--camera", o->camera,
@@ -57,10 +60,14 @@ Runner add_render(CLI::App& app, Global&) {
     const render::RenderOptions opts = render_options(*args);
     // Refuse bad output paths before the (possibly long) load and render.
     check_output_file(o->out);
+    check_color_output_name(o->out);
     if (!o->depth_out.empty()) {
       check_output_file(o->depth_out);
       if (same_output(o->out, o->depth_out))
         fail(o->depth_out, "--out and --depth-out name the same file (" + o->out + ")");
+      if (const std::string ext = std::filesystem::path(o->depth_out).extension().string();
+          !ext.empty() && ext != ".exr" && ext != ".EXR")
+        fail(o->depth_out, "--depth-out writes OpenEXR (float metres): name it .exr, not '" + ext + "'");
     }
     const TexelModel model = load_dataset(o->dataset);
     {
@@ -79,7 +86,7 @@ Runner add_render(CLI::App& app, Global&) {
                  render::to_string(opts.mode), render::to_string(opts.compositor), r.gpu_ms);
     // Both outputs are written to temporaries first and put in place only when both succeeded,
     // so a failure leaves neither (and any older files stay as they were).
-    StagedFile png(o->out, encode_png(r.rgba));
+    StagedFile png(o->out, encode_color_for(o->out, r.rgba));
     std::optional<StagedFile> exr;
     if (!o->depth_out.empty()) exr.emplace(o->depth_out, encode_exr(r.depth));
     commit_together({&png, exr ? &*exr : nullptr});

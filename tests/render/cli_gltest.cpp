@@ -50,6 +50,44 @@ TEST(RenderCli, WritesPngAndDepth) {
   EXPECT_NEAR(d.values.at(40, 30), std::sqrt(4.25), 0.005);
 }
 
+// --out picks the format by its extension: a .jpg holds JPEG bytes (not PNG bytes under a JPEG
+// name), with the same picture; an extension texel cannot write is refused before rendering.
+TEST(RenderCli, OutputFormatFollowsTheExtension) {
+  const fs::path dir = temp_dir();
+  const fs::path ds = small_dataset(dir);
+  const std::string base = "render " + shell_quote(ds.string()) + " --mode best --view scan:1 --width 80 --height 60 --out ";
+  for (const char* name : {"a.jpg", "a.JPEG", "a.bmp", "a.tif"}) {
+    const auto r = run_cli(base + shell_quote((dir / name).string()));
+    ASSERT_EQ(r.code, 0) << name << ": " << r.err;
+    std::ifstream in(dir / name, std::ios::binary);
+    unsigned char magic[2] = {0, 0};
+    in.read(reinterpret_cast<char*>(magic), 2);
+    const std::string ext = fs::path(name).extension().string();
+    if (ext == ".bmp") {  // texel's loaders do not read BMP: the magic only
+      EXPECT_TRUE(magic[0] == 'B' && magic[1] == 'M') << name;
+      continue;
+    }
+    if (ext == ".tif") {
+      EXPECT_TRUE(magic[0] == 'I' && magic[1] == 'I') << name;
+    } else {
+      EXPECT_TRUE(magic[0] == 0xFF && magic[1] == 0xD8) << name;
+    }
+    const ImageU8 img = load_color(dir / name);
+    EXPECT_EQ(img.w, 80) << name;
+    EXPECT_TRUE(near_color(img, 40, 30, Eigen::Vector3i(200, 40, 40), ext == ".tif" ? 0 : 6)) << name;
+  }
+  const auto gif = run_cli(base + shell_quote((dir / "a.gif").string()));
+  EXPECT_EQ(gif.code, 1);
+  EXPECT_NE(gif.err.find("cannot write '.gif' images"), std::string::npos) << gif.err;
+  EXPECT_EQ(std::count(gif.err.begin(), gif.err.end(), '\n'), 1) << gif.err;
+  EXPECT_FALSE(fs::exists(dir / "a.gif"));
+  const auto depth = run_cli(base + shell_quote((dir / "b.png").string()) + " --depth-out " + shell_quote((dir / "d.png").string()));
+  EXPECT_EQ(depth.code, 1);
+  EXPECT_NE(depth.err.find("--depth-out writes OpenEXR"), std::string::npos) << depth.err;
+  EXPECT_FALSE(fs::exists(dir / "b.png"));
+  EXPECT_FALSE(fs::exists(dir / "d.png"));
+}
+
 TEST(RenderCli, CameraFileAndBackground) {
   const fs::path dir = temp_dir();
   const fs::path ds = small_dataset(dir);

@@ -1,5 +1,7 @@
 #include "texel/io/image_io.h"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -189,6 +191,45 @@ std::string encode_png(const ImageU8& img) {
 }
 
 void save_png(const fs::path& p, const ImageU8& img) { write_file_atomic(p, encode_png(img)); }
+
+namespace {
+
+// The OpenCV encoder extension for an output name ("" = not an image format texel writes).
+std::string output_codec(const fs::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
+  if (ext.empty() || ext == ".png") return ".png";
+  if (ext == ".jpg" || ext == ".jpeg") return ".jpg";
+  if (ext == ".bmp" || ext == ".tif" || ext == ".tiff") return ext;
+  return "";
+}
+
+}  // namespace
+
+void check_color_output_name(const fs::path& p) {
+  if (output_codec(p).empty())
+    throw Error(fmt::format("{}: cannot write '{}' images (use .png, .jpg, .jpeg, .bmp, .tif or .tiff)", p.string(),
+                            p.extension().string()));
+}
+
+std::string encode_color_for(const fs::path& p, const ImageU8& img) {
+  check_color_output_name(p);
+  const std::string codec = output_codec(p);
+  if (codec == ".png") return encode_png(img);
+  configure_opencv();
+  const int type = img.c == 1 ? CV_8UC1 : img.c == 3 ? CV_8UC3 : CV_8UC4;
+  cv::Mat m(img.h, img.w, type, const_cast<uint8_t*>(img.data.data()));
+  cv::Mat bgr;
+  // JPEG and BMP have no alpha: the colour channels already hold the background where alpha is 0.
+  const bool keep_alpha = codec == ".tif" || codec == ".tiff";
+  if (img.c == 3) cv::cvtColor(m, bgr, cv::COLOR_RGB2BGR);
+  else if (img.c == 4) cv::cvtColor(m, bgr, keep_alpha ? cv::COLOR_RGBA2BGRA : cv::COLOR_RGBA2BGR);
+  else bgr = m;
+  std::vector<uchar> buf;
+  const std::vector<int> params = codec == ".jpg" ? std::vector<int>{cv::IMWRITE_JPEG_QUALITY, 95} : std::vector<int>{};
+  if (!cv::imencode(codec, bgr, buf, params)) throw Error(fmt::format("{}: image encoding failed", p.string()));
+  return {reinterpret_cast<const char*>(buf.data()), buf.size()};
+}
 
 void save_png16(const fs::path& p, const ImageU16& img) {
   configure_opencv();

@@ -41,4 +41,11 @@ void save_exr(const std::filesystem::path& p, const ImageF& img);  // 1 or 3 cha
 std::string encode_png(const ImageU8& img);
 std::string encode_exr(const ImageF& img);
 
+// An output colour image in the format its name asks for, by extension (any case): ".png" or none
+// (a device, a pipe) -> PNG; ".jpg" / ".jpeg" -> JPEG, quality 95, alpha dropped (uncovered pixels
+// keep the background colour); ".bmp"; ".tif" / ".tiff". check_color_output_name throws
+// texel::Error naming the file for any other extension, before anything is rendered.
+void check_color_output_name(const std::filesystem::path& p);
+std::string encode_color_for(const std::filesystem::path& p, const ImageU8& img);
+
 }  // namespace texel
