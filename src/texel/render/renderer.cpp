@@ -21,7 +21,7 @@ namespace texel::render {
 struct Renderer::Impl {
   gpu::Context& ctx;
   const TexelModel& model;
-  GpuScans scans;
+  std::optional<GpuScans> scans;        // empty only while a new exclusion set is being uploaded
   std::vector<int> evidence_excluded;  // the scans `scans` was uploaded without free-space evidence from
   Shaders shaders;
   FrameTargets targets;
@@ -34,7 +34,7 @@ struct Renderer::Impl {
   bool scans_in_ubo = false;
   std::unique_ptr<CompositorPass> lists = make_lists_compositor();  // keeps its buffers between frames
 
-  Impl(gpu::Context& c, const TexelModel& m) : ctx(c), model(m), scans((c.make_current(), m)) {
+  Impl(gpu::Context& c, const TexelModel& m) : ctx(c), model(m), scans(std::in_place, (c.make_current(), m)) {
     // The scans' parameters as a uniform block when they fit one (scan_common.glsl says why).
     GLint max_block = 0;
     glGetIntegerv(GL_MAX_UNIFORM_BLOCK_SIZE, &max_block);
@@ -54,15 +54,17 @@ struct Renderer::Impl {
         throw Error(fmt::format("--exclude-scan {}: the model has {} scans (0-based)", k, model.scans.size()));
     std::sort(excluded.begin(), excluded.end());
     excluded.erase(std::unique(excluded.begin(), excluded.end()), excluded.end());
-    if (excluded == evidence_excluded) return;
-    scans = GpuScans(model, excluded);
+    if (scans && excluded == evidence_excluded) return;
+    // The old upload goes first, so a model near the GPU's memory never holds two.
+    scans.reset();
+    scans.emplace(model, excluded);
     evidence_excluded = std::move(excluded);
   }
 
   // The scans drawn this frame, group by group, each at its level of detail (scan_select.h).
   std::vector<GroupDraw> plan(const CameraView& view, const RenderOptions& opts, bool composite) {
     use_exclusions(opts.exclude_scans);
-    const std::vector<ScanChoice> choice = select_scans(scans.bounds(), view, opts, composite);
+    const std::vector<ScanChoice> choice = select_scans(scans->bounds(), view, opts, composite);
     stats = FrameStats{};
     covered_pending = false;  // a query not read for the last frame is dropped with it
     stats.levels.assign(model.scans.size(), -1);
@@ -70,7 +72,7 @@ struct Renderer::Impl {
     std::vector<int> levels(std::max<size_t>(1, model.scans.size()), 0);
     std::vector<DrawElementsCommand> cmds;
     std::vector<GroupDraw> draws;
-    for (const ScanGroup& g : scans.groups()) {
+    for (const ScanGroup& g : scans->groups()) {
       GroupDraw d{&g, static_cast<int>(list.size()), 0, static_cast<int>(cmds.size())};
       for (size_t layer = 0; layer < g.scans.size(); ++layer) {
         const int s = g.scans[layer];
@@ -125,7 +127,7 @@ struct Renderer::Impl {
     for (int i = 0; i < 3; ++i) u.eye[i] = static_cast<float>(eye[i]);
     u.view[0] = static_cast<float>(view.intrinsics.fy);
     u.view[1] = static_cast<float>(k.fy);
-    u.view[2] = static_cast<float>(scans.sigma_ref());
+    u.view[2] = static_cast<float>(scans->sigma_ref());
     u.view[3] = static_cast<float>(ss);
     const ReliabilityParams& p = opts.reliability;
     const double e[4] = {p.alpha, p.beta, p.gamma, p.delta};
@@ -137,10 +139,10 @@ struct Renderer::Impl {
     for (int i = 0; i < 3; ++i) u.background[i] = bg[i];
     glNamedBufferSubData(frame_ubo.id(), 0, sizeof u, &u);
     glBindBufferBase(GL_UNIFORM_BUFFER, 0, frame_ubo.id());
-    if (scans_in_ubo) glBindBufferBase(GL_UNIFORM_BUFFER, 1, scans.params());
-    else glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, scans.params());
+    if (scans_in_ubo) glBindBufferBase(GL_UNIFORM_BUFFER, 1, scans->params());
+    else glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, scans->params());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, draw_list.id());
-    glBindTextureUnit(9, scans.triangle_reliability());
+    glBindTextureUnit(9, scans->triangle_reliability());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, scan_levels.id());
   }
 
@@ -162,7 +164,8 @@ struct Renderer::Impl {
     ctx.make_current();
     targets.ensure(w, h, ss);
     const bool composite = opts.mode == Mode::Best || opts.mode == Mode::Blend || opts.mode == Mode::Xray;
-    Frame f{scans, shaders, targets, opts, plan(view, opts, composite), vao.id(), commands.id(), &stats};
+    std::vector<GroupDraw> draws = plan(view, opts, composite);  // may upload the scans again: before *scans
+    Frame f{*scans, shaders, targets, opts, std::move(draws), vao.id(), commands.id(), &stats};
     upload_frame(view, opts, ss);
     {
       const Intrinsics k = view.intrinsics.scaled_to(w * ss, h * ss);
@@ -305,7 +308,7 @@ const FrameStats& Renderer::last_frame() const {
   impl_->read_covered();
   return impl_->stats;
 }
-size_t Renderer::gpu_bytes(size_t scan) const { return impl_->scans.bytes(scan); }
+size_t Renderer::gpu_bytes(size_t scan) const { return impl_->scans ? impl_->scans->bytes(scan) : 0; }
 const TexelModel& Renderer::model() const { return impl_->model; }
 
 }  // namespace texel::render
