@@ -6,6 +6,8 @@
 #include "support/test_support.h"
 #include "texel/io/dataset.h"
 #include "texel/io/dataset_info.h"
+#include "texel/io/ply_export.h"
+#include "texel/core/error.h"
 
 using namespace texel;
 namespace fs = std::filesystem;
@@ -119,4 +121,26 @@ TEST(NativeDataset, ExportPlyWritesTriangles) {
   EXPECT_EQ(header, "ply");
   std::string all((std::istreambuf_iterator<char>(f)), {});
   EXPECT_NE(all.find("element face " + std::to_string(2 * 2 * 63 * 47)), std::string::npos);
+}
+
+// --per-scan: one file per scan, named after it (made file-safe; clashing names get the scan's
+// index), all staged before any is put in place, so a failure leaves none of them.
+TEST(NativeDataset, ExportPerScanIsAllOrNothing) {
+  const fs::path dir = test::temp_dir();
+  TexelModel m = two_scan_model();
+  m.scans[0].name = "rgb/frame 1";
+  m.scans.push_back(m.scans[1]);  // a second "second"
+  m.finalize();
+  const auto files = export_ply(m, dir / "m.ply", {true});
+  const std::vector<fs::path> expected = {dir / "m_rgb_frame_1.ply", dir / "m_001.ply", dir / "m_002.ply"};
+  EXPECT_EQ(files, expected);
+  for (const fs::path& p : expected) EXPECT_TRUE(fs::is_regular_file(p)) << p;
+
+  const TexelModel two = two_scan_model();
+  fs::create_directories(dir / "n_second.ply");  // the second scan's file cannot be written
+  EXPECT_THROW(export_ply(two, dir / "n.ply", {true}), Error);
+  size_t left = 0;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.path().filename().string().rfind("n_", 0) == 0 || e.path().filename().string().rfind(".n_", 0) == 0) ++left;
+  EXPECT_EQ(left, 1u);  // only the folder that was in the way
 }

@@ -155,12 +155,14 @@ void StagedFile::commit() {
   registration_.reset();
 }
 
-void commit_together(std::initializer_list<StagedFile*> files) {
+void commit_together(const std::vector<StagedFile*>& files) {
   for (StagedFile* f : files)
     if (f && f->tmp_.empty()) f->commit();
   for (StagedFile* f : files)
     if (f) f->commit();
 }
+
+void commit_together(std::initializer_list<StagedFile*> files) { commit_together(std::vector<StagedFile*>(files)); }
 
 void write_file_atomic(const fs::path& target, std::string_view bytes) {
   StagedFile f(target, bytes);

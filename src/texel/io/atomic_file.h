@@ -16,6 +16,7 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "texel/core/interrupt.h"
 
@@ -47,7 +48,8 @@ class StagedFile {
   StagedFile& operator=(const StagedFile&) = delete;
 
  private:
-  friend void commit_together(std::initializer_list<StagedFile*> files);
+  friend void commit_together(const std::vector<StagedFile*>& files);
+void commit_together(const std::vector<StagedFile*>& files);
   std::filesystem::path target_;    // as the user named it (for messages)
   std::filesystem::path resolved_;  // what is written or replaced
   std::filesystem::path tmp_;       // empty when written in place

@@ -1,6 +1,9 @@
 #include "texel/io/ply_export.h"
 
+#include <algorithm>
+#include <cctype>
 #include <cstring>
+#include <memory>
 
 #include "texel/core/error.h"
 #include "texel/io/atomic_file.h"
@@ -54,7 +57,7 @@ void append_scan(MeshBuffer& b, const TexelImage& s, const FreeSpace& free_space
   for (uint32_t i : m.indices) b.tris.push_back(static_cast<uint32_t>(remap[i]));
 }
 
-void write_ply(const fs::path& out, const MeshBuffer& b, const std::string& comment) {
+std::string encode_ply(const MeshBuffer& b, const std::string& comment) {
   const size_t nv = b.xyz.size() / 3, nf = b.tris.size() / 3;
   std::string data = fmt::format(
       "ply\nformat binary_little_endian 1.0\ncomment {}\nelement vertex {}\nproperty float x\nproperty float y\n"
@@ -76,7 +79,15 @@ void write_ply(const fs::path& out, const MeshBuffer& b, const std::string& comm
       put(&idx, 4);
     }
   }
-  write_file_atomic(out, data);
+  return data;
+}
+
+// A scan's name as part of a file name: path separators and other odd characters become '_'.
+std::string file_safe(const std::string& name) {
+  std::string out = name;
+  for (char& ch : out)
+    if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '_' || ch == '.')) ch = '_';
+  return out.empty() ? std::string("scan") : out;
 }
 
 }  // namespace
@@ -85,17 +96,31 @@ std::vector<fs::path> export_ply(const TexelModel& model, const fs::path& out, c
   std::vector<fs::path> written;
   const FreeSpace free_space(model);
   if (opts.per_scan) {
-    for (const TexelImage& s : model.scans) {
+    // Names: OUT's stem + "_<scan>.ply"; scans whose names clash (after making them file-safe)
+    // get their index instead, so no file overwrites another.
+    std::vector<std::string> names;
+    for (const TexelImage& s : model.scans) names.push_back(file_safe(s.name));
+    std::vector<bool> clash(names.size());
+    for (size_t i = 0; i < names.size(); ++i) clash[i] = std::count(names.begin(), names.end(), names[i]) > 1;
+    for (size_t i = 0; i < names.size(); ++i)
+      if (clash[i]) names[i] = fmt::format("{:03d}", i);
+    // Every file is staged before any is put in place: a failure leaves none of them (nor a mix
+    // of new and older files).
+    std::vector<std::unique_ptr<StagedFile>> staged;
+    for (size_t i = 0; i < model.scans.size(); ++i) {
       MeshBuffer b;
-      append_scan(b, s, free_space);
-      fs::path p = out.parent_path() / (out.stem().string() + "_" + s.name + ".ply");
-      write_ply(p, b, "texel scan " + s.name);
+      append_scan(b, model.scans[i], free_space);
+      const fs::path p = out.parent_path() / (out.stem().string() + "_" + names[i] + ".ply");
+      staged.push_back(std::make_unique<StagedFile>(p, encode_ply(b, "texel scan " + model.scans[i].name)));
       written.push_back(p);
     }
+    std::vector<StagedFile*> files;
+    for (auto& f : staged) files.push_back(f.get());
+    commit_together(files);
   } else {
     MeshBuffer b;
     for (const TexelImage& s : model.scans) append_scan(b, s, free_space);
-    write_ply(out, b, fmt::format("texel model, {} scans", model.scans.size()));
+    write_file_atomic(out, encode_ply(b, fmt::format("texel model, {} scans", model.scans.size())));
     written.push_back(out);
   }
   return written;

@@ -9,7 +9,8 @@
 namespace texel {
 
 struct PlyExportOptions {
-  bool per_scan = false;  // one file per scan (OUT's stem + "_<scan>.ply") instead of one merged file
+  bool per_scan = false;  // one file per scan (OUT's stem + "_<scan>.ply", the name made file-safe, the
+                          // index where names clash), all put in place together, instead of one merged file
 };
 
 // Returns the files written.
