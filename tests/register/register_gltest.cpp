@@ -55,12 +55,19 @@ void check_synth(DepthType type, int depth_w = 0, int depth_h = 0, int scans = 0
   const json& f = truth.at("frames");
   ASSERT_EQ(m.scans.size(), f.size());
   const Mat4d t0 = matrix_of(f[0].at("transform_matrix_true")), w0 = matrix_of(f[0].at("transform_matrix_written"));
+  EXPECT_TRUE(r.has_truth);
+  // synth leaves scan 0 exact and register holds it fixed: the model stays in the truth's frame.
+  EXPECT_LT((m.scans[0].world_from_color - t0).norm(), 1e-9);
   double worst_deg = 0, worst_m = 0, before_deg = 0, before_m = 0, ratio2 = 0;
   for (size_t k = 0; k < f.size(); ++k) {
     const Mat4d tk = matrix_of(f[k].at("transform_matrix_true")), wk = matrix_of(f[k].at("transform_matrix_written"));
     const auto [d, t] = relative_pose_error(m.scans[0].world_from_color, m.scans[k].world_from_color, t0, tk);
     const auto [db, tb] = relative_pose_error(w0, wk, t0, tk);
     const reg::ScanReport& sr = r.scans[k];
+    // The report's own comparison with true_poses.json is the same measure.
+    EXPECT_NEAR(sr.truth_after_deg, d, 1e-6) << "scan " << k;
+    EXPECT_NEAR(sr.truth_after_m, t, 1e-9) << "scan " << k;
+    EXPECT_NEAR(sr.truth_before_m, tb, 1e-9) << "scan " << k;
     std::printf("  scan %zu: before %.3f deg %.1f mm, after %.4f deg %.2f mm, reported 1-sigma %.4f deg %.2f mm\n", k,
                 db, 1e3 * tb, d, 1e3 * t, sr.sigma_deg, 1e3 * sr.sigma_m);
     if (k > 0) {
@@ -79,6 +86,13 @@ void check_synth(DepthType type, int depth_w = 0, int depth_h = 0, int scans = 0
   // ... and not be inflated: errors that sit far inside it would make it useless.
   std::printf("RMS of translation error / reported sigma: %.2f\n", std::sqrt(ratio2));
   EXPECT_GT(std::sqrt(ratio2), 0.2);
+  if (type == DepthType::Z) {
+    // A true_poses.json that does not parse is only a skipped check, not an error.
+    std::ofstream(dir / "in" / "true_poses.json") << "{\"frames\": [";
+    const reg::RegisterReport again = reg::register_dataset(dir / "in", dir / "out2", ro);
+    EXPECT_TRUE(again.refined) << again.message;
+    EXPECT_FALSE(again.has_truth);
+  }
 }
 
 // `texel synth --scene SCENE --seed SEED --pose-error 1,0.02` into DIR/in; returns DIR. `all`:

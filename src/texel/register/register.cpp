@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <fstream>
+#include <stdexcept>
+#include <tuple>
 #include <cmath>
 #include <numeric>
 
@@ -410,10 +413,60 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
   return finish("");
 }
 
+namespace {
+
+// The pose errors against DATASET/true_poses.json when there is one that names the same scans in
+// the same order (`texel synth` datasets), relative to the fixed scan, before and after. A file
+// that does not match or parse is reported and skipped: it is only a check.
+void compare_with_truth(const std::filesystem::path& in, const std::vector<Mat4d>& before, const TexelModel& model,
+                        RegisterReport& r) {
+  const std::filesystem::path file = in / "true_poses.json";
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec) || r.fix_scan >= model.scans.size()) return;
+  std::vector<Mat4d> truth;
+  try {
+    std::ifstream f(file);
+    const json j = json::parse(f);
+    const json& frames = j.at("frames");
+    if (frames.size() != model.scans.size()) throw std::runtime_error("a different number of frames");
+    for (size_t k = 0; k < frames.size(); ++k) {
+      if (std::filesystem::path(frames[k].at("file_path").get<std::string>()).stem().string() != model.scans[k].name)
+        throw std::runtime_error(fmt::format("frame {} is not scan {}", k, model.scans[k].name));
+      const json& m = frames[k].at("transform_matrix_true");
+      Mat4d t;
+      for (int a = 0; a < 4; ++a)
+        for (int b = 0; b < 4; ++b) t(a, b) = m.at(a).at(b).get<double>();
+      if (!t.allFinite()) throw std::runtime_error("a matrix is not finite");
+      truth.push_back(t);
+    }
+  } catch (const std::exception& e) {
+    spdlog::warn("{}: not used, the poses are not compared with the truth ({})", file.string(), e.what());
+    return;
+  }
+  const size_t f = r.fix_scan;
+  auto error = [&](const std::vector<Mat4d>& pose, size_t k) {
+    const Mat4d d = (truth[f].inverse() * truth[k]).inverse() * (pose[f].inverse() * pose[k]);
+    return std::pair{rotation_deg(d.block<3, 3>(0, 0)), d.block<3, 1>(0, 3).norm()};
+  };
+  std::vector<Mat4d> after;
+  for (const TexelImage& s : model.scans) after.push_back(s.world_from_color);
+  for (size_t k = 0; k < model.scans.size() && k < r.scans.size(); ++k) {
+    ScanReport& s = r.scans[k];
+    std::tie(s.truth_before_deg, s.truth_before_m) = error(before, k);
+    std::tie(s.truth_after_deg, s.truth_after_m) = error(after, k);
+  }
+  r.has_truth = true;
+}
+
+}  // namespace
+
 RegisterReport register_dataset(const std::filesystem::path& in, const std::filesystem::path& out,
                                 const RegisterOptions& opts) {
   TexelModel model = load_dataset(in);
+  std::vector<Mat4d> before;
+  for (const TexelImage& s : model.scans) before.push_back(s.world_from_color);
   RegisterReport r = register_model(model, opts);
+  compare_with_truth(in, before, model, r);
   model.metadata["texel_register"] = {{"method", r.method}, {"fix_scan", r.fix_scan}, {"refined", r.refined},
                                       {"message", r.message}};
   write_native_dataset(model, out);
@@ -451,6 +504,11 @@ json report_json(const RegisterReport& r) {
                           {"name", s.name},
                           {"fixed", s.fixed},
                           {"refined", s.refined},
+                          {"truth_error", r.has_truth ? json{{"before_deg", s.truth_before_deg},
+                                                             {"before_m", s.truth_before_m},
+                                                             {"after_deg", s.truth_after_deg},
+                                                             {"after_m", s.truth_after_m}}
+                                                      : json(nullptr)},
                           {"rotation_deg", s.rotation_deg},
                           {"translation_m", s.translation_m},
                           {"eigen_ratio", s.eigen_ratio},
@@ -478,6 +536,16 @@ std::string format_report(const RegisterReport& r) {
   }
   if (!r.pairs.empty())
     s += fmt::format("mean loss {:.4f} -> {:.4f}, {} joint iterations\n", r.loss_before, r.loss_after, r.joint_iterations);
+  if (r.has_truth) {
+    double bd = 0, bm = 0, ad = 0, am = 0;
+    for (const auto& c : r.scans) {
+      bd = std::max(bd, c.truth_before_deg), bm = std::max(bm, c.truth_before_m);
+      ad = std::max(ad, c.truth_after_deg), am = std::max(am, c.truth_after_m);
+    }
+    s += fmt::format("against true_poses.json (relative to the fixed scan): worst {:.4f} deg {:.2f} mm before, "
+                     "{:.4f} deg {:.2f} mm after\n",
+                     bd, 1e3 * bm, ad, 1e3 * am);
+  }
   if (r.refined && !r.joint_converged)
     s += fmt::format("warning: the joint step had not converged after {} iterations (still moving {:.2g} m or rad per "
                      "iteration): the overlap leaves a direction weakly constrained, and the poses may have slid along "

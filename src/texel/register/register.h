@@ -61,6 +61,9 @@ struct ScanReport {
   // 1-sigma uncertainty of the refined pose relative to the fixed scan, from the sensors' range
   // noise model (the joint step's Fisher information): rotation angle, sensor-origin position.
   double sigma_deg = 0, sigma_m = 0;
+  // Against the dataset's true_poses.json (`texel synth` writes one), relative to the fixed scan:
+  // the rotation angle and sensor-origin distance of the pose before and after; -1 without one.
+  double truth_before_deg = -1, truth_before_m = -1, truth_after_deg = -1, truth_after_m = -1;
 };
 
 struct RegisterReport {
@@ -70,6 +73,7 @@ struct RegisterReport {
   size_t fix_scan = 0;
   int stride = 1;
   size_t points = 0;         // subsampled points over all scans
+  bool has_truth = false;    // register_dataset found a true_poses.json that matches the scans
   std::vector<PairReport> pairs;
   std::vector<ScanReport> scans;
   double loss_before = 0, loss_after = 0;  // mean Tukey loss over all pairs' points (noise units)
