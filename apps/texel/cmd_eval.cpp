@@ -55,7 +55,7 @@ Runner add_eval(CLI::App& app, Global&) {
     e.every = o->every;
     e.ablate = o->ablate;
     e.images = !o->no_images;
-    check_output_folder(o->out);  // before the load
+    check_output_folder(o->out, {.marker = "report.json", .input = o->dataset});  // before the load
     const TexelModel model = load_dataset(o->dataset);
     const eval::EvalReport r = eval::evaluate_to_dir(model, e, o->out);
     if (o->json) std::printf("%s\n", eval::report_json(r).dump(2).c_str());

@@ -91,7 +91,12 @@ Runner add_synth(CLI::App& app, Global&) {
     synth::SynthOptions& s = o->s;
     s.scene = o->scene;
     if (!o->color_size.empty()) parse_size("--color-size", o->color_size, s.color_w, s.color_h);
-    if (!o->test_size.empty()) parse_size("--test-size", o->test_size, s.test_w, s.test_h);
+    if (!o->test_size.empty()) {
+      parse_size("--test-size", o->test_size, s.test_w, s.test_h);
+      // 0x0 means "the colour size" inside SynthOptions; given on the command line it is a mistake.
+      if (s.test_w < 1 || s.test_h < 1)
+        throw Error(fmt::format("--test-size must be between 1x1 and 16384x16384, got {}x{}", s.test_w, s.test_h));
+    }
     if (!o->depth_size.empty()) parse_size("--depth-size", o->depth_size, s.depth_w, s.depth_h);
     if (o->depth_type == "z") s.depth_type = DepthType::Z;
     else if (o->depth_type == "range") s.depth_type = DepthType::Range;
@@ -133,7 +138,7 @@ Runner add_synth(CLI::App& app, Global&) {
       s.poses.look_at = Vec3d(v[0], v[1], v[2]);
     }
     s.Check();
-    check_output_folder(o->out);
+    check_output_folder(o->out, {.marker = "transforms.json", .input = o->scene});
     gpu::tune_allocator_for_rendering();
     synth::synthesize(s, o->out);
     std::fprintf(stderr, "wrote %s\n", o->out.c_str());

@@ -176,3 +176,37 @@ TEST(OutputPaths, FolderOutputNeverReplacesAFile) {
   EXPECT_EQ(slurp(dir / "out" / "newer"), "newer");
   EXPECT_TRUE(others(dir, {"notes.txt", "out", "out_link"}).empty());
 }
+
+// A folder output replaces the whole folder, so a command never takes with it the dataset it reads,
+// a folder above it, or a folder of the user's that is not an earlier output of the same kind.
+TEST(OutputPaths, FolderOutputNeverReplacesItsInputOrAForeignFolder) {
+  const fs::path dir = test::temp_dir();
+  fs::create_directories(dir / "data" / "scans");
+  write_text(dir / "data" / "scans" / "transforms.json", "{}");
+  const OutputFolderGuard eval{.marker = "report.json", .input = dir / "data" / "scans"};
+  const OutputFolderGuard convert{.marker = "transforms.json", .input = dir / "data" / "scans", .same_as_input_ok = true};
+  auto refused = [](const fs::path& out, const OutputFolderGuard& g) {
+    return error_of([&] { check_output_folder(out, g); });
+  };
+  EXPECT_NE(refused(dir / "data" / "scans", eval).find("is the folder of the input"), std::string::npos);
+  EXPECT_NE(refused(dir / "data" / "scans" / ".", eval).find("is the folder of the input"), std::string::npos);
+  EXPECT_NE(refused(dir / "data", eval).find("holds the input"), std::string::npos);
+  EXPECT_NE(refused(dir / "data", convert).find("holds the input"), std::string::npos);
+  EXPECT_NE(refused(dir, convert).find("holds the input"), std::string::npos);
+  // A transforms.json names its folder.
+  const OutputFolderGuard by_file{.marker = "report.json", .input = dir / "data" / "scans" / "transforms.json"};
+  EXPECT_NE(refused(dir / "data" / "scans", by_file).find("is the folder of the input"), std::string::npos);
+  // A dataset may be written over itself; a sibling whose name starts the same is not inside.
+  EXPECT_EQ(refused(dir / "data" / "scans", convert), "");
+  EXPECT_EQ(refused(dir / "data" / "scans2", eval), "");
+  EXPECT_EQ(refused(dir / "data" / "scans" / "eval", eval), "");  // a new folder inside the input
+  // An existing folder: empty, or an earlier output (its marker), is replaced; anything else is not.
+  fs::create_directories(dir / "empty");
+  EXPECT_EQ(refused(dir / "empty", eval), "");
+  fs::create_directories(dir / "mine");
+  write_text(dir / "mine" / "thesis.tex", "precious");
+  EXPECT_NE(refused(dir / "mine", eval).find("holds no report.json"), std::string::npos);
+  write_text(dir / "mine" / "report.json", "{}");
+  EXPECT_EQ(refused(dir / "mine", eval), "");
+  EXPECT_NE(refused(dir / "mine", convert).find("holds no transforms.json"), std::string::npos);
+}

@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 
 #include "texel/core/error.h"
 
@@ -91,6 +92,48 @@ void check_output_folder(const fs::path& target) {
   std::error_code ec;
   const fs::file_status st = fs::status(r, ec);
   if (fs::exists(st) && !fs::is_directory(st)) fail(target, "exists and is not a folder");
+}
+
+namespace {
+
+// The folder a dataset argument names: itself, or the folder holding a transforms.json given as a file.
+fs::path input_folder(const fs::path& input) {
+  std::error_code ec;
+  fs::path f = fs::is_directory(input, ec) ? input : input.parent_path();
+  if (f.empty()) f = ".";
+  return fs::weakly_canonical(f, ec);
+}
+
+// Whether `ancestor` is `p` or a folder above it (both canonical).
+bool is_within(const fs::path& p, const fs::path& ancestor) {
+  auto a = ancestor.begin(), b = p.begin();
+  for (; a != ancestor.end(); ++a, ++b) {
+    if (a->empty() && std::next(a) == ancestor.end()) break;  // a trailing separator
+    if (b == p.end() || *a != *b) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+void check_output_folder(const fs::path& target, const OutputFolderGuard& guard) {
+  check_output_folder(target);
+  std::error_code ec;
+  const fs::path out = fs::weakly_canonical(resolve_output_path(target), ec);
+  if (!guard.input.empty() && !out.empty()) {
+    const fs::path in = input_folder(guard.input);
+    if (out == in) {
+      if (!guard.same_as_input_ok)
+        failf(target, "is the folder of the input {}; it would be replaced: choose another folder", guard.input.string());
+      return;  // a dataset written over itself: all of it is written again
+    }
+    if (is_within(in, out))
+      failf(target, "holds the input {}; it would be replaced: choose another folder", guard.input.string());
+  }
+  if (guard.marker.empty() || !fs::is_directory(out, ec)) return;
+  if (fs::is_empty(out, ec) || fs::exists(out / guard.marker, ec)) return;
+  failf(target, "is a folder that holds no {}, so not an earlier output of this command; it is not replaced: "
+        "remove it or choose another folder", guard.marker);
 }
 
 StagedFile::StagedFile(fs::path target, std::string_view bytes) : target_(std::move(target)) {

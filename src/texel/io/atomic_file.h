@@ -36,6 +36,20 @@ std::filesystem::path resolve_output_path(const std::filesystem::path& target);
 void check_output_file(const std::filesystem::path& target);
 void check_output_folder(const std::filesystem::path& target);
 
+// A folder output replaces the whole folder (AtomicDir), so commands also refuse, before any work,
+// a folder that would take with it what they read or what they did not write:
+//  - `target` is `input` (a dataset folder, or the folder of a transforms.json), unless
+//    `same_as_input_ok` (a dataset written over itself: every file of it is written again);
+//  - `target` is a folder above `input`;
+//  - `target` exists, is not empty and holds no `marker` (the file every output of this kind has:
+//    transforms.json for a dataset, report.json for an evaluation), so it is not an earlier output.
+struct OutputFolderGuard {
+  std::string marker;
+  std::filesystem::path input;
+  bool same_as_input_ok = false;
+};
+void check_output_folder(const std::filesystem::path& target, const OutputFolderGuard& guard);
+
 // One file output, staged: the constructor writes the bytes to a temporary sibling (or, for a
 // target that is not a regular file, keeps them to write in place); commit() puts them in place.
 // Not committed, the destructor removes the temporary and the target is unchanged.
