@@ -164,9 +164,13 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
     int scans_drawn = 0;
     double best_ms = 0;
     std::string best_name;
+    // auto (the default) times every compositor and reports the one it would pick; an explicit
+    // --compositor times only that one.
+    const bool all = opts.render.compositor == Compositor::Auto;
     const std::vector<Compositor> tried =
-        uses_compositor(m) ? std::vector<Compositor>{Compositor::Projective, Compositor::Passes, Compositor::Lists}
-                           : std::vector<Compositor>{opts.render.compositor};
+        !uses_compositor(m) ? std::vector<Compositor>{opts.render.compositor}
+        : all               ? std::vector<Compositor>{Compositor::Projective, Compositor::Passes, Compositor::Lists}
+                            : std::vector<Compositor>{opts.render.compositor};
     for (Compositor c : tried) {
       render::RenderOptions ro = opts.render;
       ro.mode = m;

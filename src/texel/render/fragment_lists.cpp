@@ -48,6 +48,7 @@ class ListsCompositor final : public CompositorPass {
   gpu::Buffer nodes_, links_, counter_, list_stats_;
   gpu::Texture nodes_tex_, links_tex_;  // the node buffers as image buffers
   size_t capacity_ = 0;
+  uint32_t warned_truncated_ = 0;  // warn once per change, not every frame of a bench or the viewer
 
   void ensure_heads(int w, int h) {
     if (w == heads_w_ && h == heads_h_) return;
@@ -144,9 +145,10 @@ class ListsCompositor final : public CompositorPass {
     glGetNamedBufferSubData(list_stats_.id(), 0, sizeof stats, stats);
     f.stats->pixels_truncated = stats[0];
     f.stats->list_max_fragments = stats[1];
-    if (stats[0] > 0)
+    if (stats[0] > 0 && stats[0] != warned_truncated_)
       spdlog::warn("fragment lists: {} supersamples hold more than {} fragments; their farthest are not ranked",
                    stats[0], kListMax);
+    warned_truncated_ = stats[0];
     gpu::check_gl("sorting fragment lists");
   }
 };
