@@ -114,6 +114,30 @@ TEST(Importers, RedwoodBrokenInputNamesTheFile) {
   EXPECT_NE(e.find("00003.png: missing depth image"), std::string::npos) << e;
 }
 
+TEST(Importers, RedwoodUnusableIntrinsicsJsonIsRefusedNotDefaulted) {
+  const fs::path dir = test::temp_dir() / "redwood";
+  test::copy_sample(test::redwood_dir(), dir);
+  const fs::path k = dir / "camera_primesense.json";
+  write_text(k, "");
+  std::string e = error_of([&] { load_dataset(dir); });
+  EXPECT_NE(e.find("camera_primesense.json: empty file"), std::string::npos) << e;
+  write_text(k, "[]");
+  e = error_of([&] { load_dataset(dir); });
+  EXPECT_NE(e.find("camera_primesense.json: expected a JSON object with 'intrinsic_matrix'"), std::string::npos) << e;
+  EXPECT_NE(e.find("got array"), std::string::npos) << e;
+  write_text(k, R"({"width": 640, "height": 480})");
+  e = error_of([&] { load_dataset(dir); });
+  EXPECT_NE(e.find("camera_primesense.json: expected a JSON object with 'intrinsic_matrix'"), std::string::npos) << e;
+  write_text(k, "{\"width\": 6");
+  e = error_of([&] { load_dataset(dir); });
+  EXPECT_NE(e.find("camera_primesense.json: truncated JSON"), std::string::npos) << e;
+  // An unrelated JSON beside no intrinsics file keeps Open3D's default, as no file does.
+  fs::remove(k);
+  write_text(dir / "notes.json", "[]");
+  const TexelModel m = load_dataset(dir);
+  EXPECT_DOUBLE_EQ(m.scans[0].color_intrinsics.fx, 525.0);
+}
+
 TEST(Importers, SevenScenesConventions) {
   const fs::path dir = test::sevenscenes_subset(test::temp_dir() / "7s", {"frame-000200", "frame-000390"});
   const TexelModel m = load_dataset(dir);
@@ -173,6 +197,26 @@ TEST(Importers, SevenScenesBrokenInputNamesTheFile) {
   EXPECT_NE(e.find("camera-intrinsics.txt: focal lengths must be > 0"), std::string::npos) << e;
 }
 
+TEST(Importers, SevenScenesImplausibleIntrinsicsAndOddFrameSizeAreRefused) {
+  const fs::path dir = test::sevenscenes_subset(test::temp_dir() / "7s", {"frame-000200", "frame-000210"});
+  write_text(dir / "camera-intrinsics.txt", "585 0 1e30\n0 585 240\n0 0 1\n");
+  std::string e = error_of([&] { load_dataset(dir); });
+  EXPECT_NE(e.find("camera-intrinsics.txt: principal point cx"), std::string::npos) << e;
+  EXPECT_NE(e.find("640x480"), std::string::npos) << e;
+  write_text(dir / "camera-intrinsics.txt", "1e9 0 320\n0 585 240\n0 0 1\n");
+  e = error_of([&] { load_dataset(dir); });
+  EXPECT_NE(e.find("camera-intrinsics.txt: focal length fl_x"), std::string::npos) << e;
+  // A colour frame of another size than the first cannot take the same camera matrix.
+  fs::copy_file(test::sevenscenes_dir() / "camera-intrinsics.txt", dir / "camera-intrinsics.txt",
+                fs::copy_options::overwrite_existing);
+  fs::remove(dir / "frame-000210.color.jpg");
+  save_png(dir / "frame-000210.color.png", ImageU8(20, 10, 3, 128));
+  e = error_of([&] { load_dataset(dir); });
+  EXPECT_NE(e.find("frame-000210.color.png: colour image is 20x10 but frame-000200.color.jpg is 640x480"),
+            std::string::npos)
+      << e;
+}
+
 TEST(Importers, SevenScenesColourFramesWithoutAPoseAreReported) {
   const fs::path dir = test::sevenscenes_subset(test::temp_dir() / "7s", {"frame-000200", "frame-000210"});
   fs::remove(dir / "frame-000210.pose.txt");
@@ -225,6 +269,16 @@ TEST(Importers, TumDefaultIntrinsicsAndBrokenInput) {
   write_text(fx.dir / "camera.txt", "517.3 516.5 318.6\n");
   e = error_of([&] { load_dataset(fx.dir); });
   EXPECT_NE(e.find("camera.txt: expected 'fx fy cx cy'"), std::string::npos) << e;
+  // A repeated rgb.txt line.
+  fs::remove(fx.dir / "camera.txt");
+  write_text(fx.dir / "groundtruth.txt", gt);
+  const std::string rgb = slurp(fx.dir / "rgb.txt");
+  const size_t first = rgb.find("\n1305031102");  // after the two comment lines
+  ASSERT_NE(first, std::string::npos) << rgb;
+  const std::string line = rgb.substr(first + 1, rgb.find('\n', first + 1) - first);
+  write_text(fx.dir / "rgb.txt", rgb + line);
+  e = error_of([&] { load_dataset(fx.dir); });
+  EXPECT_NE(e.find("rgb.txt:6: repeats line 3 (1305031102.000000 rgb/1305031102.000000.jpg)"), std::string::npos) << e;
 }
 
 TEST(Importers, StanfordRangeGridsAsXyzScans) {

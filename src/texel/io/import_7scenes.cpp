@@ -55,7 +55,8 @@ TexelModel load_7scenes(const fs::path& dir, const LoadOptions&) {
   std::error_code ec;
   const fs::path kfile = dir / "camera-intrinsics.txt";
   K3 k{kDefaultF, kDefaultF, kDefaultCx, kDefaultCy};
-  if (fs::exists(kfile, ec)) k = read_intrinsics(kfile);
+  const bool have_kfile = fs::exists(kfile, ec);
+  if (have_kfile) k = read_intrinsics(kfile);
   else spdlog::warn("{}: no camera-intrinsics.txt; assuming the 7-Scenes Kinect values (f 585, c 320 240)", dir.string());
   spdlog::info("7scenes: {} frames", ids.size());
   // A colour image without a pose file cannot be placed: say so rather than drop it unseen.
@@ -87,6 +88,19 @@ TexelModel load_7scenes(const fs::path& dir, const LoadOptions&) {
     const fs::path pose_path = dir / (id + ".pose.txt");
     s.world_from_color = importer::opengl_pose_from_opencv(importer::read_matrix4_file(pose_path), pose_path, "camera-to-world");
     s.color = load_color(s.color_path);
+    // One camera matrix serves every frame: it is for the first frame's image size, and a frame
+    // of another size would be read with a matrix that does not fit it.
+    if (model.scans.empty()) {
+      if (const std::string why = implausible_intrinsics(
+              importer::from_opencv_intrinsics(k.fx, k.fy, k.cx, k.cy, s.color.w, s.color.h));
+          !why.empty())
+        fail(have_kfile ? kfile : s.color_path,
+             fmt::format("{}{} (for {}, {}x{})", have_kfile ? "" : "the 7-Scenes default intrinsics: ", why,
+                         s.color_path.filename().string(), s.color.w, s.color.h));
+    } else if (const TexelImage& first = model.scans.front(); s.color.w != first.color.w || s.color.h != first.color.h) {
+      failf(s.color_path, "colour image is {}x{} but {} is {}x{} (one camera matrix serves every frame)", s.color.w,
+            s.color.h, first.color_path.filename().string(), first.color.w, first.color.h);
+    }
     s.color_intrinsics = importer::from_opencv_intrinsics(k.fx, k.fy, k.cx, k.cy, s.color.w, s.color.h);
     const DepthImage d = load_depth(s.depth_path, 0.001);  // millimetres; 0 and 65535 = no return
     if (!d.integer) fail(s.depth_path, "7-Scenes depth must be a 16-bit PNG in millimetres");

@@ -11,6 +11,10 @@
 
 namespace texel::importer {
 
+// The largest |k_i| or |p_i| of an OpenCV distortion model a loader accepts: real lenses stay
+// within a few units (fisheyes reach tens); far beyond, the model folds the image over itself.
+inline constexpr double kMaxDistortion = 1e3;
+
 // One non-empty, non-comment line of a text file, split on whitespace.
 struct TextRow {
   int line = 0;  // 1-based line number in the file

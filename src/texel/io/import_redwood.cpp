@@ -1,6 +1,8 @@
 // Redwood / Open3D RGB-D layout: color/ + depth/ folders (paired by rgbd.match or by sorted
 // name), a trajectory .log (camera-to-world, 5 lines per frame) and an Open3D
 // PinholeCameraIntrinsic JSON. Conventions: tests/data/open3d-icl-livingroom-5/SOURCE.md.
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 
 #include <nlohmann/json.hpp>
@@ -105,18 +107,37 @@ std::vector<Mat4d> poses_by_frame_id(const std::vector<LogEntry>& log, size_t fr
   return poses;
 }
 
+Intrinsics read_intrinsics_json(const fs::path& p, int img_w, int img_h);
+
+// A JSON file whose name says it holds the camera (Open3D names them camera_primesense.json,
+// camera_intrinsic.json, intrinsic.json).
+bool named_like_intrinsics(const fs::path& p) {
+  std::string n = p.filename().string();
+  std::transform(n.begin(), n.end(), n.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return n.find("camera") != std::string::npos || n.find("intrinsic") != std::string::npos;
+}
+
 // The first *.json in the folder that holds an "intrinsic_matrix" (Open3D PinholeCameraIntrinsic).
+// Without one, a JSON named like an intrinsics file is a broken one (empty, not an object, no
+// 'intrinsic_matrix'): refused, naming it, rather than replaced by the default camera.
 std::optional<fs::path> find_intrinsics_json(const fs::path& dir) {
+  std::optional<fs::path> named;
   for (const auto& p : importer::list_files(dir, {".json"})) {
     const std::string text = read_file(p, 1 << 20);
     if (text.find("\"intrinsic_matrix\"") != std::string::npos) return p;
+    if (!named && named_like_intrinsics(p)) named = p;
+  }
+  if (named) {
+    (void)read_intrinsics_json(*named, 0, 0);  // throws, saying what is wrong with the file
+    fail(*named, "not an Open3D PinholeCameraIntrinsic JSON (no 'intrinsic_matrix')");
   }
   return std::nullopt;
 }
 
 Intrinsics read_intrinsics_json(const fs::path& p, int img_w, int img_h) {
   const nlohmann::json j = parse_json_text(read_file(p, 1 << 20), p);
-  if (!j.is_object() || !j.contains("intrinsic_matrix")) fail(p, "expected a JSON object with 'intrinsic_matrix'");
+  if (!j.is_object()) failf(p, "expected a JSON object with 'intrinsic_matrix' (Open3D PinholeCameraIntrinsic), got {}", j.type_name());
+  if (!j.contains("intrinsic_matrix")) fail(p, "expected a JSON object with 'intrinsic_matrix' (Open3D PinholeCameraIntrinsic), found none");
   const auto& m = j.at("intrinsic_matrix");
   if (!m.is_array() || m.size() != 9) fail(p, "'intrinsic_matrix' must be an array of 9 numbers (column-major 3x3)");
   double k[9];

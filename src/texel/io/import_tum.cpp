@@ -7,6 +7,9 @@
 // (OpenCV convention, as TUM publishes them); otherwise TUM's published values for the
 // freiburg1/2/3 camera named in the folder (freiburg1 when none is named).
 #include <algorithm>
+#include <cmath>
+#include <map>
+#include <utility>
 
 #include "texel/core/error.h"
 #include "texel/core/log.h"
@@ -40,9 +43,15 @@ struct Pose {
 std::vector<Stamped> read_list(const fs::path& dir, const char* name) {
   const fs::path p = dir / name;
   std::vector<Stamped> out;
+  std::map<std::pair<double, std::string>, int> seen;  // (stamp, file) -> the line that lists it
   for (const TextRow& r : importer::read_text_rows(p)) {
-    if (r.tokens.size() < 2) failf(p.string() + ":" + std::to_string(r.line), "expected 'timestamp filename'");
+    const std::string at = p.string() + ":" + std::to_string(r.line);
+    if (r.tokens.size() < 2) failf(at, "expected 'timestamp filename'");
     out.push_back({importer::parse_number(r.tokens[0], p, r.line, "timestamp"), dir / r.tokens[1], r.line});
+    // A line given twice would pair one frame twice (or drop the copy unseen).
+    if (const auto [it, fresh] = seen.emplace(std::make_pair(out.back().t, out.back().file.lexically_normal().string()), r.line);
+        !fresh)
+      failf(at, "repeats line {} ({} {})", it->second, r.tokens[0], r.tokens[1]);
   }
   std::stable_sort(out.begin(), out.end(), [](const Stamped& a, const Stamped& b) { return a.t < b.t; });
   return out;
@@ -109,6 +118,11 @@ Intrinsics read_camera_txt(const fs::path& p, int w, int h) {
   Intrinsics k = importer::from_opencv_intrinsics(v[0], v[1], v[2], v[3], w, h);
   if (const std::string why = implausible_intrinsics(k); !why.empty()) fail(p, why);
   if (v.size() == 9) {
+    const char* names[5] = {"k1", "k2", "p1", "p2", "k3"};
+    for (size_t i = 4; i < 9; ++i)
+      if (!(std::abs(v[i]) <= importer::kMaxDistortion))
+        failf(p, "{} {} is implausible for a lens distortion coefficient (|{}| must be at most {})", names[i - 4], v[i],
+              names[i - 4], importer::kMaxDistortion);
     k.distortion.k1 = v[4];
     k.distortion.k2 = v[5];
     k.distortion.p1 = v[6];
