@@ -46,6 +46,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
 pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)
 pkg_check_modules(IMGUI REQUIRED IMPORTED_TARGET imgui)
+pkg_check_modules(LIBPNG REQUIRED IMPORTED_TARGET libpng)    # PNG and JPEG decoding with our own error handlers
+pkg_check_modules(LIBJPEG REQUIRED IMPORTED_TARGET libjpeg)  # (src/texel/io/image_io.cpp)
 
 include(cmake/EmbedShaders.cmake)
 

@@ -4,7 +4,7 @@ set -euo pipefail
 PKGS=(
   build-essential cmake pkg-config ninja-build
   libeigen3-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
-  libopencv-dev libassimp-dev libtbb-dev libnanoflann-dev
+  libopencv-dev libassimp-dev libtbb-dev libnanoflann-dev libpng-dev libjpeg-dev
   libepoxy-dev libegl-dev libgl-dev libegl1 libegl-mesa0 libgl1-mesa-dri libgles-dev
   libglfw3-dev libimgui-dev
   libgtest-dev libgmock-dev libbenchmark-dev

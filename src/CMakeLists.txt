@@ -4,7 +4,7 @@ target_include_directories(texel PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(texel
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt
   PRIVATE ${OpenCV_LIBS} assimp::assimp TBB::tbb PkgConfig::EPOXY PkgConfig::EGL glfw PkgConfig::IMGUI
-          nanoflann::nanoflann)
+          nanoflann::nanoflann PkgConfig::LIBPNG PkgConfig::LIBJPEG)
 target_compile_definitions(texel PUBLIC TEXEL_VERSION="${PROJECT_VERSION}")
 
 include(texel/core/sources.cmake)

@@ -1,9 +1,14 @@
 // Broken, missing or unsuitable image files named by a valid transforms.json: refused with a
 // short message naming the file, before any allocation by a header's claimed size.
+#include <algorithm>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <zlib.h>
 
 #include "bad_input_fixture.h"
 #include "texel/io/image_io.h"
@@ -231,4 +236,118 @@ TEST_F(BadInput, FailingCommandPrintsOnlyItsErrorUnlessVerbose) {
   EXPECT_EQ(verbose.code, 1);
   EXPECT_GT(std::count(verbose.err.begin(), verbose.err.end(), '\n'), 1) << verbose.err;
   EXPECT_NE(verbose.err.find("texel info: error: "), std::string::npos) << verbose.err;
+}
+
+// QA sweep: a corrupt image gives texel's one line and nothing else (no "libpng error:" or
+// OpenCV assertion dump before it), and a JPEG cut short is corrupt, not grey pixels.
+TEST_F(BadInput, CorruptImagesPrintOnlyTexelsLine) {
+  auto one_line = [](const test::CmdResult& r) {
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_EQ(r.err.find("libpng"), std::string::npos) << r.err;
+    EXPECT_TRUE(r.err.starts_with("texel info: error: ")) << r.err;
+  };
+  // PNG: bytes flipped in the middle of the image data (a CRC error).
+  std::string png = read("images/b.png");
+  for (size_t k = png.size() / 2; k < png.size() / 2 + 20 && k + 16 < png.size(); ++k) png[k] ^= static_cast<char>(0xA5);
+  write_text("images/b.png", png);
+  auto r = info();
+  expect_refused(r, "b.png", {"cannot decode PNG"});
+  one_line(r);
+  // PNG with valid CRCs over a broken deflate stream.
+  SetUp();
+  cv::Mat noise(12, 16, CV_8UC3);
+  cv::randu(noise, 0, 255);
+  std::vector<uchar> buf;
+  ASSERT_TRUE(cv::imencode(".png", noise, buf));
+  std::string p2(buf.begin(), buf.end());
+  const size_t idat = p2.find("IDAT");
+  ASSERT_NE(idat, std::string::npos);
+  uint32_t len = 0;
+  for (int i = 0; i < 4; ++i) len = (len << 8) | static_cast<unsigned char>(p2[idat - 4 + i]);
+  for (size_t k = idat + 4 + 2; k < idat + 4 + len; ++k) p2[k] = static_cast<char>(0xFF);
+  const uLong crc = crc32(crc32(0, nullptr, 0), reinterpret_cast<const Bytef*>(p2.data() + idat), len + 4);
+  for (int i = 0; i < 4; ++i) p2[idat + 4 + len + i] = static_cast<char>((crc >> (24 - 8 * i)) & 0xFF);
+  write_text("images/a.png", p2);
+  r = info();
+  expect_refused(r, "a.png", {"cannot decode PNG"});
+  one_line(r);
+  // JPEG: the first half and the end-of-image marker (libjpeg fills the rest with grey).
+  SetUp();
+  cv::Mat big(96, 128, CV_8UC3);
+  cv::randu(big, 0, 255);
+  ASSERT_TRUE(cv::imencode(".jpg", big, buf));
+  std::string jpg(buf.begin(), buf.end());
+  jpg = jpg.substr(0, jpg.size() / 2) + jpg.substr(jpg.size() - 2);
+  frame(0)["file_path"] = "images/c.jpg";
+  frame(0).erase("w");
+  frame(0).erase("h");
+  frame(0)["fl_x"] = 120;
+  frame(0)["fl_y"] = 120;
+  frame(0)["cx"] = 64;
+  frame(0)["cy"] = 48;
+  write_json();
+  write_text("images/c.jpg", jpg);
+  r = info();
+  expect_refused(r, "c.jpg", {"corrupt JPEG image: Corrupt JPEG data: premature end of data segment"});
+  one_line(r);
+  // PFM whose scale is 0 (or not a number): refused from the header.
+  for (const char* scale : {"0", "nan", "inf"}) {
+    SCOPED_TRACE(scale);
+    SetUp();
+    std::string d = pfm(2.0f);
+    d.replace(d.find("-1.0"), 4, scale);
+    write_text("depth/c.pfm", d);
+    frame(1)["depth_file_path"] = "depth/c.pfm";
+    write_json();
+    r = info();
+    expect_refused(r, "c.pfm", {"PFM with invalid scale"});
+    one_line(r);
+  }
+}
+
+// PNG and JPEG go through texel's own libpng / libjpeg decoders: the pixels are OpenCV's.
+TEST(ImageDecoders, SamePixelsAsOpenCv) {
+  const fs::path dir = test::temp_dir();
+  struct Case {
+    const char* ext;
+    int type;
+  };
+  for (const Case& c : {Case{".png", CV_8UC3}, Case{".png", CV_8UC4}, Case{".png", CV_8UC1}, Case{".png", CV_16UC3},
+                        Case{".jpg", CV_8UC3}, Case{".jpg", CV_8UC1}}) {
+    SCOPED_TRACE(std::string(c.ext) + " type " + std::to_string(c.type));
+    cv::Mat m(37, 53, c.type);
+    cv::randu(m, 0, CV_MAT_DEPTH(c.type) == CV_16U ? 65535 : 255);
+    std::vector<uchar> buf;
+    ASSERT_TRUE(cv::imencode(c.ext, m, buf));
+    const fs::path p = dir / (std::string("x") + c.ext);
+    std::ofstream(p, std::ios::binary).write(reinterpret_cast<const char*>(buf.data()), static_cast<std::streamsize>(buf.size()));
+    cv::Mat ref = cv::imdecode(buf, cv::IMREAD_UNCHANGED);
+    if (ref.depth() == CV_16U) ref.convertTo(ref, CV_8U, 1.0 / 257.0);
+    cv::Mat rgb;
+    if (ref.channels() == 1) cv::cvtColor(ref, rgb, cv::COLOR_GRAY2RGB);
+    else if (ref.channels() == 3) cv::cvtColor(ref, rgb, cv::COLOR_BGR2RGB);
+    else cv::cvtColor(ref, rgb, cv::COLOR_BGRA2RGB);
+    const ImageU8 img = load_color(p);
+    ASSERT_EQ(img.w, rgb.cols);
+    ASSERT_EQ(img.h, rgb.rows);
+    ASSERT_EQ(img.c, 3);
+    EXPECT_EQ(std::memcmp(img.data.data(), rgb.data, img.data.size()), 0);
+    const ImageU8 mask = load_mask(p);
+    const cv::Mat gray = cv::imdecode(buf, cv::IMREAD_GRAYSCALE);
+    ASSERT_EQ(mask.w, gray.cols);
+    int worst = 0;  // OpenCV may convert colour to grey after decoding (rounding), libpng while
+    for (int y = 0; y < gray.rows; ++y)
+      for (int x = 0; x < gray.cols; ++x) worst = std::max(worst, std::abs(int(mask.at(x, y)) - int(gray.at<uchar>(y, x))));
+    EXPECT_LE(worst, 1);
+  }
+  // 16-bit depth keeps its values.
+  cv::Mat d(12, 16, CV_16UC1);
+  cv::randu(d, 1, 65534);
+  std::vector<uchar> buf;
+  ASSERT_TRUE(cv::imencode(".png", d, buf));
+  std::ofstream(dir / "d.png", std::ios::binary).write(reinterpret_cast<const char*>(buf.data()), static_cast<std::streamsize>(buf.size()));
+  const DepthImage di = load_depth(dir / "d.png", 1.0);
+  ASSERT_TRUE(di.integer);
+  for (int y = 0; y < 12; ++y)
+    for (int x = 0; x < 16; ++x) ASSERT_EQ(di.values.at(x, y), static_cast<float>(d.at<uint16_t>(y, x)));
 }

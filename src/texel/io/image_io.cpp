@@ -3,10 +3,18 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <csetjmp>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <mutex>
+#include <new>
+#include <vector>
+
+#include <jpeglib.h>  // after <cstdio>: it uses FILE
+#include <jerror.h>
+#include <png.h>
 
 #include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -50,14 +58,169 @@ Loaded read_and_probe(const fs::path& p) {
   return l;
 }
 
-cv::Mat decode(const fs::path& p, const Loaded& l, int flags) {
-  cv::Mat buf(1, static_cast<int>(l.bytes.size()), CV_8U, const_cast<char*>(l.bytes.data()));
+// PNG and JPEG are decoded through libpng and libjpeg directly, with error handlers of our own:
+// OpenCV's decoders leave the libraries' default handlers, which print "libpng error: ..." and
+// "Corrupt JPEG data: ..." on stderr, and a JPEG whose data is cut short decodes (grey) with
+// only that warning. The transforms are OpenCV's (grfmt_png.cpp, grfmt_jpeg.cpp, OpenCV 4.6),
+// so the pixels are the same as cv::imdecode's. flags: cv::IMREAD_UNCHANGED or IMREAD_GRAYSCALE.
+
+struct PngSource {
+  const unsigned char* data;
+  size_t size, pos;
+  std::string error;
+  std::vector<png_bytep> rows;
+};
+
+void png_on_error(png_structp png, png_const_charp msg) {
+  static_cast<PngSource*>(png_get_error_ptr(png))->error = msg;
+  png_longjmp(png, 1);
+}
+
+void png_on_warning(png_structp, png_const_charp msg) { spdlog::debug("libpng warning: {}", msg); }
+
+void png_read_memory(png_structp png, png_bytep out, size_t n) {
+  auto* src = static_cast<PngSource*>(png_get_io_ptr(png));
+  if (n > src->size - src->pos) png_error(png, "unexpected end of file");
+  std::memcpy(out, src->data + src->pos, n);
+  src->pos += n;
+}
+
+// Between setjmp and a longjmp only plain locals live here; the image and the row pointers are
+// the caller's.
+bool png_decode_into(png_structp png, png_infop info, PngSource& src, cv::Mat& out, int flags) {
+  if (setjmp(png_jmpbuf(png))) return false;
+  png_set_read_fn(png, &src, png_read_memory);
+  png_read_info(png, info);
+  png_uint_32 w = 0, h = 0;
+  int bit_depth = 0, color_type = 0;
+  png_get_IHDR(png, info, &w, &h, &bit_depth, &color_type, nullptr, nullptr, nullptr);
+  const bool src_color = (color_type & PNG_COLOR_MASK_COLOR) != 0;
+  int channels = 1, depth = CV_8U;
+  if (flags != cv::IMREAD_GRAYSCALE) {
+    if (color_type == PNG_COLOR_TYPE_RGB || color_type == PNG_COLOR_TYPE_PALETTE)
+      channels = png_get_valid(png, info, PNG_INFO_tRNS) ? 4 : 3;
+    else if (color_type == PNG_COLOR_TYPE_GRAY_ALPHA || color_type == PNG_COLOR_TYPE_RGB_ALPHA)
+      channels = 4;
+    if (bit_depth == 16) depth = CV_16U;
+  }
+  if (depth == CV_8U && bit_depth == 16) png_set_strip_16(png);
+  else if (bit_depth == 16) png_set_swap(png);  // little-endian hosts (x86, arm64)
+  if (channels < 4) png_set_strip_alpha(png);
+  else png_set_tRNS_to_alpha(png);
+  if (color_type == PNG_COLOR_TYPE_PALETTE) png_set_palette_to_rgb(png);
+  if (!src_color && bit_depth < 8) png_set_expand_gray_1_2_4_to_8(png);
+  if (src_color && channels > 1) png_set_bgr(png);
+  else if (channels > 1) png_set_gray_to_rgb(png);
+  else if (src_color) png_set_rgb_to_gray(png, 1, 0.299, 0.587);
+  png_set_interlace_handling(png);
+  png_read_update_info(png, info);
+  const size_t row_bytes = static_cast<size_t>(w) * channels * (depth == CV_16U ? 2 : 1);
+  if (png_get_rowbytes(png, info) != row_bytes) png_error(png, "unexpected row layout after conversion");
+  out.create(static_cast<int>(h), static_cast<int>(w), CV_MAKETYPE(depth, channels));
+  src.rows.resize(h);
+  for (png_uint_32 y = 0; y < h; ++y) src.rows[y] = out.ptr(static_cast<int>(y));
+  png_read_image(png, src.rows.data());
+  png_read_end(png, nullptr);
+  return true;
+}
+
+cv::Mat decode_png(const fs::path& p, const Loaded& l, int flags) {
+  PngSource src{reinterpret_cast<const unsigned char*>(l.bytes.data()), l.bytes.size(), 0, {}, {}};
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &src, png_on_error, png_on_warning);
+  if (!png) throw std::bad_alloc();
+  png_infop info = png_create_info_struct(png);
+  if (!info) {
+    png_destroy_read_struct(&png, nullptr, nullptr);
+    throw std::bad_alloc();
+  }
   cv::Mat m;
-  try {
-    m = cv::imdecode(buf, flags);
-  } catch (const cv::Exception& e) {
-    // e.what() spans lines and names OpenCV's sources; e.err is the one-line reason.
-    fail(p, std::string("cannot decode ") + to_string(l.header.format) + " image (corrupt?): " + e.err);
+  const bool ok = png_decode_into(png, info, src, m, flags);
+  png_destroy_read_struct(&png, &info, nullptr);
+  if (!ok) fail(p, "cannot decode PNG image (corrupt?): " + src.error);
+  return m;
+}
+
+struct JpegErrors {
+  jpeg_error_mgr mgr;
+  jmp_buf jump;
+  char message[JMSG_LENGTH_MAX];
+  bool corrupt = false;  // a warning that pixels are lost (data cut short, bad codes)
+};
+
+void jpeg_on_error(j_common_ptr c) {
+  auto* e = reinterpret_cast<JpegErrors*>(c->err);
+  (*c->err->format_message)(c, e->message);
+  std::longjmp(e->jump, 1);
+}
+
+// libjpeg recovers from damaged data with a warning and grey pixels; those warnings make the
+// file corrupt. Others (unknown JFIF revision, stray bytes between segments) are only logged.
+void jpeg_on_message(j_common_ptr c, int level) {
+  if (level >= 0) return;  // trace messages
+  auto* e = reinterpret_cast<JpegErrors*>(c->err);
+  const int code = c->err->msg_code;
+  const bool lost = code == JWRN_HIT_MARKER || code == JWRN_JPEG_EOF || code == JWRN_HUFF_BAD_CODE ||
+                    code == JWRN_ARITH_BAD_CODE || code == JWRN_MUST_RESYNC || code == JWRN_NOT_SEQUENTIAL ||
+                    code == JWRN_BOGUS_PROGRESSION;
+  char buf[JMSG_LENGTH_MAX];
+  (*c->err->format_message)(c, buf);
+  if (lost && !e->corrupt) {
+    e->corrupt = true;
+    std::memcpy(e->message, buf, sizeof buf);
+  } else {
+    spdlog::debug("libjpeg warning: {}", buf);
+  }
+  ++c->err->num_warnings;
+}
+
+// Returns false on an error (message in errors.message); leaves `out` empty for colour spaces
+// it leaves to OpenCV (CMYK, YCCK).
+bool jpeg_decode_into(jpeg_decompress_struct& cinfo, JpegErrors& errors, const Loaded& l, cv::Mat& out, int flags) {
+  if (setjmp(errors.jump)) return false;
+  jpeg_create_decompress(&cinfo);
+  jpeg_mem_src(&cinfo, reinterpret_cast<const unsigned char*>(l.bytes.data()), static_cast<unsigned long>(l.bytes.size()));
+  jpeg_read_header(&cinfo, TRUE);
+  if (cinfo.num_components == 4) return true;
+  const bool color = flags != cv::IMREAD_GRAYSCALE && cinfo.num_components > 1;
+  cinfo.out_color_space = color ? JCS_EXT_BGR : JCS_GRAYSCALE;
+  cinfo.out_color_components = color ? 3 : 1;
+  jpeg_start_decompress(&cinfo);
+  if (cinfo.output_components != (color ? 3 : 1)) ERREXIT(&cinfo, JERR_CONVERSION_NOTIMPL);
+  out.create(static_cast<int>(cinfo.output_height), static_cast<int>(cinfo.output_width), color ? CV_8UC3 : CV_8UC1);
+  while (cinfo.output_scanline < cinfo.output_height) {
+    JSAMPROW row = out.ptr(static_cast<int>(cinfo.output_scanline));
+    jpeg_read_scanlines(&cinfo, &row, 1);
+  }
+  jpeg_finish_decompress(&cinfo);
+  return true;
+}
+
+cv::Mat decode_jpeg(const fs::path& p, const Loaded& l, int flags) {
+  jpeg_decompress_struct cinfo{};
+  JpegErrors errors{};
+  cinfo.err = jpeg_std_error(&errors.mgr);
+  errors.mgr.error_exit = jpeg_on_error;
+  errors.mgr.emit_message = jpeg_on_message;
+  cv::Mat m;
+  const bool ok = jpeg_decode_into(cinfo, errors, l, m, flags);
+  jpeg_destroy_decompress(&cinfo);
+  if (!ok) fail(p, std::string("cannot decode JPEG image (corrupt?): ") + errors.message);
+  if (errors.corrupt) fail(p, std::string("corrupt JPEG image: ") + errors.message);
+  return m;
+}
+
+cv::Mat decode(const fs::path& p, const Loaded& l, int flags) {
+  cv::Mat m;
+  if (l.header.format == ImageFormat::Png) m = decode_png(p, l, flags);
+  else if (l.header.format == ImageFormat::Jpeg) m = decode_jpeg(p, l, flags);
+  if (m.empty()) {
+    cv::Mat buf(1, static_cast<int>(l.bytes.size()), CV_8U, const_cast<char*>(l.bytes.data()));
+    try {
+      m = cv::imdecode(buf, flags);
+    } catch (const cv::Exception& e) {
+      // e.what() spans lines and names OpenCV's sources; e.err is the one-line reason.
+      fail(p, std::string("cannot decode ") + to_string(l.header.format) + " image (corrupt?): " + e.err);
+    }
   }
   if (m.empty()) fail(p, std::string("cannot decode ") + to_string(l.header.format) + " image (corrupt or unsupported)");
   if (m.cols != l.header.w || m.rows != l.header.h)

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <optional>
@@ -119,6 +120,9 @@ bool probe_pfm(const unsigned char* d, size_t n, ImageHeader& h, std::string& er
   h.bit_depth = 32;
   h.is_float = true;
   if (w <= 0 || hh <= 0) return err = "PFM with non-positive size", false;
+  // The scale's sign is the byte order and its magnitude a factor: 0 or not finite is neither
+  // (and OpenCV's decoder would assert on it).
+  if (!std::isfinite(scale) || scale == 0) return err = fmt::format("PFM with invalid scale {} (must be finite and not 0)", scale), false;
   const size_t header = static_cast<size_t>(consumed) + 1;
   const long double need = static_cast<long double>(w) * hh * h.channels * 4 + header;
   if (need > n) return err = "truncated PFM (fewer pixels than the header says)", false;
