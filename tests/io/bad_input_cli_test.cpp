@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "bad_input_fixture.h"
+#include "texel/io/dataset.h"
 
 using namespace texel;
 using test::BadInput;
@@ -121,6 +122,50 @@ TEST_F(BadInput, AbsurdIntrinsicsAreRefused) {
             std::string::npos)
       << r.err;
   EXPECT_NE(r.err.find("depth_unit_scale_factor"), std::string::npos) << r.err;
+}
+
+TEST_F(BadInput, AbsurdDistortionIsRefused) {
+  const nlohmann::json original = j_;
+  for (const char* key : {"k1", "k4", "p2"}) {
+    SCOPED_TRACE(key);
+    j_ = original;
+    frame(1)["camera_model"] = "OPENCV";
+    frame(1)[key] = -1e6;
+    write_json();
+    expect_refused(info(), "transforms.json", {"frame 1 (images/b.png): '"});
+    EXPECT_NE(info().err.find(std::string("'") + key + "' -1"), std::string::npos) << info().err;
+    EXPECT_NE(info().err.find("is implausible for a lens distortion coefficient"),
+              std::string::npos)
+        << info().err;
+  }
+  j_ = original;
+  j_["k2"] = 5e3;  // at the top level, even where no frame uses it
+  write_json();
+  expect_refused(info(), "transforms.json", {"top level: 'k2' 5"});
+  // A strong but real fisheye-like distortion still loads.
+  j_ = original;
+  frame(1)["camera_model"] = "OPENCV";
+  frame(1)["k1"] = -0.9;
+  frame(1)["k2"] = 12.0;
+  write_json();
+  EXPECT_EQ(info().code, 0) << info().err;
+  // And a --camera frame refuses it the same way.
+  write_text("cam.json", R"({"transform_matrix": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]], "fl_x": 20,
+                             "w": 16, "h": 12, "camera_model": "OPENCV", "k1": 1e6})");
+  const std::string e = test::error_of([&] { load_camera_json(dir_ / "cam.json"); });
+  EXPECT_NE(e.find("cam.json: 'k1' 1"), std::string::npos) << e;
+  EXPECT_NE(e.find("is implausible"), std::string::npos) << e;
+}
+
+TEST_F(BadInput, NulCharacterInAPathIsRefused) {
+  frame(0)["file_path"] = std::string("images/a.png\0x", 14);
+  write_json();
+  EXPECT_NE(read("transforms.json").find("\\u0000"), std::string::npos);
+  expect_refused(info(), "transforms.json", {"'file_path' holds a NUL character"});
+  SetUp();
+  frame(1)["depth_file_path"] = std::string("depth/b.exr\0", 12);
+  write_json();
+  expect_refused(info(), "transforms.json", {"'depth_file_path' holds a NUL character"});
 }
 
 TEST_F(BadInput, SphericalGridWiderThanATurnIsRefused) {

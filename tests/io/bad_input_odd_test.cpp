@@ -1,4 +1,5 @@
 // Legal but unusual datasets: they must load, with the values they hold.
+#include <algorithm>
 #include <fstream>
 
 #include <opencv2/core.hpp>
@@ -29,18 +30,22 @@ TEST_F(BadInput, ScanWithNoValidDepth) {
   }());
   frame(1)["depth_file_path"] = "depth/b.pfm";
   write_json();
-  const json j = info_json(info("--json"));
+  // It loads, with one warning naming its depth file.
+  const auto r = info("--json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find("b.pfm: no valid depth sample"), std::string::npos) << r.err;
+  const json j = json::parse(r.out);
   ASSERT_EQ(j["scans"].size(), 2u);
   EXPECT_EQ(j["scans"][1]["valid_fraction"], 0.0);
   EXPECT_TRUE(j["scans"][1]["range"].is_null());
   EXPECT_EQ(j["scans"][0]["valid_fraction"], 1.0);
-  // And a dataset whose only scan has no returns at all.
+  // A dataset where no scan has a return cannot show anything: refused.
   j_["frames"].erase(0);
   write_json();
-  const json only = info_json(info("--json"));
-  ASSERT_EQ(only["scans"].size(), 1u);
-  EXPECT_TRUE(only["bounds"].is_null());
-  EXPECT_EQ(info().code, 0);  // the text summary too
+  expect_refused(info(), dir_.filename().string(), {"no scan has a valid depth sample"});
+  const auto one = info();
+  EXPECT_EQ(std::count(one.err.begin(), one.err.end(), '\n'), 1) << one.err;
 }
 
 TEST_F(BadInput, SingleScan) {
@@ -52,12 +57,23 @@ TEST_F(BadInput, SingleScan) {
 }
 
 TEST_F(BadInput, DuplicatedFrames) {
+  // The same colour and depth files twice is a copy-paste slip, refused naming both frames.
   j_["frames"].push_back(frame(0));
+  write_json();
+  auto r = info();
+  expect_refused(r, "transforms.json", {"frame 2 repeats frame 0 (images/a.png)"});
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  // The same colour image over another depth file is legal (two range images, one camera).
+  frame(2)["depth_file_path"] = frame(1)["depth_file_path"];
   write_json();
   const json j = info_json(info("--json"));
   ASSERT_EQ(j["scans"].size(), 3u);
   EXPECT_EQ(j["scans"][2]["name"], j["scans"][0]["name"]);
-  EXPECT_EQ(j["scans"][2]["sensor_position"], j["scans"][0]["sensor_position"]);
+  // A path spelled differently ("./images/a.png") is the same file.
+  frame(2)["file_path"] = "./images/a.png";
+  frame(2)["depth_file_path"] = frame(0)["depth_file_path"];
+  write_json();
+  expect_refused(info(), "transforms.json", {"frame 2 repeats frame 0"});
 }
 
 TEST_F(BadInput, UnicodePaths) {

@@ -88,7 +88,7 @@ TEST(NativeDataset, InfoJsonHasScansAndTestViews) {
   EXPECT_NEAR(j["scans"][0]["valid_fraction"].get<double>(), 1.0, 1e-12);
 }
 
-TEST(NativeDataset, SingleScanWithNoValidDepthLoads) {
+TEST(NativeDataset, DatasetWithNoValidDepthIsRefused) {
   TexelModel m;
   TexelImage s = test::make_plane_scan({});
   std::fill(s.range.begin(), s.range.end(), 0.0f);
@@ -96,8 +96,8 @@ TEST(NativeDataset, SingleScanWithNoValidDepthLoads) {
   const fs::path dir = test::temp_dir() / "ds";
   write_native_dataset(m, dir);
   const auto res = test::run_cli("info " + test::shell_quote(dir.string()));
-  EXPECT_EQ(res.code, 0) << res.err;
-  EXPECT_NE(res.out.find("no returns"), std::string::npos) << res.out;
+  EXPECT_EQ(res.code, 1) << res.err;
+  EXPECT_NE(res.err.find("ds: no scan has a valid depth sample"), std::string::npos) << res.err;
 }
 
 TEST(NativeDataset, UnicodePathAndDuplicatedFrames) {

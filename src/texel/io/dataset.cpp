@@ -52,6 +52,19 @@ void check_tessellable(const TexelModel& m, const fs::path& path) {
                    (s.depth_path.empty() ? fs::path(s.name) : s.depth_path).string(), s.grid.w, s.grid.h);
 }
 
+// A scan without a single valid depth sample contributes nothing: one warning each, naming its
+// depth file; a dataset where no scan has one cannot show anything, an error.
+void check_has_returns(const TexelModel& m, const fs::path& path) {
+  const auto has_returns = [](const TexelImage& s) {
+    return std::any_of(s.range.begin(), s.range.end(), [](float r) { return is_return(r); });
+  };
+  if (std::none_of(m.scans.begin(), m.scans.end(), has_returns)) fail(path, "no scan has a valid depth sample");
+  for (const TexelImage& s : m.scans)
+    if (!has_returns(s))
+      spdlog::warn("{}: no valid depth sample (every value is 0, invalid or masked): the scan contributes nothing",
+                   (s.depth_path.empty() ? fs::path(s.name) : s.depth_path).string());
+}
+
 }  // namespace
 
 TexelModel load_dataset(const fs::path& path, const LoadOptions& opts) {
@@ -62,6 +75,7 @@ TexelModel load_dataset(const fs::path& path, const LoadOptions& opts) {
       m.source_format = fmt;
       if (m.scans.empty()) fail(path, "dataset has no scans");
       check_tessellable(m, path);
+      check_has_returns(m, path);
       m.finalize();
       return m;
     }

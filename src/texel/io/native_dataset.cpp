@@ -1,6 +1,8 @@
 // The native format: nerfstudio transforms.json plus texel keys (FORMAT.md).
 #include <cmath>
+#include <map>
 #include <set>
+#include <utility>
 
 #include "texel/core/error.h"
 #include "texel/core/log.h"
@@ -8,6 +10,7 @@
 #include "texel/io/dataset.h"
 #include "texel/io/json_write.h"
 #include "texel/io/image_io.h"
+#include "texel/io/import_common.h"
 #include "texel/io/json_parse.h"
 
 namespace fs = std::filesystem;
@@ -57,6 +60,9 @@ struct Keys {
     const json* j = find(key);
     if (!j) return std::nullopt;
     if (!j->is_string()) bad(fmt::format("'{}' must be a string, got {}", key, j->type_name()));
+    // A path would be cut at the NUL by the file system (and open another file).
+    if (j->get_ref<const std::string&>().find('\0') != std::string::npos)
+      bad(fmt::format("'{}' holds a NUL character (\\u0000)", key));
     return j->get<std::string>();
   }
 };
@@ -121,6 +127,23 @@ fs::path resolve(const fs::path& base, const std::string& rel, const Keys& k, co
   return p;
 }
 
+// One spelling per file ("./images/a.png", "images//a.png" and a link to it are one file).
+std::string same_file_key(const fs::path& p) {
+  std::error_code ec;
+  const fs::path c = fs::weakly_canonical(p, ec);
+  return (ec ? p.lexically_normal() : c).string();
+}
+
+// An OpenCV distortion coefficient (0 when not given), within importer::kMaxDistortion.
+double distortion_coefficient(const Keys& k, const char* key) {
+  constexpr double kMaxDistortion = importer::kMaxDistortion;
+  const double v = k.number(key).value_or(0);
+  if (!(std::abs(v) <= kMaxDistortion))
+    k.bad(fmt::format("'{}' {} is implausible for a lens distortion coefficient (|{}| must be at most {})", key, v, key,
+                      kMaxDistortion));
+  return v;
+}
+
 // Pinhole intrinsics from the keys, for an image of img_w x img_h pixels (the file `image`);
 // without an image (img_w = 0) the size comes from 'w' and 'h'.
 Intrinsics color_intrinsics(const Keys& k, int img_w, int img_h, const fs::path& image = {}) {
@@ -153,12 +176,12 @@ Intrinsics color_intrinsics(const Keys& k, int img_w, int img_h, const fs::path&
   if (const std::string why = implausible_intrinsics(in); !why.empty()) k.bad(why);
   const std::string model = k.string("camera_model").value_or("PINHOLE");
   if (model == "OPENCV") {
-    in.distortion.k1 = k.number("k1").value_or(0);
-    in.distortion.k2 = k.number("k2").value_or(0);
-    in.distortion.k3 = k.number("k3").value_or(0);
-    in.distortion.k4 = k.number("k4").value_or(0);
-    in.distortion.p1 = k.number("p1").value_or(0);
-    in.distortion.p2 = k.number("p2").value_or(0);
+    in.distortion.k1 = distortion_coefficient(k, "k1");
+    in.distortion.k2 = distortion_coefficient(k, "k2");
+    in.distortion.k3 = distortion_coefficient(k, "k3");
+    in.distortion.k4 = distortion_coefficient(k, "k4");
+    in.distortion.p1 = distortion_coefficient(k, "p1");
+    in.distortion.p2 = distortion_coefficient(k, "p2");
   } else if (model != "PINHOLE") {
     k.bad(fmt::format("unsupported camera_model '{}' (PINHOLE or OPENCV)", model));
   }
@@ -263,8 +286,8 @@ void load_depth_into(TexelImage& s, const Keys& k, const fs::path& base, const j
 // Keys given at the top level are checked even where every frame overrides them: a wrong value
 // there is a mistake in the file all the same.
 void check_top_level(const Keys& k) {
-  for (const char* key : {"fl_x", "fl_y", "cx", "cy", "camera_angle_x", "camera_angle_y", "k1", "k2", "k3", "k4", "p1", "p2"})
-    (void)k.number(key);
+  for (const char* key : {"fl_x", "fl_y", "cx", "cy", "camera_angle_x", "camera_angle_y"}) (void)k.number(key);
+  for (const char* key : {"k1", "k2", "k3", "k4", "p1", "p2"}) (void)distortion_coefficient(k, key);
   (void)k.size("w");
   (void)k.size("h");
   if (const auto m = k.string("camera_model"); m && *m != "PINHOLE" && *m != "OPENCV")
@@ -339,6 +362,7 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
     if (it.key() != "frames" && !kFrameKeys.count(it.key())) model.metadata[it.key()] = it.value();
   check_top_level(Keys{json::object(), top, nullptr, file, "top level"});
   model.scans.reserve(frames.size());
+  std::map<std::pair<std::string, std::string>, size_t> seen;  // (colour, depth) file -> first frame
   for (size_t i = 0; i < frames.size(); ++i) {
     const json& f = frames[i];
     if (!f.is_object()) fail(file, fmt::format("frame {}: must be an object", i));
@@ -347,6 +371,14 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
     if (!rel) k.bad("missing 'file_path'");
     k.where = fmt::format("frame {} ({})", i, *rel);
     if (!f.contains("transform_matrix")) k.bad("missing 'transform_matrix'");
+    // The same colour and depth files as an earlier frame is a slip (and would double the work
+    // of everything after): refused, whatever the poses say.
+    if (const auto drel = k.string("depth_file_path")) {
+      const auto key = std::make_pair(same_file_key(resolve(base, *rel, k, "file_path")),
+                                      same_file_key(resolve(base, *drel, k, "depth_file_path")));
+      if (const auto [it, fresh] = seen.emplace(key, i); !fresh)
+        failf(file, "frame {} repeats frame {} ({}): the same colour and depth files", i, it->second, *rel);
+    }
     TexelImage s;
     s.name = fs::path(*rel).stem().string();
     s.world_from_color = parse_matrix(f.at("transform_matrix"), k, "transform_matrix");
