@@ -2,6 +2,7 @@
 // embedded texture) and OBJ + MTL + texture load, keep texture orientation, and synthesise.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "support/test_support.h"
@@ -201,4 +202,39 @@ TEST(SynthScene, BadSceneFilesNameTheFile) {
   }
   fs::create_directories(dir / "empty");
   EXPECT_THROW(load_scene(dir / "empty"), Error);
+  // A NaN or infinite vertex, a scene that is one point, and one whose triangles are lines.
+  const std::pair<const char*, const char*> cases[] = {
+      {"v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "nan.obj: vertex 1 is not finite"},
+      {"v 0 0 0\nv 1 0 0\nv 0 inf 0\nf 1 2 3\n", "inf.obj: vertex 3 is not finite"},
+      {"v 0 0 0\nv 0 0 0\nv 0 0 0\nf 1 2 3\n", "point.obj: the scene has zero extent"},
+      {"v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n", "line.obj: no triangle of the scene has any area"},
+  };
+  for (const auto& [obj, message] : cases) {
+    const std::string name = std::string(message).substr(0, std::string(message).find(':'));
+    write_file_atomic(dir / name, obj);
+    try {
+      load_scene(dir / name);
+      ADD_FAILURE() << name << " accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(SynthCli, UnusableSceneOrTestSizeWritesNothing) {
+  const auto dir = test::temp_dir();
+  write_file_atomic(dir / "nan.obj", "v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  const std::string out = " --out " + test::shell_quote((dir / "x").string()) + " --scans 1 --color-size 16x12 --depth-size 8x6";
+  const std::pair<std::string, const char*> cases[] = {
+      {"synth --scene " + test::shell_quote((dir / "nan.obj").string()) + out, "nan.obj: vertex 1 is not finite"},
+      {"synth --test-size 0x0" + out, "--test-size must be between 1x1"},
+      {"synth --test-size 0x10" + out, "--test-size must be between 1x1"},
+  };
+  for (const auto& [cmd, message] : cases) {
+    const auto r = test::run_cli(cmd);
+    EXPECT_EQ(r.code, 1) << cmd << ": " << r.err;
+    EXPECT_NE(r.err.find(message), std::string::npos) << cmd << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "x")) << cmd;
+  }
 }

@@ -1,6 +1,7 @@
 // Scenes from files (glTF, GLB, OBJ, ...) through assimp: triangles in world coordinates with
 // node transforms applied, base-colour factor and texture (embedded or beside the file).
 #include <algorithm>
+#include <cmath>
 #include <map>
 
 #include <assimp/GltfMaterial.h>
@@ -88,12 +89,30 @@ class SceneBuilder {
     if (scene_.materials.empty()) scene_.materials.emplace_back();
     add_node(*ai_.mRootNode, Mat4d::Identity());
     if (scene_.triangle_count() == 0) fail(file_, "the scene has no triangles");
+    check_extent();
     scene_.name = file_.filename().string();
     scene_.hint = object_view_hint(scene_.bounds(), kDefaultFovRad);
     return std::move(scene_);
   }
 
  private:
+  // A scene that is a point, or whose triangles are all lines, returns nothing to any scan.
+  void check_extent() const {
+    const Aabb b = scene_.bounds();
+    const double extent = b.size().maxCoeff();
+    if (!(extent > 0)) fail(file_, "the scene has zero extent (every vertex at one point)");
+    const double min_area = 1e-12 * extent * extent;
+    for (const Mesh& m : scene_.meshes)
+      for (size_t t = 0; t + 2 < m.indices.size(); t += 3) {
+        const auto at = [&](size_t k) {
+          const size_t v = 3 * static_cast<size_t>(m.indices[t + k]);
+          return Vec3d(m.positions[v], m.positions[v + 1], m.positions[v + 2]);
+        };
+        if (0.5 * (at(1) - at(0)).cross(at(2) - at(0)).norm() > min_area) return;
+      }
+    fail(file_, "no triangle of the scene has any area (all are degenerate: points or lines)");
+  }
+
   Material material(const aiMaterial& am) {
     Material m;
     aiColor4D c;
@@ -149,8 +168,16 @@ class SceneBuilder {
     for (unsigned i = 0; i < am.mNumVertices; ++i) {
       const aiVector3D& v = am.mVertices[i];
       const Vec3d p = (world * Vec4d(v.x, v.y, v.z, 1)).head<3>();
-      for (int c = 0; c < 3; ++c) m.positions.push_back(static_cast<float>(p[c]));
+      const Eigen::Vector3f pf = p.cast<float>();
+      // A NaN or infinite vertex (in the file, or made by a node transform) would put NaN into
+      // every scan that sees it: refused before anything is written. Numbered from 1 over the
+      // meshes in file order, as OBJ counts its vertices.
+      if (!pf.allFinite())
+        failf(file_, "vertex {} is not finite ({} {} {}{})", vertices_seen_ + i + 1, v.x, v.y, v.z,
+              std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z) ? " after its node transform" : "");
+      for (int c = 0; c < 3; ++c) m.positions.push_back(pf[c]);
     }
+    vertices_seen_ += am.mNumVertices;
     if (am.HasTextureCoords(0)) {
       m.uvs.reserve(2 * am.mNumVertices);
       for (unsigned i = 0; i < am.mNumVertices; ++i) {
@@ -170,6 +197,7 @@ class SceneBuilder {
   fs::path file_;
   Scene scene_;
   std::map<std::string, int> textures_;
+  size_t vertices_seen_ = 0;
 };
 
 }  // namespace
