@@ -97,9 +97,10 @@ TexelModel load_7scenes(const fs::path& dir, const LoadOptions&) {
         fail(have_kfile ? kfile : s.color_path,
              fmt::format("{}{} (for {}, {}x{})", have_kfile ? "" : "the 7-Scenes default intrinsics: ", why,
                          s.color_path.filename().string(), s.color.w, s.color.h));
-    } else if (const TexelImage& first = model.scans.front(); s.color.w != first.color.w || s.color.h != first.color.h) {
+    } else if (const TexelImage& first_scan = model.scans.front();
+               s.color.w != first_scan.color.w || s.color.h != first_scan.color.h) {
       failf(s.color_path, "colour image is {}x{} but {} is {}x{} (one camera matrix serves every frame)", s.color.w,
-            s.color.h, first.color_path.filename().string(), first.color.w, first.color.h);
+            s.color.h, first_scan.color_path.filename().string(), first_scan.color.w, first_scan.color.h);
     }
     s.color_intrinsics = importer::from_opencv_intrinsics(k.fx, k.fy, k.cx, k.cy, s.color.w, s.color.h);
     const DepthImage d = load_depth(s.depth_path, 0.001);  // millimetres; 0 and 65535 = no return

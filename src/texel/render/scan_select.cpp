@@ -60,6 +60,7 @@ ScanBounds scan_bounds(const TexelImage& s, const std::vector<Vec3f>& normals, i
   Vec3d normal_sum = Vec3d::Zero();
   const int w = s.grid.w, h = s.grid.h;
   const int su = std::max(1, w / 32), sv = std::max(1, h / 24);
+  b.cells_per_sample = double(su) * sv;
   for (int v = 0; v < h; ++v)
     for (int u = 0; u < w; ++u) {
       if (!s.valid(u, v)) continue;
@@ -152,8 +153,13 @@ std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, cons
     // Cell sizes on screen (output pixels) over the samples in view (all samples in front of the
     // eye when none is in view). The level keeps the 90th percentile under lod_pixels and the
     // largest under twice that: a scan's nearest few samples should not hold all of it fine.
+    // The --max-scans score: the output pixels the scan's visible samples cover, each weighted by
+    // its expected reliability there (a_p to the power beta, as in w, times expected_reliability's
+    // resolution term). A
+    // scan that fills the view from beside the viewer outranks one that sees a corner of it well.
     std::vector<double> px_in_view, px_front;
-    Vec3d visible_sum = Vec3d::Zero();
+    double served = 0;
+    const double beta = opts.reliability.beta > 0 ? opts.reliability.beta : 1.0;
     for (size_t j = 0; j < b.samples.size(); ++j) {
       const Vec3d pw = b.samples[j].cast<double>();
       const Vec3d pc = (cam_from_world * pw.homogeneous()).head<3>();
@@ -162,7 +168,10 @@ std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, cons
       px_front.push_back(px);
       if (frustum.contains(pc)) {
         px_in_view.push_back(px);
-        visible_sum += pw;
+        const Vec3d to_sensor = (b.origin - pw).normalized(), to_eye = (eye - pw).normalized();
+        const double a_p = std::pow(pov_confidence(to_sensor.dot(to_eye)), beta);
+        const double a_res = px > 1 ? 1 / px : 1.0;  // the scan samples finer than the eye's pixels: no gain
+        served += a_p * a_res * std::min(px * px, 1e6) * b.cells_per_sample;
       }
     }
     const size_t visible = px_in_view.size();
@@ -177,10 +186,11 @@ std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, cons
              largest * double(1 << (c.level + 1)) <= 2 * opts.lod_pixels)
         ++c.level;
     }
-    const Vec3d target = visible ? Vec3d(visible_sum / double(visible)) : b.centre;
-    const double eye_cell = (target - eye).norm() / f_eye;
-    const double fraction = b.samples.empty() ? 1.0 : double(visible) / double(b.samples.size());
-    c.score = expected_reliability(b, eye, target, eye_cell) * std::sqrt(std::max(fraction, 1e-3));
+    // As a fraction of the view (occlusion between scans not counted); a scan with no sample in
+    // view keeps a small score by its centre, so the ranking stays total.
+    const double view_px = double(std::max(1, k.w)) * std::max(1, k.h);
+    c.score = visible ? served / view_px
+                      : 1e-6 * expected_reliability(b, eye, b.centre, (b.centre - eye).norm() / f_eye);
   }
   if (opts.max_scans > 0) {
     std::vector<size_t> order;

@@ -23,6 +23,7 @@ struct ScanBounds {
   double theta = 0;                  // angular pitch of the grid
   std::vector<Vec3f> samples;        // up to ~32 x 24 world points spread over the grid
   std::vector<float> cell;           // world size of one full-resolution cell at each (r theta)
+  double cells_per_sample = 1;      // grid cells each of `samples` stands for
   int levels = 1;                    // LOD levels uploaded
   bool empty = true;                 // no sample with a return
 };
