@@ -17,24 +17,6 @@
 
 namespace texel::app {
 
-namespace {
-
-// Whether two output paths name the same file (after symlinks; hard links too when both exist).
-// A device or FIFO (/dev/null) may take both: it is written in place, nothing is replaced.
-bool same_output(const std::filesystem::path& a, const std::filesystem::path& b) {
-  namespace fs = std::filesystem;
-  std::error_code ec1, ec2;
-  const fs::file_status st = fs::status(a, ec1);
-  if (fs::exists(st) && !fs::is_regular_file(st) && !fs::is_directory(st)) return false;
-  const fs::path ra = fs::weakly_canonical(fs::absolute(resolve_output_path(a)), ec1);
-  const fs::path rb = fs::weakly_canonical(fs::absolute(resolve_output_path(b)), ec2);
-  if (!ec1 && !ec2 && ra == rb) return true;
-  std::error_code ec;
-  return fs::exists(a, ec) && fs::exists(b, ec) && fs::equivalent(a, b, ec);
-}
-
-}  // namespace
-
 Runner add_render(CLI::App& app, Global&) {
   struct Opts {
     std::string dataset, out, depth_out, view = "scan:0", camera;
@@ -70,13 +52,7 @@ Runner add_render(CLI::App& app, Global&) {
         fail(o->depth_out, "--depth-out writes OpenEXR (float metres): name it .exr, not '" + ext + "'");
     }
     const TexelModel model = load_dataset(o->dataset);
-    {
-      std::vector<int> ex = opts.exclude_scans;
-      std::sort(ex.begin(), ex.end());
-      ex.erase(std::unique(ex.begin(), ex.end()), ex.end());
-      if (!model.scans.empty() && ex.size() >= model.scans.size() && ex.back() < static_cast<int>(model.scans.size()))
-        spdlog::warn("--exclude-scan leaves out every scan: the image is the background only");
-    }
+    render::check_exclusions(model, opts.exclude_scans);
     CameraView view = o->camera.empty() ? render::select_view(model, o->view) : load_camera_json(o->camera);
     view = render::resize_view(view, o->width, o->height);
     auto ctx = gpu::create_headless_context();

@@ -5,7 +5,10 @@
 
 #include "render_options.h"
 #include "texel/gpu/context.h"
+#include "texel/core/error.h"
+#include "texel/io/atomic_file.h"
 #include "texel/io/dataset.h"
+#include "texel/io/image_io.h"
 #include "texel/view/viewer.h"
 
 namespace texel::app {
@@ -23,15 +26,15 @@ Runner add_view(CLI::App& app, Global&) {
   app.add_flag("--hide-ui", o->v.hide_ui, "Hide the panel (H toggles it)");
   app.add_option("--screenshot", o->screenshot, "With --frames N: render N frames, save this PNG and exit");
   app.add_option("--frames", o->v.frames, "Render this many frames, then exit (0 = until closed)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative());
   app.add_option("--script", o->script, "A JSON script of timed actions (camera moves, mode changes, screenshots)");
   app.add_option("--moving-scale", o->v.moving_scale, "Resolution scale while the camera moves (1 = full)")
-      ->capture_default_str()->check(CLI::Range(0.1, 1.0));
+      ->capture_default_str()->check(finite_in(0.1, 1.0));
   app.add_option("--moving-target-ms", o->v.moving_target_ms,
                  fmt::format("While moving, lower the resolution scale (to {}), then draw fewer scans (to {}), "
                              "until whole frames take about this long (0 = fixed --moving-scale, all scans)",
                              view::kMinMovingScale, view::kMinMovingScans))
-      ->capture_default_str()->check(CLI::Range(0.0, 10000.0));
+      ->capture_default_str()->check(finite_in(0.0, 10000.0));
   app.add_option("--stats", o->stats, "Write frame times as JSON on exit");
   auto args = add_render_options(app, {true, render::Mode::Blend});
   return [o, args] {
@@ -41,6 +44,16 @@ Runner add_view(CLI::App& app, Global&) {
     o->v.script = o->script;
     o->v.stats = o->stats;
     if (!o->screenshot.empty() && o->v.frames == 0) o->v.frames = 3;
+    // Output paths are checked before a window opens, so a bad one costs nothing and leaves nothing.
+    if (!o->screenshot.empty()) {
+      check_output_file(o->screenshot);
+      check_color_output_name(o->screenshot);
+    }
+    if (!o->stats.empty()) {
+      check_output_file(o->stats);
+      if (!o->screenshot.empty() && same_output(o->screenshot, o->stats))
+        fail(o->stats, "--screenshot and --stats name the same file (" + o->screenshot + ")");
+    }
     const TexelModel model = load_dataset(o->dataset);
     return view::run_viewer(model, o->v);
   };

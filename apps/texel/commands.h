@@ -1,7 +1,9 @@
 #pragma once
 // Each subcommand registers its options on the app and returns the function that runs it.
 // Subcommands only parse options and call the library.
+#include <cmath>
 #include <functional>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
@@ -22,6 +24,26 @@ inline CLI::Validator non_negative() {
         return first != std::string::npos && v[first] == '-' ? "must be >= 0, got " + v : std::string();
       },
       "", "NON-NEGATIVE");
+}
+
+// A number in [lo, hi]: CLI::Range lets NaN through (every comparison with it is false) and
+// prints its bounds with all their digits; this refuses NaN and infinities by name.
+inline CLI::Validator finite_in(double lo, double hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& v) -> std::string {
+        double x = 0;
+        try {
+          size_t used = 0;
+          x = std::stod(v, &used);
+          if (v.find_first_not_of(" \t", used) != std::string::npos) return "not a number: " + v;
+        } catch (const std::exception&) {
+          return "not a number: " + v;
+        }
+        if (!std::isfinite(x)) return "must be a finite number, got " + v;
+        if (x < lo || x > hi) return "must be in [" + CLI::detail::to_string(lo) + ", " + CLI::detail::to_string(hi) + "], got " + v;
+        return std::string();
+      },
+      "", "NUMBER");
 }
 
 Runner add_info(CLI::App& app, Global& g);

@@ -117,6 +117,8 @@ TEST(RenderCli, ClearOneLineErrors) {
       {" --mode shiny", "unknown mode 'shiny'"},
       {" --samples 3", "--samples must be 1, 4, 9 or 16"},
       {" --exclude-scan 7", "--exclude-scan 7: the model has 2 scans"},
+      {" --exclude-scan 1 --exclude-scan 0 --exclude-scan 1", "--exclude-scan leaves out all 2 scans"},
+      {" --width 16384 --height 16384 --samples 16", "exceeds the GPU limit"},
       {" --view scan:5", "the dataset has 2 scans"},
       {" --view test:0", "the dataset has 0 test views"},
       {" --background 1,2", "three components"},

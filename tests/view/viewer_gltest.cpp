@@ -1,5 +1,6 @@
 // `texel view` under a virtual X server (xvfb-run -a): a scripted session whose screenshots
 // differ where they should, and a hidden-UI screenshot that equals `texel render`.
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -119,4 +120,56 @@ TEST(Viewer, BadArgumentsGiveOneLine) {
   const auto m = run_cli("view /nonexistent/dataset --frames 1");
   EXPECT_EQ(m.code, 1) << m.err;
   EXPECT_NE(m.err.find("/nonexistent/dataset"), std::string::npos) << m.err;
+}
+
+// Output paths are refused before a window opens, with the path named, and nothing is left behind.
+TEST(Viewer, BadOutputPathsAreRefusedUpFront) {
+  const fs::path dir = fs::temp_directory_path() / "texel_view_bad_outputs";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "sub");
+  const std::string ds = shell_quote(icl().string());
+  struct Case {
+    std::string args, named;
+  };
+  const std::string missing = (dir / "missing" / "shot.png").string();
+  const std::string script = (dir / "script.json").string();
+  {
+    std::ofstream(script) << R"([{"frame": 1, "screenshot": ")" << missing << R"("}, {"frame": 2, "quit": true}])";
+  }
+  const Case cases[] = {
+      {"--screenshot " + shell_quote((dir / "sub").string()), (dir / "sub").string()},  // a folder
+      {"--screenshot " + shell_quote(missing), missing},                                 // in a missing folder
+      {"--screenshot " + shell_quote((dir / "shot.gif").string()), "shot.gif"},           // no such format
+      {"--frames 1 --stats " + shell_quote((dir / "sub").string()), (dir / "sub").string()},
+      {"--screenshot " + shell_quote((dir / "a.png").string()) + " --stats " + shell_quote((dir / "a.png").string()),
+       "same file"},
+      {"--script " + shell_quote(script), missing},  // a script's screenshot into a missing folder
+      {"--frames 1 --moving-scale nan", "finite"},
+      {"--frames -1", ">= 0"},
+  };
+  for (const Case& c : cases) {
+    const auto r = run_cli("view " + ds + " " + c.args);
+    EXPECT_EQ(r.code, 1) << c.args << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.named), std::string::npos) << c.args << "\n" << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << c.args << "\n" << r.err;
+  }
+  EXPECT_FALSE(fs::exists(dir / "a.png"));
+  EXPECT_FALSE(fs::exists(dir / "missing"));
+  fs::remove_all(dir);
+}
+
+// A screenshot named .jpg is a JPEG (as `texel render --out x.jpg`), not PNG bytes under that name.
+TEST(Viewer, ScreenshotFollowsItsExtension) {
+  const fs::path out = fs::temp_directory_path() / "texel_view_shot.jpg";
+  fs::remove(out);
+  ASSERT_EQ(run_view(shell_quote(icl().string()) + " --view scan:1 --width 160 --height 120 --hide-ui --samples 1 "
+                     "--frames 2 --screenshot " + shell_quote(out.string())),
+            0);
+  std::ifstream f(out, std::ios::binary);
+  unsigned char magic[3] = {};
+  f.read(reinterpret_cast<char*>(magic), 3);
+  EXPECT_EQ(magic[0], 0xFF);
+  EXPECT_EQ(magic[1], 0xD8);
+  EXPECT_EQ(magic[2], 0xFF);
+  fs::remove(out);
 }

@@ -112,6 +112,7 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
   const TexelModel model = load_dataset(dataset);
   j["load_ms"] = ms_since(t0);
   j["scans"] = model.scans.size();
+  render::check_exclusions(model, opts.render.exclude_scans);
 
   // The CPU reference tessellation (normals, triangles, discontinuity and free-space tests) of
   // every scan; the GPU builds vertices from the range texture, so this is the cost of the CPU

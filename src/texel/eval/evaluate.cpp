@@ -56,9 +56,7 @@ void check_options(const TexelModel& model, const EvalOptions& opts) {
     ro.mode = m;
     render::check_options(ro);
   }
-  for (int k : opts.render.exclude_scans)
-    if (k >= static_cast<int>(model.scans.size()))
-      throw Error(fmt::format("--exclude-scan {}: the model has {} scans", k, model.scans.size()));
+  render::check_exclusions(model, opts.render.exclude_scans);
 }
 
 }  // namespace

@@ -2,6 +2,10 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <string>
 
 #include <epoxy/gl.h>
 #include <fmt/format.h>
@@ -18,6 +22,24 @@ constexpr GLenum kNvxAvailable = 0x9049;   // GPU_MEMORY_INFO_CURRENT_AVAILABLE_
 constexpr GLenum kAtiTextureFree = 0x87FC; // TEXTURE_FREE_MEMORY_ATI, KiB (first of four)
 
 constexpr double kMiB = 1024.0 * 1024.0;
+
+// MemAvailable of /proc/meminfo (what the kernel can give without swapping), when readable.
+std::optional<int64_t> host_available_bytes() {
+  std::ifstream f("/proc/meminfo");
+  std::string line;
+  while (std::getline(f, line)) {
+    if (line.rfind("MemAvailable:", 0) != 0) continue;
+    std::istringstream in(line.substr(13));
+    int64_t kib = 0;
+    if (in >> kib && kib > 0) return kib * 1024;
+  }
+  return std::nullopt;
+}
+
+bool software_renderer() {
+  const auto* r = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+  return r && (std::strstr(r, "llvmpipe") || std::strstr(r, "softpipe") || std::strstr(r, "swrast"));
+}
 
 }  // namespace
 
@@ -45,6 +67,9 @@ Limits query_limits() {
     GLint free4[4] = {0, 0, 0, 0};
     glGetIntegerv(kAtiTextureFree, free4);
     l.free_bytes = int64_t{free4[0]} * 1024;
+  } else if (software_renderer()) {
+    l.free_bytes = host_available_bytes();
+    l.host_memory = l.free_bytes.has_value();
   }
   while (glGetError() != GL_NO_ERROR) {
   }
@@ -67,14 +92,15 @@ nlohmann::json to_json(const Limits& l) {
                    {"max_texture_buffer_texels", l.max_texture_buffer_texels}};
   j["total_bytes"] = l.total_bytes ? nlohmann::json(*l.total_bytes) : nlohmann::json(nullptr);
   j["free_bytes"] = l.free_bytes ? nlohmann::json(*l.free_bytes) : nlohmann::json(nullptr);
+  j["host_memory"] = l.host_memory;
   return j;
 }
 
 void check_fits(int64_t bytes, const char* what) {
   const Limits l = query_limits();
   if (l.free_bytes && bytes > *l.free_bytes)
-    throw Error(fmt::format("{} needs {:.0f} MiB but the GPU has {:.0f} MiB free", what, bytes / kMiB,
-                            *l.free_bytes / kMiB));
+    throw Error(fmt::format("{} needs {:.0f} MiB but the {} has {:.0f} MiB free", what, bytes / kMiB,
+                            l.host_memory ? "host (software renderer)" : "GPU", *l.free_bytes / kMiB));
 }
 
 }  // namespace texel::gpu

@@ -17,6 +17,9 @@ struct Limits {
   int64_t max_texture_buffer_texels = 0;  // GL_MAX_TEXTURE_BUFFER_SIZE
   std::optional<int64_t> total_bytes;  // device memory, where reported
   std::optional<int64_t> free_bytes;   // free device memory now, where reported
+  // A software rasteriser (llvmpipe, softpipe) reports no device memory: its textures and
+  // buffers are host memory, so free_bytes is the host's MemAvailable (/proc/meminfo).
+  bool host_memory = false;
 };
 
 // Reads the limits of the current context. TEXEL_GPU_MEMORY_MIB=N caps the free memory at N MiB

@@ -75,6 +75,18 @@ fs::path resolve_output_path(const fs::path& target) {
   fail(target, "too many levels of symbolic links");
 }
 
+bool same_output(const std::filesystem::path& a, const std::filesystem::path& b) {
+  namespace fs = std::filesystem;
+  std::error_code ec1, ec2;
+  const fs::file_status st = fs::status(a, ec1);
+  if (fs::exists(st) && !fs::is_regular_file(st) && !fs::is_directory(st)) return false;
+  const fs::path ra = fs::weakly_canonical(fs::absolute(resolve_output_path(a)), ec1);
+  const fs::path rb = fs::weakly_canonical(fs::absolute(resolve_output_path(b)), ec2);
+  if (!ec1 && !ec2 && ra == rb) return true;
+  std::error_code ec;
+  return fs::exists(a, ec) && fs::exists(b, ec) && fs::equivalent(a, b, ec);
+}
+
 void check_output_file(const fs::path& target) {
   check_file_name(target);
   const fs::path r = resolve_output_path(target);

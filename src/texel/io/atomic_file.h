@@ -36,6 +36,10 @@ std::filesystem::path resolve_output_path(const std::filesystem::path& target);
 void check_output_file(const std::filesystem::path& target);
 void check_output_folder(const std::filesystem::path& target);
 
+// Whether two output paths name the same file (after symbolic links; hard links too when both
+// exist). A device or FIFO (/dev/null) may take both: it is written in place, nothing is replaced.
+bool same_output(const std::filesystem::path& a, const std::filesystem::path& b);
+
 // A folder output replaces the whole folder (AtomicDir), so commands also refuse, before any work,
 // a folder that would take with it what they read or what they did not write:
 //  - `target` is `input` (a dataset folder, or the folder of a transforms.json), unless

@@ -4,6 +4,7 @@
 
 #include "texel/core/error.h"
 #include "texel/gpu/context.h"
+#include "texel/gpu/limits.h"
 
 namespace texel::render {
 
@@ -17,9 +18,13 @@ gpu::Texture target(GLenum format, int w, int h) {
   return t;
 }
 
-void check_complete(GLuint fbo, const char* what) {
+// An incomplete target after our own allocation means the driver could not allocate it (llvmpipe
+// gives no GL_OUT_OF_MEMORY for huge textures): an error for the user, naming the size.
+void check_complete(GLuint fbo, const char* what, const std::string& size) {
   const GLenum s = glCheckNamedFramebufferStatus(fbo, GL_FRAMEBUFFER);
-  if (s != GL_FRAMEBUFFER_COMPLETE) throw InternalError(fmt::format("{} framebuffer incomplete (0x{:x})", what, s));
+  if (s != GL_FRAMEBUFFER_COMPLETE)
+    throw Error(fmt::format("could not allocate the render targets for {} ({} framebuffer incomplete, 0x{:x}): "
+                            "try a smaller --width/--height or fewer --samples", size, what, s));
 }
 
 }  // namespace
@@ -32,18 +37,21 @@ void FrameTargets::ensure(int width, int height, int samples_per_axis) {
   if (width <= 0 || height <= 0 || sw > max_size || sh > max_size)
     throw Error(fmt::format("render size {}x{} with {}x{} samples exceeds the GPU limit {}", width, height,
                             samples_per_axis, samples_per_axis, max_size));
-  w = width;
-  h = height;
-  ss = samples_per_axis;
+  // Bytes per supersample: g0 RGBA32F, g1 and g2 RGBA16F, depth, accum RGBA32F, accum depth; per
+  // output pixel: colour, depth, pixel accumulation.
+  const int64_t bytes = int64_t{sw} * sh * (16 + 8 + 8 + 4 + 16 + 4) + int64_t{width} * height * (4 + 4 + 16);
+  const std::string size = fmt::format("{}x{} with {}x{} samples", width, height, samples_per_axis, samples_per_axis);
+  gpu::check_fits(bytes, fmt::format("render targets for {}", size).c_str());
+  w = h = ss = 0;  // not valid until every target is made
   g0 = target(GL_RGBA32F, sw, sh);
   g1 = target(GL_RGBA16F, sw, sh);
   g2 = target(GL_RGBA16F, sw, sh);
   depth = target(GL_DEPTH_COMPONENT32F, sw, sh);
   accum = target(GL_RGBA32F, sw, sh);
   accum_depth = target(GL_DEPTH_COMPONENT32F, sw, sh);
-  out_color = target(GL_RGBA8, w, h);
-  out_depth = target(GL_R32F, w, h);
-  pixel_accum = target(GL_RGBA32F, w, h);
+  out_color = target(GL_RGBA8, width, height);
+  out_depth = target(GL_R32F, width, height);
+  pixel_accum = target(GL_RGBA32F, width, height);
   geometry = gpu::make_framebuffer();
   glNamedFramebufferTexture(geometry.id(), GL_COLOR_ATTACHMENT0, g0.id(), 0);
   glNamedFramebufferTexture(geometry.id(), GL_COLOR_ATTACHMENT1, g1.id(), 0);
@@ -62,12 +70,15 @@ void FrameTargets::ensure(int width, int height, int samples_per_axis) {
   glNamedFramebufferTexture(output.id(), GL_COLOR_ATTACHMENT0, out_color.id(), 0);
   glNamedFramebufferTexture(output.id(), GL_COLOR_ATTACHMENT1, out_depth.id(), 0);
   glNamedFramebufferDrawBuffers(output.id(), 2, three);
-  check_complete(geometry.id(), "geometry");
-  check_complete(color.id(), "colour");
-  check_complete(accumulation.id(), "accumulation");
-  check_complete(output.id(), "output");
-  check_complete(pixel.id(), "pixel");
+  check_complete(geometry.id(), "geometry", size);
+  check_complete(color.id(), "colour", size);
+  check_complete(accumulation.id(), "accumulation", size);
+  check_complete(output.id(), "output", size);
+  check_complete(pixel.id(), "pixel", size);
   gpu::check_gl("creating render targets");
+  w = width;
+  h = height;
+  ss = samples_per_axis;
 }
 
 const gpu::Program& Shaders::get(const std::vector<std::string>& files, const std::vector<std::string>& defines) {

@@ -39,7 +39,9 @@ std::string format_gpu_description(const nlohmann::json& j) {
   const auto& l = j["limits"];
   s += fmt::format("limits: texture {} px, {} array layers, storage block {:.0f} MiB", l["max_texture_size"].get<int>(),
                    l["max_array_layers"].get<int>(), l["max_ssbo_bytes"].get<double>() / kMiB);
-  if (!l["free_bytes"].is_null()) s += fmt::format(", {:.0f} MiB free", l["free_bytes"].get<double>() / kMiB);
+  if (!l["free_bytes"].is_null())
+    s += fmt::format(", {:.0f} MiB free{}", l["free_bytes"].get<double>() / kMiB,
+                     l.value("host_memory", false) ? " (host memory: a software renderer)" : "");
   else s += ", free memory not reported by the driver";
   s += "\n";
   for (const auto& e : j["scans"])

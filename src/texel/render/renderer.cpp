@@ -267,6 +267,17 @@ struct Renderer::Impl {
   }
 };
 
+void check_exclusions(const TexelModel& model, const std::vector<int>& exclude_scans) {
+  const int n = static_cast<int>(model.scans.size());
+  for (int k : exclude_scans)
+    if (k < 0 || k >= n) throw Error(fmt::format("--exclude-scan {}: the model has {} scans (0-based)", k, n));
+  std::vector<int> ex = exclude_scans;
+  std::sort(ex.begin(), ex.end());
+  ex.erase(std::unique(ex.begin(), ex.end()), ex.end());
+  if (n > 0 && static_cast<int>(ex.size()) >= n)
+    throw Error(fmt::format("--exclude-scan leaves out all {} scans of the model: nothing to draw", n));
+}
+
 Renderer::Renderer(gpu::Context& ctx, const TexelModel& model) : impl_(std::make_unique<Impl>(ctx, model)) {}
 Renderer::~Renderer() {
   if (impl_) impl_->ctx.make_current();

@@ -52,6 +52,10 @@ struct RenderOptions {
 // Throws texel::Error (one line) for values out of range. Renderer::render calls it too.
 void check_options(const RenderOptions& opts);
 
+// The commands' check of --exclude-scan against the model, before any work: an index outside it,
+// or a set that leaves no scan to draw (every image would be the background), is an error.
+void check_exclusions(const TexelModel& model, const std::vector<int>& exclude_scans);
+
 struct RenderResult {
   ImageU8 rgba;        // straight alpha, sRGB, row 0 at the top
   ImageF depth;        // z-depth (metres along the view axis), 0 where uncovered

@@ -4,6 +4,7 @@
 
 #include "texel/core/error.h"
 #include "texel/io/atomic_file.h"
+#include "texel/io/image_io.h"
 #include "texel/io/json_parse.h"
 
 namespace texel::view {
@@ -52,6 +53,10 @@ std::vector<ScriptAction> load_script(const std::filesystem::path& file) {
         !v.is_string())
       bad("'" + act.verb + "' needs a string");
     if (act.verb == "option" && !v.is_object()) bad("'option' needs an object");
+    if (act.verb == "screenshot") {  // a bad path fails before the window opens, not at that frame
+      check_output_file(v.get<std::string>());
+      check_color_output_name(v.get<std::string>());
+    }
     out.push_back(std::move(act));
   }
   return out;

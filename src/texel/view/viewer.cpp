@@ -430,7 +430,7 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
   auto prev = Clock::now();
   double shown_ms = 0, shown_interval_ms = 0;
   MovingBudget budget(opts.moving_scale, opts.moving_target_ms);
-  int exit_code = 0;
+  std::string failure;
   bool quit = false;
 
   while (!glfwWindowShouldClose(win) && !quit) {
@@ -496,13 +496,13 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
     if (!st.screenshot_request.empty() || save_final) {
       const std::string file = save_final ? opts.screenshot.string() : st.screenshot_request;
       try {
-        save_png(file, read_back_buffer(w, h));
+        write_file_atomic(file, encode_color_for(file, read_back_buffer(w, h)));  // PNG, JPEG, ... by name
         st.status = "saved " + file;
         spdlog::info("screenshot {}", file);
       } catch (const Error& e) {
         st.status = e.what();
         if (save_final || !script.empty()) {
-          exit_code = 1;
+          failure = e.what();  // reported once the window is closed, as any command's error
           quit = true;
         }
       }
@@ -524,14 +524,15 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
     if (opts.frames > 0 && frame >= opts.frames) break;
     if (!st.dirty && !st.moving() && script.empty() && opts.frames == 0) glfwWaitEventsTimeout(0.05);
   }
+  ImGui_ImplOpenGL3_Shutdown();
+  ImGui_ImplGlfw_Shutdown();
+  ImGui::DestroyContext();
   if (!opts.stats.empty()) {
     nlohmann::json j = {{"frames", frame}, {"frame_ms", st.frame_ms}, {"interval_ms", st.interval_ms}, {"scale", st.scale}, {"scans", st.scans}};
     write_file_atomic(opts.stats, j.dump(2));
   }
-  ImGui_ImplOpenGL3_Shutdown();
-  ImGui_ImplGlfw_Shutdown();
-  ImGui::DestroyContext();
-  return exit_code;
+  if (!failure.empty()) throw Error(failure);
+  return 0;
 }
 
 }  // namespace texel::view
