@@ -90,6 +90,231 @@ bool pixel_front(ivec2 pixel, out Front f) {
 }
 #endif
 
+// What this group's scans add up to at the (sub)pixel, and whether the pixel pass hands it back.
+float g_best_w = 0.0, g_sum_w = 0.0;
+vec3 g_best_c = vec3(0.0), g_sum_c = vec3(0.0);
+bool g_hand_back = false;
+
+// Where the eye ray (eye_s + s dir_s, sensor axes) crosses the triangle ps (sensor points):
+// false when the ray runs parallel or the crossing lies outside.
+bool cross_points(vec3 ps[3], vec3 eye_s, vec3 dir_s, out vec3 bary, out float s) {
+  vec3 e1 = ps[1] - ps[0], e2 = ps[2] - ps[0];
+  vec3 nrm = cross(e1, e2);
+  float denom = dot(nrm, dir_s);
+  if (abs(denom) < 1e-20) return false;
+  s = dot(nrm, ps[0] - eye_s) / denom;
+  vec3 d = eye_s + s * dir_s - ps[0];
+  float d11 = dot(e1, e1), d12 = dot(e1, e2), d22 = dot(e2, e2);
+  float dq1 = dot(d, e1), dq2 = dot(d, e2);
+  float det = d11 * d22 - d12 * d12;
+  float b1 = (d22 * dq1 - d12 * dq2) / det, b2 = (d11 * dq2 - d12 * dq1) / det;
+  bary = vec3(1.0 - b1 - b2, b1, b2);
+  // A little past the edges: the DDA finds the cell from the crossing's grid position, whose float
+  // error (about 1e-6 of the grid's size) would otherwise lose crossings on the cell's border. A
+  // crossing counted in both triangles of an edge is dropped by walk_scan (same ray parameter).
+  const float kEdge = 1e-4;
+  return all(greaterThanEqual(bary, vec3(-kEdge)));
+}
+
+// One crossing of the eye ray with scan `id`'s drawn triangle: range compliance, w and colour,
+// added to this group's sums (best: kept when it beats the best so far).
+void consider(int id, Front front, vec3 eye, vec3 dir, float z_per_m, mat4 sensor_from_world, ivec2 c[3],
+              vec3 ps[3], float r[3], vec3 bary, float s, int drawn, float child_a_t) {
+  vec3 q = eye + s * dir;
+  float t_q = s * z_per_m;
+  if (!range_compliant(front, id, q, t_q)) return;  // before the normal's fetches
+  vec3 n = normalize(mat3(u_scans[id].world_from_sensor) *
+                     (bary.x * sample_normal_sensor(id, c[0]) + bary.y * sample_normal_sensor(id, c[1]) +
+                      bary.z * sample_normal_sensor(id, c[2])));
+  // The cell bits already hold the discontinuity test (at this level's pitch); rho gives a_t.
+  float longest = max(max(distance(ps[0], ps[1]), distance(ps[1], ps[2])), distance(ps[2], ps[0]));
+  float rbar = (r[0] + r[1] + r[2]) / 3.0;
+  float rho = triangle_rho(longest, rbar, u_scans[id].origin.w * float(1 << drawn), scan_sigma(id, rbar));
+  float a_t = min(triangle_reliability(rho), child_a_t);
+  float w = compliant_weight(id, q, n, a_t);
+  if (!(w > 0.0)) return;
+#ifdef PIXEL_PASS
+  // The scan's coverage may end inside the pixel: no drawn triangle under a sample's front point
+  // moved by q - p (the crossing's offset from the mean front point). The pixel is then left to
+  // its supersamples.
+  vec3 shift = q - front.p;
+  for (int i = 0; i < g_subs; ++i) {
+    ivec2 cc[3];
+    float a_t_i;
+    int level_i;
+    if (!scan_triangle(id, u_scan_level[id], (sensor_from_world * vec4(g_sub_p[i] + shift, 1.0)).xyz, cc, a_t_i,
+                       level_i)) {
+      g_hand_back = true;
+      return;
+    }
+  }
+#endif
+#ifdef BEST
+  if (!(w > g_best_w)) return;  // ties keep the lower scan index, then the nearer crossing
+#endif
+#ifdef PIXEL_PASS
+  // Colour as the supersamples would fetch it, at each one's front point moved by q - p (the
+  // search and w are the pixel's; texture detail inside the pixel is kept).
+  vec3 col = vec3(0.0);
+  for (int i = 0; i < g_subs; ++i) {
+    vec3 qi = g_sub_p[i] + shift;
+    col += scan_color(id, qi, -(u_frame.view_from_world * vec4(qi, 1.0)).z);
+  }
+  col /= float(g_subs);
+#else
+  vec3 col = scan_color(id, q, t_q);
+#endif
+  g_best_w = w;
+  g_best_c = col;
+  g_sum_w += w;
+  g_sum_c += w * col;
+}
+
+// Every crossing of the eye ray with scan `id`'s drawn triangles for ray parameters in
+// [s_lo, s_hi], the range-compliance window around the front: the fragments the passes
+// compositor would rasterize for this scan at this (sub)pixel, a noisy surface's folds included.
+// The window's segment, projected into the scan's grid, is walked cell by cell (a 2D DDA at level
+// 0, exact for pinhole grids, whose triangles project onto the grid's cells; spherical grids in
+// four straight pieces); each cell is looked up at the level it is drawn at (the coarsest whole
+// cell at or below the scan's level), and a coarse cell met again is not counted twice. On pinhole
+// grids a triangle whose corners' depths all miss the ray's depths over the cell is not intersected
+// (a triangle's depths lie between its corners').
+const int kMaxCells = 96;  // per scan and (sub)pixel; a longer window is cut
+
+// Depth (sensor z) of grid sample uv of a pinhole scan; 0 without a return.
+float corner_z(int id, ivec2 uv) { return sample_range(id, uv) * -grid_ray(id, vec2(uv) + 0.5).z; }
+
+void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_lo, float s_hi) {
+  int level = u_scan_level[id];
+  mat4 sensor_from_world = u_scans[id].sensor_from_world;
+  vec3 eye_s = (sensor_from_world * vec4(eye, 1.0)).xyz;
+  vec3 dir_s = mat3(sensor_from_world) * dir;
+  bool spherical = u_scans[id].info.x == kSpherical;
+  float inv_za = 0.0, inv_zb = 0.0;  // pinhole: 1 / depth at the window's ends (1 / depth is linear on the grid)
+  if (!spherical) {
+    // Keep the part in front of the pinhole sensor.
+    float za = -(eye_s.z + s_lo * dir_s.z), zb = -(eye_s.z + s_hi * dir_s.z);
+    const float kNear = 1e-4;
+    if (za < kNear && zb < kNear) return;
+    if (za < kNear) s_lo += (kNear - za) / (zb - za) * (s_hi - s_lo);
+    else if (zb < kNear) s_hi -= (kNear - zb) / (za - zb) * (s_hi - s_lo);
+    inv_za = 1.0 / -(eye_s.z + s_lo * dir_s.z);
+    inv_zb = 1.0 / -(eye_s.z + s_hi * dir_s.z);
+  }
+  ivec2 size0 = u_scans[id].info.zw;
+  int pieces = spherical ? 4 : 1;
+  ivec3 last = ivec3(-1);
+  float last_s = -1.0;
+  int visited = 0;
+  ivec2 zc_cell = ivec2(-1000000);
+  vec4 zc = vec4(0.0);
+  vec2 ga = grid_position(id, eye_s + s_lo * dir_s) - 0.5;
+  for (int piece = 0; piece < pieces; ++piece) {
+    float s_b = mix(s_lo, s_hi, float(piece + 1) / float(pieces));
+    vec2 gb = grid_position(id, eye_s + s_b * dir_s) - 0.5;
+    vec2 d = gb - ga;
+    if (spherical && abs(d.x) > 0.5 * float(size0.x)) {  // across the azimuth seam: not walked
+      ga = gb;
+      continue;
+    }
+    ivec2 cell = ivec2(floor(ga)), end = ivec2(floor(gb));
+    ivec2 stp = ivec2(sign(d));
+    vec2 t_delta = vec2(d.x != 0.0 ? abs(1.0 / d.x) : 1e30, d.y != 0.0 ? abs(1.0 / d.y) : 1e30);
+    vec2 frac_a = ga - floor(ga);
+    vec2 t_max = vec2(d.x > 0.0 ? (1.0 - frac_a.x) * t_delta.x : d.x < 0.0 ? frac_a.x * t_delta.x : 1e30,
+                      d.y > 0.0 ? (1.0 - frac_a.y) * t_delta.y : d.y < 0.0 ? frac_a.y * t_delta.y : 1e30);
+    float t_in = 0.0;
+    for (; visited < kMaxCells; ++visited) {
+      float t_out = min(min(t_max.x, t_max.y), 1.0);
+      bool inside = all(greaterThanEqual(cell, ivec2(0))) && all(lessThanEqual(cell, size0 - 2));
+      if (inside && level == 0 && !spherical) {
+        // Full resolution: a cell whose corners' depths all miss the ray's depths over it is
+        // skipped before its drawn bits and triangles are looked at.
+        float z0 = 1.0 / mix(inv_za, inv_zb, t_in), z1 = 1.0 / mix(inv_za, inv_zb, t_out);
+        float slack = 1e-4 * max(z0, z1) + 1e-6;
+        // Corner depths (u, v), (u, v + 1), (u + 1, v), (u + 1, v + 1); the two shared with the
+        // previous cell are kept.
+        ivec2 moved = cell - zc_cell;
+        if (moved == ivec2(1, 0)) zc = vec4(zc.zw, corner_z(id, cell + ivec2(1, 0)), corner_z(id, cell + ivec2(1, 1)));
+        else if (moved == ivec2(-1, 0)) zc = vec4(corner_z(id, cell), corner_z(id, cell + ivec2(0, 1)), zc.xy);
+        else if (moved == ivec2(0, 1)) zc = vec4(zc.y, corner_z(id, cell + ivec2(0, 1)), zc.w, corner_z(id, cell + ivec2(1, 1)));
+        else if (moved == ivec2(0, -1)) zc = vec4(corner_z(id, cell), zc.x, corner_z(id, cell + ivec2(1, 0)), zc.z);
+        else zc = vec4(corner_z(id, cell), corner_z(id, cell + ivec2(0, 1)), corner_z(id, cell + ivec2(1, 0)),
+                       corner_z(id, cell + ivec2(1, 1)));
+        zc_cell = cell;
+        float zmin = min(min(zc.x, zc.y), min(zc.z, zc.w)), zmax = max(max(zc.x, zc.y), max(zc.z, zc.w));
+        inside = !(zmax < min(z0, z1) - slack || zmin > max(z0, z1) + slack);
+      }
+      if (inside) {
+        for (int l = level; l >= 0; --l) {
+          int step = 1 << l;
+          ivec2 size = (size0 - 1) / step + 1;  // the level's corner grid
+          ivec2 cl = cell / step;
+          if (any(greaterThan(cl, size - 2))) continue;  // beyond the level's whole cells
+          uint bits = cell_triangles(id, cl, l);
+          if (l > 0 && (bits & 3u) != 3u) continue;  // not whole: drawn finer
+          ivec3 key = ivec3(cl, l);
+          if (key == last || (bits & 3u) == 0u) break;
+          last = key;
+          float child_a_t = cell_child_a_t(bits);
+          // Corners 0 (u, v), 1 (u, v + 1), 2 (u + 1, v), 3 (u + 1, v + 1).
+          ivec2 base = cl * step;
+          ivec2 cuv[4] = ivec2[4](base, base + ivec2(0, step), base + ivec2(step, 0), base + ivec2(step, step));
+          vec3 cp[4];
+          float cr[4];
+          for (int j = 0; j < 4; ++j) {
+            cr[j] = sample_range(id, cuv[j]);
+            cp[j] = sample_ray(id, cuv[j]) * cr[j];
+          }
+          // The ray's depth over this fine cell (level 0 only: a coarse cell is tested once, at
+          // the first fine cell it is met in, for all of its extent).
+          float z_lo = 0.0, z_hi = 3.0e38;
+          if (!spherical && l == 0) {
+            float z0 = 1.0 / mix(inv_za, inv_zb, t_in), z1 = 1.0 / mix(inv_za, inv_zb, t_out);
+            float slack = 1e-4 * max(z0, z1) + 1e-6;
+            z_lo = min(z0, z1) - slack;
+            z_hi = max(z0, z1) + slack;
+          }
+          for (int tri = 0; tri < 2; ++tri) {
+            if ((bits & (1u << tri)) == 0u) continue;
+            ivec3 k = tri == 0 ? ivec3(0, 1, 2) : ivec3(2, 1, 3);
+            vec3 ps[3] = vec3[3](cp[k.x], cp[k.y], cp[k.z]);
+            float r[3] = float[3](cr[k.x], cr[k.y], cr[k.z]);
+            if (!(r[0] > 0.0 && r[1] > 0.0 && r[2] > 0.0)) continue;
+            if (!spherical) {
+              float zmin = -max(max(ps[0].z, ps[1].z), ps[2].z), zmax = -min(min(ps[0].z, ps[1].z), ps[2].z);
+              if (zmax < z_lo || zmin > z_hi) continue;
+            }
+            ivec2 c[3] = ivec2[3](cuv[k.x], cuv[k.y], cuv[k.z]);
+            vec3 bary;
+            float s;
+            if (!cross_points(ps, eye_s, dir_s, bary, s)) continue;
+            if (s < s_lo || s > s_hi) continue;
+            if (abs(s - last_s) <= 1e-5 * s) continue;  // the same crossing, on a shared edge
+            last_s = s;
+            consider(id, front, eye, dir, z_per_m, sensor_from_world, c, ps, r, bary, s, l, child_a_t);
+#ifdef PIXEL_PASS
+            if (g_hand_back) return;
+#endif
+          }
+          break;
+        }
+      }
+      if (cell == end) break;
+      if (t_max.x < t_max.y) {
+        t_max.x += t_delta.x;
+        cell.x += stp.x;
+      } else {
+        t_max.y += t_delta.y;
+        cell.y += stp.y;
+      }
+      t_in = t_out;
+      if (t_in > 1.0 + 1e-6) break;
+    }
+    ga = gb;
+  }
+}
+
 void main() {
   ivec2 px = ivec2(gl_FragCoord.xy);
   Front front;
@@ -112,125 +337,44 @@ void main() {
   vec3 dir = normalize(front.p - eye);
   // z-depth per metre along the eye ray, to turn a ray parameter into t.
   float z_per_m = -(mat3(u_frame.view_from_world) * dir).z;
-  float best_w = 0.0, sum_w = 0.0;
-  vec3 best_c = vec3(0.0), sum_c = vec3(0.0);
+  float s_front = front.t / z_per_m;
   for (int k = 0; k < u_list_count; ++k) {
     int id = u_draw_list[u_list_offset + k];
-    int level = u_scan_level[id];
-    // The triangle the eye ray crosses near p, as the rasterizer would draw it: start with the
-    // triangle under p (p lies on the front scan's surface, which can differ from this scan's by
-    // up to tau, so its projection may fall in a neighbouring cell), intersect the eye ray with
-    // that triangle's plane at q, and accept when q lies inside the triangle; otherwise look
-    // again under q. A plane crossing outside its triangle is not this scan's surface.
-    // The search runs in the scan's sensor axes (one transform of the eye ray per scan, none per
-    // step; the ray parameter s is the same in both frames, the map being affine).
-    mat4 sensor_from_world = u_scans[id].sensor_from_world;
-    vec3 eye_s = (sensor_from_world * vec4(eye, 1.0)).xyz;
-    vec3 dir_s = mat3(sensor_from_world) * dir;
-    ivec2 c[3];
-    vec3 ps[3];
-    float r[3];
-    vec3 bary;
-    float s, child_a_t;
-    vec3 plane_n, plane_p;  // the crossed triangle's plane (sensor axes)
-    int drawn;
-    bool found = false, first_drawn = false;
-    vec3 probe = (sensor_from_world * vec4(front.p, 1.0)).xyz;
-    for (int iter = 0; iter < 3 && !found; ++iter) {
-      if (!scan_triangle(id, level, probe, c, child_a_t, drawn)) break;
-      first_drawn = true;
-      bool valid = true;
-      for (int j = 0; j < 3; ++j) {
-        r[j] = sample_range(id, c[j]);
-        valid = valid && r[j] > 0.0;
-        ps[j] = sample_ray(id, c[j]) * r[j];
-      }
-      if (!valid) break;
-      vec3 e1 = ps[1] - ps[0], e2 = ps[2] - ps[0];
-      vec3 nrm = cross(e1, e2);
-      float denom = dot(nrm, dir_s);
-      if (abs(denom) < 1e-20) break;
-      s = dot(nrm, ps[0] - eye_s) / denom;
-      vec3 qs = eye_s + s * dir_s;
-      // Barycentrics of q (in the plane).
-      vec3 d = qs - ps[0];
-      float d11 = dot(e1, e1), d12 = dot(e1, e2), d22 = dot(e2, e2);
-      float dq1 = dot(d, e1), dq2 = dot(d, e2);
-      float det = d11 * d22 - d12 * d12;
-      float b1 = (d22 * dq1 - d12 * dq2) / det, b2 = (d11 * dq2 - d12 * dq1) / det;
-      bary = vec3(1.0 - b1 - b2, b1, b2);
-      const float kEdge = -0.02;  // a little slack for rounding on shared edges
-      found = all(greaterThanEqual(bary, vec3(kEdge)));
-      probe = qs;
-      plane_n = nrm;
-      plane_p = ps[0];
-    }
 #ifdef PIXEL_PASS
     // This scan's coverage may begin inside the pixel: a drawn triangle under a sample's front
     // point where there is none under the mean one. The pixel is then left to the supersamples.
-    if (!found && !first_drawn)
-      for (int i = 0; i < g_subs; ++i) {
-        ivec2 cc[3];
-        float a_t_i;
-        int level_i;
-        if (scan_triangle(id, level, (sensor_from_world * vec4(g_sub_p[i], 1.0)).xyz, cc, a_t_i, level_i)) {
+    {
+      ivec2 cc[3];
+      float a_t_m;
+      int level_m;
+      mat4 sfw = u_scans[id].sensor_from_world;
+      bool at_mean = scan_triangle(id, u_scan_level[id], (sfw * vec4(front.p, 1.0)).xyz, cc, a_t_m, level_m);
+      for (int i = 0; i < g_subs && !at_mean; ++i)
+        if (scan_triangle(id, u_scan_level[id], (sfw * vec4(g_sub_p[i], 1.0)).xyz, cc, a_t_m, level_m)) {
           f_accum = vec4(0.0, 0.0, 0.0, -1.0);
           return;
         }
-      }
-#endif
-    if (!found) continue;
-    vec3 q = eye + s * dir;
-    float t_q = s * z_per_m;
-    if (!range_compliant(front, id, q, t_q)) continue;  // before the normal's fetches
-    vec3 n = normalize(mat3(u_scans[id].world_from_sensor) *
-                       (bary.x * sample_normal_sensor(id, c[0]) + bary.y * sample_normal_sensor(id, c[1]) +
-                        bary.z * sample_normal_sensor(id, c[2])));
-    // The cell bits already hold the discontinuity test (at this level's pitch); rho gives a_t.
-    float longest = max(max(distance(ps[0], ps[1]), distance(ps[1], ps[2])), distance(ps[2], ps[0]));
-    float rbar = (r[0] + r[1] + r[2]) / 3.0;
-    float rho = triangle_rho(longest, rbar, u_scans[id].origin.w * float(1 << drawn), scan_sigma(id, rbar));
-    float a_t = min(triangle_reliability(rho), child_a_t);
-    float w = compliant_weight(id, q, n, a_t);
-    if (!(w > 0.0)) continue;
-#ifdef PIXEL_PASS
-    // ... or end inside it: no drawn triangle under a sample's front point moved by q - p (the
-    // crossing's offset from the mean front point; no extrapolation of a noisy triangle's plane).
-    vec3 shift = q - front.p;
-    for (int i = 0; i < g_subs; ++i) {
-      vec3 qi = (sensor_from_world * vec4(g_sub_p[i] + shift, 1.0)).xyz;
-      ivec2 cc[3];
-      float a_t_i;
-      int level_i;
-      if (!scan_triangle(id, level, qi, cc, a_t_i, level_i)) {
-        f_accum = vec4(0.0, 0.0, 0.0, -1.0);
-        return;
-      }
     }
 #endif
-#ifdef BEST
-    if (!(w > best_w)) continue;  // ties keep the lower scan index
-#endif
+    // The window: |t - t_front| <= tau (DESIGN.md §4), tau taken with this scan's noise at the
+    // window's far end (noise grows with range); range_compliant decides each crossing exactly.
+    // Nothing front-facing lies nearer than the front, so the window opens just before it.
+    float r_p = distance(u_scans[id].origin.xyz, front.p);
+    float tau = range_tolerance(front.sigma, scan_sigma(id, r_p), front.t, u_frame.view.x, front.n_dot_v, frame_params());
+    tau = range_tolerance(front.sigma, scan_sigma(id, r_p + tau / z_per_m), front.t, u_frame.view.x, front.n_dot_v,
+                          frame_params());
+    float margin = 1e-3 * tau + 1e-6 * s_front;
+    walk_scan(id, front, eye, dir, z_per_m, s_front - 0.05 * tau / z_per_m - margin, s_front + (tau * 1.01) / z_per_m + margin);
 #ifdef PIXEL_PASS
-    // Colour as the supersamples would fetch it, at each one's front point moved by q - p (the
-    // search and w are the pixel's; texture detail inside the pixel is kept).
-    vec3 col = vec3(0.0);
-    for (int i = 0; i < g_subs; ++i) {
-      vec3 qi = g_sub_p[i] + shift;
-      col += scan_color(id, qi, -(u_frame.view_from_world * vec4(qi, 1.0)).z);
+    if (g_hand_back) {
+      f_accum = vec4(0.0, 0.0, 0.0, -1.0);
+      return;
     }
-    col /= float(g_subs);
-#else
-    vec3 col = scan_color(id, q, t_q);
 #endif
-    best_w = w;
-    best_c = col;
-    sum_w += w;
-    sum_c += w * col;
   }
 #ifdef PIXEL_PASS
-  f_accum = vec4(sum_c, sum_w);
+  f_accum = vec4(g_sum_c, g_sum_w);
 #else
-  write_accumulation(best_c, best_w, sum_c, sum_w);
+  write_accumulation(g_best_c, g_best_w, g_sum_c, g_sum_w);
 #endif
 }
