@@ -456,6 +456,7 @@ TEST_P(EveryFormat, ConvertedDatasetRereadsTheSame) {
     EXPECT_LT((b.world_from_sensor() - a.world_from_sensor()).cwiseAbs().maxCoeff(), 1e-9);
     EXPECT_NEAR(b.color_intrinsics.cx, a.color_intrinsics.cx, 1e-12);
     EXPECT_NEAR(b.noise.sigma0, a.noise.sigma0, 1e-15);
+    EXPECT_NEAR(b.theta / a.theta, 1.0, 1e-4) << a.name;  // the angular pitch (xyz grids: measured)
     ASSERT_EQ(b.range.size(), a.range.size());
     double worst = 0, worst_p = 0;
     for (int v = 0; v < a.grid.h; ++v)

@@ -124,22 +124,25 @@ TEST(Compositors, UniformAndStorageBlockScanParametersRenderTheSame) {
 // supersamples are counted exactly.
 TEST(Compositors, AutoRunsTheCheaperCompositorAndGivesItsImage) {
   using render::choose_compositor;
-  // Measured with texel bench (docs/PERFORMANCE.md "Choosing the compositor"; ms, projective vs
-  // passes): the 10-scan synth room at 1280x720, 6.0 M triangles, every pixel covered ...
-  const size_t room = 5'989'321, room_px = 921'600;
-  EXPECT_EQ(choose_compositor(Mode::Blend, room, room_px, 1, 10), Compositor::Projective);      // 3235 vs 4172
-  EXPECT_EQ(choose_compositor(Mode::Blend, room, room_px * 4, 2, 10), Compositor::Projective);  // 6381 vs 8379
-  EXPECT_EQ(choose_compositor(Mode::Best, room, room_px * 4, 2, 10), Compositor::Passes);       // 10800 vs 8677
-  // ... dollied back 3x: 2.5 M triangles at coarser levels covering 17 % of the frame ...
-  EXPECT_EQ(choose_compositor(Mode::Best, 2'496'889, 154'181, 1, 10), Compositor::Projective);  // 980 vs 1447
-  // ... 7-Scenes' 20 frames at 640x480, 4 samples ...
-  EXPECT_EQ(choose_compositor(Mode::Blend, 10'495'965, 1'165'001, 2, 20), Compositor::Projective);  // 4209 vs 4987
-  EXPECT_EQ(choose_compositor(Mode::Best, 10'495'965, 1'165'001, 2, 20), Compositor::Passes);       // 5266 vs 5077
-  // ... KITTI's lidar strip, one scan of 34 k triangles covering 37 % of 1224x370 ...
-  EXPECT_EQ(choose_compositor(Mode::Blend, 33'556, 166'851, 1, 1), Compositor::Passes);  // 98 vs 66
+  // Measured with texel bench (docs/PERFORMANCE.md "The exact projective compositor"; ms,
+  // projective vs passes; triangles, covered supersamples, samples per axis, scans, walk cells):
+  // the 10-scan synth room at 640x360, 6.0 M triangles, every pixel covered, ~5 cells per walk ...
+  EXPECT_EQ(choose_compositor(Mode::Best, 5'982'561, 230'400, 1, 10, 50.6), Compositor::Passes);   // 2648 vs 1797
+  EXPECT_EQ(choose_compositor(Mode::Blend, 5'982'561, 230'400, 1, 10, 50.6), Compositor::Passes);  // 2543 vs 2012
+  // ... ICL's 5 frames at scan:0, where the window spans about one cell ...
+  EXPECT_EQ(choose_compositor(Mode::Best, 2'614'799, 272'262, 1, 5, 6.5), Compositor::Projective);   // 661 vs 841
+  EXPECT_EQ(choose_compositor(Mode::Blend, 2'614'799, 272'262, 1, 5, 6.5), Compositor::Projective);  // 702 vs 1055
+  EXPECT_EQ(choose_compositor(Mode::Best, 2'614'799, 1'088'162, 2, 5, 6.5), Compositor::Passes);        // 2082 vs 1585
+  EXPECT_EQ(choose_compositor(Mode::Blend, 2'614'799, 1'088'162, 2, 5, 6.5), Compositor::Projective);   // 1380 vs 1486
+  // ... 7-Scenes' 20 frames, 10.5 M triangles ...
+  EXPECT_EQ(choose_compositor(Mode::Best, 10'485'945, 291'389, 1, 20, 101.1), Compositor::Passes);  // 7775 vs 2760
+  // ... a synth with 1 % range noise (sigma1 0.01): long windows, 38.6 cells over 6 scans ...
+  EXPECT_EQ(choose_compositor(Mode::Blend, 219'662, 307'085, 1, 6, 38.6), Compositor::Passes);  // 1807 vs 290
+  // ... KITTI's lidar strip, one spherical scan of 34 k triangles covering 37 % of 1224x370 ...
+  EXPECT_EQ(choose_compositor(Mode::Blend, 33'556, 166'851, 1, 1, 4.0), Compositor::Passes);  // 161 vs 48
   // ... and the Stanford bunny's 18 k triangles in a 2x2 view, where the full-screen passes' fixed cost decides.
-  EXPECT_EQ(choose_compositor(Mode::Blend, 18'398, 4, 1, 3), Compositor::Passes);  // 9.4 vs 9.2, 10.5 vs 8.4
-  EXPECT_EQ(choose_compositor(Mode::Blend, 0, 0, 1, 0), Compositor::Passes);
+  EXPECT_EQ(choose_compositor(Mode::Blend, 18'398, 2, 2, 3, 3.0), Compositor::Passes);  // 20 vs 13
+  EXPECT_EQ(choose_compositor(Mode::Blend, 0, 0, 1, 0, 0.0), Compositor::Passes);
 
   Scene s;
   s.rects.push_back(Rect{2, 0.0, {-1.5, -1.0}, {1.5, 1.0}, {230, 200, 60}, {30, 90, 160}, 0.15});
@@ -170,10 +173,11 @@ TEST(Compositors, AutoRunsTheCheaperCompositorAndGivesItsImage) {
         EXPECT_GT(st.covered_samples, px * 16 / 2);
         EXPECT_LE(st.covered_samples, px * 16);
       }
-      // What ran is what the cost model says for this frame: 16 supersamples tip best to passes,
-      // not blend, whose pixel pass searches most pixels once.
+      // What ran is what the cost model says for this frame: 16 supersamples tip both to passes
+      // (measured here: best 271 / 113 ms, blend 131 / 107 ms, projective / passes; at 1 sample
+      // blend 36-43 / 49 ms).
       EXPECT_EQ(picked, render::choose_compositor(st, mode, samples));
-      const Compositor expected = samples == 16 && mode == Mode::Best ? Compositor::Passes : Compositor::Projective;
+      const Compositor expected = samples == 16 ? Compositor::Passes : Compositor::Projective;
       EXPECT_EQ(picked, expected) << render::to_string(mode) << ", " << samples << " samples, " << st.triangles
                                   << " triangles, " << st.covered_samples << " covered";
       o.compositor = picked;

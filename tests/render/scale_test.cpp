@@ -172,3 +172,24 @@ TEST(ScanSelect, TopKKeepsTheScansNearestInDirection) {
   c = render::select_scans(b, v, o, true);
   EXPECT_EQ(std::count_if(c.begin(), c.end(), [](const auto& x) { return x.drawn; }), 8 - 0);
 }
+
+// What a scan serves counts, not only how well it sees what it sees: a scan beside the eye that
+// fills the view outranks one from nearly the eye's direction that sees only a corner of it (a
+// 20-scan synth kept such a scan at K = 1: 8.7 dB, against 14.4 dB for the one beside the eye).
+TEST(ScanSelect, TopKPrefersTheScanThatServesTheView) {
+  Scene sc;
+  sc.rects.push_back(Rect{2, 0.0, {-2, -2}, {2, 2}});
+  const Vec3d eye(0, -0.3, 2.5);
+  const CameraView v = make_view(look_at(eye, {0, 0, 0}, Vec3d(0, 1, 0)), 64, 48, 50);
+  std::vector<render::ScanBounds> b;
+  // 0: 15 degrees off the eye's direction at the same distance, seeing the whole view.
+  b.push_back(bounds_of(scan_scene(sc, look_at({0.65, -0.3, 2.4}, {0, 0, 0}, Vec3d(0, 1, 0)), {64, 48, 50, 0, 1})));
+  // 1: close to the eye's direction but aimed at a corner, with a narrow field of view.
+  b.push_back(bounds_of(scan_scene(sc, look_at({0.05, -0.3, 2.5}, {1.3, 0.9, 0}, Vec3d(0, 1, 0)), {64, 48, 200, 0, 2})));
+  render::RenderOptions o;
+  o.max_scans = 1;
+  const auto c = render::select_scans(b, v, o, true);
+  EXPECT_TRUE(c[0].drawn) << "scores " << c[0].score << " vs " << c[1].score;
+  EXPECT_FALSE(c[1].drawn);
+  EXPECT_GT(c[0].score, 2 * c[1].score);
+}

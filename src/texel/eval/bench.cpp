@@ -163,6 +163,7 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
     json comps = json::object(), lists;
     size_t triangles = 0, covered = 0;
     int scans_drawn = 0;
+    double walk_cells = 0;
     double best_ms = 0;
     std::string best_name;
     // auto (the default) times every compositor and reports the one it would pick; an explicit
@@ -199,13 +200,14 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
       triangles = st.triangles;
       covered = st.covered_samples;
       scans_drawn = st.scans_drawn;
+      walk_cells = st.walk_cells;
       if (best_name.empty() || med < best_ms) best_ms = med, best_name = name;
       spdlog::info("bench: {} / {}: {:.2f} ms (median of {})", render::to_string(m), name, med, opts.frames);
     }
     progress.step(2);
     modes[render::to_string(m)] = {{"frame_ms", best_ms},   {"compositor", best_name}, {"compositors", comps},
                                    {"triangles", triangles}, {"scans_drawn", scans_drawn},
-                                   {"covered_samples", covered}};
+                                   {"covered_samples", covered}, {"walk_cells", walk_cells}};
     if (!lists.is_null()) modes[render::to_string(m)]["lists"] = lists;
     if (uses_compositor(m))  // what --compositor auto (the default) runs for this frame
       modes[render::to_string(m)]["auto"] = render::to_string(

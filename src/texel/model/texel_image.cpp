@@ -38,8 +38,12 @@ static double measured_pitch(const TexelImage& s) {
     for (int u = 0; u + 1 < s.grid.w; u += step) {
       if (!s.valid(u, v)) continue;
       const Vec3d a = s.unit_ray(u, v);
-      if (s.valid(u + 1, v)) angles.push_back(std::acos(std::clamp(a.dot(s.unit_ray(u + 1, v)), -1.0, 1.0)));
-      if (s.valid(u, v + 1)) angles.push_back(std::acos(std::clamp(a.dot(s.unit_ray(u, v + 1)), -1.0, 1.0)));
+      // From the chord, not acos of the dot product: for rays a milliradian apart acos amplifies
+      // the float rounding of the stored rays to several per cent (a dataset written and read
+      // again changed its pitch by 3 %).
+      auto angle = [&](const Vec3d& b) { return 2 * std::asin(std::min(1.0, 0.5 * (a - b).norm())); };
+      if (s.valid(u + 1, v)) angles.push_back(angle(s.unit_ray(u + 1, v)));
+      if (s.valid(u, v + 1)) angles.push_back(angle(s.unit_ray(u, v + 1)));
     }
   if (angles.empty()) return 1e-3;
   std::nth_element(angles.begin(), angles.begin() + angles.size() / 2, angles.end());

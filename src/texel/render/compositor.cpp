@@ -88,23 +88,28 @@ void accumulate_by_geometry(const Frame& f, const GroupDraw& d) {
   draw_group(f, scan_program(f.shaders, best ? "PASS_ACCUM_BEST" : "PASS_ACCUM_BLEND"), d);
 }
 
-Compositor choose_compositor(Mode mode, size_t triangles, size_t covered_samples, int ss, int scans_drawn) {
-  // Fitted on llvmpipe, 2 cores, to 16 bench configurations x best / blend (docs/PERFORMANCE.md
-  // "Choosing the compositor"): passes' second geometry pass costs ~kTriangle ms per million
-  // triangles; projective's searches, net of the fragments passes shades instead, ~kSearch ms per
-  // million covered supersamples x drawn scans, and ~kSearchPixelRate for blend with supersampling
-  // (most pixels searched once, the colour per sample), plus ~kFixed ms for its full-screen passes.
-  constexpr double kTriangle = 150.0, kSearch = 70.0, kSearchPixelRate = 15.0, kFixed = 4.0;
+Compositor choose_compositor(Mode mode, size_t triangles, size_t covered_samples, int ss, int scans_drawn,
+                             double walk_cells) {
+  // Fitted on llvmpipe, 2 cores, to 15 bench configurations x best / blend (docs/PERFORMANCE.md
+  // "The exact projective compositor"): passes' second geometry pass costs ~kTriangle ms per million
+  // triangles; projective's walks ~kSearch ms per million covered supersamples x drawn scans plus
+  // ~kCell per million supersamples x further cells walked (walk_cells: the drawn scans' estimate,
+  // ScanChoice::walk_cells, summed), less for blend with supersampling (most pixels searched once,
+  // the colour per sample), plus ~kFixed ms for its full-screen passes.
+  constexpr double kTriangle = 290.0, kFixed = 10.0;
   const bool pixel_rate = mode == Mode::Blend && ss > 1;
-  const double searches = 1e-6 * static_cast<double>(covered_samples) * std::max(0, scans_drawn);
+  const double k_search = pixel_rate ? 25.0 : 210.0, k_cell = pixel_rate ? 120.0 : 150.0;
+  const double c = 1e-6 * static_cast<double>(covered_samples);
+  const double n = std::max(0, scans_drawn);
+  const double further = std::max(0.0, walk_cells - n);
   const double passes_extra = kTriangle * 1e-6 * static_cast<double>(triangles);
-  const double projective_extra = (pixel_rate ? kSearchPixelRate : kSearch) * searches + kFixed;
+  const double projective_extra = k_search * c * n + k_cell * c * further + kFixed;
   return projective_extra < passes_extra ? Compositor::Projective : Compositor::Passes;
 }
 
 Compositor choose_compositor(const FrameStats& frame, Mode mode, int samples) {
   const int ss = static_cast<int>(std::lround(std::sqrt(samples)));
-  return choose_compositor(mode, frame.triangles, frame.covered_samples, ss, frame.scans_drawn);
+  return choose_compositor(mode, frame.triangles, frame.covered_samples, ss, frame.scans_drawn, frame.walk_cells);
 }
 
 std::unique_ptr<CompositorPass> make_compositor(Compositor c) {

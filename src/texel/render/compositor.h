@@ -24,11 +24,13 @@ void accumulation_state(Mode mode);
 // (xyz groups, which have no grid to project into, take the passes path).
 std::unique_ptr<CompositorPass> make_compositor(Compositor c);
 
-// The compositor `auto` runs: projective when its full-screen pass (a search per covered
-// supersample and drawn scan; for blend with supersampling mostly one per pixel) is expected to
-// cost less than the passes compositor's second geometry pass (per triangle, plus its fragments).
-// Constants fitted on llvmpipe (docs/PERFORMANCE.md "Choosing the compositor").
-Compositor choose_compositor(Mode mode, size_t triangles, size_t covered_samples, int ss, int scans_drawn);
+// The compositor `auto` runs: projective when its full-screen pass (a walk per covered supersample
+// and drawn scan over the grid cells its compliance window spans, walk_cells in all; for blend with
+// supersampling mostly one per pixel) is expected to cost less than the passes compositor's second
+// geometry pass (per triangle). Constants fitted on llvmpipe (docs/PERFORMANCE.md "The exact
+// projective compositor").
+Compositor choose_compositor(Mode mode, size_t triangles, size_t covered_samples, int ss, int scans_drawn,
+                             double walk_cells);
 // The same for a frame the renderer drew (frame.triangles of frame.scans_drawn scans, its
 // covered supersamples) at `samples` per pixel: the renderer's choice, and bench's report of it.
 Compositor choose_compositor(const FrameStats& frame, Mode mode, int samples);

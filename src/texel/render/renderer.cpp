@@ -86,6 +86,7 @@ struct Renderer::Impl {
         levels[static_cast<size_t>(s)] = level;
         stats.levels[static_cast<size_t>(s)] = level;
         ++stats.scans_drawn;
+        stats.walk_cells += c.walk_cells;
         const ScanTriangles& t = g.triangles[layer][static_cast<size_t>(level)];
         stats.triangles += t.index_count / 3;
         spdlog::debug("scan {}: level {} of {}, {} triangles", s, level, g.levels, t.index_count / 3);

@@ -68,6 +68,7 @@ struct FrameStats {
   Compositor compositor = Compositor::Auto;  // best / blend: the one that ran (auto resolved)
   size_t triangles = 0;         // triangles submitted
   size_t covered_samples = 0;   // best / blend: supersamples with a front (counted by the colour pass)
+  double walk_cells = 0;        // the drawn scans' ScanChoice::walk_cells, summed (choose_compositor)
   std::vector<int> levels;      // per scan: LOD level drawn, -1 when not drawn
   size_t list_nodes = 0;        // lists: fragments stored (0 for the other compositors)
   size_t list_capacity = 0;     // lists: nodes the buffer holds

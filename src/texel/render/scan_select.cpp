@@ -49,6 +49,18 @@ struct Frustum {
 
 }  // namespace
 
+// The angle a cell at (u, v) spans: the grid's pitch, or for an xyz grid (a structured scan whose
+// pitch need not be uniform nor equal along rows and columns) the larger of the angles to the next
+// sample along the row and the column there, when they have returns.
+static double cell_angle(const TexelImage& s, int u, int v) {
+  if (s.grid.model != DepthModel::Xyz) return s.theta;
+  const Vec3d a = s.unit_ray(u, v);
+  double widest = 0;
+  if (u + 1 < s.grid.w && s.valid(u + 1, v)) widest = std::max(widest, (s.unit_ray(u + 1, v) - a).norm());
+  if (v + 1 < s.grid.h && s.valid(u, v + 1)) widest = std::max(widest, (s.unit_ray(u, v + 1) - a).norm());
+  return widest > 0 ? widest : s.theta;
+}
+
 ScanBounds scan_bounds(const TexelImage& s, const std::vector<Vec3f>& normals, int levels) {
   ScanBounds b;
   b.levels = levels;
@@ -61,6 +73,8 @@ ScanBounds scan_bounds(const TexelImage& s, const std::vector<Vec3f>& normals, i
   const int w = s.grid.w, h = s.grid.h;
   const int su = std::max(1, w / 32), sv = std::max(1, h / 24);
   b.cells_per_sample = double(su) * sv;
+  b.noise = s.noise;
+  b.model = s.grid.model;
   for (int v = 0; v < h; ++v)
     for (int u = 0; u < w; ++u) {
       if (!s.valid(u, v)) continue;
@@ -71,7 +85,7 @@ ScanBounds scan_bounds(const TexelImage& s, const std::vector<Vec3f>& normals, i
       if (i < normals.size()) normal_sum += rot * normals[i].cast<double>();
       if (u % su == 0 && v % sv == 0) {
         b.samples.push_back(p.cast<float>());
-        b.cell.push_back(static_cast<float>(s.range[i] * s.theta));
+        b.cell.push_back(static_cast<float>(s.range[i] * cell_angle(s, u, v)));
       }
     }
   if (!std::isfinite(lo.x())) return b;
@@ -158,6 +172,7 @@ std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, cons
     // resolution term). A
     // scan that fills the view from beside the viewer outranks one that sees a corner of it well.
     std::vector<double> px_in_view, px_front;
+    std::vector<double> window_cells;  // per sample in view: the window's length in level-0 cells
     double served = 0;
     const double beta = opts.reliability.beta > 0 ? opts.reliability.beta : 1.0;
     for (size_t j = 0; j < b.samples.size(); ++j) {
@@ -172,6 +187,12 @@ std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, cons
         const double a_p = std::pow(pov_confidence(to_sensor.dot(to_eye)), beta);
         const double a_res = px > 1 ? 1 / px : 1.0;  // the scan samples finer than the eye's pixels: no gain
         served += a_p * a_res * std::min(px * px, 1e6) * b.cells_per_sample;
+        // tau (DESIGN §4, the front's noise taken as this scan's, facing the eye) along the eye
+        // ray, seen from the sensor: its length across the sensor's rays, in cells.
+        const double r = (pw - b.origin).norm(), sigma = b.noise.total(r, b.theta);
+        const double tau = opts.reliability.k_tau * std::sqrt(2.0) * sigma + opts.reliability.c_tau * -pc.z() / f_eye;
+        const double across = std::sqrt(std::max(0.0, 1 - std::pow(to_sensor.dot(to_eye), 2)));
+        window_cells.push_back(tau * across / std::max(1e-9, double(b.cell[j])));
       }
     }
     const size_t visible = px_in_view.size();
@@ -186,6 +207,15 @@ std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, cons
              largest * double(1 << (c.level + 1)) <= 2 * opts.lod_pixels)
         ++c.level;
     }
+    if (!window_cells.empty()) {
+      double sum = 0;
+      for (double w : window_cells) sum += w;
+      c.walk_cells = 1 + sum / double(window_cells.size());
+    }
+    // A spherical grid's walk goes in four straight pieces, each cell through its trigonometry
+    // (fitted: about four times a pinhole grid's); xyz grids are not searched (passes draws them).
+    if (b.model == DepthModel::Spherical) c.walk_cells *= 4;
+    if (b.model == DepthModel::Xyz) c.walk_cells = 1;
     // As a fraction of the view (occlusion between scans not counted); a scan with no sample in
     // view keeps a small score by its centre, so the ranking stays total.
     const double view_px = double(std::max(1, k.w)) * std::max(1, k.h);

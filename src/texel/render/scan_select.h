@@ -24,6 +24,8 @@ struct ScanBounds {
   std::vector<Vec3f> samples;        // up to ~32 x 24 world points spread over the grid
   std::vector<float> cell;           // world size of one full-resolution cell at each (r theta)
   double cells_per_sample = 1;      // grid cells each of `samples` stands for
+  RangeNoise noise;                  // the scan's range noise (the compliance window's length)
+  DepthModel model = DepthModel::Pinhole;
   int levels = 1;                    // LOD levels uploaded
   bool empty = true;                 // no sample with a return
 };
@@ -35,6 +37,9 @@ struct ScanChoice {
   bool drawn = false;
   int level = 0;
   double score = 0;  // expected reliability (--max-scans ranking); 0 when culled
+  // The projective compositor's expected walk per search: full-resolution grid cells that the
+  // range-compliance window spans, projected into the scan (mean over the samples in view), plus 1.
+  double walk_cells = 1;
   enum class Why { Drawn, Excluded, OutsideFrustum, BackFacing, NotTopK } why = Why::Drawn;
 };
 
