@@ -19,7 +19,7 @@ std::vector<render::Mode> parse_modes(const std::string& s) {
   std::string item;
   while (std::getline(in, item, ',')) {
     const auto m = render::parse_mode(item);
-    if (!m) throw Error(fmt::format("--modes: unknown mode '{}' (default, scan-id, reliability, best, blend)", item));
+    if (!m) throw Error(fmt::format("--modes: unknown mode '{}' (default, scan-id, reliability, best, blend, xray)", item));
     modes.push_back(*m);
   }
   return modes;

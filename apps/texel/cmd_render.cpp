@@ -40,6 +40,8 @@ Runner add_render(CLI::App& app, Global&) {
   return [o, args] {
     gpu::tune_allocator_for_rendering();
     const render::RenderOptions opts = render_options(*args);
+    if (opts.xray_complexity && opts.mode != render::Mode::Xray)
+      spdlog::warn("--xray-complexity applies to --mode xray only; this is {}", render::to_string(opts.mode));
     // Refuse bad output paths before the (possibly long) load and render.
     check_output_file(o->out);
     check_color_output_name(o->out);
@@ -55,6 +57,8 @@ Runner add_render(CLI::App& app, Global&) {
     render::check_exclusions(model, opts.exclude_scans);
     CameraView view = o->camera.empty() ? render::select_view(model, o->view) : load_camera_json(o->camera);
     view = render::resize_view(view, o->width, o->height);
+    if (view.intrinsics.distortion.any())
+      spdlog::warn("the view's lens distortion (k1..k4, p1, p2) is not applied: the image is its pinhole view");
     auto ctx = gpu::create_headless_context();
     render::Renderer renderer(*ctx, model);
     const render::RenderResult r = renderer.render(view, opts);

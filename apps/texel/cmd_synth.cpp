@@ -62,7 +62,7 @@ Runner add_synth(CLI::App& app, Global&) {
   app.add_option("--scans", o->s.scans, "Number of texel images")->capture_default_str();
   app.add_option("--test-views", o->s.test_views, "Number of ground-truth views between the scans")->capture_default_str();
   app.add_option("--color-size", o->color_size, fmt::format("EO camera image size WxH [{}x{}]", d.color_w, d.color_h));
-  app.add_option("--test-size", o->test_size, "Ground-truth view size WxH, same field of view [the colour size]");
+  app.add_option("--test-size", o->test_size, "Ground-truth view size WxH: the colour camera's vertical field of view and square pixels [the colour size]");
   app.add_option("--fov", o->s.fov_x_deg, "EO camera horizontal field of view, degrees")->capture_default_str();
   app.add_option("--supersample", o->s.supersample, "EO anti-aliasing: K x K samples per pixel")->capture_default_str();
   app.add_option("--depth-size", o->depth_size, fmt::format("Ladar grid size WxH, co-axial [{}x{}]", d.depth_w, d.depth_h));

@@ -1,5 +1,6 @@
 // `texel eval` closing the loop: a synthetic scene (fixed seed) rendered at its ground-truth views,
 // the report's contents, leave-one-out on a real capture, the ablation table.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -134,6 +135,14 @@ TEST(Eval, LeaveOneOutOnTheRealCapture) {
     EXPECT_GT(v.psnr, 15) << v.view;
     EXPECT_GT(v.coverage, 0.5) << v.view;
   }
+}
+
+// A range-only capture (the bunny: grey 2x2 placeholders) has no colour to compare with: refused.
+TEST(Eval, LeaveOneOutWithoutColourImagesIsRefused) {
+  const auto r = run_cli("eval " + shell_quote((data_dir() / "stanford-bunny-range").string()) + " --samples 1");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("colour image"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
 }
 
 TEST(Eval, NoiseFreeBlendReproducesTheTestViews) {

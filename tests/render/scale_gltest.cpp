@@ -7,6 +7,7 @@
 #include "render/render_support.h"
 #include "texel/core/error.h"
 #include "texel/io/dataset.h"
+#include "texel/render/fragment_lists.h"
 #include "texel/render/view_select.h"
 
 using namespace texel;
@@ -134,6 +135,16 @@ TEST(Lists, GrowWhenAFrameNeedsMoreNodesAndFailClearlyOverBudget) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("list budget"), std::string::npos) << e.what();
   }
+  // A view whose first guess (4 fragments per sample) is over the budget but whose need is not
+  // renders within it: one scan, one fragment per sample.
+  std::vector<TexelImage> one;
+  one.push_back(scan_scene(s, look_at({0, 0, 2.5}, {0, 0, 0}, Vec3d(0, 1, 0)), {64, 48, 50, 0, 1}));
+  o.samples = 1;
+  render::FrameStats st1;
+  EXPECT_NO_THROW(render_opts(make_model(std::move(one)), make_view(v.world_from_camera, 128, 96, 93), o, &st1));
+  EXPECT_GT(size_t(128 * 96 * 4) * render::kListNodeBytes, size_t(1) << 20);  // the first guess is over
+  EXPECT_GT(st1.list_nodes, 1000u);
+  EXPECT_LE(st1.list_capacity * render::kListNodeBytes, size_t(1) << 20);
 }
 
 TEST(Xray, CompositesEveryFragmentFrontToBack) {

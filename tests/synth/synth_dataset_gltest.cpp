@@ -152,6 +152,15 @@ TEST(SynthDataset, TruePosesRecordRegistrationError) {
   SynthOptions all = o;
   all.pose_error_all = true;
   EXPECT_EQ(perturbed(all, "all"), (std::vector<bool>{true, true, true}));
+  // The truth goes along when the dataset is written again (convert, register), as its scans do.
+  write_native_dataset(load_dataset(dir / "ds"), dir / "converted");
+  const auto carried = nlohmann::json::parse(read_file(dir / "converted" / "true_poses.json"));
+  const auto converted = nlohmann::json::parse(read_file(dir / "converted" / "transforms.json"));
+  ASSERT_EQ(carried["frames"].size(), 3u);
+  for (size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(carried["frames"][i]["file_path"], converted["frames"][i]["file_path"]);
+    EXPECT_EQ(carried["frames"][i]["transform_matrix_true"], truth["frames"][i]["transform_matrix_true"]);
+  }
   SynthOptions beyond = o;
   beyond.pose_error_scans = {3};
   EXPECT_THROW(synthesize(beyond, dir / "beyond"), Error);

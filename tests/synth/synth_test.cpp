@@ -219,3 +219,23 @@ TEST(SynthOptions, CheckRejectsBadValues) {
   EXPECT_NEAR(kd.fx / kc.fx, static_cast<double>(ok.depth_w) / ok.color_w, 1e-12);
   EXPECT_NEAR(kd.cx, ok.depth_w / 2.0, 1e-12);
 }
+
+// Ground-truth views of another size: the same field of view at the same aspect; at another
+// aspect the vertical field of view and square pixels (a 4:3 camera's 16:9 views are not stretched).
+TEST(SynthOptions, TestViewIntrinsicsKeepThePixelsSquare) {
+  SynthOptions o;
+  o.color_w = 640, o.color_h = 480;
+  const Intrinsics k = o.color_intrinsics();
+  o.test_w = 1280, o.test_h = 960;
+  Intrinsics t = o.test_intrinsics();
+  EXPECT_DOUBLE_EQ(t.fx, 2 * k.fx);
+  EXPECT_DOUBLE_EQ(t.fy, 2 * k.fy);
+  o.test_w = 1280, o.test_h = 720;
+  t = o.test_intrinsics();
+  EXPECT_EQ(t.w, 1280);
+  EXPECT_EQ(t.h, 720);
+  EXPECT_DOUBLE_EQ(t.fx / t.fy, k.fx / k.fy);
+  EXPECT_DOUBLE_EQ(t.fy, 1.5 * k.fy);  // the vertical field of view
+  EXPECT_DOUBLE_EQ(t.cx / t.w, k.cx / k.w);
+  EXPECT_DOUBLE_EQ(t.cy / t.h, k.cy / k.h);
+}

@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "texel/core/error.h"
+#include "texel/core/log.h"
 #include "texel/eval/metrics.h"
 #include "texel/io/image_io.h"
 
@@ -34,11 +35,23 @@ std::vector<EvalCase> make_cases(const TexelModel& model, Protocol protocol, int
     }
   } else {
     if (model.scans.size() < 2) fail(model.root, "leave-one-out needs at least two scans");
+    // A scan without a colour image of its own (a range-only capture gets a grey placeholder) has
+    // nothing to be compared with: it is not a case.
+    size_t without = 0;
     for (size_t k = 0; k < model.scans.size(); k += every) {
       const TexelImage& s = model.scans[k];
+      if (s.color_path.empty()) {
+        ++without;
+        continue;
+      }
       cases.push_back({fmt::format("scan:{} {}", k, s.name), model.scan_view(k), {static_cast<int>(k)},
-                       s.color_path.empty() ? std::filesystem::path() : std::filesystem::absolute(s.color_path)});
+                       std::filesystem::absolute(s.color_path)});
     }
+    if (cases.empty())
+      fail(model.root, "leave-one-out compares renders with each scan's colour image, and these scans have none "
+                       "(range only: a grey placeholder); nothing to evaluate");
+    if (without)
+      spdlog::warn("eval: {} scans have no colour image of their own and are not evaluated", without);
   }
   return cases;
 }

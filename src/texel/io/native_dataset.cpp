@@ -467,6 +467,28 @@ void copy_file_to(const fs::path& from, const fs::path& to) {
   if (ec) fail(from, "cannot copy to " + to.string() + ": " + ec.message());
 }
 
+// `texel synth`'s true_poses.json (the poses before --pose-error) goes along with its scans, its
+// file paths renamed as the scans are, so `register` can still check against it; a file that
+// does not name the model's scans in order is left behind with a warning.
+void carry_true_poses(const TexelModel& model, const std::vector<std::string>& names, const fs::path& root) {
+  const fs::path file = model.root / "true_poses.json";
+  std::error_code ec;
+  if (model.root.empty() || !fs::is_regular_file(file, ec)) return;
+  try {
+    json j = parse_json_file(file);
+    json& frames = j.at("frames");
+    if (frames.size() != model.scans.size()) throw std::runtime_error("a different number of frames");
+    for (size_t k = 0; k < frames.size(); ++k) {
+      if (fs::path(frames[k].at("file_path").get<std::string>()).stem().string() != model.scans[k].name)
+        throw std::runtime_error(fmt::format("frame {} is not scan {}", k, model.scans[k].name));
+      frames[k]["file_path"] = "images/" + names[k] + ".png";
+    }
+    write_file_atomic(root / "true_poses.json", j.dump(2));
+  } catch (const std::exception& e) {
+    spdlog::warn("{}: not carried to the output ({})", file.string(), e.what());
+  }
+}
+
 }  // namespace
 
 void write_native_dataset(const TexelModel& model, const fs::path& out) {
@@ -486,8 +508,10 @@ void write_native_dataset(const TexelModel& model, const fs::path& out) {
     return u;
   };
   Progress progress("convert", model.scans.size());
+  std::vector<std::string> names;
   for (const TexelImage& s : model.scans) {
     const std::string name = unique(s.name);
+    names.push_back(name);
     json f = s.extra;
     f["file_path"] = "images/" + name + ".png";
     f["depth_file_path"] = "depth/" + name + ".exr";
@@ -531,6 +555,7 @@ void write_native_dataset(const TexelModel& model, const fs::path& out) {
     progress.step();
   }
   write_file_atomic(root / "transforms.json", top.dump(2));
+  carry_true_poses(model, names, root);
 
   if (!model.test_views.empty()) {
     fs::create_directories(root / "images_test");

@@ -448,6 +448,20 @@ void compare_with_truth(const std::filesystem::path& in, const std::vector<Mat4d
     const Mat4d d = (truth[f].inverse() * truth[k]).inverse() * (pose[f].inverse() * pose[k]);
     return std::pair{rotation_deg(d.block<3, 3>(0, 0)), d.block<3, 1>(0, 3).norm()};
   };
+  // Errors are relative to the fixed scan, so a fixed scan that is itself off its true pose takes
+  // the whole model with it, away from the truth's frame (and the test views).
+  auto absolute = [&](size_t k) {
+    const Mat4d d = truth[k].inverse() * before[k];
+    return std::pair{rotation_deg(d.block<3, 3>(0, 0)), d.block<3, 1>(0, 3).norm()};
+  };
+  if (const auto [deg, m] = absolute(f); deg > 1e-6 || m > 1e-9) {
+    std::string exact;
+    for (size_t k = 0; k < before.size() && exact.empty(); ++k)
+      if (const auto [dk, mk] = absolute(k); dk <= 1e-6 && mk <= 1e-9) exact = fmt::format(" (scan {} is)", k);
+    spdlog::warn("register: the fixed scan {} is {:.3f} deg {:.1f} mm off its true pose ({}): the model keeps that "
+                 "offset from the truth's frame and its test views; fix a scan without pose error{}",
+                 f, deg, 1e3 * m, file.string(), exact);
+  }
   std::vector<Mat4d> after;
   for (const TexelImage& s : model.scans) after.push_back(s.world_from_color);
   for (size_t k = 0; k < model.scans.size() && k < r.scans.size(); ++k) {
@@ -522,8 +536,10 @@ std::string format_report(const RegisterReport& r) {
   std::string s = fmt::format("register: {} scans, {} pairs, method {}, fixed scan {}, stride {} ({} points), {:.2f} s\n",
                               r.scans.size(), r.pairs.size(), r.method, r.fix_scan, r.stride, r.points, r.seconds);
   if (!r.message.empty()) s += r.message + "\n";
+  // Rejected refinements still show what they would have done, marked as not applied.
+  const char* mark = r.refined ? "" : "*";
   if (!r.pairs.empty()) {
-    s += "pair      overlap before -> after   rms before -> after (mm)   at (mm)\n";
+    s += fmt::format("pair      overlap before -> after{0}  rms before -> after{0} (mm)  at (mm)\n", mark[0] ? "*" : " ");
     for (const auto& p : r.pairs)
       s += fmt::format("{:>3}-{:<3}   {:>6.3f} -> {:<6.3f}          {:>7.2f} -> {:<7.2f}          {:.1f}\n", p.a, p.b,
                        p.overlap_before, p.overlap_after, 1e3 * p.rms_before, 1e3 * p.rms_after, 1e3 * p.distance);
@@ -535,7 +551,8 @@ std::string format_report(const RegisterReport& r) {
     s += c.fixed ? "  (fixed)\n" : (c.refined ? "\n" : "  (unchanged)\n");
   }
   if (!r.pairs.empty())
-    s += fmt::format("mean loss {:.4f} -> {:.4f}, {} joint iterations\n", r.loss_before, r.loss_after, r.joint_iterations);
+    s += fmt::format("mean loss {:.4f} -> {:.4f}{}, {} joint iterations\n", r.loss_before, r.loss_after, mark,
+                     r.joint_iterations);
   if (r.has_truth) {
     double bd = 0, bm = 0, ad = 0, am = 0;
     for (const auto& c : r.scans) {
@@ -546,6 +563,7 @@ std::string format_report(const RegisterReport& r) {
                      "{:.4f} deg {:.2f} mm after\n",
                      bd, 1e3 * bm, ad, 1e3 * am);
   }
+  if (!r.refined && !r.pairs.empty()) s += "* what the refinement reached; not applied, the poses are unchanged\n";
   if (r.refined && !r.joint_converged)
     s += fmt::format("warning: the joint step had not converged after {} iterations (still moving {:.2g} m or rad per "
                      "iteration): the overlap leaves a direction weakly constrained, and the poses may have slid along "

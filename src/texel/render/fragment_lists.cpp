@@ -21,19 +21,26 @@ class ListsCompositor final : public CompositorPass {
     const int sw = f.targets.w * f.targets.ss, sh = f.targets.h * f.targets.ss;
     ensure_heads(sw, sh);
     const gpu::Limits limits = gpu::query_limits();
-    // First guess: four fragments per supersample (or the last frame's need).
-    size_t wanted = std::max(capacity_, static_cast<size_t>(sw) * sh * 4);
+    // First guess: four fragments per supersample (or the last frame's need), within the budget:
+    // an error names what a frame needed, counted, never a guess.
+    const double budget_mib = f.opts.list_budget_mib;
+    const auto budget_nodes = static_cast<size_t>(budget_mib * kMiB / kListNodeBytes);
+    size_t wanted = std::min(std::max(capacity_, static_cast<size_t>(sw) * sh * 4), budget_nodes);
     int retries = 0;
     for (;;) {
-      ensure_nodes(wanted, f.opts.list_budget_mib, limits);
+      ensure_nodes(wanted, budget_mib, limits);
       const uint32_t count = build(f);
       if (count <= capacity_) {
         f.stats->list_nodes = count;
         break;
       }
+      if (count > budget_nodes)
+        throw Error(fmt::format("fragment lists need {} nodes ({:.0f} MiB) for this view, over the list budget of {:.0f} "
+                                "MiB (raise --list-budget, lower --samples or the image size, or use --max-scans)",
+                                count, count * kListNodeBytes / kMiB, budget_mib));
       // Too small: grow to what the frame needed (plus room for a moving camera) and draw again.
       if (++retries > 2) throw InternalError(fmt::format("fragment lists still overflow after growing to {} nodes", capacity_));
-      wanted = static_cast<size_t>(count) + count / 4;
+      wanted = std::min(static_cast<size_t>(count) + count / 4, budget_nodes);
       spdlog::debug("fragment lists: {} nodes needed, {} held; growing", count, capacity_);
     }
     f.stats->list_capacity = capacity_;

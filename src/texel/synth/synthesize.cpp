@@ -129,7 +129,20 @@ Intrinsics SynthOptions::color_intrinsics() const {
 Intrinsics SynthOptions::depth_intrinsics() const { return color_intrinsics().scaled_to(depth_w, depth_h); }
 
 Intrinsics SynthOptions::test_intrinsics() const {
-  return test_w > 0 && test_h > 0 ? color_intrinsics().scaled_to(test_w, test_h) : color_intrinsics();
+  const Intrinsics k = color_intrinsics();
+  if (!(test_w > 0 && test_h > 0)) return k;
+  if (int64_t{test_w} * k.h == int64_t{test_h} * k.w) return k.scaled_to(test_w, test_h);
+  // Another aspect ratio: the colour camera's vertical field of view and pixel shape (a 4:3 camera's
+  // scale on both axes would stretch a 16:9 view's pixels), the principal point where it sits.
+  Intrinsics t = k;
+  const double s = double(test_h) / k.h;
+  t.fx = k.fx * s;
+  t.fy = k.fy * s;
+  t.cx = k.cx * double(test_w) / k.w;
+  t.cy = k.cy * s;
+  t.w = test_w;
+  t.h = test_h;
+  return t;
 }
 
 void synthesize(const SynthOptions& opts, const fs::path& out, gpu::Context* ctx) {

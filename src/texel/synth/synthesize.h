@@ -26,7 +26,7 @@ struct SynthOptions {
   int scans = 6;                     // number of texel images
   int test_views = 3;                // ground-truth views between the scans
   int color_w = 320, color_h = 240;  // EO camera image size
-  int test_w = 0, test_h = 0;        // ground-truth view size (0 = the EO camera's), same field of view
+  int test_w = 0, test_h = 0;        // ground-truth view size (0 = the EO camera's), same vertical field of view
   double fov_x_deg = 60;             // EO camera horizontal field of view
   int supersample = 3;               // EO anti-aliasing: supersample^2 samples per pixel
   int depth_w = 160, depth_h = 120;  // ladar grid (co-axial with the camera, same field of view)
