@@ -3,6 +3,7 @@
 // Subcommands only parse options and call the library.
 #include <cmath>
 #include <functional>
+#include <sstream>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -40,7 +41,11 @@ inline CLI::Validator finite_in(double lo, double hi) {
           return "not a number: " + v;
         }
         if (!std::isfinite(x)) return "must be a finite number, got " + v;
-        if (x < lo || x > hi) return "must be in [" + CLI::detail::to_string(lo) + ", " + CLI::detail::to_string(hi) + "], got " + v;
+        if (x < lo || x > hi) {
+          std::ostringstream m;
+          m << "must be in [" << lo << ", " << hi << "], got " << v;
+          return m.str();
+        }
         return std::string();
       },
       "", "NUMBER");

@@ -208,6 +208,10 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
     modes[render::to_string(m)] = {{"frame_ms", best_ms},   {"compositor", best_name}, {"compositors", comps},
                                    {"triangles", triangles}, {"scans_drawn", scans_drawn},
                                    {"covered_samples", covered}, {"walk_cells", walk_cells}};
+    if (!uses_compositor(m)) {  // counted by the compositing modes' colour pass only
+      modes[render::to_string(m)]["covered_samples"] = nullptr;
+      modes[render::to_string(m)]["walk_cells"] = nullptr;
+    }
     if (!lists.is_null()) modes[render::to_string(m)]["lists"] = lists;
     if (uses_compositor(m))  // what --compositor auto (the default) runs for this frame
       modes[render::to_string(m)]["auto"] = render::to_string(
