@@ -56,7 +56,11 @@ void check_accuracy(DepthType type, reg::Method method, double noise_scale = 1, 
   const auto written = poses_of(sc.model);
   reg::RegisterOptions ro;
   ro.method = method;
-  if (sanitize_run()) ro.stride = 2;  // 4800 points per scan, not 19200: same accuracy bounds hold
+  // Under the sanitizers 4800 points per scan, not 19200: the same accuracy bounds hold, but not the
+  // noise-free room's: at stride 2 its pose graph leaves scan 2 about 20 mm off and the joint step's
+  // correction (to 2.2 mm) moves it 1.3 correspondence gates, which the wander check refuses
+  // (docs/REGISTER.md "The joint step's reach"), so that one keeps stride 1.
+  if (sanitize_run() && noise_scale > 0) ro.stride = 2;
   ro.progress = false;
   const reg::RegisterReport r = reg::register_model(sc.model, ro);
   std::fputs(reg::format_report(r).c_str(), stdout);
