@@ -169,10 +169,10 @@ std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, cons
     // largest under twice that: a scan's nearest few samples should not hold all of it fine.
     // The --max-scans score: the output pixels the scan's visible samples cover, each weighted by
     // its expected reliability there (a_p to the power beta, as in w, times expected_reliability's
-    // resolution term). A
-    // scan that fills the view from beside the viewer outranks one that sees a corner of it well.
+    // resolution term). A scan that fills the view from beside the viewer outranks one that sees a
+    // corner of it well.
     std::vector<double> px_in_view, px_front;
-    std::vector<double> window_cells;  // per sample in view: the window's length in level-0 cells
+    double window_cells = 0;  // summed over the samples in view: the window's length in level-0 cells
     double served = 0;
     const double beta = opts.reliability.beta > 0 ? opts.reliability.beta : 1.0;
     for (size_t j = 0; j < b.samples.size(); ++j) {
@@ -190,9 +190,9 @@ std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, cons
         // tau (DESIGN §4, the front's noise taken as this scan's, facing the eye) along the eye
         // ray, seen from the sensor: its length across the sensor's rays, in cells.
         const double r = (pw - b.origin).norm(), sigma = b.noise.total(r, b.theta);
-        const double tau = opts.reliability.k_tau * std::sqrt(2.0) * sigma + opts.reliability.c_tau * -pc.z() / f_eye;
+        const double tau = range_tolerance(sigma, sigma, -pc.z(), f_eye, 1.0, opts.reliability);
         const double across = std::sqrt(std::max(0.0, 1 - std::pow(to_sensor.dot(to_eye), 2)));
-        window_cells.push_back(tau * across / std::max(1e-9, double(b.cell[j])));
+        window_cells += tau * across / std::max(1e-9, double(b.cell[j]));
       }
     }
     const size_t visible = px_in_view.size();
@@ -207,11 +207,7 @@ std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, cons
              largest * double(1 << (c.level + 1)) <= 2 * opts.lod_pixels)
         ++c.level;
     }
-    if (!window_cells.empty()) {
-      double sum = 0;
-      for (double w : window_cells) sum += w;
-      c.walk_cells = 1 + sum / double(window_cells.size());
-    }
+    if (visible) c.walk_cells = 1 + window_cells / double(visible);
     // A spherical grid's walk goes in four straight pieces, each cell through its trigonometry
     // (fitted: about four times a pinhole grid's); xyz grids are not searched (passes draws them).
     if (b.model == DepthModel::Spherical) c.walk_cells *= 4;
