@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "texel/model/texel_image.h"
 
 namespace texel {
@@ -33,6 +35,10 @@ TexelModel load_dataset(const std::filesystem::path& path, const LoadOptions& op
 // Depth is float32 EXR in the scan's source depth type (xyz: 3-channel), colour PNG;
 // test views' ground-truth files are copied.
 void write_native_dataset(const TexelModel& model, const std::filesystem::path& out);
+
+// `texel synth`'s true_poses.json as parsed JSON, checked to name `model`'s scans in order (one frame
+// per scan, file_path stem = scan name). Throws std::exception with the reason otherwise.
+nlohmann::json load_true_poses(const std::filesystem::path& file, const TexelModel& model);
 
 // Native format (transforms.json).
 bool detect_native(const std::filesystem::path& dir);

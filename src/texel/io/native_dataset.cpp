@@ -475,14 +475,9 @@ void carry_true_poses(const TexelModel& model, const std::vector<std::string>& n
   std::error_code ec;
   if (model.root.empty() || !fs::is_regular_file(file, ec)) return;
   try {
-    json j = parse_json_file(file);
+    json j = load_true_poses(file, model);
     json& frames = j.at("frames");
-    if (frames.size() != model.scans.size()) throw std::runtime_error("a different number of frames");
-    for (size_t k = 0; k < frames.size(); ++k) {
-      if (fs::path(frames[k].at("file_path").get<std::string>()).stem().string() != model.scans[k].name)
-        throw std::runtime_error(fmt::format("frame {} is not scan {}", k, model.scans[k].name));
-      frames[k]["file_path"] = "images/" + names[k] + ".png";
-    }
+    for (size_t k = 0; k < frames.size(); ++k) frames[k]["file_path"] = "images/" + names[k] + ".png";
     write_file_atomic(root / "true_poses.json", j.dump(2));
   } catch (const std::exception& e) {
     spdlog::warn("{}: not carried to the output ({})", file.string(), e.what());
@@ -490,6 +485,16 @@ void carry_true_poses(const TexelModel& model, const std::vector<std::string>& n
 }
 
 }  // namespace
+
+json load_true_poses(const fs::path& file, const TexelModel& model) {
+  json j = parse_json_file(file);
+  const json& frames = j.at("frames");
+  if (frames.size() != model.scans.size()) throw std::runtime_error("a different number of frames");
+  for (size_t k = 0; k < frames.size(); ++k)
+    if (fs::path(frames[k].at("file_path").get<std::string>()).stem().string() != model.scans[k].name)
+      throw std::runtime_error(fmt::format("frame {} is not scan {}", k, model.scans[k].name));
+  return j;
+}
 
 void write_native_dataset(const TexelModel& model, const fs::path& out) {
   AtomicDir dir(out);

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <fstream>
 #include <stdexcept>
 #include <tuple>
 #include <cmath>
@@ -425,13 +424,9 @@ void compare_with_truth(const std::filesystem::path& in, const std::vector<Mat4d
   if (!std::filesystem::is_regular_file(file, ec) || r.fix_scan >= model.scans.size()) return;
   std::vector<Mat4d> truth;
   try {
-    std::ifstream f(file);
-    const json j = json::parse(f);
+    const json j = load_true_poses(file, model);
     const json& frames = j.at("frames");
-    if (frames.size() != model.scans.size()) throw std::runtime_error("a different number of frames");
     for (size_t k = 0; k < frames.size(); ++k) {
-      if (std::filesystem::path(frames[k].at("file_path").get<std::string>()).stem().string() != model.scans[k].name)
-        throw std::runtime_error(fmt::format("frame {} is not scan {}", k, model.scans[k].name));
       const json& m = frames[k].at("transform_matrix_true");
       Mat4d t;
       for (int a = 0; a < 4; ++a)
