@@ -57,8 +57,6 @@ Runner add_render(CLI::App& app, Global&) {
     render::check_exclusions(model, opts.exclude_scans);
     CameraView view = o->camera.empty() ? render::select_view(model, o->view) : load_camera_json(o->camera);
     view = render::resize_view(view, o->width, o->height);
-    if (view.intrinsics.distortion.any())
-      spdlog::warn("the view's lens distortion (k1..k4, p1, p2) is not applied: the image is its pinhole view");
     auto ctx = gpu::create_headless_context();
     render::Renderer renderer(*ctx, model);
     const render::RenderResult r = renderer.render(view, opts);

@@ -47,7 +47,7 @@ std::vector<double> parse_numbers(const std::string& flag, const std::string& s,
 Runner add_synth(CLI::App& app, Global&) {
   struct Opts {
     synth::SynthOptions s;
-    std::string out, scene, color_size, test_size, depth_size, depth_type = "range", depth_format = "exr", noise, pose_error,
+    std::string out, scene, color_size, test_size, depth_size, depth_type = "range", depth_format = "exr", noise, pose_error, distortion,
         pose_error_scans, poses = "ring", radius, look_at;
     double height = 0;
     bool has_height = false;
@@ -64,6 +64,9 @@ Runner add_synth(CLI::App& app, Global&) {
   app.add_option("--color-size", o->color_size, fmt::format("EO camera image size WxH [{}x{}]", d.color_w, d.color_h));
   app.add_option("--test-size", o->test_size, "Ground-truth view size WxH: the colour camera's vertical field of view and square pixels [the colour size]");
   app.add_option("--fov", o->s.fov_x_deg, "EO camera horizontal field of view, degrees")->capture_default_str();
+  app.add_option("--distortion", o->distortion,
+                 "EO lens distortion K1,K2[,P1,P2[,K3[,K4]]] (OpenCV order, normalised coordinates) for the scans' and "
+                 "test views' images; the ladar stays pinhole [none]");
   app.add_option("--supersample", o->s.supersample, "EO anti-aliasing: K x K samples per pixel")->capture_default_str();
   app.add_option("--depth-size", o->depth_size, fmt::format("Ladar grid size WxH, co-axial [{}x{}]", d.depth_w, d.depth_h));
   app.add_option("--depth-type", o->depth_type, "Depth files hold 'range' (along the ray) or 'z'")->capture_default_str();
@@ -113,6 +116,11 @@ Runner add_synth(CLI::App& app, Global&) {
       const auto v = parse_numbers("--pose-error", o->pose_error, 2, 2, "DEG,M");
       s.pose_error_deg = v[0];
       s.pose_error_m = v[1];
+    }
+    if (!o->distortion.empty()) {
+      const auto v = parse_numbers("--distortion", o->distortion, 2, 6, "K1,K2[,P1,P2[,K3[,K4]]]");
+      const auto at = [&](size_t i) { return i < v.size() ? v[i] : 0.0; };
+      s.distortion = Distortion{at(0), at(1), at(4), at(5), at(2), at(3)};
     }
     if (o->pose_error_scans == "all") s.pose_error_all = true;
     else if (!o->pose_error_scans.empty())

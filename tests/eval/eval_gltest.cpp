@@ -196,3 +196,48 @@ TEST(Bench, JsonHasEveryModeWithRatios) {
   }
   EXPECT_DOUBLE_EQ(j.at("modes").at("default").at("ratio_to_default").get<double>(), 1.0);
 }
+
+TEST(Eval, ThroughALensTheRendersMatchTheDistortedTruth) {
+  // synth's colour camera with barrel and tangential distortion: the scans' images and the test
+  // views' truth through the lens. The renderer applies the test camera's lens to its eye, so blend
+  // reproduces the truth about as well as without a lens; a pinhole eye (the test camera's
+  // distortion dropped) is off by the lens at the image edges.
+  const fs::path base = temp_dir("eval-lens");
+  auto dataset = [&](const std::string& name, const Distortion& d) {
+    const fs::path dir = base / name;
+    synth::SynthOptions s;
+    s.seed = 5;
+    s.ladar.sigma0 = s.ladar.sigma1 = 0;
+    s.ladar.beam_sigma = 0;
+    s.color_w = 480;
+    s.color_h = 360;
+    s.depth_w = 240;
+    s.depth_h = 180;
+    s.test_w = 240;
+    s.test_h = 180;
+    s.distortion = d;
+    synth::synthesize(s, dir);
+    return dir;
+  };
+  const fs::path plain = dataset("plain", {}), lens = dataset("lens", Distortion{-0.2, 0.04, 0, 0, 0.003, -0.002});
+  eval::EvalOptions o;
+  o.images = false;
+  o.modes = {render::Mode::Blend};
+  const double psnr_plain = summary_of(eval::evaluate(load_dataset(plain), o, {}), "blend").psnr;
+  const TexelModel lm = load_dataset(lens);
+  ASSERT_TRUE(lm.test_views.at(0).intrinsics.distortion.any());
+  ASSERT_TRUE(lm.scans.at(0).color_intrinsics.distortion.any());
+  const double psnr_lens = summary_of(eval::evaluate(lm, o, {}), "blend").psnr;
+  // The same dataset with a pinhole test camera.
+  json tj = json::parse(std::ifstream(lens / "transforms_test.json"));
+  tj["camera_model"] = "PINHOLE";
+  std::ofstream(lens / "transforms_test.json") << tj.dump(2);
+  const double psnr_pinhole_eye = summary_of(eval::evaluate(load_dataset(lens), o, {}), "blend").psnr;
+  std::printf("noise-free blend: no lens %.2f dB, through the lens %.2f dB, pinhole eye on the lens's truth %.2f dB\n",
+              psnr_plain, psnr_lens, psnr_pinhole_eye);
+  // Not equal: the barrel lens spreads the same pixels over a wider field (less detail per degree
+  // at the edges), and the ladar's grid covers that wider field at the same size.
+  EXPECT_GE(psnr_lens, psnr_plain - 2.0);
+  EXPECT_GE(psnr_lens, 27.0);
+  EXPECT_GE(psnr_lens, psnr_pinhole_eye + 5.0);
+}

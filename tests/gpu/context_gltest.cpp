@@ -3,6 +3,7 @@
 
 #include "texel/core/error.h"
 #include "texel/gpu/context.h"
+#include "texel/gpu/limits.h"
 #include "texel/gpu/shader.h"
 
 using namespace texel;
@@ -16,6 +17,26 @@ TEST(GpuContext, HeadlessGl45Core) {
   EXPECT_GE(major * 10 + minor, 45);
   EXPECT_FALSE(ctx->info().renderer.empty());
   std::printf("GL renderer: %s (%s)\n", ctx->info().renderer.c_str(), ctx->info().egl_device.c_str());
+}
+
+// The proxy query answers before anything is allocated: beyond the size limit no driver creates a
+// texture; llvmpipe also refuses one over 2 GiB (a 16384x16384 render target used to take about
+// 30 s to fail, and a group of many large colour images would fail to upload).
+TEST(GpuContext, TextureFitsAsksTheDriverWithoutAllocating) {
+  auto ctx = gpu::create_headless_context();
+  const int max_size = gpu::query_limits().max_texture_size;
+  EXPECT_TRUE(gpu::texture_fits(GL_RGBA32F, 64, 64));
+  EXPECT_TRUE(gpu::texture_fits(GL_DEPTH_COMPONENT32F, 64, 64));
+  EXPECT_TRUE(gpu::texture_fits(GL_RGBA8, 64, 64));
+  EXPECT_FALSE(gpu::texture_fits(GL_RGBA32F, max_size + 1, 1));
+  if (ctx->info().renderer.find("llvmpipe") != std::string::npos) {
+    EXPECT_FALSE(gpu::texture_fits(GL_RGBA32F, 16384, 16384));  // 4 GiB
+    EXPECT_TRUE(gpu::texture_fits(GL_RGBA32F, 16384, 4096));    // 1 GiB
+    // 1920x1080 colour arrays with their 11 mip levels: 100 layers are 1.03 GiB, 300 are 3.1 GiB.
+    EXPECT_TRUE(gpu::texture_fits(GL_SRGB8_ALPHA8, 1920, 1080, 100, 11));
+    EXPECT_FALSE(gpu::texture_fits(GL_SRGB8_ALPHA8, 1920, 1080, 300, 11));
+  }
+  EXPECT_EQ(glGetError(), static_cast<GLenum>(GL_NO_ERROR));
 }
 
 TEST(GpuContext, EmbeddedShadersPresent) {

@@ -253,3 +253,44 @@ TEST(Lod, CoarseLevelsLeaveNoCracks) {
     EXPECT_LE(cracks, 2u) << name;  // without the seam fans: 22 (ICL) and 15 (7-Scenes)
   }
 }
+
+// Scans of one size beyond what one texture array holds (llvmpipe: 2 GiB per texture) go into
+// several groups; TEXEL_GROUP_LAYERS forces that split here: every mode and compositor gives the
+// image of one group, and the groups are drawn (scan-id colours of every scan appear).
+TEST(Groups, ManyGroupsOfOneSizeRenderAsOne) {
+  const TexelModel m = first_scans(load_dataset(data_dir() / "7scenes-redkitchen-20"), 5);
+  const CameraView v = render::resize_view(m.scan_view(2), 160, 120);
+  render::Renderer one(gl(), m);
+  ::setenv("TEXEL_GROUP_LAYERS", "2", 1);
+  render::Renderer three(gl(), m);  // groups of 2, 2 and 1 scans
+  ::unsetenv("TEXEL_GROUP_LAYERS");
+  struct Case {
+    Mode mode;
+    Compositor compositor;
+  };
+  for (const Case c : {Case{Mode::Default, Compositor::Auto}, Case{Mode::ScanId, Compositor::Auto},
+                       Case{Mode::Best, Compositor::Passes}, Case{Mode::Best, Compositor::Projective},
+                       Case{Mode::Blend, Compositor::Passes}, Case{Mode::Blend, Compositor::Projective},
+                       Case{Mode::Blend, Compositor::Lists}}) {
+    render::RenderOptions o;
+    o.mode = c.mode;
+    o.compositor = c.compositor;
+    const auto a = one.render(v, o), b = three.render(v, o);
+    const int diff = max_abs_diff(a.rgba, b.rgba);
+    const auto mask = union_mask(a.rgba, b.rgba);
+    const double db = psnr_rgb(a.rgba, b.rgba, &mask);
+    std::printf("%s / %s: one group vs three, max difference %d, %.1f dB\n", render::to_string(c.mode),
+                render::to_string(c.compositor), diff, db);
+    // Projective blend with supersampling decides per group which pixels it may search once (a
+    // group's scan whose coverage begins inside the pixel sends that group's pixel to its
+    // supersamples), an approximation that agrees with passes at 40 dB (compositor tests); every
+    // other path is the same image.
+    if (c.mode == Mode::Blend && c.compositor == Compositor::Projective)
+      EXPECT_GE(db, 40.0);
+    else
+      EXPECT_LE(diff, 1) << render::to_string(c.mode) << " " << render::to_string(c.compositor);
+  }
+  ::setenv("TEXEL_GROUP_LAYERS", "0", 1);
+  EXPECT_NE(error_of([&] { render::Renderer r(gl(), m); }).find("TEXEL_GROUP_LAYERS"), std::string::npos);
+  ::unsetenv("TEXEL_GROUP_LAYERS");
+}

@@ -215,9 +215,32 @@ TEST(SynthOptions, CheckRejectsBadValues) {
   expect_bad([](SynthOptions& o) { o.supersample = 0; }, "--supersample");
   expect_bad([](SynthOptions& o) { o.pose_error_m = -0.1; }, "--pose-error");
   expect_bad([](SynthOptions& o) { o.poses.radius_min = 3, o.poses.radius_max = 2; }, "--radius");
+  expect_bad([](SynthOptions& o) { o.distortion.k1 = NAN; }, "--distortion");
+  // At --fov 60 the 320x240 image's corner lies at r = 0.72; k1 = -0.8 folds at r = 0.65.
+  expect_bad([](SynthOptions& o) { o.distortion.k1 = -0.8; }, "folds inside");
   const Intrinsics kd = ok.depth_intrinsics(), kc = ok.color_intrinsics();
   EXPECT_NEAR(kd.fx / kc.fx, static_cast<double>(ok.depth_w) / ok.color_w, 1e-12);
   EXPECT_NEAR(kd.cx, ok.depth_w / 2.0, 1e-12);
+}
+
+// Through a lens the colour camera carries the distortion and the ladar stays a pinhole that spans
+// the lens's (here wider, barrel) field.
+TEST(SynthOptions, LensDistortsTheCameraNotTheLadar) {
+  SynthOptions o;
+  o.distortion.k1 = -0.2;
+  o.distortion.p1 = 0.001;
+  const Intrinsics kc = o.color_intrinsics(), kd = o.depth_intrinsics(), kt = o.test_intrinsics();
+  EXPECT_EQ(kc.distortion, o.distortion);
+  EXPECT_EQ(kt.distortion, o.distortion);
+  EXPECT_FALSE(kd.distortion.any());
+  EXPECT_EQ(kd.w, o.depth_w);
+  EXPECT_EQ(kd.h, o.depth_h);
+  // The colour image's corner ray lies inside the ladar's grid, which a pinhole of the camera's own
+  // focal length would miss.
+  const Vec2d corner = *kc.distortion.undistort({(0 - kc.cx) / kc.fx, (0 - kc.cy) / kc.fy});
+  EXPECT_GE(kd.fx * corner.x() + kd.cx, 0.0);
+  EXPECT_GE(kd.fy * corner.y() + kd.cy, 0.0);
+  EXPECT_LT(kc.scaled_to(o.depth_w, o.depth_h).fx * corner.x() + kd.w / 2.0, 0.0);
 }
 
 // Ground-truth views of another size: the same field of view at the same aspect; at another

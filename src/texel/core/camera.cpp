@@ -14,6 +14,39 @@ Vec2d Distortion::apply(const Vec2d& xy) const {
           y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y};
 }
 
+std::optional<Vec2d> Distortion::undistort(const Vec2d& xd) const {
+  if (!any()) return xd;
+  if (!xd.allFinite()) return std::nullopt;
+  // Analytic Jacobian of apply at x.
+  auto jacobian = [&](const Vec2d& x) {
+    const double u = x.x(), v = x.y(), r2 = u * u + v * v;
+    const double radial = 1 + r2 * (k1 + r2 * (k2 + r2 * (k3 + r2 * k4)));
+    const double dradial = k1 + r2 * (2 * k2 + r2 * (3 * k3 + r2 * 4 * k4));  // d radial / d r2
+    Eigen::Matrix2d j;
+    j(0, 0) = radial + 2 * u * u * dradial + 2 * p1 * v + 6 * p2 * u;
+    j(0, 1) = 2 * u * v * dradial + 2 * p1 * u + 2 * p2 * v;
+    j(1, 0) = 2 * u * v * dradial + 2 * p1 * u + 2 * p2 * v;
+    j(1, 1) = radial + 2 * v * v * dradial + 6 * p1 * v + 2 * p2 * u;
+    return j;
+  };
+  Vec2d x = xd;
+  for (int it = 0; it < 40; ++it) {
+    const Vec2d f = apply(x) - xd;
+    const Eigen::Matrix2d j = jacobian(x);
+    const double det = j.determinant();
+    if (!(det > 1e-9)) return std::nullopt;  // folded or singular: no inverse on this branch
+    if (f.norm() < 1e-12 * (1 + xd.norm())) return x;
+    Vec2d step = j.inverse() * f;
+    // Damped: a full step may jump past the fold; shorten it until the residual falls.
+    double t = 1;
+    for (int k = 0; k < 20 && !((apply(x - t * step) - xd).norm() < f.norm()); ++k) t *= 0.5;
+    x -= t * step;
+    if (!x.allFinite()) return std::nullopt;
+  }
+  if ((apply(x) - xd).norm() < 1e-9 * (1 + xd.norm()) && jacobian(x).determinant() > 1e-9) return x;
+  return std::nullopt;
+}
+
 std::string implausible_intrinsics(const Intrinsics& k) {
   constexpr double kMinFocal = 1e-3, kMaxFocal = 1e5, kMaxOutside = 100;
   char buf[256];

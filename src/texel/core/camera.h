@@ -17,6 +17,11 @@ struct Distortion {
   double k1 = 0, k2 = 0, k3 = 0, k4 = 0, p1 = 0, p2 = 0;
   bool any() const { return k1 != 0 || k2 != 0 || k3 != 0 || k4 != 0 || p1 != 0 || p2 != 0; }
   Vec2d apply(const Vec2d& xy) const;
+  // apply's inverse by Newton's method: the undistorted point on the lens's invertible branch
+  // (where apply's Jacobian keeps orientation), or nullopt where there is none (beyond the fold of
+  // a strong barrel distortion) or it does not converge.
+  std::optional<Vec2d> undistort(const Vec2d& xy_distorted) const;
+  bool operator==(const Distortion&) const = default;
 };
 
 // Pinhole intrinsics in pixels.
@@ -24,6 +29,7 @@ struct Intrinsics {
   double fx = 0, fy = 0, cx = 0, cy = 0;
   int w = 0, h = 0;
   Distortion distortion;
+  bool operator==(const Intrinsics&) const = default;
 
   // Scales to another image size (co-axial rescale, FORMAT.md): fx' = fx sx, cx' = cx sx.
   Intrinsics scaled_to(int new_w, int new_h) const;

@@ -116,15 +116,6 @@ EvalReport evaluate(const TexelModel& model, const EvalOptions& opts, const fs::
 
   // Per-mode accumulators for the ablation: key (mode, term index; -1 = all terms on).
   std::map<std::pair<int, int>, std::vector<Measured>> abl;
-  // The renderer draws the eye as a pinhole: a ground truth through a distorting lens differs from
-  // it by the distortion, at the image's edges most.
-  {
-    int distorted = 0;
-    for (const EvalCase& c : cases) distorted += c.view.intrinsics.distortion.any() ? 1 : 0;
-    if (distorted)
-      spdlog::warn("eval: {} of {} views have lens distortion, which the renders do not apply (pinhole): their "
-                   "ground truth differs by it, most at the image edges", distorted, cases.size());
-  }
   Progress progress("eval", cases.size() * renders_per_case);
   for (const EvalCase& c : cases) {
     const GroundTruth gt = load_ground_truth(model, rep.protocol, c);

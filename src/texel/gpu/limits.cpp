@@ -103,4 +103,16 @@ void check_fits(int64_t bytes, const char* what) {
                             l.host_memory ? "host (software renderer)" : "GPU", *l.free_bytes / kMiB));
 }
 
+bool texture_fits(unsigned internal_format, int w, int h, int layers, int levels) {
+  // Immutable storage on a proxy target allocates nothing; on failure the proxy's size reads 0.
+  const GLenum target = layers > 1 ? GL_PROXY_TEXTURE_2D_ARRAY : GL_PROXY_TEXTURE_2D;
+  if (layers > 1) glTexStorage3D(target, levels, internal_format, w, h, layers);
+  else glTexStorage2D(target, levels, internal_format, w, h);
+  GLint got = 0;
+  glGetTexLevelParameteriv(target, 0, GL_TEXTURE_WIDTH, &got);
+  while (glGetError() != GL_NO_ERROR) {  // a size beyond GL_MAX_TEXTURE_SIZE is an error, not a 0
+  }
+  return got == w;
+}
+
 }  // namespace texel::gpu

@@ -32,4 +32,10 @@ nlohmann::json to_json(const Limits& l);
 // free memory and `bytes` exceeds it.
 void check_fits(int64_t bytes, const char* what);
 
+// Whether the driver creates a w x h 2D texture (layers > 1: a 2D array) of this internal format
+// (GL_RGBA32F, ...) and mip levels, by a proxy query, which allocates nothing: llvmpipe refuses
+// one beyond its per-resource limit (Mesa 22.3: 2 GiB, mip levels included) even when the host
+// has the memory, and would otherwise fail only at the allocation, after a long wait.
+bool texture_fits(unsigned internal_format, int w, int h, int layers = 1, int levels = 1);
+
 }  // namespace texel::gpu

@@ -309,11 +309,7 @@ json shared_camera(const TexelModel& model) {
   if (model.scans.empty()) return nullptr;
   const Intrinsics& a = model.scans.front().color_intrinsics;
   for (const TexelImage& s : model.scans) {
-    const Intrinsics& b = s.color_intrinsics;
-    const Distortion &da = a.distortion, &db = b.distortion;
-    if (b.fx != a.fx || b.fy != a.fy || b.cx != a.cx || b.cy != a.cy || b.w != a.w || b.h != a.h || da.k1 != db.k1 ||
-        da.k2 != db.k2 || da.k3 != db.k3 || da.k4 != db.k4 || da.p1 != db.p1 || da.p2 != db.p2)
-      return nullptr;
+    if (!(s.color_intrinsics == a)) return nullptr;
   }
   json j = {{"fl_x", a.fx}, {"fl_y", a.fy}, {"cx", a.cx}, {"cy", a.cy}, {"w", a.w}, {"h", a.h}};
   if (a.distortion.any()) {

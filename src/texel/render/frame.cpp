@@ -42,6 +42,11 @@ void FrameTargets::ensure(int width, int height, int samples_per_axis) {
   const int64_t bytes = int64_t{sw} * sh * (16 + 8 + 8 + 4 + 16 + 4) + int64_t{width} * height * (4 + 4 + 16);
   const std::string size = fmt::format("{}x{} with {}x{} samples", width, height, samples_per_axis, samples_per_axis);
   gpu::check_fits(bytes, fmt::format("render targets for {}", size).c_str());
+  // The largest target per texel (RGBA32F) at the supersampled size: the rest are no bigger.
+  if (!gpu::texture_fits(GL_RGBA32F, sw, sh))
+    throw Error(fmt::format("render targets for {}: the GPU does not create a {}x{} RGBA32F texture ({:.0f} MiB; "
+                            "llvmpipe creates none over 2 GiB): try a smaller --width/--height or fewer --samples",
+                            size, sw, sh, int64_t{sw} * sh * 16 / 1048576.0));
   w = h = ss = 0;  // not valid until every target is made
   g0 = target(GL_RGBA32F, sw, sh);
   g1 = target(GL_RGBA16F, sw, sh);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <map>
 #include <tuple>
 
@@ -95,6 +96,40 @@ ScanGpu scan_params(const TexelImage& s, int layer, int index, int group) {
   return p;
 }
 
+// How many scans of one key (depth model, grid and colour size) share a group's texture arrays:
+// up to the layer limit, and no more than the driver creates one array for (llvmpipe: 2 GiB per
+// texture, so about 190 colour images of 1920x1080 with their mip levels), asked by proxy before
+// anything is allocated. TEXEL_GROUP_LAYERS=N caps it further (tests of many-group models).
+template <class Key>
+size_t layers_per_group(const Key& key, size_t count, int max_layers, const TexelImage& first) {
+  const auto [model, gw, gh, cw, ch] = key;
+  const int levels = lod_level_count(gw, gh), pad = 1 << (levels - 1), color_levels = mip_levels(cw, ch);
+  auto fits = [&](int layers) {
+    return gpu::texture_fits(GL_R32F, gw, gh, layers) && gpu::texture_fits(GL_RGBA8_SNORM, gw, gh, layers) &&
+           gpu::texture_fits(GL_R16UI, gw + pad, gh + pad, layers, levels) &&
+           gpu::texture_fits(GL_SRGB8_ALPHA8, cw, ch, layers, color_levels) &&
+           (model != static_cast<int>(DepthModel::Xyz) || gpu::texture_fits(GL_RGBA32F, gw, gh, layers));
+  };
+  int hi = static_cast<int>(std::min<size_t>(count, static_cast<size_t>(std::max(1, max_layers))));
+  if (const char* cap = std::getenv("TEXEL_GROUP_LAYERS")) {
+    char* end = nullptr;
+    const long n = std::strtol(cap, &end, 10);
+    if (end == cap || *end || n < 1) throw Error(fmt::format("TEXEL_GROUP_LAYERS: '{}' is not a layer count >= 1", cap));
+    hi = static_cast<int>(std::min<long>(hi, n));
+  }
+  if (fits(hi)) return static_cast<size_t>(hi);
+  if (!fits(1))
+    fail(first.color_path, fmt::format("one scan's textures ({}x{} range grid, {}x{} colour) are more than the GPU "
+                                       "creates for one texture", gw, gh, cw, ch));
+  int lo = 1;  // fits(lo), !fits(hi)
+  while (hi - lo > 1) {
+    const int mid = lo + (hi - lo) / 2;
+    (fits(mid) ? lo : hi) = mid;
+  }
+  spdlog::info("scans of {}x{} colour: {} per texture array (the GPU's per-texture limit)", cw, ch, lo);
+  return static_cast<size_t>(lo);
+}
+
 GpuScans::GpuScans(const TexelModel& model, const std::vector<int>& no_evidence) {
   StageTimer timer("upload scans");
   const FreeSpace free_space(model, no_evidence);
@@ -148,11 +183,12 @@ GpuScans::GpuScans(const TexelModel& model, const std::vector<int>& no_evidence)
   double sigma_ref = std::numeric_limits<double>::infinity();
   for (const Key& key : order) {
     const std::vector<int>& all = by_key[key];
-    for (size_t first = 0; first < all.size(); first += static_cast<size_t>(max_layers)) {
+    const size_t per_group = layers_per_group(key, all.size(), max_layers, scan(static_cast<size_t>(all.front())));
+    for (size_t first = 0; first < all.size(); first += per_group) {
       ScanGroup g;
       g.model = static_cast<DepthModel>(std::get<0>(key));
       std::tie(std::ignore, g.grid_w, g.grid_h, g.color_w, g.color_h) = key;
-      g.scans.assign(all.begin() + first, all.begin() + std::min(all.size(), first + max_layers));
+      g.scans.assign(all.begin() + first, all.begin() + std::min(all.size(), first + per_group));
       const GLsizei layers = static_cast<GLsizei>(g.scans.size());
       g.levels = lod_level_count(g.grid_w, g.grid_h);
       g.range = gpu::make_texture(GL_TEXTURE_2D_ARRAY);

@@ -13,6 +13,7 @@
 #include "texel/render/compositor.h"
 #include "texel/render/fragment_lists.h"
 #include "texel/render/frame.h"
+#include "texel/render/lens_warp.h"
 #include "texel/render/scan_select.h"
 #include "texel/render/view_math.h"
 
@@ -33,6 +34,8 @@ struct Renderer::Impl {
   bool covered_pending = false;  // covered_query's result not read into stats yet (read_covered)
   bool scans_in_ubo = false;
   std::unique_ptr<CompositorPass> lists = make_lists_compositor();  // keeps its buffers between frames
+  std::optional<LensWarp> warp;  // the last distorted view's (its maps depend on the intrinsics only)
+  int eye_pixel_scale = 1;       // canvas pixels per output pixel and axis (a lens's canvas, above)
 
   Impl(gpu::Context& c, const TexelModel& m) : ctx(c), model(m), scans(std::in_place, (c.make_current(), m)) {
     // The scans' parameters as a uniform block when they fit one (scan_common.glsl says why).
@@ -126,7 +129,7 @@ struct Renderer::Impl {
       }
     const Vec3d eye = view.world_from_camera.block<3, 1>(0, 3);
     for (int i = 0; i < 3; ++i) u.eye[i] = static_cast<float>(eye[i]);
-    u.view[0] = static_cast<float>(view.intrinsics.fy);
+    u.view[0] = static_cast<float>(view.intrinsics.fy / eye_pixel_scale);  // f_eye of the output pixels
     u.view[1] = static_cast<float>(k.fy);
     u.view[2] = static_cast<float>(scans->sigma_ref());
     u.view[3] = static_cast<float>(ss);
@@ -266,6 +269,30 @@ struct Renderer::Impl {
     glClipControl(GL_LOWER_LEFT, GL_NEGATIVE_ONE_TO_ONE);
     gpu::check_gl("rendering a frame");
   }
+
+  // One frame into the offscreen target, read back (rows top-down).
+  RenderResult render_pinhole(const CameraView& view, const RenderOptions& opts) {
+    frame(view, opts, 0, false);
+    glFinish();
+    RenderResult r;
+    const int w = view.intrinsics.w, h = view.intrinsics.h;
+    ImageU8 rgba(w, h, 4);
+    ImageF depth(w, h, 1);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glGetTextureImage(targets.out_color.id(), 0, GL_RGBA, GL_UNSIGNED_BYTE, static_cast<GLsizei>(rgba.data.size()),
+                      rgba.data.data());
+    glGetTextureImage(targets.out_depth.id(), 0, GL_RED, GL_FLOAT,
+                      static_cast<GLsizei>(depth.data.size() * sizeof(float)), depth.data.data());
+    gpu::check_gl("reading the frame back");
+    // GL rows run bottom-up; images top-down.
+    r.rgba = ImageU8(w, h, 4);
+    r.depth = ImageF(w, h, 1);
+    for (int y = 0; y < h; ++y) {
+      std::copy_n(rgba.row(h - 1 - y), static_cast<size_t>(w) * 4, r.rgba.row(y));
+      std::copy_n(depth.row(h - 1 - y), static_cast<size_t>(w), r.depth.row(y));
+    }
+    return r;
+  }
 };
 
 void check_exclusions(const TexelModel& model, const std::vector<int>& exclude_scans) {
@@ -289,26 +316,35 @@ RenderResult Renderer::render(const CameraView& view, const RenderOptions& opts)
   impl_->ctx.make_current();
   impl_->use_exclusions(opts.exclude_scans);  // plan() then finds it done
   const auto start = std::chrono::steady_clock::now();
-  impl_->frame(view, opts, 0, false);
-  glFinish();
-  RenderResult r;
-  r.gpu_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  const int w = view.intrinsics.w, h = view.intrinsics.h;
-  ImageU8 rgba(w, h, 4);
-  ImageF depth(w, h, 1);
-  glPixelStorei(GL_PACK_ALIGNMENT, 1);
-  glGetTextureImage(impl_->targets.out_color.id(), 0, GL_RGBA, GL_UNSIGNED_BYTE, static_cast<GLsizei>(rgba.data.size()),
-                    rgba.data.data());
-  glGetTextureImage(impl_->targets.out_depth.id(), 0, GL_RED, GL_FLOAT,
-                    static_cast<GLsizei>(depth.data.size() * sizeof(float)), depth.data.data());
-  gpu::check_gl("reading the frame back");
-  // GL rows run bottom-up; images top-down.
-  r.rgba = ImageU8(w, h, 4);
-  r.depth = ImageF(w, h, 1);
-  for (int y = 0; y < h; ++y) {
-    std::copy_n(rgba.row(h - 1 - y), static_cast<size_t>(w) * 4, r.rgba.row(y));
-    std::copy_n(depth.row(h - 1 - y), static_cast<size_t>(w), r.depth.row(y));
+  auto elapsed = [&] { return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count(); };
+  if (!view.intrinsics.distortion.any()) {
+    RenderResult r = impl_->render_pinhole(view, opts);
+    r.gpu_ms = elapsed();
+    return r;
   }
+  // A distorting eye (lens_warp.h): its pinhole canvas, resampled through the lens. The
+  // supersamples become the warp's sub-samples (S x S per pixel, each bilinear on a canvas S times
+  // as dense, drawn with one sample): the same count, box-filtered as the resolve's, where one
+  // bilinear sample of an anti-aliased canvas would blur the image by about half a pixel.
+  const int ss = static_cast<int>(std::lround(std::sqrt(opts.samples)));
+  if (!impl_->warp || !(impl_->warp->output == view.intrinsics) || impl_->warp->oversample != ss)
+    impl_->warp = plan_lens_warp(view.intrinsics, ss);
+  CameraView pinhole = view;
+  pinhole.intrinsics = impl_->warp->pinhole;
+  RenderOptions canvas_opts = opts;
+  canvas_opts.samples = 1;
+  canvas_opts.lod_pixels = opts.lod_pixels * ss;  // LOD by output pixels, as without a lens
+  impl_->eye_pixel_scale = ss;                    // and the compliance window's pixel footprint
+  RenderResult pin;
+  try {
+    pin = impl_->render_pinhole(pinhole, canvas_opts);
+  } catch (...) {
+    impl_->eye_pixel_scale = 1;
+    throw;
+  }
+  impl_->eye_pixel_scale = 1;
+  RenderResult r = apply_lens_warp(*impl_->warp, pin, opts.background);
+  r.gpu_ms = elapsed();
   return r;
 }
 

@@ -9,4 +9,5 @@ target_sources(texel PRIVATE
   texel/render/gpu_report.cpp
   texel/render/view_math.cpp
   texel/render/view_select.cpp
+  texel/render/lens_warp.cpp
   texel/render/renderer.cpp)

@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
 #include "texel/core/error.h"
+#include "texel/core/lens.h"
 #include "texel/core/log.h"
 #include "texel/io/atomic_file.h"
 #include "texel/io/image_io.h"
@@ -114,6 +116,23 @@ void SynthOptions::Check() const {
   if (poses.height && !std::isfinite(*poses.height)) bad_option("--height must be finite");
   if (poses.look_at && !poses.look_at->allFinite()) bad_option("--look-at must be finite");
   if (poses.kind == PoseKind::File && poses.file.empty()) bad_option("a pose file is needed for file poses");
+  const Distortion& d = distortion;
+  for (double c : {d.k1, d.k2, d.k3, d.k4, d.p1, d.p2})
+    if (!(std::abs(c) <= 10))
+      bad_option(fmt::format("--distortion coefficients must be finite and within +-10, got {},{},{},{},{},{}", d.k1, d.k2,
+                             d.p1, d.p2, d.k3, d.k4));
+  if (d.any()) {
+    // Every pixel of the colour image needs a ray: the lens must not fold inside it (checked on
+    // its border, where a fold shows first).
+    const Intrinsics k = color_intrinsics();
+    for (int i = 0; i <= 64; ++i)
+      for (const Vec2d& px : {Vec2d(k.w * i / 64.0, 0), Vec2d(k.w * i / 64.0, k.h), Vec2d(0, k.h * i / 64.0),
+                             Vec2d(k.w, k.h * i / 64.0)})
+        if (!d.undistort(Vec2d((px.x() - k.cx) / k.fx, (px.y() - k.cy) / k.fy)))
+          bad_option(fmt::format("--distortion {},{},{},{},{},{} folds inside the {}x{} image at --fov {} (no ray through "
+                                 "pixel {:.0f},{:.0f}): weaken it or narrow the field of view",
+                                 d.k1, d.k2, d.p1, d.p2, d.k3, d.k4, k.w, k.h, fov_x_deg, px.x(), px.y()));
+  }
 }
 
 Intrinsics SynthOptions::color_intrinsics() const {
@@ -123,10 +142,16 @@ Intrinsics SynthOptions::color_intrinsics() const {
   k.fx = k.fy = color_w / (2 * std::tan(0.5 * fov_x_deg * kPi / 180));
   k.cx = color_w / 2.0;
   k.cy = color_h / 2.0;
+  k.distortion = distortion;
   return k;
 }
 
-Intrinsics SynthOptions::depth_intrinsics() const { return color_intrinsics().scaled_to(depth_w, depth_h); }
+Intrinsics SynthOptions::depth_intrinsics() const {
+  const Intrinsics c = color_intrinsics();
+  // Through a lens the co-axial ladar spans the camera's whole field: the pinhole that covers
+  // every colour pixel's ray (wider than the camera's pinhole for barrel distortion).
+  return (c.distortion.any() ? plan_lens_warp(c).pinhole : c).scaled_to(depth_w, depth_h);
+}
 
 Intrinsics SynthOptions::test_intrinsics() const {
   const Intrinsics k = color_intrinsics();
@@ -155,6 +180,41 @@ void synthesize(const SynthOptions& opts, const fs::path& out, gpu::Context* ctx
   scene.hint = object_view_hint(scene.bounds(), fov);
   synthesize(scene, opts, out, ctx);
 }
+
+namespace {
+
+// A camera's images through its lens (core/lens.h): drawn on the pinhole canvas, resampled. The
+// warp depends on the intrinsics only, so the scans share one and the test views another.
+// Colour: 2 x 2 sub-samples per pixel, each bilinear on a canvas at twice the density, so the
+// supersampled canvas's box filter carries over (one bilinear sample would blur the image by about
+// half a pixel, which the eval truth must not have); the canvas takes half the supersampling.
+class LensCamera {
+ public:
+  static constexpr int kOversample = 2;
+  LensCamera(const SceneRenderer& r, const Intrinsics& k) : renderer_(r), k_(k) {
+    if (!k.distortion.any()) return;
+    color_warp_ = plan_lens_warp(k, kOversample);
+    depth_warp_ = plan_lens_warp(k);
+  }
+  ImageF color(const Mat4d& pose, int supersample) const {
+    if (!color_warp_) return renderer_.color(k_, pose, supersample);
+    const int canvas_ss = std::max(1, (supersample + kOversample - 1) / kOversample);
+    return warp_image(*color_warp_, renderer_.color(color_warp_->pinhole, pose, canvas_ss));
+  }
+  // Range and z at each pixel centre; through a lens from the nearest canvas pixel (no mixing
+  // across depth edges; the canvas is at least as dense as the image).
+  ImageF range(const Mat4d& pose) const {
+    if (!depth_warp_) return renderer_.range(k_, pose);
+    return warp_image(*depth_warp_, renderer_.range(depth_warp_->pinhole, pose), true);
+  }
+
+ private:
+  const SceneRenderer& renderer_;
+  Intrinsics k_;
+  std::optional<LensWarp> color_warp_, depth_warp_;
+};
+
+}  // namespace
 
 void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& out, gpu::Context* ctx) {
   opts.Check();
@@ -208,15 +268,20 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
                         {"pose_error_deg", opts.pose_error_deg},
                         {"pose_error_m", opts.pose_error_m},
                         {"pose_error_scans", perturbed_scans}};
+  if (opts.distortion.any()) {  // the lens is in the intrinsics (OPENCV); here as the option was given
+    const Distortion& d = opts.distortion;
+    top["texel_synth"]["distortion"] = {d.k1, d.k2, d.p1, d.p2, d.k3, d.k4};
+  }
   top["frames"] = json::array();
   json truth = {{"frames", json::array()}};
 
+  const LensCamera scan_camera(renderer, kc);
   Progress progress("synth", poses.scans.size() + poses.tests.size());
   for (size_t i = 0; i < poses.scans.size(); ++i) {
     const std::string name = fmt::format("scan_{:03d}", i);
     const Mat4d& pose = poses.scans[i];
     const std::string image = "images/" + name + ".png";
-    save_png(root / image, encode_scan_color(renderer.color(kc, pose, opts.supersample)));
+    save_png(root / image, encode_scan_color(scan_camera.color(pose, opts.supersample)));
     // Co-axial ladar: the depth sensor's pose is the colour camera's.
     const ImageF range = simulate_ladar(renderer, kd, pose, opts.ladar, derive_seed(opts.seed, kLadarStream, i));
     const std::string depth = write_depth(root, name, range, kd, opts);
@@ -235,13 +300,14 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
   tests["depth_type"] = "z";
   tests["depth_unit_scale_factor"] = 1.0;
   tests["frames"] = json::array();
+  const LensCamera test_camera(renderer, kt);
   for (size_t j = 0; j < poses.tests.size(); ++j) {
     const std::string name = fmt::format("test_{:03d}", j);
     const Mat4d& pose = poses.tests[j];
     const std::string image = "images_test/" + name + ".png", depth = "depth_test/" + name + ".exr";
-    save_png(root / image, encode_truth_color(renderer.color(kt, pose, opts.supersample)));
+    save_png(root / image, encode_truth_color(test_camera.color(pose, opts.supersample)));
     // Ground-truth z at each pixel centre (one exact sample, no beam, no noise).
-    const ImageF rz = renderer.range(kt, pose);
+    const ImageF rz = test_camera.range(pose);
     ImageF z(rz.w, rz.h, 1, 0.0f);
     for (size_t p = 0; p < z.data.size(); ++p) z.data[p] = rz.data[2 * p + 1];
     save_exr(root / depth, z);

@@ -28,6 +28,7 @@ struct SynthOptions {
   int color_w = 320, color_h = 240;  // EO camera image size
   int test_w = 0, test_h = 0;        // ground-truth view size (0 = the EO camera's), same vertical field of view
   double fov_x_deg = 60;             // EO camera horizontal field of view
+  Distortion distortion;             // EO lens (scans and test views; the ladar stays pinhole)
   int supersample = 3;               // EO anti-aliasing: supersample^2 samples per pixel
   int depth_w = 160, depth_h = 120;  // ladar grid (co-axial with the camera, same field of view)
   DepthType depth_type = DepthType::Range;  // what the depth files hold: range (ladar) or z
@@ -46,9 +47,9 @@ struct SynthOptions {
 
   // Throws texel::Error with a one-line message on a bad value.
   void Check() const;
-  // The EO camera's intrinsics (square pixels, centred principal point).
+  // The EO camera's intrinsics (square pixels, centred principal point, the lens's distortion).
   Intrinsics color_intrinsics() const;
-  // The ladar's: the colour intrinsics scaled to the depth grid (co-axial, FORMAT.md).
+  // The ladar's: the colour intrinsics scaled to the depth grid (co-axial, FORMAT.md), pinhole.
   Intrinsics depth_intrinsics() const;
   // The ground-truth views': the colour intrinsics scaled to the test size.
   Intrinsics test_intrinsics() const;

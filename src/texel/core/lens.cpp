@@ -1,0 +1,106 @@
+#include "texel/core/lens.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+
+#include "texel/core/error.h"
+
+namespace texel {
+
+namespace {
+constexpr float kNone = -1e6f;  // a map position far outside any canvas (cv::remap: border)
+constexpr double kMargin = 2;   // canvas pixels around the undistorted field (bilinear support)
+constexpr int kMaxCanvas = 16384;
+}  // namespace
+
+LensWarp plan_lens_warp(const Intrinsics& distorted, int oversample, double max_scale) {
+  TEXEL_CHECK(distorted.w > 0 && distorted.h > 0 && oversample >= 1 && oversample <= 8, "lens warp of an empty view");
+  // The sub-sample grid as a camera of its own (scaled_to keeps the normalised distortion).
+  const Intrinsics k = distorted.scaled_to(distorted.w * oversample, distorted.h * oversample);
+  const size_t n = static_cast<size_t>(k.w) * k.h;
+  std::vector<Vec2d> xu(n);
+  std::vector<char> ok(n, 0);
+  double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
+  for (int v = 0; v < k.h; ++v)
+    for (int u = 0; u < k.w; ++u) {
+      const Vec2d xd((u + 0.5 - k.cx) / k.fx, (v + 0.5 - k.cy) / k.fy);
+      const std::optional<Vec2d> x = k.distortion.undistort(xd);
+      if (!x) continue;
+      const size_t i = static_cast<size_t>(v) * k.w + u;
+      xu[i] = *x;
+      ok[i] = 1;
+      xmin = std::min(xmin, x->x());
+      xmax = std::max(xmax, x->x());
+      ymin = std::min(ymin, x->y());
+      ymax = std::max(ymax, x->y());
+    }
+  LensWarp warp;
+  warp.output = distorted;
+  warp.oversample = oversample;
+  warp.map_x.assign(n, kNone);
+  warp.map_y.assign(n, kNone);
+  if (xmin > xmax) {  // no pixel has an undistorted ray: a 1x1 canvas that nothing samples
+    warp.pinhole = Intrinsics{k.fx, k.fy, 0.5, 0.5, 1, 1, {}};
+    return warp;
+  }
+  // The smallest spacing of neighbouring output pixels on a canvas at the output's focal length:
+  // below 1 the lens compresses the image there and the canvas needs that much more density.
+  double spacing = 1e300;
+  for (int v = 0; v < k.h; ++v)
+    for (int u = 0; u < k.w; ++u) {
+      const size_t i = static_cast<size_t>(v) * k.w + u;
+      if (!ok[i]) continue;
+      if (u + 1 < k.w && ok[i + 1]) spacing = std::min(spacing, std::abs(xu[i + 1].x() - xu[i].x()) * k.fx);
+      if (v + 1 < k.h && ok[i + k.w]) spacing = std::min(spacing, std::abs(xu[i + k.w].y() - xu[i].y()) * k.fy);
+    }
+  double s = spacing < 1 ? std::min(max_scale, 1 / std::max(spacing, 1e-9)) : 1.0;
+  auto size = [&](double scale, double f, double lo, double hi) {
+    return static_cast<int>(std::ceil((hi - lo) * f * scale + 2 * kMargin));
+  };
+  const double cap = max_scale * max_scale * static_cast<double>(n);
+  for (int it = 0; it < 8; ++it) {
+    const double cw = size(s, k.fx, xmin, xmax), ch = size(s, k.fy, ymin, ymax);
+    const double shrink = std::min({1.0, std::sqrt(cap / (cw * ch)), kMaxCanvas / cw, kMaxCanvas / ch});
+    if (shrink >= 1) break;
+    s *= shrink * 0.999;
+  }
+  Intrinsics& p = warp.pinhole;
+  p.fx = k.fx * s;
+  p.fy = k.fy * s;
+  p.w = std::clamp(size(s, k.fx, xmin, xmax), 1, kMaxCanvas);
+  p.h = std::clamp(size(s, k.fy, ymin, ymax), 1, kMaxCanvas);
+  p.cx = kMargin - xmin * p.fx;
+  p.cy = kMargin - ymin * p.fy;
+  for (size_t i = 0; i < n; ++i) {
+    if (!ok[i]) continue;
+    // camera.h puts pixel centres at +0.5, cv::remap at integers.
+    warp.map_x[i] = static_cast<float>(p.fx * xu[i].x() + p.cx - 0.5);
+    warp.map_y[i] = static_cast<float>(p.fy * xu[i].y() + p.cy - 0.5);
+  }
+  return warp;
+}
+
+ImageF warp_image(const LensWarp& warp, const ImageF& canvas, bool nearest) {
+  TEXEL_CHECK(canvas.w == warp.pinhole.w && canvas.h == warp.pinhole.h && canvas.c >= 1 && canvas.c <= 4,
+              "lens warp: the canvas image has another size than the warp's canvas");
+  TEXEL_CHECK(!nearest || warp.oversample == 1, "lens warp: nearest resampling takes one sample per pixel");
+  const int w = warp.output.w * warp.oversample, h = warp.output.h * warp.oversample;
+  ImageF out(w, h, canvas.c);
+  const cv::Mat src(canvas.h, canvas.w, CV_32FC(canvas.c), const_cast<float*>(canvas.data.data()));
+  cv::Mat dst(h, w, CV_32FC(canvas.c), out.data.data());
+  const cv::Mat mx(h, w, CV_32FC1, const_cast<float*>(warp.map_x.data()));
+  const cv::Mat my(h, w, CV_32FC1, const_cast<float*>(warp.map_y.data()));
+  cv::remap(src, dst, mx, my, nearest ? cv::INTER_NEAREST : cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+  TEXEL_CHECK(dst.data == reinterpret_cast<uchar*>(out.data.data()), "lens warp: cv::remap reallocated its output");
+  if (warp.oversample == 1) return out;
+  // INTER_AREA at an integer factor is the exact box average of each o x o block.
+  ImageF pixels(warp.output.w, warp.output.h, canvas.c);
+  cv::Mat small(pixels.h, pixels.w, CV_32FC(canvas.c), pixels.data.data());
+  cv::resize(dst, small, small.size(), 0, 0, cv::INTER_AREA);
+  TEXEL_CHECK(small.data == reinterpret_cast<uchar*>(pixels.data.data()), "lens warp: cv::resize reallocated its output");
+  return pixels;
+}
+
+}  // namespace texel

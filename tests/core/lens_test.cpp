@@ -1,0 +1,49 @@
+// Images through a distorting lens (core/lens.h): the OpenCV model's inverse and the pinhole
+// canvas a distorted view is drawn on.
+#include <gtest/gtest.h>
+
+#include "texel/core/lens.h"
+
+using namespace texel;
+
+namespace {
+
+TEST(Distortion, UndistortInvertsApply) {
+  const Distortion d{-0.25, 0.05, 0.01, 0, 0.002, -0.001};
+  for (double x = -0.9; x <= 0.9; x += 0.15)
+    for (double y = -0.7; y <= 0.7; y += 0.14) {
+      const Vec2d xu(x, y);
+      const std::optional<Vec2d> back = d.undistort(d.apply(xu));
+      ASSERT_TRUE(back) << x << "," << y;
+      EXPECT_LT((*back - xu).norm(), 1e-9);
+    }
+  // Beyond the fold of a strong barrel lens (r - 0.5 r^3 peaks at r = 0.816, r_d = 0.544) there is
+  // no inverse on the lens's branch.
+  EXPECT_FALSE((Distortion{-0.5}.undistort({0.6, 0})));
+  EXPECT_TRUE((Distortion{-0.5}.undistort({0.5, 0})));
+}
+
+TEST(Lens, CanvasCoversTheFieldAtLeastAtTheOutputDensity) {
+  Intrinsics k{300, 300, 160, 120, 320, 240, Distortion{-0.3, 0.08}};
+  const LensWarp barrel = plan_lens_warp(k);
+  // Barrel: the field is wider than the pinhole's at the same focal length.
+  EXPECT_GT(barrel.pinhole.w, 320);
+  EXPECT_DOUBLE_EQ(barrel.pinhole.fx, 300);
+  k.distortion = Distortion{0.4};
+  const LensWarp pincushion = plan_lens_warp(k);
+  // Pincushion compresses the edges: the canvas's focal length rises so that neighbouring output
+  // pixels stay at least one canvas pixel apart.
+  EXPECT_GT(pincushion.pinhole.fx, 300);
+  const auto& mx = pincushion.map_x;
+  double spacing = 1e9;
+  for (int y = 0; y < 240; ++y)
+    for (int x = 0; x + 1 < 320; ++x) spacing = std::min<double>(spacing, mx[y * 320 + x + 1] - mx[y * 320 + x]);
+  EXPECT_GE(spacing, 0.99);
+  // Every map position lies inside the canvas.
+  for (size_t i = 0; i < mx.size(); ++i) {
+    EXPECT_GE(mx[i], -0.5);
+    EXPECT_LE(mx[i], pincushion.pinhole.w - 0.5);
+  }
+}
+
+}  // namespace

@@ -1,0 +1,82 @@
+// The eye through a distorting lens (render/lens_warp.h): a scan seen from its own distorted colour
+// camera shows its colour image pixel for pixel, which a pinhole eye cannot.
+#include <cmath>
+
+#include "render/render_support.h"
+#include "texel/io/dataset.h"
+
+using namespace texel;
+using namespace texel::test;
+using render::Compositor;
+using render::Mode;
+
+namespace {
+
+// A plane 2 m in front of a wide pinhole depth grid, textured by a 160x120 colour camera with
+// barrel and tangential distortion; the colour image is a smooth pattern in image coordinates.
+TexelModel distorted_plane(const Distortion& d) {
+  TexelImage s;
+  s.name = "distorted";
+  Intrinsics ck{120, 120, 80, 60, 160, 120, d};
+  s.color_intrinsics = ck;
+  s.color = ImageU8(ck.w, ck.h, 3);
+  for (int y = 0; y < ck.h; ++y)
+    for (int x = 0; x < ck.w; ++x) {
+      const double px = 2 * M_PI * (x + 0.5), py = 2 * M_PI * (y + 0.5);
+      s.color.at(x, y, 0) = static_cast<uint8_t>(std::lround(128 + 100 * std::sin(px / 17) * std::cos(py / 23)));
+      s.color.at(x, y, 1) = static_cast<uint8_t>(std::lround(128 + 100 * std::cos(px / 29 + py / 31)));
+      s.color.at(x, y, 2) = static_cast<uint8_t>(std::lround(128 + 60 * std::sin(py / 13)));
+    }
+  Intrinsics dk{50, 50, 48, 40, 96, 80, {}};
+  fill_pinhole_scan(s, ImageF(dk.w, dk.h, 1, 2.0f), DepthType::Z, dk);
+  return make_model({std::move(s)});
+}
+
+// PSNR of the rendered RGB against the colour image over covered pixels, and the covered fraction.
+std::pair<double, double> against_color(const ImageU8& r, const ImageU8& color) {
+  double se = 0;
+  size_t n = 0;
+  for (int y = 0; y < r.h; ++y)
+    for (int x = 0; x < r.w; ++x) {
+      if (r.at(x, y, 3) < 255) continue;
+      ++n;
+      for (int c = 0; c < 3; ++c) se += std::pow(double(r.at(x, y, c)) - color.at(x, y, c), 2);
+    }
+  const double mse = se / std::max<size_t>(1, 3 * n);
+  return {10 * std::log10(255.0 * 255.0 / std::max(mse, 1e-12)), double(n) / (r.w * r.h)};
+}
+
+TEST(Lens, ScanSeenThroughItsOwnDistortedCameraShowsItsImage_gltest) {
+  const Distortion d{-0.25, 0.05, 0, 0, 0.002, -0.001};
+  const TexelModel m = distorted_plane(d);
+  const CameraView v = m.scan_view(0);
+  ASSERT_TRUE(v.intrinsics.distortion.any());
+  CameraView pinhole = v;
+  pinhole.intrinsics.distortion = {};
+  for (Mode mode : {Mode::Default, Mode::Best, Mode::Blend})
+    for (int samples : {1, 4}) {
+      const auto [warped, cover] = against_color(render_with(m, v, mode, Compositor::Passes, samples).rgba, m.scans[0].color);
+      const double plain =
+          against_color(render_with(m, pinhole, mode, Compositor::Passes, samples).rgba, m.scans[0].color).first;
+      std::printf("%s, %d samples: through the lens %.1f dB (%.1f %% covered), pinhole %.1f dB\n",
+                  render::to_string(mode), samples, warped, 100 * cover, plain);
+      EXPECT_GT(warped, 30.0);
+      EXPECT_GT(cover, 0.99);
+      EXPECT_GT(warped, plain + 10.0);
+    }
+}
+
+TEST(Lens, DepthThroughTheLensIsTheViewAxisDepth_gltest) {
+  const TexelModel m = distorted_plane(Distortion{-0.25, 0.05});
+  const render::RenderResult r = render_with(m, m.scan_view(0), Mode::Best, Compositor::Passes, 4);
+  int checked = 0;
+  for (int y = 2; y < r.depth.h - 2; y += 7)
+    for (int x = 2; x < r.depth.w - 2; x += 7) {
+      if (r.rgba.at(x, y, 3) < 255) continue;
+      EXPECT_NEAR(r.depth.at(x, y), 2.0, 1e-3) << x << "," << y;
+      ++checked;
+    }
+  EXPECT_GT(checked, 300);
+}
+
+}  // namespace
