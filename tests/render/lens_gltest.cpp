@@ -79,4 +79,20 @@ TEST(Lens, DepthThroughTheLensIsTheViewAxisDepth_gltest) {
   EXPECT_GT(checked, 300);
 }
 
+// A lens that barely bends takes the canvas path with sub-samples on canvas pixel centres: the
+// image of the pinhole path, with no resampling blur.
+TEST(Lens, AlmostPinholeLensGivesThePinholeImage_gltest) {
+  const TexelModel m = distorted_plane(Distortion{-0.25, 0.05});
+  CameraView pinhole = m.scan_view(0);
+  pinhole.intrinsics.distortion = {};
+  CameraView almost = pinhole;
+  almost.intrinsics.distortion.k1 = 1e-9;
+  for (int samples : {1, 4}) {
+    const auto a = render_with(m, pinhole, Mode::Blend, Compositor::Passes, samples);
+    const auto b = render_with(m, almost, Mode::Blend, Compositor::Passes, samples);
+    std::printf("%d samples: max difference %d\n", samples, max_abs_diff(a.rgba, b.rgba));
+    EXPECT_LE(max_abs_diff(a.rgba, b.rgba), 2);
+  }
+}
+
 }  // namespace

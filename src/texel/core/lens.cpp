@@ -69,10 +69,13 @@ LensWarp plan_lens_warp(const Intrinsics& distorted, int oversample, double max_
   Intrinsics& p = warp.pinhole;
   p.fx = k.fx * s;
   p.fy = k.fy * s;
-  p.w = std::clamp(size(s, k.fx, xmin, xmax), 1, kMaxCanvas);
-  p.h = std::clamp(size(s, k.fy, ymin, ymax), 1, kMaxCanvas);
-  p.cx = kMargin - xmin * p.fx;
-  p.cy = kMargin - ymin * p.fy;
+  // The principal point a whole number of pixels from the sub-sample grid's (scaled): where the
+  // lens barely bends, sub-samples then sit on canvas pixel centres and bilinear is exact, not
+  // a blur of up to half a canvas pixel.
+  p.cx = k.cx * s + std::ceil(kMargin - xmin * p.fx - k.cx * s);
+  p.cy = k.cy * s + std::ceil(kMargin - ymin * p.fy - k.cy * s);
+  p.w = std::clamp(static_cast<int>(std::ceil(xmax * p.fx + p.cx + kMargin)), 1, kMaxCanvas);
+  p.h = std::clamp(static_cast<int>(std::ceil(ymax * p.fy + p.cy + kMargin)), 1, kMaxCanvas);
   for (size_t i = 0; i < n; ++i) {
     if (!ok[i]) continue;
     // camera.h puts pixel centres at +0.5, cv::remap at integers.
