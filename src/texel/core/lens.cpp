@@ -1,9 +1,11 @@
 #include "texel/core/lens.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include <opencv2/imgproc.hpp>
+#include <tbb/parallel_for.h>
 
 #include "texel/core/error.h"
 
@@ -22,8 +24,11 @@ LensWarp plan_lens_warp(const Intrinsics& distorted, int oversample, double max_
   const size_t n = static_cast<size_t>(k.w) * k.h;
   std::vector<Vec2d> xu(n);
   std::vector<char> ok(n, 0);
-  double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
-  for (int v = 0; v < k.h; ++v)
+  // A Newton solve per sub-sample (millions for a supersampled HD view): rows in parallel, each
+  // row's extent kept for the reduction below.
+  std::vector<std::array<double, 4>> row_box(static_cast<size_t>(k.h), {1e300, -1e300, 1e300, -1e300});
+  tbb::parallel_for(0, k.h, [&](int v) {
+    std::array<double, 4>& b = row_box[static_cast<size_t>(v)];
     for (int u = 0; u < k.w; ++u) {
       const Vec2d xd((u + 0.5 - k.cx) / k.fx, (v + 0.5 - k.cy) / k.fy);
       const std::optional<Vec2d> x = k.distortion.undistort(xd);
@@ -31,11 +36,16 @@ LensWarp plan_lens_warp(const Intrinsics& distorted, int oversample, double max_
       const size_t i = static_cast<size_t>(v) * k.w + u;
       xu[i] = *x;
       ok[i] = 1;
-      xmin = std::min(xmin, x->x());
-      xmax = std::max(xmax, x->x());
-      ymin = std::min(ymin, x->y());
-      ymax = std::max(ymax, x->y());
+      b = {std::min(b[0], x->x()), std::max(b[1], x->x()), std::min(b[2], x->y()), std::max(b[3], x->y())};
     }
+  });
+  double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
+  for (const auto& b : row_box) {
+    xmin = std::min(xmin, b[0]);
+    xmax = std::max(xmax, b[1]);
+    ymin = std::min(ymin, b[2]);
+    ymax = std::max(ymax, b[3]);
+  }
   LensWarp warp;
   warp.output = distorted;
   warp.oversample = oversample;
