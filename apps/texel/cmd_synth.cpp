@@ -65,8 +65,8 @@ Runner add_synth(CLI::App& app, Global&) {
   app.add_option("--test-size", o->test_size, "Ground-truth view size WxH: the colour camera's vertical field of view and square pixels [the colour size]");
   app.add_option("--fov", o->s.fov_x_deg, "EO camera horizontal field of view, degrees")->capture_default_str();
   app.add_option("--distortion", o->distortion,
-                 "EO lens distortion K1,K2[,P1,P2[,K3[,K4]]] (OpenCV order, normalised coordinates) for the scans' and "
-                 "test views' images; the ladar stays pinhole [none]");
+                 "EO lens distortion K1,K2[,P1,P2[,K3[,K4]]] (OpenCV's order; K4 multiplies r^8 as in FORMAT.md) for "
+                 "the scans' and test views' images; the ladar stays pinhole [none]");
   app.add_option("--supersample", o->s.supersample, "EO anti-aliasing: K x K samples per pixel")->capture_default_str();
   app.add_option("--depth-size", o->depth_size, fmt::format("Ladar grid size WxH, co-axial [{}x{}]", d.depth_w, d.depth_h));
   app.add_option("--depth-type", o->depth_type, "Depth files hold 'range' (along the ray) or 'z'")->capture_default_str();
@@ -119,6 +119,7 @@ Runner add_synth(CLI::App& app, Global&) {
     }
     if (!o->distortion.empty()) {
       const auto v = parse_numbers("--distortion", o->distortion, 2, 6, "K1,K2[,P1,P2[,K3[,K4]]]");
+      if (v.size() == 3) throw Error(fmt::format("--distortion expects K1,K2[,P1,P2[,K3[,K4]]], got '{}'", o->distortion));
       const auto at = [&](size_t i) { return i < v.size() ? v[i] : 0.0; };
       s.distortion = Distortion{at(0), at(1), at(4), at(5), at(2), at(3)};
     }

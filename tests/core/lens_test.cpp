@@ -2,6 +2,9 @@
 // canvas a distorted view is drawn on.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+
 #include "texel/core/lens.h"
 
 using namespace texel;
@@ -21,6 +24,25 @@ TEST(Distortion, UndistortInvertsApply) {
   // no inverse on the lens's branch.
   EXPECT_FALSE((Distortion{-0.5}.undistort({0.6, 0})));
   EXPECT_TRUE((Distortion{-0.5}.undistort({0.5, 0})));
+  // With k2 > 0 the polynomial rises again beyond the fold, so Newton could land on an outer branch
+  // that also solves apply (r = 2.44 for r_d = 0.96): refused. The fold: 1 - 1.2 r^2 + 0.25 r^4 = 0.
+  const Distortion folded{-0.4, 0.05};
+  EXPECT_NEAR(folded.fold_radius(), std::sqrt((1.2 - std::sqrt(1.2 * 1.2 - 4 * 0.25)) / (2 * 0.25)), 1e-6);
+  EXPECT_FALSE(folded.undistort({0.96, 0}));
+  EXPECT_FALSE((Distortion{-0.5, 0.1}.undistort({0.66, 0})));
+  EXPECT_EQ(Distortion{0.1}.fold_radius(), std::numeric_limits<double>::infinity());
+}
+
+// apply's Jacobian (which undistort's Newton steps use) is right for every term: undistort recovers
+// the point to 1e-10 with all six coefficients on.
+TEST(Distortion, NewtonConvergesWithEveryTerm) {
+  const Distortion d{0.12, -0.03, 0.004, -0.0005, 0.002, -0.003};
+  for (double x = -0.8; x <= 0.8; x += 0.2)
+    for (double y = -0.6; y <= 0.6; y += 0.2) {
+      const std::optional<Vec2d> u = d.undistort(d.apply({x, y}));
+      ASSERT_TRUE(u);
+      EXPECT_LT((*u - Vec2d(x, y)).norm(), 1e-10);
+    }
 }
 
 TEST(Lens, CanvasCoversTheFieldAtLeastAtTheOutputDensity) {

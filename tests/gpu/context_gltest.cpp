@@ -36,7 +36,10 @@ TEST(GpuContext, TextureFitsAsksTheDriverWithoutAllocating) {
     EXPECT_TRUE(gpu::texture_fits(GL_SRGB8_ALPHA8, 1920, 1080, 100, 11));
     EXPECT_FALSE(gpu::texture_fits(GL_SRGB8_ALPHA8, 1920, 1080, 300, 11));
   }
-  EXPECT_EQ(glGetError(), static_cast<GLenum>(GL_NO_ERROR));
+  // An error left by earlier GL work is reported, not swallowed by the query.
+  glBindTexture(GL_TEXTURE_2D, 0xdeadbeef);  // not a texture name: GL_INVALID_OPERATION
+  EXPECT_THROW(gpu::texture_fits(GL_RGBA8, 64, 64), Error);
+  EXPECT_TRUE(gpu::texture_fits(GL_RGBA8, 64, 64));
 }
 
 TEST(GpuContext, EmbeddedShadersPresent) {

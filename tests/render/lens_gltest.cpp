@@ -95,4 +95,23 @@ TEST(Lens, AlmostPinholeLensGivesThePinholeImage_gltest) {
   }
 }
 
+// A lens that folds inside the image: beyond the fold there is no ray (uncovered, not an outer
+// branch's wrong ray); options are checked as the user gave them.
+TEST(Lens, FoldedLensLeavesTheCornersUncoveredAndOptionsAreChecked_gltest) {
+  const TexelModel m = distorted_plane(Distortion{-0.25, 0.05});
+  CameraView v = m.scan_view(0);
+  v.intrinsics.distortion = Distortion{-0.9, 0.1};  // folds at r = 0.63 (r_d 0.41); the corner is at r_d 0.83
+  const auto r = render_with(m, v, Mode::Blend, Compositor::Passes, 4);
+  EXPECT_EQ(r.rgba.at(0, 0, 3), 0);
+  EXPECT_EQ(r.rgba.at(v.intrinsics.w - 1, v.intrinsics.h - 1, 3), 0);
+  EXPECT_EQ(r.rgba.at(v.intrinsics.w / 2, v.intrinsics.h / 2, 3), 255);
+  render::Renderer renderer(gl(), m);
+  render::RenderOptions o;
+  o.samples = 2;
+  EXPECT_NE(error_of([&] { renderer.render(v, o); }).find("--samples"), std::string::npos);
+  o.samples = 16;
+  o.lod_pixels = 20;  // allowed; the canvas's own (x4) value is not checked against the limit
+  EXPECT_NO_THROW(renderer.render(v, o));
+}
+
 }  // namespace

@@ -255,8 +255,8 @@ TEST(Lod, CoarseLevelsLeaveNoCracks) {
 }
 
 // Scans of one size beyond what one texture array holds (llvmpipe: 2 GiB per texture) go into
-// several groups; TEXEL_GROUP_LAYERS forces that split here: every mode and compositor gives the
-// image of one group, and the groups are drawn (scan-id colours of every scan appear).
+// several groups; TEXEL_GROUP_LAYERS forces that split here (read when the scans are uploaded, as
+// the refused 0 at the end shows): every mode and compositor gives the image of one group.
 TEST(Groups, ManyGroupsOfOneSizeRenderAsOne) {
   const TexelModel m = first_scans(load_dataset(data_dir() / "7scenes-redkitchen-20"), 5);
   const CameraView v = render::resize_view(m.scan_view(2), 160, 120);

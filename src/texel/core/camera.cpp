@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 
 namespace texel {
 
@@ -14,9 +15,32 @@ Vec2d Distortion::apply(const Vec2d& xy) const {
           y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y};
 }
 
-std::optional<Vec2d> Distortion::undistort(const Vec2d& xd) const {
+double Distortion::fold_radius() const {
+  auto slope = [&](double r) {
+    const double r2 = r * r;
+    return 1 + r2 * (3 * k1 + r2 * (5 * k2 + r2 * (7 * k3 + r2 * 9 * k4)));
+  };
+  constexpr double kStep = 1e-3, kMax = 10;
+  double lo = 0;
+  for (double r = kStep; r <= kMax; r += kStep) {
+    if (!(slope(r) > 0)) {
+      double hi = r;
+      for (int i = 0; i < 60; ++i) {
+        const double mid = 0.5 * (lo + hi);
+        (slope(mid) > 0 ? lo : hi) = mid;
+      }
+      return lo;
+    }
+    lo = r;
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
+std::optional<Vec2d> Distortion::undistort(const Vec2d& xd) const { return undistort(xd, fold_radius()); }
+
+std::optional<Vec2d> Distortion::undistort(const Vec2d& xd, double fold) const {
   if (!any()) return xd;
-  if (!xd.allFinite()) return std::nullopt;
+  if (!xd.allFinite() || !(fold > 0)) return std::nullopt;
   // Analytic Jacobian of apply at x.
   auto jacobian = [&](const Vec2d& x) {
     const double u = x.x(), v = x.y(), r2 = u * u + v * v;
@@ -29,21 +53,28 @@ std::optional<Vec2d> Distortion::undistort(const Vec2d& xd) const {
     j(1, 1) = radial + 2 * v * v * dradial + 6 * p1 * v + 2 * p2 * u;
     return j;
   };
-  Vec2d x = xd;
+  // Start inside the fold (a lens that magnifies first may put xd beyond it).
+  Vec2d x = xd.norm() < fold ? xd : Vec2d(xd * (0.9 * fold / xd.norm()));
   for (int it = 0; it < 40; ++it) {
     const Vec2d f = apply(x) - xd;
     const Eigen::Matrix2d j = jacobian(x);
     const double det = j.determinant();
     if (!(det > 1e-9)) return std::nullopt;  // folded or singular: no inverse on this branch
-    if (f.norm() < 1e-12 * (1 + xd.norm())) return x;
+    if (f.norm() < 1e-12 * (1 + xd.norm()) && x.norm() < fold) return x;
     Vec2d step = j.inverse() * f;
-    // Damped: a full step may jump past the fold; shorten it until the residual falls.
+    // Damped: a full step may jump past the fold onto an outer branch, which solves apply too;
+    // shorten it until the residual falls inside the fold radius.
     double t = 1;
-    for (int k = 0; k < 20 && !((apply(x - t * step) - xd).norm() < f.norm()); ++k) t *= 0.5;
+    auto better = [&](double tt) {
+      const Vec2d y = x - tt * step;
+      return y.norm() < fold && (apply(y) - xd).norm() < f.norm();
+    };
+    for (int k = 0; k < 30 && !better(t); ++k) t *= 0.5;
+    if (!better(t)) return std::nullopt;
     x -= t * step;
     if (!x.allFinite()) return std::nullopt;
   }
-  if ((apply(x) - xd).norm() < 1e-9 * (1 + xd.norm()) && jacobian(x).determinant() > 1e-9) return x;
+  if (x.norm() < fold && (apply(x) - xd).norm() < 1e-9 * (1 + xd.norm()) && jacobian(x).determinant() > 1e-9) return x;
   return std::nullopt;
 }
 

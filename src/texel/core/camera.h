@@ -17,10 +17,15 @@ struct Distortion {
   double k1 = 0, k2 = 0, k3 = 0, k4 = 0, p1 = 0, p2 = 0;
   bool any() const { return k1 != 0 || k2 != 0 || k3 != 0 || k4 != 0 || p1 != 0 || p2 != 0; }
   Vec2d apply(const Vec2d& xy) const;
-  // apply's inverse by Newton's method: the undistorted point on the lens's invertible branch
-  // (where apply's Jacobian keeps orientation), or nullopt where there is none (beyond the fold of
-  // a strong barrel distortion) or it does not converge.
+  // The radius where the radial part folds (d(r (1 + k1 r^2 + ... + k4 r^8))/dr first reaches 0), or
+  // infinity (none within r = 10, 84 degrees off axis).
+  double fold_radius() const;
+  // apply's inverse by damped Newton iterations kept inside the fold radius: the undistorted point
+  // on the lens's invertible branch (inside the fold, apply's Jacobian keeping orientation), or
+  // nullopt where there is none (beyond the fold of a strong barrel distortion) or it does not
+  // converge. The second form takes fold_radius() computed once (it scans the polynomial).
   std::optional<Vec2d> undistort(const Vec2d& xy_distorted) const;
+  std::optional<Vec2d> undistort(const Vec2d& xy_distorted, double fold) const;
   bool operator==(const Distortion&) const = default;
 };
 

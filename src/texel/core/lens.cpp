@@ -27,11 +27,12 @@ LensWarp plan_lens_warp(const Intrinsics& distorted, int oversample, double max_
   // A Newton solve per sub-sample (millions for a supersampled HD view): rows in parallel, each
   // row's extent kept for the reduction below.
   std::vector<std::array<double, 4>> row_box(static_cast<size_t>(k.h), {1e300, -1e300, 1e300, -1e300});
+  const double fold = k.distortion.fold_radius();
   tbb::parallel_for(0, k.h, [&](int v) {
     std::array<double, 4>& b = row_box[static_cast<size_t>(v)];
     for (int u = 0; u < k.w; ++u) {
       const Vec2d xd((u + 0.5 - k.cx) / k.fx, (v + 0.5 - k.cy) / k.fy);
-      const std::optional<Vec2d> x = k.distortion.undistort(xd);
+      const std::optional<Vec2d> x = k.distortion.undistort(xd, fold);
       if (!x) continue;
       const size_t i = static_cast<size_t>(v) * k.w + u;
       xu[i] = *x;
@@ -49,14 +50,15 @@ LensWarp plan_lens_warp(const Intrinsics& distorted, int oversample, double max_
   LensWarp warp;
   warp.output = distorted;
   warp.oversample = oversample;
+  warp.no_ray = static_cast<size_t>(std::count(ok.begin(), ok.end(), 0));
   warp.map_x.assign(n, kNone);
   warp.map_y.assign(n, kNone);
   if (xmin > xmax) {  // no pixel has an undistorted ray: a 1x1 canvas that nothing samples
     warp.pinhole = Intrinsics{k.fx, k.fy, 0.5, 0.5, 1, 1, {}};
     return warp;
   }
-  // The smallest spacing of neighbouring output pixels on a canvas at the output's focal length:
-  // below 1 the lens compresses the image there and the canvas needs that much more density.
+  // The smallest spacing of neighbouring sub-samples on a canvas at the output's focal length:
+  // below 1 the lens magnifies there (pincushion) and the canvas needs that much more density.
   double spacing = 1e300;
   for (int v = 0; v < k.h; ++v)
     for (int u = 0; u < k.w; ++u) {
@@ -65,9 +67,11 @@ LensWarp plan_lens_warp(const Intrinsics& distorted, int oversample, double max_
       if (u + 1 < k.w && ok[i + 1]) spacing = std::min(spacing, std::abs(xu[i + 1].x() - xu[i].x()) * k.fx);
       if (v + 1 < k.h && ok[i + k.w]) spacing = std::min(spacing, std::abs(xu[i + k.w].y() - xu[i].y()) * k.fy);
     }
-  double s = spacing < 1 ? std::min(max_scale, 1 / std::max(spacing, 1e-9)) : 1.0;
-  auto size = [&](double scale, double f, double lo, double hi) {
-    return static_cast<int>(std::ceil((hi - lo) * f * scale + 2 * kMargin));
+  // Down to 0.9 the canvas stays at the output's density: sub-samples then keep to canvas pixel
+  // centres where the lens barely bends (see below), worth more than a tenth of resolution.
+  double s = spacing < 0.9 ? std::min(max_scale, 1 / std::max(spacing, 1e-9)) : 1.0;
+  auto size = [&](double scale, double f, double lo, double hi) {  // in double: the box may be huge
+    return std::ceil((hi - lo) * f * scale + 2 * kMargin);
   };
   const double cap = max_scale * max_scale * static_cast<double>(n);
   for (int it = 0; it < 8; ++it) {
@@ -84,8 +88,8 @@ LensWarp plan_lens_warp(const Intrinsics& distorted, int oversample, double max_
   // a blur of up to half a canvas pixel.
   p.cx = k.cx * s + std::ceil(kMargin - xmin * p.fx - k.cx * s);
   p.cy = k.cy * s + std::ceil(kMargin - ymin * p.fy - k.cy * s);
-  p.w = std::clamp(static_cast<int>(std::ceil(xmax * p.fx + p.cx + kMargin)), 1, kMaxCanvas);
-  p.h = std::clamp(static_cast<int>(std::ceil(ymax * p.fy + p.cy + kMargin)), 1, kMaxCanvas);
+  p.w = static_cast<int>(std::clamp(std::ceil(xmax * p.fx + p.cx + kMargin), 1.0, double(kMaxCanvas)));
+  p.h = static_cast<int>(std::clamp(std::ceil(ymax * p.fy + p.cy + kMargin), 1.0, double(kMaxCanvas)));
   for (size_t i = 0; i < n; ++i) {
     if (!ok[i]) continue;
     // camera.h puts pixel centres at +0.5, cv::remap at integers.
@@ -98,7 +102,6 @@ LensWarp plan_lens_warp(const Intrinsics& distorted, int oversample, double max_
 ImageF warp_image(const LensWarp& warp, const ImageF& canvas, bool nearest) {
   TEXEL_CHECK(canvas.w == warp.pinhole.w && canvas.h == warp.pinhole.h && canvas.c >= 1 && canvas.c <= 4,
               "lens warp: the canvas image has another size than the warp's canvas");
-  TEXEL_CHECK(!nearest || warp.oversample == 1, "lens warp: nearest resampling takes one sample per pixel");
   const int w = warp.output.w * warp.oversample, h = warp.output.h * warp.oversample;
   ImageF out(w, h, canvas.c);
   const cv::Mat src(canvas.h, canvas.w, CV_32FC(canvas.c), const_cast<float*>(canvas.data.data()));

@@ -14,21 +14,23 @@ struct LensWarp {
   Intrinsics output;                // the distorted camera (the key of a cached warp)
   int oversample = 1;               // sub-samples per output pixel and axis
   Intrinsics pinhole;               // the canvas to draw: no distortion, same pose
+  size_t no_ray = 0;                // sub-samples the lens has no ray for (beyond a fold)
   std::vector<float> map_x, map_y;  // per sub-sample (row-major over w o x h o), its canvas position
                                     // (cv::remap's pixel units: centres at integers); far outside
                                     // where the lens has none
 };
 
 // The canvas covers every sub-sample's undistorted ray (plus a 2-pixel margin) at the output's
-// focal length times `oversample`, raised where the lens compresses the image (pincushion) so that
-// neighbouring sub-samples stay at least one canvas pixel apart, and lowered where the canvas would
-// exceed max_scale^2 times the sub-sample count or 16384 pixels along an axis. With oversample o,
+// focal length times `oversample`, raised where the lens magnifies (pincushion: neighbouring
+// sub-samples less than 0.9 canvas pixels apart) up to max_scale, and lowered (below the output's
+// density) where the canvas would exceed max_scale^2 times the sub-sample count or 16384 pixels
+// along an axis. With oversample o,
 // each output pixel is the box average of o x o bilinear samples: the canvas's anti-aliasing
 // carries over instead of the blur of one bilinear sample (synth's images use 2).
 LensWarp plan_lens_warp(const Intrinsics& distorted, int oversample = 1, double max_scale = 2.0);
 
 // Resamples a canvas-sized float image (any channel count up to 4) into the distorted view:
-// bilinear, or nearest (values that must not mix, such as depth at an edge; oversample 1 only);
+// bilinear, or nearest (values that must not mix, such as depth at an edge or scan-id colours);
 // 0 where the lens has no undistorted ray or it falls outside the canvas.
 ImageF warp_image(const LensWarp& warp, const ImageF& canvas, bool nearest = false);
 

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "texel/core/error.h"
+#include "texel/gpu/context.h"
 
 namespace texel::gpu {
 
@@ -104,6 +105,7 @@ void check_fits(int64_t bytes, const char* what) {
 }
 
 bool texture_fits(unsigned internal_format, int w, int h, int layers, int levels) {
+  check_gl("before a proxy texture query");  // the query clears errors: report earlier ones first
   // Immutable storage on a proxy target allocates nothing; on failure the proxy's size reads 0.
   const GLenum target = layers > 1 ? GL_PROXY_TEXTURE_2D_ARRAY : GL_PROXY_TEXTURE_2D;
   if (layers > 1) glTexStorage3D(target, levels, internal_format, w, h, layers);

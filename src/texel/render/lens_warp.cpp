@@ -10,7 +10,8 @@
 
 namespace texel::render {
 
-RenderResult apply_lens_warp(const LensWarp& warp, const RenderResult& pinhole, const Eigen::Vector3f& background) {
+RenderResult apply_lens_warp(const LensWarp& warp, const RenderResult& pinhole, const Eigen::Vector3f& background,
+                             bool nearest) {
   const Intrinsics& pk = warp.pinhole;
   TEXEL_CHECK(pinhole.rgba.w == pk.w && pinhole.rgba.h == pk.h && pinhole.rgba.c == 4 && pinhole.depth.w == pk.w &&
                   pinhole.depth.h == pk.h,
@@ -26,7 +27,7 @@ RenderResult apply_lens_warp(const LensWarp& warp, const RenderResult& pinhole, 
     src.data[4 * i + 3] = a;
     src_depth.data[i] = pinhole.depth.data[i] * a;
   }
-  const ImageF color = warp_image(warp, src), depth = warp_image(warp, src_depth);
+  const ImageF color = warp_image(warp, src, nearest), depth = warp_image(warp, src_depth, nearest);
   const int w = warp.output.w, h = warp.output.h;
   TEXEL_CHECK(color.w == w && color.h == h, "lens warp: output size");
   RenderResult r;

@@ -35,7 +35,7 @@ struct Renderer::Impl {
   bool scans_in_ubo = false;
   std::unique_ptr<CompositorPass> lists = make_lists_compositor();  // keeps its buffers between frames
   std::optional<LensWarp> warp;  // the last distorted view's (its maps depend on the intrinsics only)
-  int eye_pixel_scale = 1;       // canvas pixels per output pixel and axis (a lens's canvas, above)
+  double eye_pixel_scale = 1;    // canvas pixels per output pixel and axis (a lens's canvas, render())
 
   Impl(gpu::Context& c, const TexelModel& m) : ctx(c), model(m), scans(std::in_place, (c.make_current(), m)) {
     // The scans' parameters as a uniform block when they fit one (scan_common.glsl says why).
@@ -161,7 +161,7 @@ struct Renderer::Impl {
 
   // Everything up to the resolve; returns the frame's passes' shared state.
   void frame(const CameraView& view, const RenderOptions& opts, GLuint target_fbo, bool opaque) {
-    check_options(opts);
+    if (eye_pixel_scale == 1) check_options(opts);  // a lens canvas's options derive from checked ones
     const int w = view.intrinsics.w, h = view.intrinsics.h;
     if (w <= 0 || h <= 0) throw Error(fmt::format("view '{}' has no image size", view.name));
     const int ss = static_cast<int>(std::lround(std::sqrt(opts.samples)));
@@ -326,15 +326,31 @@ RenderResult Renderer::render(const CameraView& view, const RenderOptions& opts)
   // supersamples become the warp's sub-samples (S x S per pixel, each bilinear on a canvas S times
   // as dense, drawn with one sample): the same count, box-filtered as the resolve's, where one
   // bilinear sample of an anti-aliased canvas would blur the image by about half a pixel.
+  check_options(opts);  // the user's options, before the canvas's are derived from them
   const int ss = static_cast<int>(std::lround(std::sqrt(opts.samples)));
-  if (!impl_->warp || !(impl_->warp->output == view.intrinsics) || impl_->warp->oversample != ss)
-    impl_->warp = plan_lens_warp(view.intrinsics, ss);
+  const Intrinsics& k = view.intrinsics;
+  if (k.w < 1 || k.h < 1 || int64_t{k.w} * ss > 16384 || int64_t{k.h} * ss > 16384)
+    throw Error(fmt::format("render size {}x{} with {}x{} samples exceeds the largest lens canvas, 16384 per axis",
+                            k.w, k.h, ss, ss));
+  if (!impl_->warp || !(impl_->warp->output == k) || impl_->warp->oversample != ss) {
+    impl_->warp = plan_lens_warp(k, ss);
+    const size_t n = static_cast<size_t>(k.w) * k.h * ss * ss;
+    if (impl_->warp->no_ray == n)
+      throw Error(fmt::format("view '{}': its lens distortion has no inverse anywhere in the {}x{} image (it folds "
+                              "before the image's centre pixel ray)", view.name, k.w, k.h));
+    if (impl_->warp->no_ray > 0)
+      spdlog::warn("view '{}': its lens distortion folds inside the image: {:.1f} % of it has no ray and stays "
+                   "uncovered", view.name, 100.0 * double(impl_->warp->no_ray) / double(n));
+  }
   CameraView pinhole = view;
   pinhole.intrinsics = impl_->warp->pinhole;
+  // Canvas pixels per output pixel (S, times the canvas's density factor): LOD and the compliance
+  // window's pixel footprint stay in output pixels, as without a lens.
+  const double scale = pinhole.intrinsics.fy / k.fy;
   RenderOptions canvas_opts = opts;
   canvas_opts.samples = 1;
-  canvas_opts.lod_pixels = opts.lod_pixels * ss;  // LOD by output pixels, as without a lens
-  impl_->eye_pixel_scale = ss;                    // and the compliance window's pixel footprint
+  canvas_opts.lod_pixels = opts.lod_pixels * scale;
+  impl_->eye_pixel_scale = scale;
   RenderResult pin;
   try {
     pin = impl_->render_pinhole(pinhole, canvas_opts);
@@ -343,7 +359,8 @@ RenderResult Renderer::render(const CameraView& view, const RenderOptions& opts)
     throw;
   }
   impl_->eye_pixel_scale = 1;
-  RenderResult r = apply_lens_warp(*impl_->warp, pin, opts.background);
+  // scan-id colours are labels: each sub-sample takes its nearest canvas pixel's.
+  RenderResult r = apply_lens_warp(*impl_->warp, pin, opts.background, opts.mode == Mode::ScanId);
   r.gpu_ms = elapsed();
   return r;
 }

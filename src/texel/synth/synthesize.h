@@ -49,7 +49,9 @@ struct SynthOptions {
   void Check() const;
   // The EO camera's intrinsics (square pixels, centred principal point, the lens's distortion).
   Intrinsics color_intrinsics() const;
-  // The ladar's: the colour intrinsics scaled to the depth grid (co-axial, FORMAT.md), pinhole.
+  // The ladar's: the colour intrinsics scaled to the depth grid (co-axial, FORMAT.md); through a
+  // lens, the pinhole canvas that covers the lens's field scaled to it (pixels then slightly
+  // non-square).
   Intrinsics depth_intrinsics() const;
   // The ground-truth views': the colour intrinsics scaled to the test size.
   Intrinsics test_intrinsics() const;
