@@ -157,6 +157,19 @@ TEST_F(BadInput, AbsurdDistortionIsRefused) {
   EXPECT_NE(e.find("is implausible"), std::string::npos) << e;
 }
 
+// Coefficients without camera_model OPENCV are ignored (nerfstudio's rule), with one warning per
+// file rather than a silent pinhole.
+TEST_F(BadInput, DistortionWithoutItsCameraModelIsWarnedAbout) {
+  j_["k1"] = 0.1;
+  write_json();
+  const auto r = info();
+  EXPECT_EQ(r.code, 0) << r.err;
+  const std::string w = "'k1' is given but camera_model is not OPENCV";
+  const size_t at = r.err.find(w);
+  EXPECT_NE(at, std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find(w, at + 1), std::string::npos) << "warned more than once: " << r.err;
+}
+
 TEST_F(BadInput, NulCharacterInAPathIsRefused) {
   frame(0)["file_path"] = std::string("images/a.png\0x", 14);
   write_json();

@@ -1,6 +1,7 @@
 // The native format: nerfstudio transforms.json plus texel keys (FORMAT.md).
 #include <cmath>
 #include <map>
+#include <mutex>
 #include <set>
 #include <utility>
 
@@ -184,6 +185,20 @@ Intrinsics color_intrinsics(const Keys& k, int img_w, int img_h, const fs::path&
     in.distortion.p2 = distortion_coefficient(k, "p2");
   } else if (model != "PINHOLE") {
     k.bad(fmt::format("unsupported camera_model '{}' (PINHOLE or OPENCV)", model));
+  } else {
+    // Coefficients under PINHOLE are ignored (nerfstudio's rule); a file that means a lens but
+    // forgot the model would otherwise render as a pinhole without a word.
+    // Once per file: every frame inherits the top level's keys.
+    static std::mutex mutex;
+    static std::set<std::string> warned;
+    for (const char* key : {"k1", "k2", "k3", "k4", "p1", "p2"})
+      if (const json* v = k.find(key); v && v->is_number() && v->get<double>() != 0) {
+        const std::lock_guard<std::mutex> lock(mutex);
+        if (warned.insert(fs::absolute(k.file).lexically_normal().string()).second)
+          spdlog::warn("{}: '{}' is given but camera_model is not OPENCV: the distortion is ignored (set "
+                       "camera_model \"OPENCV\" to apply it)", k.file.string(), key);
+        break;
+      }
   }
   return in;
 }
