@@ -14,7 +14,7 @@ namespace {
 
 // A plane 2 m in front of a wide pinhole depth grid, textured by a 160x120 colour camera with
 // barrel and tangential distortion; the colour image is a smooth pattern in image coordinates.
-TexelModel distorted_plane(const Distortion& d) {
+TexelModel distorted_plane(const Distortion& d, double tilt = 0) {
   TexelImage s;
   s.name = "distorted";
   Intrinsics ck{120, 120, 80, 60, 160, 120, d};
@@ -27,8 +27,12 @@ TexelModel distorted_plane(const Distortion& d) {
       s.color.at(x, y, 1) = static_cast<uint8_t>(std::lround(128 + 100 * std::cos(px / 29 + py / 31)));
       s.color.at(x, y, 2) = static_cast<uint8_t>(std::lround(128 + 60 * std::sin(py / 13)));
     }
+  // The plane z = 2 + tilt x (camera axes): z = 2 / (1 - tilt x_n) along the ray through x_n.
   Intrinsics dk{50, 50, 48, 40, 96, 80, {}};
-  fill_pinhole_scan(s, ImageF(dk.w, dk.h, 1, 2.0f), DepthType::Z, dk);
+  ImageF depth(dk.w, dk.h, 1);
+  for (int v = 0; v < dk.h; ++v)
+    for (int u = 0; u < dk.w; ++u) depth.at(u, v) = static_cast<float>(2.0 / (1 - tilt * (u + 0.5 - dk.cx) / dk.fx));
+  fill_pinhole_scan(s, depth, DepthType::Z, dk);
   return make_model({std::move(s)});
 }
 
@@ -66,17 +70,27 @@ TEST(Lens, ScanSeenThroughItsOwnDistortedCameraShowsItsImage_gltest) {
     }
 }
 
+// On a tilted plane the z-depth varies across the image, so it also checks where each output pixel
+// looks: its undistorted ray, not its pinhole one (which is off by up to 0.05 m here).
 TEST(Lens, DepthThroughTheLensIsTheViewAxisDepth_gltest) {
-  const TexelModel m = distorted_plane(Distortion{-0.25, 0.05});
-  const render::RenderResult r = render_with(m, m.scan_view(0), Mode::Best, Compositor::Passes, 4);
+  const double tilt = 0.4;
+  const TexelModel m = distorted_plane(Distortion{-0.25, 0.05}, tilt);
+  const CameraView v = m.scan_view(0);
+  const Intrinsics& k = v.intrinsics;
+  const render::RenderResult r = render_with(m, v, Mode::Best, Compositor::Passes, 4);
   int checked = 0;
+  double worst_pinhole = 0;
   for (int y = 2; y < r.depth.h - 2; y += 7)
     for (int x = 2; x < r.depth.w - 2; x += 7) {
       if (r.rgba.at(x, y, 3) < 255) continue;
-      EXPECT_NEAR(r.depth.at(x, y), 2.0, 1e-3) << x << "," << y;
+      const Vec2d xd((x + 0.5 - k.cx) / k.fx, (y + 0.5 - k.cy) / k.fy);
+      const double z = 2 / (1 - tilt * k.distortion.undistort(xd)->x());
+      EXPECT_NEAR(r.depth.at(x, y), z, 2e-3 * z) << x << "," << y;
+      worst_pinhole = std::max(worst_pinhole, std::abs(2 / (1 - tilt * xd.x()) - z));
       ++checked;
     }
   EXPECT_GT(checked, 300);
+  EXPECT_GT(worst_pinhole, 0.02);  // the test tells the two apart
 }
 
 // A lens that barely bends takes the canvas path with sub-samples on canvas pixel centres: the

@@ -5,8 +5,8 @@
 #include <cmath>
 
 #include "texel/core/error.h"
+#include "texel/core/srgb.h"
 #include "texel/render/view_math.h"
-#include "texel/synth/sensor.h"
 
 namespace texel::render {
 
@@ -45,7 +45,7 @@ RenderResult apply_lens_warp(const LensWarp& warp, const RenderResult& pinhole, 
       std::copy_n(bg, 3, out);
       continue;
     }
-    for (int c = 0; c < 3; ++c) out[c] = synth::linear_to_srgb8(in[c] / a);
+    for (int c = 0; c < 3; ++c) out[c] = linear_to_srgb8(in[c] / a);
     out[3] = static_cast<uint8_t>(a8);
     r.depth.data[i] = depth.data[i] / a;
   }

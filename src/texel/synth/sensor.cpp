@@ -91,12 +91,6 @@ ImageF simulate_ladar(const SceneRenderer& renderer, const Intrinsics& k, const 
   return range;
 }
 
-uint8_t linear_to_srgb8(float linear) {
-  const double c = std::clamp(static_cast<double>(linear), 0.0, 1.0);
-  const double s = c <= 0.0031308 ? 12.92 * c : 1.055 * std::pow(c, 1 / 2.4) - 0.055;
-  return static_cast<uint8_t>(std::lround(s * 255));
-}
-
 ImageU8 encode_scan_color(const ImageF& rgba) {
   TEXEL_CHECK(rgba.c == 4, "expected RGBA");
   ImageU8 out(rgba.w, rgba.h, 3);

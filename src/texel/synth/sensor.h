@@ -5,6 +5,7 @@
 
 #include "texel/core/camera.h"
 #include "texel/core/image.h"
+#include "texel/core/srgb.h"  // linear_to_srgb8
 #include "texel/synth/scene_renderer.h"
 
 namespace texel::synth {
@@ -40,9 +41,6 @@ ImageF simulate_ladar(const SceneRenderer& renderer, const Intrinsics& k, const 
 // several; 0 = no hit) at `oversample` times w x h plus `pad` samples on every side. Samples
 // beyond hi are outside the footprint (it is renormalised over the rest).
 ImageF beam_footprint(const ImageF& hi, int w, int h, int oversample, double beam_sigma, double max_range, int pad = 0);
-
-// sRGB encoding of linear light in [0, 1] to 8 bits (the standard piecewise curve).
-uint8_t linear_to_srgb8(float linear);
 
 // A scan's colour image: premultiplied linear RGBA composited over black, RGB8 sRGB.
 ImageU8 encode_scan_color(const ImageF& premultiplied_rgba);
