@@ -34,6 +34,21 @@ const fs::path& synthetic_dataset() {
   return dir;
 }
 
+// Exact depth (no noise, no beam) at the given sizes: what the renderer reproduces best.
+synth::SynthOptions exact_sensor(uint64_t seed, int color_w, int color_h, int test_w, int test_h) {
+  synth::SynthOptions s;
+  s.seed = seed;
+  s.ladar.sigma0 = s.ladar.sigma1 = 0;
+  s.ladar.beam_sigma = 0;
+  s.color_w = color_w;
+  s.color_h = color_h;
+  s.depth_w = color_w / 2;  // the ladar at half the camera's resolution
+  s.depth_h = color_h / 2;
+  s.test_w = test_w;
+  s.test_h = test_h;
+  return s;
+}
+
 const eval::ModeSummary& summary_of(const eval::EvalReport& r, const std::string& mode) {
   for (const auto& s : r.summary)
     if (s.mode == mode) return s;
@@ -150,17 +165,7 @@ TEST(Eval, NoiseFreeBlendReproducesTheTestViews) {
   // at equal resolution each texture is resampled once more than the truth, which alone costs the
   // built-in room's near-Nyquist textures about 7 dB (23 dB measured), whatever the ranking.
   const fs::path d = temp_dir() / "exact";
-  synth::SynthOptions s;
-  s.seed = 3;
-  s.ladar.sigma0 = s.ladar.sigma1 = 0;
-  s.ladar.beam_sigma = 0;
-  s.color_w = 640;
-  s.color_h = 480;
-  s.depth_w = 320;
-  s.depth_h = 240;
-  s.test_w = 320;
-  s.test_h = 240;
-  synth::synthesize(s, d);
+  synth::synthesize(exact_sensor(3, 640, 480, 320, 240), d);
   eval::EvalOptions o;
   o.images = false;
   o.modes = {render::Mode::Blend};
@@ -205,16 +210,7 @@ TEST(Eval, ThroughALensTheRendersMatchTheDistortedTruth) {
   const fs::path base = temp_dir("eval-lens");
   auto dataset = [&](const std::string& name, const Distortion& d) {
     const fs::path dir = base / name;
-    synth::SynthOptions s;
-    s.seed = 5;
-    s.ladar.sigma0 = s.ladar.sigma1 = 0;
-    s.ladar.beam_sigma = 0;
-    s.color_w = 480;
-    s.color_h = 360;
-    s.depth_w = 240;
-    s.depth_h = 180;
-    s.test_w = 240;
-    s.test_h = 180;
+    synth::SynthOptions s = exact_sensor(5, 480, 360, 240, 180);
     s.distortion = d;
     synth::synthesize(s, dir);
     return dir;

@@ -161,7 +161,6 @@ struct Renderer::Impl {
 
   // Everything up to the resolve; returns the frame's passes' shared state.
   void frame(const CameraView& view, const RenderOptions& opts, GLuint target_fbo, bool opaque) {
-    if (eye_pixel_scale == 1) check_options(opts);  // a lens canvas's options derive from checked ones
     const int w = view.intrinsics.w, h = view.intrinsics.h;
     if (w <= 0 || h <= 0) throw Error(fmt::format("view '{}' has no image size", view.name));
     const int ss = static_cast<int>(std::lround(std::sqrt(opts.samples)));
@@ -312,6 +311,9 @@ Renderer::~Renderer() {
 }
 
 RenderResult Renderer::render(const CameraView& view, const RenderOptions& opts) {
+  // The user's options, at the entry points (render, draw): a lens canvas's frame runs with
+  // options derived from them, which need no check of their own.
+  check_options(opts);
   // Before the clock: a new exclusion set's upload is not frame time.
   impl_->ctx.make_current();
   impl_->use_exclusions(opts.exclude_scans);  // plan() then finds it done
@@ -326,7 +328,6 @@ RenderResult Renderer::render(const CameraView& view, const RenderOptions& opts)
   // supersamples become the warp's sub-samples (S x S per pixel, each bilinear on a canvas S times
   // as dense, drawn with one sample): the same count, box-filtered as the resolve's, where one
   // bilinear sample of an anti-aliased canvas would blur the image by about half a pixel.
-  check_options(opts);  // the user's options, before the canvas's are derived from them
   const int ss = static_cast<int>(std::lround(std::sqrt(opts.samples)));
   const Intrinsics& k = view.intrinsics;
   if (k.w < 1 || k.h < 1 || int64_t{k.w} * ss > 16384 || int64_t{k.h} * ss > 16384)
@@ -350,15 +351,11 @@ RenderResult Renderer::render(const CameraView& view, const RenderOptions& opts)
   RenderOptions canvas_opts = opts;
   canvas_opts.samples = 1;
   canvas_opts.lod_pixels = opts.lod_pixels * scale;
-  impl_->eye_pixel_scale = scale;
-  RenderResult pin;
-  try {
-    pin = impl_->render_pinhole(pinhole, canvas_opts);
-  } catch (...) {
-    impl_->eye_pixel_scale = 1;
-    throw;
-  }
-  impl_->eye_pixel_scale = 1;
+  struct ScaleForThisFrame {  // back to 1 however the frame ends
+    double& s;
+    ~ScaleForThisFrame() { s = 1; }
+  } restore{impl_->eye_pixel_scale = scale};
+  const RenderResult pin = impl_->render_pinhole(pinhole, canvas_opts);
   // scan-id colours are labels: each sub-sample takes its nearest canvas pixel's.
   RenderResult r = apply_lens_warp(*impl_->warp, pin, opts.background, opts.mode == Mode::ScanId);
   r.gpu_ms = elapsed();
@@ -366,6 +363,7 @@ RenderResult Renderer::render(const CameraView& view, const RenderOptions& opts)
 }
 
 void Renderer::draw(const CameraView& view, const RenderOptions& opts, unsigned target_fbo) {
+  check_options(opts);
   impl_->frame(view, opts, target_fbo, true);
 }
 
