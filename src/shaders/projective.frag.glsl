@@ -5,24 +5,14 @@
 // and a_t come from that triangle, interpolated as the rasterizer would (3D barycentrics); its
 // colour from the crossing point q projected into its colour image, as every pass does.
 // Defines: BEST or BLEND. Pinhole and spherical grids (xyz groups use the passes path).
-// blend with supersampling (docs/PERFORMANCE.md "Pixel-rate compositing") runs twice per group:
-// PIXEL_PASS at the output size, once per pixel whose S x S front samples lie on one continuous
-// surface (the search and w at their mean point, the colour fetched at each sample's front point
-// moved by the crossing's offset), writing w < 0 where they do not or where a scan's coverage
-// begins or ends inside the pixel; then per supersample with USE_PIXEL_RESULT, which copies the
-// pixel's result where there is one and searches only the others (edges, silhouettes, seams).
+// Every supersample is searched on its own, as passes rasterizes it (a pass at pixel rate, removed
+// in session 13, was faster only while it approximated: docs/PERFORMANCE.md "Pixel-rate compositing").
 #include "scan_common.glsl"
 #include "scan_textures.glsl"
 #include "composite.glsl"
 
 uniform int u_list_offset;
 uniform int u_list_count;
-#if defined(PIXEL_PASS) || defined(USE_PIXEL_RESULT)
-uniform int u_ss;  // supersamples per axis
-#endif
-#ifdef USE_PIXEL_RESULT
-layout(binding = 10) uniform sampler2D u_pixel;  // the pixel pass's result; w < 0: not uniform
-#endif
 
 #include "accumulation_out.glsl"
 
@@ -61,39 +51,10 @@ bool scan_triangle(int id, int level, vec3 ps, out ivec2 c[3], out float child_a
   return false;
 }
 
-#ifdef PIXEL_PASS
-vec3 g_sub_p[16];  // the supersamples' front points (world)
-int g_subs = 0;
 
-// The pixel's front as one sample: every supersample covered, their z-depths within two pixel
-// footprints plus 3 sigma of the range noise of each other (one surface; which scan is in front
-// flips between overlapping scans from sample to sample, so that is not asked).
-bool pixel_front(ivec2 pixel, out Front f) {
-  ivec2 base = pixel * u_ss;
-  vec3 p_sum = vec3(0.0), n_sum = vec3(0.0);
-  float t_sum = 0.0, t_lo = 3.0e38, t_hi = 0.0;
-  for (int y = 0; y < u_ss; ++y)
-    for (int x = 0; x < u_ss; ++x) {
-      vec4 a = texelFetch(u_g0, base + ivec2(x, y), 0), b = texelFetch(u_g1, base + ivec2(x, y), 0);
-      if (!(a.w > 0.0)) return false;
-      g_sub_p[g_subs++] = a.xyz;
-      p_sum += a.xyz;
-      n_sum += b.xyz;
-      t_sum += a.w;
-      t_lo = min(t_lo, a.w);
-      t_hi = max(t_hi, a.w);
-    }
-  float count = float(u_ss * u_ss);
-  f = make_front(p_sum / count, t_sum / count, normalize(n_sum), int(texelFetch(u_g1, base, 0).w + 0.5));
-  float footprint = f.t / (u_frame.view.x * max(abs(f.n_dot_v), cos(80.0 * kDeg)));
-  return t_hi - t_lo <= 2.0 * footprint + 3.0 * f.sigma;
-}
-#endif
-
-// What this group's scans add up to at the (sub)pixel, and whether the pixel pass hands it back.
+// What this group's scans add up to at the (sub)pixel.
 float g_best_w = 0.0, g_sum_w = 0.0;
 vec3 g_best_c = vec3(0.0), g_sum_c = vec3(0.0);
-bool g_hand_back = false;
 
 // Where the eye ray (eye_s + s dir_s, sensor axes) crosses the triangle ps (sensor points):
 // false when the ray runs parallel or the crossing lies outside.
@@ -133,37 +94,10 @@ void consider(int id, Front front, vec3 eye, vec3 dir, float z_per_m, mat4 senso
   float a_t = min(triangle_reliability(rho), child_a_t);
   float w = compliant_weight(id, q, n, a_t);
   if (!(w > 0.0)) return;
-#ifdef PIXEL_PASS
-  // The scan's coverage may end inside the pixel: no drawn triangle under a sample's front point
-  // moved by q - p (the crossing's offset from the mean front point). The pixel is then left to
-  // its supersamples.
-  vec3 shift = q - front.p;
-  for (int i = 0; i < g_subs; ++i) {
-    ivec2 cc[3];
-    float a_t_i;
-    int level_i;
-    if (!scan_triangle(id, u_scan_level[id], (sensor_from_world * vec4(g_sub_p[i] + shift, 1.0)).xyz, cc, a_t_i,
-                       level_i)) {
-      g_hand_back = true;
-      return;
-    }
-  }
-#endif
 #ifdef BEST
   if (!(w > g_best_w)) return;  // ties keep the lower scan index, then the nearer crossing
 #endif
-#ifdef PIXEL_PASS
-  // Colour as the supersamples would fetch it, at each one's front point moved by q - p (the
-  // search and w are the pixel's; texture detail inside the pixel is kept).
-  vec3 col = vec3(0.0);
-  for (int i = 0; i < g_subs; ++i) {
-    vec3 qi = g_sub_p[i] + shift;
-    col += scan_color(id, qi, -(u_frame.view_from_world * vec4(qi, 1.0)).z);
-  }
-  col /= float(g_subs);
-#else
   vec3 col = scan_color(id, q, t_q);
-#endif
   g_best_w = w;
   g_best_c = col;
   g_sum_w += w;
@@ -293,9 +227,6 @@ void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_l
             if (abs(s - last_s) <= 1e-5 * s) continue;  // the same crossing, on a shared edge
             last_s = s;
             consider(id, front, eye, dir, z_per_m, sensor_from_world, c, ps, r, bary, s, l, child_a_t);
-#ifdef PIXEL_PASS
-            if (g_hand_back) return;
-#endif
           }
           break;
         }
@@ -318,21 +249,7 @@ void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_l
 void main() {
   ivec2 px = ivec2(gl_FragCoord.xy);
   Front front;
-#ifdef PIXEL_PASS
-  if (!pixel_front(px, front)) {
-    f_accum = vec4(0.0, 0.0, 0.0, -1.0);
-    return;
-  }
-#else
-#ifdef USE_PIXEL_RESULT
-  vec4 shared_result = texelFetch(u_pixel, px / u_ss, 0);
-  if (shared_result.w >= 0.0) {
-    write_accumulation(shared_result.rgb, shared_result.w, shared_result.rgb, shared_result.w);
-    return;
-  }
-#endif
   if (!read_front(px, front)) discard;
-#endif
   vec3 eye = u_frame.eye.xyz;
   vec3 dir = normalize(front.p - eye);
   // z-depth per metre along the eye ray, to turn a ray parameter into t.
@@ -340,22 +257,6 @@ void main() {
   float s_front = front.t / z_per_m;
   for (int k = 0; k < u_list_count; ++k) {
     int id = u_draw_list[u_list_offset + k];
-#ifdef PIXEL_PASS
-    // This scan's coverage may begin inside the pixel: a drawn triangle under a sample's front
-    // point where there is none under the mean one. The pixel is then left to the supersamples.
-    {
-      ivec2 cc[3];
-      float a_t_m;
-      int level_m;
-      mat4 sfw = u_scans[id].sensor_from_world;
-      bool at_mean = scan_triangle(id, u_scan_level[id], (sfw * vec4(front.p, 1.0)).xyz, cc, a_t_m, level_m);
-      for (int i = 0; i < g_subs && !at_mean; ++i)
-        if (scan_triangle(id, u_scan_level[id], (sfw * vec4(g_sub_p[i], 1.0)).xyz, cc, a_t_m, level_m)) {
-          f_accum = vec4(0.0, 0.0, 0.0, -1.0);
-          return;
-        }
-    }
-#endif
     // The window: |t - t_front| <= tau (DESIGN.md §4), tau taken with this scan's noise at the
     // window's far end (noise grows with range); range_compliant decides each crossing exactly.
     // Nothing front-facing lies nearer than the front, so the window opens just before it.
@@ -365,16 +266,6 @@ void main() {
                           frame_params());
     float margin = 1e-3 * tau + 1e-6 * s_front;
     walk_scan(id, front, eye, dir, z_per_m, s_front - 0.05 * tau / z_per_m - margin, s_front + (tau * 1.01) / z_per_m + margin);
-#ifdef PIXEL_PASS
-    if (g_hand_back) {
-      f_accum = vec4(0.0, 0.0, 0.0, -1.0);
-      return;
-    }
-#endif
   }
-#ifdef PIXEL_PASS
-  f_accum = vec4(g_sum_c, g_sum_w);
-#else
   write_accumulation(g_best_c, g_best_w, g_sum_c, g_sum_w);
-#endif
 }

@@ -8,6 +8,7 @@
 #include "texel/render/compositor.h"
 #include "texel/render/gpu_scans.h"
 #include "texel/render/view_select.h"
+#include "texel/synth/synthesize.h"
 
 using namespace texel;
 using namespace texel::test;
@@ -77,10 +78,25 @@ TEST(Compositors, AgreeOnSampleDatasets) {
     m = first_scans(m, 5);
     CameraView v = render::resize_view(m.scan_view(m.scans.size() / 2), 160, 120);
     expect_agree(m, v, name);
-    // 4 samples: blend's pixel-rate pass (projective.frag.glsl PIXEL_PASS) against per-sample passes.
     expect_agree(m, v, std::string(name) + " (4 samples)", 4);
   }
   if (tried == 0) GTEST_SKIP() << "no importer for the sample datasets yet";
+}
+
+// Range noise makes every surface fold, and the supersamples of one pixel meet different triangles
+// at different depths. The pixel-rate blend that session 13 removed (one search per pixel, the
+// colour fetched at each sample's front point moved by the crossing's offset) agreed with passes at
+// 38.8 dB here; searching every sample agrees at 65 dB.
+TEST(Compositors, AgreeOnANoisySynthRoomAtFourSamples) {
+  synth::SynthOptions o;
+  o.seed = 4;
+  o.ladar.sigma0 = 0.005;
+  o.ladar.sigma1 = 0.006;
+  const auto dir = temp_dir() / "room";
+  synth::synthesize(o, dir);
+  const TexelModel m = load_dataset(dir);
+  ASSERT_FALSE(m.test_views.empty());
+  expect_agree(m, m.test_views[0], "noisy synth room (4 samples)", 4);
 }
 
 // The scans' parameters go in a uniform block when they fit one (64 KiB on llvmpipe: 204 scans)
@@ -127,22 +143,21 @@ TEST(Compositors, AutoRunsTheCheaperCompositorAndGivesItsImage) {
   // Measured with texel bench (docs/PERFORMANCE.md "The exact projective compositor"; ms,
   // projective vs passes; triangles, covered supersamples, samples per axis, scans, walk cells):
   // the 10-scan synth room at 640x360, 6.0 M triangles, every pixel covered, ~5 cells per walk ...
-  EXPECT_EQ(choose_compositor(Mode::Best, 5'982'561, 230'400, 1, 10, 50.6), Compositor::Passes);   // 2648 vs 1797
-  EXPECT_EQ(choose_compositor(Mode::Blend, 5'982'561, 230'400, 1, 10, 50.6), Compositor::Passes);  // 2543 vs 2012
+  EXPECT_EQ(choose_compositor(5'982'561, 230'400, 10, 50.6), Compositor::Passes);  // best 2648 vs 1797, blend 2543 vs 2012
   // ... ICL's 5 frames at scan:0, where the window spans about one cell ...
-  EXPECT_EQ(choose_compositor(Mode::Best, 2'614'799, 272'262, 1, 5, 6.5), Compositor::Projective);   // 661 vs 841
-  EXPECT_EQ(choose_compositor(Mode::Blend, 2'614'799, 272'262, 1, 5, 6.5), Compositor::Projective);  // 702 vs 1055
-  EXPECT_EQ(choose_compositor(Mode::Best, 2'614'799, 1'088'162, 2, 5, 6.5), Compositor::Passes);        // 2082 vs 1585
-  EXPECT_EQ(choose_compositor(Mode::Blend, 2'614'799, 1'088'162, 2, 5, 6.5), Compositor::Projective);   // 1380 vs 1486
+  EXPECT_EQ(choose_compositor(2'614'799, 272'262, 5, 6.5), Compositor::Projective);  // best 661 vs 841, blend 702 vs 1055
+  // at 4 samples: best 2082 vs 1585, blend 2011 vs 1670 (session 13 removed the pixel-rate pass that
+  // made blend 1380 vs 1486 and disagreed with passes below 40 dB under range noise)
+  EXPECT_EQ(choose_compositor(2'614'799, 1'088'162, 5, 6.5), Compositor::Passes);
   // ... 7-Scenes' 20 frames, 10.5 M triangles ...
-  EXPECT_EQ(choose_compositor(Mode::Best, 10'485'945, 291'389, 1, 20, 101.1), Compositor::Passes);  // 7775 vs 2760
+  EXPECT_EQ(choose_compositor(10'485'945, 291'389, 20, 101.1), Compositor::Passes);  // 7775 vs 2760
   // ... a synth with 1 % range noise (sigma1 0.01): long windows, 38.6 cells over 6 scans ...
-  EXPECT_EQ(choose_compositor(Mode::Blend, 219'662, 307'085, 1, 6, 38.6), Compositor::Passes);  // 1807 vs 290
+  EXPECT_EQ(choose_compositor(219'662, 307'085, 6, 38.6), Compositor::Passes);  // 1807 vs 290
   // ... KITTI's lidar strip, one spherical scan of 34 k triangles covering 37 % of 1224x370 ...
-  EXPECT_EQ(choose_compositor(Mode::Blend, 33'556, 166'851, 1, 1, 4.0), Compositor::Passes);  // 161 vs 48
+  EXPECT_EQ(choose_compositor(33'556, 166'851, 1, 4.0), Compositor::Passes);  // 161 vs 48
   // ... and the Stanford bunny's 18 k triangles in a 2x2 view, where the full-screen passes' fixed cost decides.
-  EXPECT_EQ(choose_compositor(Mode::Blend, 18'398, 2, 2, 3, 3.0), Compositor::Passes);  // 20 vs 13
-  EXPECT_EQ(choose_compositor(Mode::Blend, 0, 0, 1, 0, 0.0), Compositor::Passes);
+  EXPECT_EQ(choose_compositor(18'398, 2, 3, 3.0), Compositor::Passes);  // 20 vs 13
+  EXPECT_EQ(choose_compositor(0, 0, 0, 0.0), Compositor::Passes);
 
   Scene s;
   s.rects.push_back(Rect{2, 0.0, {-1.5, -1.0}, {1.5, 1.0}, {230, 200, 60}, {30, 90, 160}, 0.15});
@@ -176,7 +191,7 @@ TEST(Compositors, AutoRunsTheCheaperCompositorAndGivesItsImage) {
       // What ran is what the cost model says for this frame: 16 supersamples tip both to passes
       // (measured here: best 271 / 113 ms, blend 131 / 107 ms, projective / passes; at 1 sample
       // blend 36-43 / 49 ms).
-      EXPECT_EQ(picked, render::choose_compositor(st, mode, samples));
+      EXPECT_EQ(picked, render::choose_compositor(st));
       const Compositor expected = samples == 16 ? Compositor::Passes : Compositor::Projective;
       EXPECT_EQ(picked, expected) << render::to_string(mode) << ", " << samples << " samples, " << st.triangles
                                   << " triangles, " << st.covered_samples << " covered";

@@ -215,7 +215,7 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
     if (!lists.is_null()) modes[render::to_string(m)]["lists"] = lists;
     if (uses_compositor(m))  // what --compositor auto (the default) runs for this frame
       modes[render::to_string(m)]["auto"] = render::to_string(
-          render::choose_compositor(renderer.last_frame(), m, opts.render.samples));
+          render::choose_compositor(renderer.last_frame()));
   }
   // Ratios to default from this run; default is measured even when not asked for.
   double default_ms = 0;

@@ -4,6 +4,8 @@
 
 #include <cstdlib>
 #include <cstring>
+#include <map>
+#include <mutex>
 #include <vector>
 
 #include <epoxy/egl.h>
@@ -16,17 +18,40 @@ namespace texel::gpu {
 
 namespace {
 
+// Contexts per initialised display. One EGLDisplay serves every context on a device in the process,
+// and eglTerminate invalidates all of them, so only the last context's release terminates it (a
+// second context, synth's inside a test or a command, must not break the first).
+std::mutex g_displays_mutex;
+std::map<EGLDisplay, int> g_display_contexts;
+
+void retain_display(EGLDisplay display) {
+  std::lock_guard<std::mutex> lock(g_displays_mutex);
+  ++g_display_contexts[display];
+}
+
+// Terminates the display when no context uses it (release = one context fewer first).
+void release_display(EGLDisplay display, bool release) {
+  std::lock_guard<std::mutex> lock(g_displays_mutex);
+  int& n = g_display_contexts[display];
+  if (release && n > 0) --n;
+  if (n == 0) {
+    g_display_contexts.erase(display);
+    eglTerminate(display);
+  }
+}
+
 class EglContext final : public Context {
  public:
   EglContext(EGLDisplay display, EGLContext ctx, std::string how) : display_(display), ctx_(ctx) {
     info_.egl_device = std::move(how);
     make_current();
     init_gl_state(info_);
+    retain_display(display_);
   }
   ~EglContext() override {
     eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
     eglDestroyContext(display_, ctx_);
-    eglTerminate(display_);
+    release_display(display_, true);
   }
   void make_current() override {
     if (!eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx_))
@@ -64,13 +89,15 @@ std::unique_ptr<Context> try_display(EGLDisplay display, const std::string& how)
   EGLContext ctx = create_gl45(display);
   if (ctx == EGL_NO_CONTEXT) {
     spdlog::debug("EGL {}: no OpenGL 4.5 core context (0x{:x})", how, eglGetError());
-    eglTerminate(display);
+    release_display(display, false);
     return nullptr;
   }
   try {
     return std::make_unique<EglContext>(display, ctx, how);
   } catch (const Error& e) {
     spdlog::debug("EGL {}: {}", how, e.what());
+    eglDestroyContext(display, ctx);
+    release_display(display, false);
     return nullptr;
   }
 }

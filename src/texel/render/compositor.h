@@ -25,15 +25,14 @@ void accumulation_state(Mode mode);
 std::unique_ptr<CompositorPass> make_compositor(Compositor c);
 
 // The compositor `auto` runs: projective when its full-screen pass (a walk per covered supersample
-// and drawn scan over the grid cells its compliance window spans, walk_cells in all; for blend with
-// supersampling mostly one per pixel) is expected to cost less than the passes compositor's second
-// geometry pass (per triangle). Constants fitted on llvmpipe (docs/PERFORMANCE.md "The exact
+// and drawn scan over the grid cells its compliance window spans, walk_cells in all) is expected
+// to cost less than the passes compositor's second geometry pass (per triangle). The same for
+// best and blend at any sample count. Constants fitted on llvmpipe (docs/PERFORMANCE.md "The exact
 // projective compositor").
-Compositor choose_compositor(Mode mode, size_t triangles, size_t covered_samples, int ss, int scans_drawn,
-                             double walk_cells);
+Compositor choose_compositor(size_t triangles, size_t covered_samples, int scans_drawn, double walk_cells);
 // The same for a frame the renderer drew (frame.triangles of frame.scans_drawn scans, its
-// covered supersamples) at `samples` per pixel: the renderer's choice, and bench's report of it.
-Compositor choose_compositor(const FrameStats& frame, Mode mode, int samples);
+// covered supersamples): the renderer's choice, and bench's report of it.
+Compositor choose_compositor(const FrameStats& frame);
 
 // The passes path for one group, shared by both compositors.
 void accumulate_by_geometry(const Frame& f, const GroupDraw& d);

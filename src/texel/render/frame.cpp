@@ -38,8 +38,8 @@ void FrameTargets::ensure(int width, int height, int samples_per_axis) {
     throw Error(fmt::format("render size {}x{} with {}x{} samples exceeds the GPU limit {}", width, height,
                             samples_per_axis, samples_per_axis, max_size));
   // Bytes per supersample: g0 RGBA32F, g1 and g2 RGBA16F, depth, accum RGBA32F, accum depth; per
-  // output pixel: colour, depth, pixel accumulation.
-  const int64_t bytes = int64_t{sw} * sh * (16 + 8 + 8 + 4 + 16 + 4) + int64_t{width} * height * (4 + 4 + 16);
+  // output pixel: colour, depth.
+  const int64_t bytes = int64_t{sw} * sh * (16 + 8 + 8 + 4 + 16 + 4) + int64_t{width} * height * (4 + 4);
   const std::string size = fmt::format("{}x{} with {}x{} samples", width, height, samples_per_axis, samples_per_axis);
   gpu::check_fits(bytes, fmt::format("render targets for {}", size).c_str());
   // The largest target per texel (RGBA32F) at the supersampled size: the rest are no bigger.
@@ -56,7 +56,6 @@ void FrameTargets::ensure(int width, int height, int samples_per_axis) {
   accum_depth = target(GL_DEPTH_COMPONENT32F, sw, sh);
   out_color = target(GL_RGBA8, width, height);
   out_depth = target(GL_R32F, width, height);
-  pixel_accum = target(GL_RGBA32F, width, height);
   geometry = gpu::make_framebuffer();
   glNamedFramebufferTexture(geometry.id(), GL_COLOR_ATTACHMENT0, g0.id(), 0);
   glNamedFramebufferTexture(geometry.id(), GL_COLOR_ATTACHMENT1, g1.id(), 0);
@@ -69,8 +68,6 @@ void FrameTargets::ensure(int width, int height, int samples_per_axis) {
   accumulation = gpu::make_framebuffer();
   glNamedFramebufferTexture(accumulation.id(), GL_COLOR_ATTACHMENT0, accum.id(), 0);
   glNamedFramebufferTexture(accumulation.id(), GL_DEPTH_ATTACHMENT, accum_depth.id(), 0);
-  pixel = gpu::make_framebuffer();
-  glNamedFramebufferTexture(pixel.id(), GL_COLOR_ATTACHMENT0, pixel_accum.id(), 0);
   output = gpu::make_framebuffer();
   glNamedFramebufferTexture(output.id(), GL_COLOR_ATTACHMENT0, out_color.id(), 0);
   glNamedFramebufferTexture(output.id(), GL_COLOR_ATTACHMENT1, out_depth.id(), 0);
@@ -79,7 +76,6 @@ void FrameTargets::ensure(int width, int height, int samples_per_axis) {
   check_complete(color.id(), "colour", size);
   check_complete(accumulation.id(), "accumulation", size);
   check_complete(output.id(), "output", size);
-  check_complete(pixel.id(), "pixel", size);
   gpu::check_gl("creating render targets");
   w = width;
   h = height;

@@ -20,9 +20,7 @@ struct FrameTargets {
   gpu::Texture g0, g1, g2, depth;  // front point + t, normal + scan, colour, depth (reverse z)
   gpu::Texture accum, accum_depth; // best: (colour, w) with depth = w; blend: (sum w c, sum w)
   gpu::Texture out_color, out_depth;
-  gpu::Texture pixel_accum;  // output size: the projective compositor's pixel-rate pass (w < 0: not uniform)
   gpu::Framebuffer geometry, color, accumulation, output;  // color: g2 alone (the colour pass)
-  gpu::Framebuffer pixel;    // pixel_accum alone
   void ensure(int width, int height, int samples_per_axis);
 };
 

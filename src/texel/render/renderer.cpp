@@ -239,7 +239,7 @@ struct Renderer::Impl {
       glBindTextures(4, 2, front);
       accumulation_state(opts.mode);
       Compositor c = opts.mode == Mode::Xray ? Compositor::Lists : opts.compositor;
-      if (c == Compositor::Auto) c = choose_compositor(stats, opts.mode, opts.samples);
+      if (c == Compositor::Auto) c = choose_compositor(stats);
       stats.compositor = c;
       if (c == Compositor::Lists) lists->accumulate(f);
       else make_compositor(c)->accumulate(f);
