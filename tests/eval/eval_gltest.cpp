@@ -157,7 +157,10 @@ TEST(Eval, LeaveOneOutWithoutColourImagesIsRefused) {
   const auto r = run_cli("eval " + shell_quote((data_dir() / "stanford-bunny-range").string()) + " --samples 1");
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_NE(r.err.find("colour image"), std::string::npos) << r.err;
-  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  // One error line; the sample's bun.conf (as distributed) also lists the 7 scans the subset lacks,
+  // which the importer warns about in one line.
+  EXPECT_LE(std::count(r.err.begin(), r.err.end(), '\n'), 2) << r.err;
+  EXPECT_EQ(r.err.find("error:"), r.err.rfind("error:")) << r.err;
 }
 
 TEST(Eval, NoiseFreeBlendReproducesTheTestViews) {

@@ -11,6 +11,7 @@
 #include <zlib.h>
 
 #include "bad_input_fixture.h"
+#include "texel/io/dataset.h"
 #include "texel/io/image_io.h"
 
 using namespace texel;
@@ -333,7 +334,12 @@ TEST(ImageDecoders, SamePixelsAsOpenCv) {
     ASSERT_EQ(img.c, 3);
     EXPECT_EQ(std::memcmp(img.data.data(), rgb.data, img.data.size()), 0);
     const ImageU8 mask = load_mask(p);
-    const cv::Mat gray = cv::imdecode(buf, cv::IMREAD_GRAYSCALE);
+    cv::Mat gray = cv::imdecode(buf, cv::IMREAD_GRAYSCALE);
+    if (CV_MAT_DEPTH(c.type) == CV_16U) {  // a 16-bit mask is valid where non-zero
+      cv::Mat g16;
+      cv::cvtColor(cv::imdecode(buf, cv::IMREAD_UNCHANGED), g16, cv::COLOR_BGR2GRAY);
+      gray = (g16 != 0);
+    }
     ASSERT_EQ(mask.w, gray.cols);
     int worst = 0;  // OpenCV may convert colour to grey after decoding (rounding), libpng while
     for (int y = 0; y < gray.rows; ++y)
@@ -350,4 +356,32 @@ TEST(ImageDecoders, SamePixelsAsOpenCv) {
   ASSERT_TRUE(di.integer);
   for (int y = 0; y < 12; ++y)
     for (int x = 0; x < 16; ++x) ASSERT_EQ(di.values.at(x, y), static_cast<float>(d.at<uint16_t>(y, x)));
+}
+
+// OpenCV's EXR decoder throws on a header it cannot read (here a channel of pixel type 7), and
+// cv::imdecode then writes its own "imdecode_(...): can't read header" line to std::cerr.
+TEST_F(BadInput, UnreadableExrHeaderIsOneLine) {
+  std::string exr = read("depth/b.exr");
+  const std::string chlist("channels\0chlist\0", 16);
+  const size_t at = exr.find(chlist);
+  ASSERT_NE(at, std::string::npos);
+  const size_t name = at + chlist.size() + 4;  // past the attribute's size
+  const size_t type = exr.find('\0', name) + 1;  // the first channel's pixel type (int32)
+  ASSERT_LT(type + 4, exr.size());
+  exr[type] = 7;
+  write_text("depth/b.exr", exr);
+  const auto r = info();
+  expect_refused(r, "b.exr", {"cannot decode EXR"});
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_EQ(r.err.find("imdecode"), std::string::npos) << r.err;
+}
+
+// FORMAT.md: a mask is valid where non-zero, at any bit depth (a 16-bit 255 was once read as 0).
+TEST_F(BadInput, SixteenBitMaskOfSmallValuesKeepsEveryReturn) {
+  const size_t unmasked = load_dataset(dir_).scans[0].valid_count();
+  ASSERT_GT(unmasked, 0u);
+  write_text("images/a_mask.png", encode_with_opencv(".png", 16, 12, CV_16UC1, 255));
+  frame(0)["mask_path"] = "images/a_mask.png";
+  write_json();
+  EXPECT_EQ(load_dataset(dir_).scans[0].valid_count(), unmasked);
 }

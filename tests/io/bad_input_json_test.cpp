@@ -4,6 +4,7 @@
 
 #include "bad_input_fixture.h"
 #include "texel/io/dataset.h"
+#include "texel/io/image_io.h"
 
 using namespace texel;
 using test::BadInput;
@@ -161,6 +162,29 @@ TEST_F(BadInput, NonRigidAndSingularMatrices) {
   frame(0)["depth_to_color"] = json{{1, 0, 0, 0}, {0, -1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}};
   write_json();
   expect_refused(info(), "transforms.json", {"reflection"});
+}
+
+// The renderer works in float world coordinates: a pose or ranges that put points beyond 1e8 m
+// would become inf there and draw nothing. Geographic coordinates (UTM, ~5e6 m) still load.
+TEST_F(BadInput, PosesAndRangesBeyondFloatRangeAreRefused) {
+  frame(1)["transform_matrix"][0][3] = 1e300;
+  write_json();
+  expect_refused(info(), "transforms.json", {"beyond"});
+  SetUp();
+  save_exr(dir_ / "depth" / "a.exr", ImageF(16, 12, 1, 3e38f));  // a "no return" sentinel some tools write
+  expect_refused(info(), "a.exr", {"beyond"});
+  SetUp();
+  for (size_t i = 0; i < 2; ++i) {
+    frame(i)["transform_matrix"][0][3] = 5.0e5;
+    frame(i)["transform_matrix"][1][3] = 5.2e6;
+  }
+  write_json();
+  const test::CmdResult r = info();
+  EXPECT_EQ(r.code, 0) << r.err;
+}
+
+TEST_F(BadInput, TrajectoryOptionOutsideRedwoodIsRefused) {
+  expect_refused(info("--trajectory " + test::shell_quote((dir_ / "none.log").string())), "ds", {"--trajectory"});
 }
 
 TEST_F(BadInput, NonPositiveFocalLengths) {

@@ -1,6 +1,7 @@
 // Image codecs: header probing, depth decoding rules, refusal of broken files.
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <fstream>
 
 #include "support/test_support.h"
@@ -35,6 +36,38 @@ TEST(ImageIo, ExrFloatDepthRoundTrip) {
   EXPECT_FALSE(d.integer);
   EXPECT_EQ(d.values.at(0, 0), 2.25f);
   EXPECT_EQ(d.values.at(1, 1), 0.0f);
+}
+
+// OpenEXR names depth Z; OpenCV reads a lone channel only as Y, R, G or B (others decode as 0).
+TEST(ImageIo, ExrDepthInAChannelNamedZLoads) {
+  const fs::path dir = test::temp_dir();
+  save_exr(dir / "y.exr", ImageF(4, 3, 1, 1.75f));
+  std::string bytes = read_file(dir / "y.exr");
+  const std::string chlist("channels\0chlist\0", 16);
+  const size_t name = bytes.find(chlist) + chlist.size() + 4;
+  ASSERT_EQ(bytes.substr(name, 2), std::string("Y\0", 2));
+  bytes[name] = 'Z';
+  write_file_atomic(dir / "z.exr", bytes);
+  const DepthImage d = load_depth(dir / "z.exr", std::nullopt);
+  EXPECT_EQ(d.values.at(0, 0), 1.75f);
+  EXPECT_EQ(d.values.at(3, 2), 1.75f);
+  // A longer name cannot be renamed in place: refused, naming the channel, not read as no returns.
+  // (The attribute's size grows with the name; the chunk offsets after the header are not moved,
+  // but the name is checked before the image data is read.)
+  std::string longer = bytes.substr(0, name) + "Depth.Z" + bytes.substr(name + 1);
+  uint32_t size = 0;
+  std::memcpy(&size, longer.data() + name - 4, 4);
+  size += 6;
+  std::memcpy(longer.data() + name - 4, &size, 4);
+  write_file_atomic(dir / "long.exr", longer);
+  try {
+    (void)load_depth(dir / "long.exr", std::nullopt);
+    ADD_FAILURE() << "a channel named Depth.Z was read";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("long.exr"), std::string::npos) << what;
+    EXPECT_NE(what.find("Depth.Z"), std::string::npos) << what;
+  }
 }
 
 TEST(ImageIo, PfmDepthLoads) {

@@ -207,6 +207,15 @@ TEST(SynthCli, WritesADatasetThatInfoLoads) {
   const auto missing = test::run_cli("synth --out " + test::shell_quote((dir / "y").string()) + " --scene /nonexistent.gltf");
   EXPECT_EQ(missing.code, 1);
   EXPECT_NE(missing.err.find("/nonexistent.gltf"), std::string::npos) << missing.err;
+  // Options that leave no return (a range limit in front of everything) give no dataset: synth
+  // reads its output back as every command would before it replaces --out.
+  const auto empty = test::run_cli("synth --out " + test::shell_quote((dir / "z").string()) +
+                                   " --scans 2 --test-views 1 --color-size 32x24 --depth-size 16x12 --max-range 1e-6");
+  EXPECT_EQ(empty.code, 1) << empty.err;
+  EXPECT_NE(empty.err.find("cannot use"), std::string::npos) << empty.err;
+  EXPECT_NE(empty.err.find("no scan has a valid depth sample"), std::string::npos) << empty.err;
+  EXPECT_EQ(empty.err.find(".tmp"), std::string::npos) << empty.err;  // names --out, not its temporary
+  EXPECT_FALSE(fs::exists(dir / "z"));
 }
 
 // Robustness sweep B7: a 16-bit PNG depth unit that cannot hold the scene's depth faithfully is

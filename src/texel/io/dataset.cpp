@@ -65,10 +65,30 @@ void check_has_returns(const TexelModel& m, const fs::path& path) {
                    (s.depth_path.empty() ? fs::path(s.name) : s.depth_path).string());
 }
 
+// Every importer's poses and ranges must keep the points within float range of the origin: the
+// renderer works in float world coordinates, so a pose of 1e300 m or depth values of 3e38 (a
+// "no return" sentinel some tools write) would become inf there and draw nothing.
+void check_world_extent(const TexelModel& m, const fs::path& path) {
+  for (const TexelImage& s : m.scans) {
+    float far = 0;
+    for (float r : s.range)
+      if (is_return(r)) far = std::max(far, r);
+    const double reach = s.sensor_origin().cwiseAbs().maxCoeff() + static_cast<double>(far);
+    if (!(reach <= kMaxWorldCoordinate)) {
+      const fs::path where = s.depth_path.empty() ? path / s.name : s.depth_path;
+      failf(where, "points reach {:.3g} m from the origin (sensor at {:.3g} m, ranges up to {:.3g} m), beyond the {:.0g} m "
+                   "that texel accepts (the GPU's float coordinates)",
+            reach, s.sensor_origin().cwiseAbs().maxCoeff(), far, kMaxWorldCoordinate);
+    }
+  }
+}
+
 }  // namespace
 
 TexelModel load_dataset(const fs::path& path, const LoadOptions& opts) {
   const std::string fmt = detect_format(path);
+  if (opts.trajectory && fmt != "redwood")
+    failf(path, "--trajectory applies to Redwood / Open3D layouts only, and this is a {} dataset", fmt);
   for (const auto& imp : importers())
     if (imp.name == fmt) {
       TexelModel m = imp.load(path, opts);
@@ -76,6 +96,7 @@ TexelModel load_dataset(const fs::path& path, const LoadOptions& opts) {
       if (m.scans.empty()) fail(path, "dataset has no scans");
       check_tessellable(m, path);
       check_has_returns(m, path);
+      check_world_extent(m, path);
       m.finalize();
       return m;
     }

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <iostream>
 #include <limits>
 #include <mutex>
 #include <new>
@@ -42,6 +43,41 @@ void configure_opencv() {
     cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
   });
 }
+
+// cv::imdecode writes "imdecode_(...): can't read header: ..." to std::cerr itself, past its
+// logger, for a header its decoder throws on (an EXR with an unknown pixel type); our error names
+// the file instead. std::cerr is silenced while any thread decodes; the first in and the last out
+// swap its buffer, so concurrent loads cannot leave it silenced.
+class QuietCerr {
+ public:
+  QuietCerr() {
+    std::lock_guard<std::mutex> lock(mutex());
+    if (depth()++ == 0) saved() = std::cerr.rdbuf(nullptr);
+  }
+  ~QuietCerr() {
+    std::lock_guard<std::mutex> lock(mutex());
+    if (--depth() == 0) {
+      std::cerr.rdbuf(saved());
+      std::cerr.clear();  // a write into the null buffer set badbit
+    }
+  }
+  QuietCerr(const QuietCerr&) = delete;
+  QuietCerr& operator=(const QuietCerr&) = delete;
+
+ private:
+  static std::mutex& mutex() {
+    static std::mutex m;
+    return m;
+  }
+  static int& depth() {
+    static int d = 0;
+    return d;
+  }
+  static std::streambuf*& saved() {
+    static std::streambuf* b = nullptr;
+    return b;
+  }
+};
 
 struct Loaded {
   std::string bytes;
@@ -216,6 +252,7 @@ cv::Mat decode(const fs::path& p, const Loaded& l, int flags) {
   if (m.empty()) {
     cv::Mat buf(1, static_cast<int>(l.bytes.size()), CV_8U, const_cast<char*>(l.bytes.data()));
     try {
+      const QuietCerr quiet;
       m = cv::imdecode(buf, flags);
     } catch (const cv::Exception& e) {
       // e.what() spans lines and names OpenCV's sources; e.err is the one-line reason.
@@ -287,6 +324,18 @@ DepthImage load_depth(const fs::path& p, std::optional<double> scale, int channe
   const ImageHeader& h = l.header;
   check_depth_header(p, h, channels);
   if (scale && !(std::isfinite(*scale) && *scale > 0)) failf(p, "depth scale must be finite and > 0, got {}", *scale);
+  if (h.format == ImageFormat::Exr && channels == 1 && h.channels == 1) {
+    // OpenCV decodes a lone EXR channel only as Y, R, G or B and any other as zeros; depth is often
+    // named Z (OpenEXR's convention) or after a render pass.
+    const std::string& name = h.exr_first_channel;
+    if (name != "Y" && name != "R" && name != "G" && name != "B") {
+      if (name.size() != 1)
+        failf(p, "its only channel is named '{}'; texel reads a depth EXR's channel named Z, Y, R or another single "
+                 "letter",
+              name);
+      l.bytes[h.exr_first_channel_at] = 'Y';  // same length, so the file's offsets still hold
+    }
+  }
   cv::Mat m = decode(p, l, cv::IMREAD_UNCHANGED);
   if (m.channels() != channels) failf(p, "depth image has {} channels, expected {}", m.channels(), channels);
   DepthImage d;
@@ -334,7 +383,17 @@ DepthImage load_depth(const fs::path& p, std::optional<double> scale, int channe
 
 ImageU8 load_mask(const fs::path& p) {
   Loaded l = read_and_probe(p);
-  cv::Mat m = decode(p, l, cv::IMREAD_GRAYSCALE);
+  cv::Mat m;
+  if (l.header.bit_depth > 8 || l.header.is_float) {
+    // Non-zero is valid at any bit depth: a 16-bit mask of 255 must not be rounded down to 0.
+    m = decode(p, l, cv::IMREAD_UNCHANGED);
+    if (m.channels() == 4) cv::cvtColor(m, m, cv::COLOR_BGRA2GRAY);
+    else if (m.channels() == 3) cv::cvtColor(m, m, cv::COLOR_BGR2GRAY);
+    else if (m.channels() != 1) failf(p, "mask with {} channels", m.channels());
+    m = (m != 0);
+  } else {
+    m = decode(p, l, cv::IMREAD_GRAYSCALE);
+  }
   ImageU8 img(m.cols, m.rows, 1);
   for (int y = 0; y < m.rows; ++y) std::memcpy(img.row(y), m.ptr(y), static_cast<size_t>(m.cols));
   return img;

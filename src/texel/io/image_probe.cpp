@@ -271,6 +271,11 @@ bool probe_exr(const unsigned char* d, size_t n, ImageHeader& h, std::string& er
     } else if (name == "channels") {
       int c = 0;
       size_t p = val;
+      const size_t first_end = std::find(d + val, d + val + size, 0) - d;
+      if (first_end < val + size) {
+        h.exr_first_channel.assign(reinterpret_cast<const char*>(d + val), first_end - val);
+        h.exr_first_channel_at = val;
+      }
       while (p < val + size && d[p] != 0) {
         while (p < val + size && d[p] != 0) ++p;
         p += 1 + 16;

@@ -15,6 +15,8 @@ struct ImageHeader {
   int channels = 0;   // 0 when the header does not say (EXR: counted channels)
   int bit_depth = 0;  // per channel; 32 for float formats
   bool is_float = false;
+  std::string exr_first_channel;   // EXR: the first channel's name (channels are sorted by name)
+  size_t exr_first_channel_at = 0;  // and its offset in the file
 };
 
 const char* to_string(ImageFormat f);

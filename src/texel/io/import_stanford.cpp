@@ -11,6 +11,8 @@
 #include <charconv>
 #include <cmath>
 
+#include <fmt/format.h>
+
 #include "texel/core/error.h"
 #include "texel/core/log.h"
 #include "texel/io/atomic_file.h"
@@ -255,15 +257,20 @@ TexelModel load_stanford(const fs::path& dir, const LoadOptions&) {
   if (confs.size() > 1) spdlog::warn("{}: several .conf files; using {}", dir.string(), confs.front().filename().string());
   const fs::path conf = confs.front();
   std::vector<std::pair<ConfEntry, RangeScan>> scans;
+  std::vector<std::string> missing;
   std::error_code ec;
   for (const ConfEntry& e : read_conf(conf)) {
     const fs::path p = dir / e.file;
     if (!fs::exists(p, ec)) {
-      spdlog::info("{}: {} is listed in {} but not present; skipped", dir.string(), e.file, conf.filename().string());
+      missing.push_back(e.file);
       continue;
     }
     scans.emplace_back(e, read_range_ply(p));
   }
+  // A subset of a scan repository is usable; say once what it lacks rather than skip silently.
+  if (!missing.empty() && !scans.empty())
+    spdlog::warn("{}: {} of the scans it lists {} not present and left out: {}", conf.string(), missing.size(),
+                 missing.size() == 1 ? "is" : "are", fmt::format("{}", fmt::join(missing, ", ")));
   if (scans.empty()) failf(conf, "none of the {} listed scans is present", read_conf(conf).size());
   // One standoff for every scan; pushed back only if some point would be behind the sensor.
   double zmax = -1e300;

@@ -12,6 +12,10 @@
 
 namespace texel {
 
+// The farthest a sensor or point may lie from the world origin, in metres, on any axis: the GPU
+// works in float world coordinates (ECEF and UTM coordinates, up to ~1e7 m, fit).
+inline constexpr double kMaxWorldCoordinate = 1e8;
+
 // One-sigma range noise: sigma0 + sigma1 r^2, plus the sampling term r theta / sqrt(12).
 struct RangeNoise {
   double sigma0 = 0.002, sigma1 = 0.0015;

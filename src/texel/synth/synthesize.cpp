@@ -12,6 +12,7 @@
 #include "texel/core/lens.h"
 #include "texel/core/log.h"
 #include "texel/io/atomic_file.h"
+#include "texel/io/dataset.h"
 #include "texel/io/image_io.h"
 #include "texel/io/json_write.h"
 #include "texel/synth/rng.h"
@@ -319,6 +320,18 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
   write_file_atomic(root / "transforms.json", top.dump(2));
   write_file_atomic(root / "transforms_test.json", tests.dump(2));
   write_file_atomic(root / "true_poses.json", truth.dump(2));
+  // Read back as any command would, before it replaces --out: options that leave no valid depth
+  // (a range limit below the scene, noise that throws every return away) or poses beyond float
+  // range are refused here rather than by the next command.
+  try {
+    (void)load_dataset(root);
+  } catch (const Error& e) {
+    std::string why = e.what();
+    for (size_t at = why.find(root.string()); at != std::string::npos; at = why.find(root.string(), at))
+      why.replace(at, root.string().size(), out.string());
+    throw Error(fmt::format("{}: these options give a dataset that texel cannot use, so nothing was written: {}",
+                            out.string(), why));
+  }
   dir.commit();
   spdlog::info("synth: wrote {}", out.string());
 }
