@@ -16,42 +16,6 @@ uniform int u_list_count;
 
 #include "accumulation_out.glsl"
 
-// Scan `id`'s triangle under the point ps (sensor axes) when drawn at LOD `level`: the coarsest whole cell at or below
-// that level containing p (model/lod.h), split as tessellate.cpp splits cells, (u,v)-(u,v+1)-(u+1,v)
-// and (u+1,v)-(u,v+1)-(u+1,v+1); corners c[] in grid samples. Returns false where the geometry
-// pass draws no triangle (the fans along coarse edges are slivers and not looked up).
-bool scan_triangle(int id, int level, vec3 ps, out ivec2 c[3], out float child_a_t, out int drawn_level) {
-  vec2 g0 = grid_position(id, ps) - 0.5;  // grid sample (u, v) sits at integer g0
-  ivec2 size0 = u_scans[id].info.zw;
-  for (int l = level; l >= 0; --l) {
-    int step = 1 << l;
-    vec2 g = g0 / float(step);
-    ivec2 size = (size0 - 1) / step + 1;  // the level's corner grid
-    if (!(g.x >= 0.0 && g.y >= 0.0 && g.x <= float(size.x - 1) && g.y <= float(size.y - 1))) continue;
-    ivec2 cell = min(ivec2(floor(g)), size - 2);
-    vec2 f = g - vec2(cell);
-    bool lower = f.x + f.y <= 1.0;
-    uint bits = cell_triangles(id, cell, l);
-    if (l > 0 && (bits & 3u) != 3u) continue;  // not whole: drawn finer
-    if ((bits & (lower ? 1u : 2u)) == 0u) return false;
-    child_a_t = cell_child_a_t(bits);
-    drawn_level = l;
-    if (lower) {
-      c[0] = cell;
-      c[1] = cell + ivec2(0, 1);
-      c[2] = cell + ivec2(1, 0);
-    } else {
-      c[0] = cell + ivec2(1, 0);
-      c[1] = cell + ivec2(0, 1);
-      c[2] = cell + ivec2(1, 1);
-    }
-    for (int j = 0; j < 3; ++j) c[j] *= step;
-    return true;
-  }
-  return false;
-}
-
-
 // What this group's scans add up to at the (sub)pixel.
 float g_best_w = 0.0, g_sum_w = 0.0;
 vec3 g_best_c = vec3(0.0), g_sum_c = vec3(0.0);

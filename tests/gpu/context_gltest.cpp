@@ -19,6 +19,31 @@ TEST(GpuContext, HeadlessGl45Core) {
   std::printf("GL renderer: %s (%s)\n", ctx->info().renderer.c_str(), ctx->info().egl_device.c_str());
 }
 
+// Contexts share their EGL display: destroying one (synth's, say) must not terminate the display
+// under another, nor unbind the other where it is current.
+TEST(GpuContext, SecondContextComesAndGoesWithoutBreakingTheFirst) {
+  auto a = gpu::create_headless_context();
+  ASSERT_TRUE(a);
+  {
+    auto b = gpu::create_headless_context();
+    ASSERT_TRUE(b);
+    a->make_current();  // b is destroyed while a is current
+  }
+  GLint major = 0;
+  glGetIntegerv(GL_MAJOR_VERSION, &major);
+  EXPECT_GE(major, 4);  // still current
+  {
+    auto c = gpu::create_headless_context();  // current now: its destruction unbinds it
+    ASSERT_TRUE(c);
+  }
+  EXPECT_NO_THROW(a->make_current());
+  GLuint tex = 0;
+  glCreateTextures(GL_TEXTURE_2D, 1, &tex);
+  glTextureStorage2D(tex, 1, GL_RGBA8, 4, 4);
+  EXPECT_EQ(glGetError(), static_cast<GLenum>(GL_NO_ERROR));
+  glDeleteTextures(1, &tex);
+}
+
 // The proxy query answers before anything is allocated: beyond the size limit no driver creates a
 // texture; llvmpipe also refuses one over 2 GiB (a 16384x16384 render target used to take about
 // 30 s to fail, and a group of many large colour images would fail to upload).

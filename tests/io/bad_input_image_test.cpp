@@ -384,4 +384,12 @@ TEST_F(BadInput, SixteenBitMaskOfSmallValuesKeepsEveryReturn) {
   frame(0)["mask_path"] = "images/a_mask.png";
   write_json();
   EXPECT_EQ(load_dataset(dir_).scans[0].valid_count(), unmasked);
+  // A 16-bit colour mask is valid where any colour channel is non-zero: (0, 0, 1) counts.
+  cv::Mat colour(12, 16, CV_16UC3, cv::Scalar(1, 0, 0));  // OpenCV's BGR: blue 1
+  colour.at<cv::Vec3w>(0, 0) = cv::Vec3w(0, 0, 0);          // one pixel masked out
+  std::vector<uchar> buf;
+  ASSERT_TRUE(cv::imencode(".png", colour, buf));
+  write_text("images/a_mask.png", std::string(buf.begin(), buf.end()));
+  const TexelModel m = load_dataset(dir_);
+  EXPECT_EQ(m.scans[0].valid_count(), unmasked - 1);
 }

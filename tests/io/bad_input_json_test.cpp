@@ -1,6 +1,7 @@
 // Broken transforms.json / transforms_test.json: each refused with a short message naming the
 // file and the problem, through `texel info`.
 #include <fstream>
+#include <limits>
 
 #include "bad_input_fixture.h"
 #include "texel/io/dataset.h"
@@ -170,17 +171,25 @@ TEST_F(BadInput, PosesAndRangesBeyondFloatRangeAreRefused) {
   frame(1)["transform_matrix"][0][3] = 1e300;
   write_json();
   expect_refused(info(), "transforms.json", {"beyond"});
+  // Depth beyond that is a "no return" sentinel (FLT_MAX, 3e38): read as no return, with a warning.
   SetUp();
-  save_exr(dir_ / "depth" / "a.exr", ImageF(16, 12, 1, 3e38f));  // a "no return" sentinel some tools write
-  expect_refused(info(), "a.exr", {"beyond"});
+  save_exr(dir_ / "depth" / "a.exr", ImageF(16, 12, 1, 3e38f));
+  test::CmdResult r = info();
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("beyond"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("a.exr"), std::string::npos) << r.err;
+  save_exr(dir_ / "depth" / "b.exr", ImageF(16, 12, 1, std::numeric_limits<float>::max()));
+  expect_refused(info(), "ds", {"no scan has a valid depth sample"});
+  // UTM-sized coordinates load, with a warning about float precision there.
   SetUp();
   for (size_t i = 0; i < 2; ++i) {
     frame(i)["transform_matrix"][0][3] = 5.0e5;
     frame(i)["transform_matrix"][1][3] = 5.2e6;
   }
   write_json();
-  const test::CmdResult r = info();
+  r = info();
   EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("float coordinates resolve"), std::string::npos) << r.err;
 }
 
 TEST_F(BadInput, TrajectoryOptionOutsideRedwoodIsRefused) {

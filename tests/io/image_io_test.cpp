@@ -51,6 +51,9 @@ TEST(ImageIo, ExrDepthInAChannelNamedZLoads) {
   const DepthImage d = load_depth(dir / "z.exr", std::nullopt);
   EXPECT_EQ(d.values.at(0, 0), 1.75f);
   EXPECT_EQ(d.values.at(3, 2), 1.75f);
+  bytes[name] = 'R';  // OpenCV alone would make a lone R a 3-channel colour image
+  write_file_atomic(dir / "r.exr", bytes);
+  EXPECT_EQ(load_depth(dir / "r.exr", std::nullopt).values.at(1, 1), 1.75f);
   // A longer name cannot be renamed in place: refused, naming the channel, not read as no returns.
   // (The attribute's size grows with the name; the chunk offsets after the header are not moved,
   // but the name is checked before the image data is read.)

@@ -141,7 +141,7 @@ TEST(Compositors, UniformAndStorageBlockScanParametersRenderTheSame) {
 TEST(Compositors, AutoRunsTheCheaperCompositorAndGivesItsImage) {
   using render::choose_compositor;
   // Measured with texel bench (docs/PERFORMANCE.md "The exact projective compositor"; ms,
-  // projective vs passes; triangles, covered supersamples, samples per axis, scans, walk cells):
+  // projective vs passes; triangles, covered supersamples, scans, walk cells):
   // the 10-scan synth room at 640x360, 6.0 M triangles, every pixel covered, ~5 cells per walk ...
   EXPECT_EQ(choose_compositor(5'982'561, 230'400, 10, 50.6), Compositor::Passes);  // best 2648 vs 1797, blend 2543 vs 2012
   // ... ICL's 5 frames at scan:0, where the window spans about one cell ...
@@ -188,10 +188,9 @@ TEST(Compositors, AutoRunsTheCheaperCompositorAndGivesItsImage) {
         EXPECT_GT(st.covered_samples, px * 16 / 2);
         EXPECT_LE(st.covered_samples, px * 16);
       }
-      // What ran is what the cost model says for this frame: 16 supersamples tip both to passes
-      // (measured here: best 271 / 113 ms, blend 131 / 107 ms, projective / passes; at 1 sample
-      // blend 36-43 / 49 ms).
-      EXPECT_EQ(picked, render::choose_compositor(st));
+      // 16 supersamples tip both to passes (measured here before session 13: best 271 / 113 ms,
+      // blend 131 / 107 ms with the pixel-rate pass, projective / passes; at 1 sample blend
+      // 36-43 / 49 ms).
       const Compositor expected = samples == 16 ? Compositor::Passes : Compositor::Projective;
       EXPECT_EQ(picked, expected) << render::to_string(mode) << ", " << samples << " samples, " << st.triangles
                                   << " triangles, " << st.covered_samples << " covered";

@@ -49,7 +49,8 @@ class EglContext final : public Context {
     retain_display(display_);
   }
   ~EglContext() override {
-    eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+    // Another context of this process may be the current one: leave it bound.
+    if (eglGetCurrentContext() == ctx_) eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
     eglDestroyContext(display_, ctx_);
     release_display(display_, true);
   }

@@ -1,6 +1,7 @@
 #include "texel/io/dataset.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include <spdlog/spdlog.h>
 
@@ -69,6 +70,7 @@ void check_has_returns(const TexelModel& m, const fs::path& path) {
 // renderer works in float world coordinates, so a pose of 1e300 m or depth values of 3e38 (a
 // "no return" sentinel some tools write) would become inf there and draw nothing.
 void check_world_extent(const TexelModel& m, const fs::path& path) {
+  double widest = 0;
   for (const TexelImage& s : m.scans) {
     float far = 0;
     for (float r : s.range)
@@ -80,7 +82,14 @@ void check_world_extent(const TexelModel& m, const fs::path& path) {
                    "that texel accepts (the GPU's float coordinates)",
             reach, s.sensor_origin().cwiseAbs().maxCoeff(), far, kMaxWorldCoordinate);
     }
+    widest = std::max(widest, reach);
   }
+  // Float resolves 2^-24 of a coordinate: 0.3 m at UTM's 5e6 m. Such models load, but render blurred.
+  constexpr double kPrecise = 1e5;
+  if (widest > kPrecise)
+    spdlog::warn("{}: points lie up to {:.3g} m from the world origin, where the renderer's float coordinates resolve "
+                 "only {:.2g} m: move the origin near the scans (subtract a common offset from the poses) for sharp renders",
+                 path.string(), widest, widest * std::ldexp(1.0, -24));
 }
 
 }  // namespace

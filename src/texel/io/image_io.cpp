@@ -25,6 +25,7 @@
 
 #include "texel/core/error.h"
 #include "texel/io/atomic_file.h"
+#include "texel/model/texel_image.h"
 
 namespace fs = std::filesystem;
 
@@ -325,13 +326,13 @@ DepthImage load_depth(const fs::path& p, std::optional<double> scale, int channe
   check_depth_header(p, h, channels);
   if (scale && !(std::isfinite(*scale) && *scale > 0)) failf(p, "depth scale must be finite and > 0, got {}", *scale);
   if (h.format == ImageFormat::Exr && channels == 1 && h.channels == 1) {
-    // OpenCV decodes a lone EXR channel only as Y, R, G or B and any other as zeros; depth is often
-    // named Z (OpenEXR's convention) or after a render pass.
+    // OpenCV reads a lone EXR channel as one channel only when it is named Y: R, G or B make it a
+    // colour image, Z decodes as zeros, other names fail. Depth is often named Z (OpenEXR's
+    // convention), so any single-letter name is read as Y.
     const std::string& name = h.exr_first_channel;
-    if (name != "Y" && name != "R" && name != "G" && name != "B") {
+    if (name != "Y") {
       if (name.size() != 1)
-        failf(p, "its only channel is named '{}'; texel reads a depth EXR's channel named Z, Y, R or another single "
-                 "letter",
+        failf(p, "its only channel is named '{}'; texel reads a depth EXR's channel named Z, Y or another single letter",
               name);
       l.bytes[h.exr_first_channel_at] = 'Y';  // same length, so the file's offsets still hold
     }
@@ -352,11 +353,24 @@ DepthImage load_depth(const fs::path& p, std::optional<double> scale, int channe
   }
   if (channels == 3) cv::cvtColor(m, m, cv::COLOR_BGR2RGB);  // OpenCV decodes EXR as BGR
   d.values = ImageF(m.cols, m.rows, channels);
-  size_t returns = 0, lost = 0;  // samples with a value, and those the scale made invalid
+  size_t returns = 0, lost = 0, beyond = 0;  // samples with a value, those the scale made invalid, sentinels
+  const float no_return = channels == 1 ? 0.0f : std::numeric_limits<float>::quiet_NaN();
   auto scaled = [&](double raw) {
-    const float v = static_cast<float>(raw * s);
     ++returns;
-    if (!(std::isfinite(v) && v != 0.0f)) ++lost;  // overflow to infinity or underflow to 0
+    // A value beyond any world texel accepts (kMaxWorldCoordinate) is a "no return" sentinel such as
+    // FLT_MAX or 3e38, not a distance; one the scale puts there is the scale's fault. Both are
+    // checked in double, before the cast to float could overflow.
+    if (!(std::abs(raw) <= kMaxWorldCoordinate)) {
+      ++beyond;
+      return no_return;
+    }
+    const double metres = raw * s;
+    if (!(std::abs(metres) <= kMaxWorldCoordinate)) {
+      ++lost;
+      return no_return;
+    }
+    const float v = static_cast<float>(metres);
+    if (!(std::isfinite(v) && v != 0.0f)) ++lost;  // underflow to 0
     return v;
   };
   for (int y = 0; y < m.rows; ++y) {
@@ -374,10 +388,14 @@ DepthImage load_depth(const fs::path& p, std::optional<double> scale, int channe
       }
     }
   }
+  if (beyond > 0)
+    spdlog::warn("{}: {} of its {} depth values lie beyond {:.0g} m (a \"no return\" sentinel?) and are read as no "
+                 "return",
+                 p.string(), beyond, returns, kMaxWorldCoordinate);
   if (lost > 0)
-    spdlog::warn("{}: the depth scale {} m per unit turns {} of its {} depth values into invalid ones (beyond float range "
+    spdlog::warn("{}: the depth scale {} m per unit turns {} of its {} depth values into invalid ones (beyond {:.0g} m "
                  "or 0){}: check depth_unit_scale_factor",
-                 p.string(), s, lost, returns, lost == returns ? ", the scan has no returns" : "");
+                 p.string(), s, lost, returns, kMaxWorldCoordinate, lost == returns ? ", the scan has no returns" : "");
   return d;
 }
 
@@ -385,12 +403,15 @@ ImageU8 load_mask(const fs::path& p) {
   Loaded l = read_and_probe(p);
   cv::Mat m;
   if (l.header.bit_depth > 8 || l.header.is_float) {
-    // Non-zero is valid at any bit depth: a 16-bit mask of 255 must not be rounded down to 0.
+    // Non-zero is valid at any bit depth (a 16-bit mask of 255 must not be rounded down to 0): a
+    // pixel is valid where its grey channel, or any colour channel, is non-zero; alpha is ignored.
     m = decode(p, l, cv::IMREAD_UNCHANGED);
-    if (m.channels() == 4) cv::cvtColor(m, m, cv::COLOR_BGRA2GRAY);
-    else if (m.channels() == 3) cv::cvtColor(m, m, cv::COLOR_BGR2GRAY);
-    else if (m.channels() != 1) failf(p, "mask with {} channels", m.channels());
-    m = (m != 0);
+    std::vector<cv::Mat> planes;
+    cv::split(m, planes);
+    const size_t colours = planes.size() >= 3 ? 3 : 1;  // grey (+ alpha) or colour (+ alpha)
+    cv::Mat valid = planes[0] != 0;
+    for (size_t c = 1; c < colours; ++c) valid |= planes[c] != 0;
+    m = valid;
   } else {
     m = decode(p, l, cv::IMREAD_GRAYSCALE);
   }

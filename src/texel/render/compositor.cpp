@@ -1,7 +1,6 @@
 #include "texel/render/compositor.h"
 
 #include <algorithm>
-#include <cmath>
 
 #include "texel/core/error.h"
 #include "texel/render/fragment_lists.h"
@@ -67,12 +66,12 @@ Compositor choose_compositor(size_t triangles, size_t covered_samples, int scans
   // ~kCell per million supersamples x further cells walked (walk_cells: the drawn scans' estimate,
   // ScanChoice::walk_cells, summed), plus ~kFixed ms for its full-screen passes. The same for best
   // and blend at every sample count since blend's pixel-rate pass went (session 13).
-  constexpr double kTriangle = 290.0, kFixed = 10.0, k_search = 210.0, k_cell = 150.0;
+  constexpr double kTriangle = 290.0, kFixed = 10.0, kSearch = 210.0, kCell = 150.0;
   const double c = 1e-6 * static_cast<double>(covered_samples);
   const double n = std::max(0, scans_drawn);
   const double further = std::max(0.0, walk_cells - n);
   const double passes_extra = kTriangle * 1e-6 * static_cast<double>(triangles);
-  const double projective_extra = k_search * c * n + k_cell * c * further + kFixed;
+  const double projective_extra = kSearch * c * n + kCell * c * further + kFixed;
   return projective_extra < passes_extra ? Compositor::Projective : Compositor::Passes;
 }
 

@@ -327,7 +327,7 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
     (void)load_dataset(root);
   } catch (const Error& e) {
     std::string why = e.what();
-    for (size_t at = why.find(root.string()); at != std::string::npos; at = why.find(root.string(), at))
+    for (size_t at = why.find(root.string()); at != std::string::npos; at = why.find(root.string(), at + out.string().size()))
       why.replace(at, root.string().size(), out.string());
     throw Error(fmt::format("{}: these options give a dataset that texel cannot use, so nothing was written: {}",
                             out.string(), why));
