@@ -67,22 +67,26 @@ void check_has_returns(const TexelModel& m, const fs::path& path) {
 }
 
 // Every importer's poses and ranges must keep the points within float range of the origin: the
-// renderer works in float world coordinates, so a pose of 1e300 m or depth values of 3e38 (a
-// "no return" sentinel some tools write) would become inf there and draw nothing.
+// renderer works in float world coordinates, so a pose of 1e300 m would become inf there and draw
+// nothing. Read from m.bounds (TexelModel::finalize, which already visits every point); the scans
+// are searched only to name the one at fault.
 void check_world_extent(const TexelModel& m, const fs::path& path) {
-  double widest = 0;
-  for (const TexelImage& s : m.scans) {
-    float far = 0;
-    for (float r : s.range)
-      if (is_return(r)) far = std::max(far, r);
-    const double reach = s.sensor_origin().cwiseAbs().maxCoeff() + static_cast<double>(far);
-    if (!(reach <= kMaxWorldCoordinate)) {
-      const fs::path where = s.depth_path.empty() ? path / s.name : s.depth_path;
-      failf(where, "points reach {:.3g} m from the origin (sensor at {:.3g} m, ranges up to {:.3g} m), beyond the {:.0g} m "
-                   "that texel accepts (the GPU's float coordinates)",
-            reach, s.sensor_origin().cwiseAbs().maxCoeff(), far, kMaxWorldCoordinate);
+  double widest = m.bounds.empty() ? 0.0 : std::max(m.bounds.lo.cwiseAbs().maxCoeff(), m.bounds.hi.cwiseAbs().maxCoeff());
+  for (const TexelImage& s : m.scans) widest = std::max(widest, s.sensor_origin().cwiseAbs().maxCoeff());
+  if (!(widest <= kMaxWorldCoordinate)) {
+    for (const TexelImage& s : m.scans) {
+      float far = 0;
+      for (float r : s.range)
+        if (is_return(r)) far = std::max(far, r);
+      const double reach = s.sensor_origin().cwiseAbs().maxCoeff() + static_cast<double>(far);
+      if (!(reach <= kMaxWorldCoordinate))
+        failf(s.depth_path.empty() ? path / s.name : s.depth_path,
+              "points reach {:.3g} m from the origin (sensor at {:.3g} m, ranges up to {:.3g} m), beyond the {:.0g} m "
+              "that texel accepts (the GPU's float coordinates)",
+              reach, s.sensor_origin().cwiseAbs().maxCoeff(), far, kMaxWorldCoordinate);
     }
-    widest = std::max(widest, reach);
+    failf(path, "points reach {:.3g} m from the origin, beyond the {:.0g} m that texel accepts (the GPU's float coordinates)",
+          widest, kMaxWorldCoordinate);
   }
   // Float resolves 2^-24 of a coordinate: 0.3 m at UTM's 5e6 m. Such models load, but render blurred.
   constexpr double kPrecise = 1e5;
@@ -105,8 +109,8 @@ TexelModel load_dataset(const fs::path& path, const LoadOptions& opts) {
       if (m.scans.empty()) fail(path, "dataset has no scans");
       check_tessellable(m, path);
       check_has_returns(m, path);
-      check_world_extent(m, path);
       m.finalize();
+      check_world_extent(m, path);
       return m;
     }
   fail(path, "unknown format " + fmt);
