@@ -121,7 +121,14 @@ TEST_F(BadInput, AbsurdIntrinsicsAreRefused) {
   EXPECT_NE(r.err.find("a.exr: the depth scale 1e+300 m per unit turns 192 of its 192 depth values into invalid ones"),
             std::string::npos)
       << r.err;
-  EXPECT_NE(r.err.find("depth_unit_scale_factor"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("depth_unit_scale_factor: the scan contributes nothing"), std::string::npos) << r.err;
+  EXPECT_EQ(lines(r.err), 1u) << r.err;
+  // The same scale on every scan: one error line naming a file and the scale, not a warning per scan.
+  for (auto& fr : j_["frames"]) fr["depth_unit_scale_factor"] = 1e308;
+  write_json();
+  const CmdResult all = info();
+  expect_refused(all, "no scan has a valid depth sample", {"a.exr: the depth scale 1e+308 m per unit", "depth_unit_scale_factor"});
+  EXPECT_EQ(lines(all.err), 1u) << all.err;
 }
 
 TEST_F(BadInput, AbsurdDistortionIsRefused) {

@@ -333,18 +333,22 @@ TEST(ImageDecoders, SamePixelsAsOpenCv) {
     ASSERT_EQ(img.h, rgb.rows);
     ASSERT_EQ(img.c, 3);
     EXPECT_EQ(std::memcmp(img.data.data(), rgb.data, img.data.size()), 0);
+    // As a mask, a pixel is valid where any colour channel (alpha aside) is non-zero, at any bit depth.
     const ImageU8 mask = load_mask(p);
-    cv::Mat gray = cv::imdecode(buf, cv::IMREAD_GRAYSCALE);
-    if (CV_MAT_DEPTH(c.type) == CV_16U) {  // a 16-bit mask is valid where non-zero
-      cv::Mat g16;
-      cv::cvtColor(cv::imdecode(buf, cv::IMREAD_UNCHANGED), g16, cv::COLOR_BGR2GRAY);
-      gray = (g16 != 0);
-    }
-    ASSERT_EQ(mask.w, gray.cols);
-    int worst = 0;  // OpenCV may convert colour to grey after decoding (rounding), libpng while
-    for (int y = 0; y < gray.rows; ++y)
-      for (int x = 0; x < gray.cols; ++x) worst = std::max(worst, std::abs(int(mask.at(x, y)) - int(gray.at<uchar>(y, x))));
-    EXPECT_LE(worst, 1);
+    const cv::Mat raw = cv::imdecode(buf, cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(mask.w, raw.cols);
+    size_t wrong = 0, valid = 0;
+    for (int y = 0; y < raw.rows; ++y)
+      for (int x = 0; x < raw.cols; ++x) {
+        bool any = false;
+        for (int ch = 0; ch < std::min(raw.channels(), 3); ++ch)
+          any |= (raw.depth() == CV_16U ? raw.ptr<uint16_t>(y)[x * raw.channels() + ch]
+                                        : raw.ptr<uint8_t>(y)[x * raw.channels() + ch]) != 0;
+        wrong += any != (mask.at(x, y) != 0);
+        valid += any;
+      }
+    EXPECT_EQ(wrong, 0u);
+    EXPECT_GT(valid, 0u);
   }
   // 16-bit depth keeps its values.
   cv::Mat d(12, 16, CV_16UC1);
@@ -392,4 +396,10 @@ TEST_F(BadInput, SixteenBitMaskOfSmallValuesKeepsEveryReturn) {
   write_text("images/a_mask.png", std::string(buf.begin(), buf.end()));
   const TexelModel m = load_dataset(dir_);
   EXPECT_EQ(m.scans[0].valid_count(), unmasked - 1);
+  // The same rule at 8 bits: (0, 0, 1) is valid, though OpenCV's grey of it rounds to 0.
+  cv::Mat colour8(12, 16, CV_8UC3, cv::Scalar(1, 0, 0));
+  colour8.at<cv::Vec3b>(0, 0) = cv::Vec3b(0, 0, 0);
+  ASSERT_TRUE(cv::imencode(".png", colour8, buf));
+  write_text("images/a_mask.png", std::string(buf.begin(), buf.end()));
+  EXPECT_EQ(load_dataset(dir_).scans[0].valid_count(), unmasked - 1);
 }

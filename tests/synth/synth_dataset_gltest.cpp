@@ -204,6 +204,13 @@ TEST(SynthCli, WritesADatasetThatInfoLoads) {
     EXPECT_EQ(std::count(e.err.begin(), e.err.end(), '\n'), 1) << e.err;
     EXPECT_FALSE(fs::exists(dir / "x")) << scans;
   }
+  {  // a scan that does not exist is refused with no pose error too
+    const auto e = test::run_cli("synth --out " + test::shell_quote((dir / "x").string()) +
+                                 " --scans 2 --test-views 0 --color-size 32x24 --depth-size 16x12 --pose-error-scans 9");
+    EXPECT_EQ(e.code, 1) << e.err;
+    EXPECT_NE(e.err.find("--pose-error-scans 9: there are 2 scans"), std::string::npos) << e.err;
+    EXPECT_FALSE(fs::exists(dir / "x"));
+  }
   const auto missing = test::run_cli("synth --out " + test::shell_quote((dir / "y").string()) + " --scene /nonexistent.gltf");
   EXPECT_EQ(missing.code, 1);
   EXPECT_NE(missing.err.find("/nonexistent.gltf"), std::string::npos) << missing.err;

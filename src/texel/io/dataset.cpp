@@ -54,16 +54,23 @@ void check_tessellable(const TexelModel& m, const fs::path& path) {
 }
 
 // A scan without a single valid depth sample contributes nothing: one warning each, naming its
-// depth file; a dataset where no scan has one cannot show anything, an error.
+// depth file (and the loader's reason, when it knows one); a dataset where no scan has one cannot
+// show anything: one error line, with the first scan's reason rather than a warning per scan.
 void check_has_returns(const TexelModel& m, const fs::path& path) {
   const auto has_returns = [](const TexelImage& s) {
     return std::any_of(s.range.begin(), s.range.end(), [](float r) { return is_return(r); });
   };
-  if (std::none_of(m.scans.begin(), m.scans.end(), has_returns)) fail(path, "no scan has a valid depth sample");
+  const auto where = [](const TexelImage& s) { return (s.depth_path.empty() ? fs::path(s.name) : s.depth_path).string(); };
+  if (std::none_of(m.scans.begin(), m.scans.end(), has_returns)) {
+    const auto told = std::find_if(m.scans.begin(), m.scans.end(), [](const TexelImage& s) { return !s.no_returns_reason.empty(); });
+    if (told == m.scans.end()) fail(path, "no scan has a valid depth sample");
+    failf(path, "no scan has a valid depth sample: {}: {}", where(*told), told->no_returns_reason);
+  }
   for (const TexelImage& s : m.scans)
     if (!has_returns(s))
-      spdlog::warn("{}: no valid depth sample (every value is 0, invalid or masked): the scan contributes nothing",
-                   (s.depth_path.empty() ? fs::path(s.name) : s.depth_path).string());
+      spdlog::warn("{}: {}: the scan contributes nothing", where(s),
+                   s.no_returns_reason.empty() ? "no valid depth sample (every value is 0, invalid or masked)"
+                                               : s.no_returns_reason);
 }
 
 // Every importer's poses and ranges must keep the points within float range of the origin: the

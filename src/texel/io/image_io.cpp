@@ -392,29 +392,26 @@ DepthImage load_depth(const fs::path& p, std::optional<double> scale, int channe
     spdlog::warn("{}: {} of its {} depth values lie beyond {:.0g} m (a \"no return\" sentinel?) and are read as no "
                  "return",
                  p.string(), beyond, returns, kMaxWorldCoordinate);
-  if (lost > 0)
-    spdlog::warn("{}: the depth scale {} m per unit turns {} of its {} depth values into invalid ones (beyond {:.0g} m "
-                 "or 0){}: check depth_unit_scale_factor",
-                 p.string(), s, lost, returns, kMaxWorldCoordinate, lost == returns ? ", the scan has no returns" : "");
+  const std::string what = fmt::format("the depth scale {} m per unit turns {} of its {} depth values into invalid ones "
+                                       "(beyond {:.0g} m or 0)",
+                                       s, lost, returns, kMaxWorldCoordinate);
+  if (lost > 0 && lost == returns) d.void_reason = what + ": check depth_unit_scale_factor";
+  else if (lost > 0) spdlog::warn("{}: {}: check depth_unit_scale_factor", p.string(), what);
   return d;
 }
 
 ImageU8 load_mask(const fs::path& p) {
   Loaded l = read_and_probe(p);
-  cv::Mat m;
-  if (l.header.bit_depth > 8 || l.header.is_float) {
-    // Non-zero is valid at any bit depth (a 16-bit mask of 255 must not be rounded down to 0): a
-    // pixel is valid where its grey channel, or any colour channel, is non-zero; alpha is ignored.
-    m = decode(p, l, cv::IMREAD_UNCHANGED);
-    std::vector<cv::Mat> planes;
-    cv::split(m, planes);
-    const size_t colours = planes.size() >= 3 ? 3 : 1;  // grey (+ alpha) or colour (+ alpha)
-    cv::Mat valid = planes[0] != 0;
-    for (size_t c = 1; c < colours; ++c) valid |= planes[c] != 0;
-    m = valid;
-  } else {
-    m = decode(p, l, cv::IMREAD_GRAYSCALE);
-  }
+  // One rule at every bit depth: a pixel is valid where its grey channel, or any colour channel,
+  // is non-zero; alpha is ignored. (A grey conversion would round a 16-bit 255 or an 8-bit
+  // (1, 0, 0) down to 0.)
+  cv::Mat m = decode(p, l, cv::IMREAD_UNCHANGED);
+  std::vector<cv::Mat> planes;
+  cv::split(m, planes);
+  const size_t colours = planes.size() >= 3 ? 3 : 1;  // grey (+ alpha) or colour (+ alpha)
+  cv::Mat valid = planes[0] != 0;
+  for (size_t c = 1; c < colours; ++c) valid |= planes[c] != 0;
+  m = valid;
   ImageU8 img(m.cols, m.rows, 1);
   for (int y = 0; y < m.rows; ++y) std::memcpy(img.row(y), m.ptr(y), static_cast<size_t>(m.cols));
   return img;

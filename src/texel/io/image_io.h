@@ -4,6 +4,7 @@
 // naming the file.
 #include <filesystem>
 #include <optional>
+#include <string>
 
 #include "texel/core/image.h"
 #include "texel/io/image_probe.h"
@@ -17,6 +18,9 @@ struct DepthImage {
   ImageF values;        // raw values times the scale (metres); no return -> 0
   ImageFormat format = ImageFormat::Unknown;
   bool integer = false;  // 16-bit integer source
+  // Set when the scale turned every value into an invalid one (the caller reports it once, with
+  // the scan or as the dataset's error, rather than a warning here).
+  std::string void_reason;
 };
 
 // Loads a depth image. `scale`: metres per unit (default 0.001 for 16-bit, 1 for float).

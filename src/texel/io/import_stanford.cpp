@@ -270,7 +270,10 @@ TexelModel load_stanford(const fs::path& dir, const LoadOptions&) {
   // A subset of a scan repository is usable; say once what it lacks rather than skip silently.
   if (!missing.empty() && !scans.empty())
     spdlog::warn("{}: {} of the scans it lists {} not present and left out: {}", conf.string(), missing.size(),
-                 missing.size() == 1 ? "is" : "are", fmt::format("{}", fmt::join(missing, ", ")));
+                 missing.size() == 1 ? "is" : "are",
+                 missing.size() <= 4 ? fmt::format("{}", fmt::join(missing, ", "))
+                                     : fmt::format("{}, ... ({} more)", fmt::join(missing.begin(), missing.begin() + 3, ", "),
+                                                   missing.size() - 3));
   if (scans.empty()) failf(conf, "none of the {} listed scans is present", read_conf(conf).size());
   // One standoff for every scan; pushed back only if some point would be behind the sensor.
   double zmax = -1e300;

@@ -242,6 +242,7 @@ void load_depth_into(TexelImage& s, const Keys& k, const fs::path& base, const j
 
   if (model == "xyz") {
     DepthImage d = load_depth(s.depth_path, scale, 3);
+    s.no_returns_reason = d.void_reason;
     s.grid.model = DepthModel::Xyz;
     s.grid.w = d.values.w;
     s.grid.h = d.values.h;
@@ -258,6 +259,7 @@ void load_depth_into(TexelImage& s, const Keys& k, const fs::path& base, const j
     }
   } else {
     DepthImage d = load_depth(s.depth_path, scale, 1);
+    s.no_returns_reason = d.void_reason;
     if (model == "spherical") {
       s.grid.model = DepthModel::Spherical;
       s.grid.w = d.values.w;

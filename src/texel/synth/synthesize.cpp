@@ -233,15 +233,17 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
                scene.name, scene.triangle_count(), poses.scans.size(), kc.w, kc.h, kd.w, kd.h, m, poses.tests.size());
 
   // Which scans get the pose error: checked here, where the pose set gives the scan count.
+  // An index past the last scan is refused even without a pose error (it names no scan either way).
   std::vector<bool> perturb(poses.scans.size(), false);
+  for (int k : opts.pose_error_all ? std::vector<int>{} : opts.pose_error_scans)
+    if (k >= static_cast<int>(perturb.size()))
+      bad_option(fmt::format("--pose-error-scans {}: there are {} scans (0-based)", k, perturb.size()));
   if (opts.pose_error_deg > 0 || opts.pose_error_m > 0) {
     if (opts.pose_error_all) std::fill(perturb.begin(), perturb.end(), true);
     else if (opts.pose_error_scans.empty()) std::fill(perturb.begin() + (perturb.empty() ? 0 : 1), perturb.end(), true);
-    for (int k : opts.pose_error_all ? std::vector<int>{} : opts.pose_error_scans) {
-      if (k >= static_cast<int>(perturb.size()))
-        bad_option(fmt::format("--pose-error-scans {}: there are {} scans (0-based)", k, perturb.size()));
-      perturb[k] = true;
-    }
+    for (int k : opts.pose_error_all ? std::vector<int>{} : opts.pose_error_scans) perturb[k] = true;
+  } else if (opts.pose_error_all || !opts.pose_error_scans.empty()) {
+    spdlog::warn("synth: --pose-error-scans has no effect without --pose-error");
   }
   json perturbed_scans = json::array();
   for (size_t i = 0; i < perturb.size(); ++i)
