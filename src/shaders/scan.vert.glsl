@@ -1,7 +1,7 @@
 // A scan's vertices from its range texture: gl_VertexID is the grid sample (the element buffer
 // holds each level of detail's triangles as grid sample indices, gpu_scans.cpp), a_scan the
 // scan, the base of its triangles in the a_t buffer and the level (one value per draw:
-// baseInstance = lod_instance(scan, level)). Back-projection as camera.h.
+// baseInstance = the first tile's row, gpu_scans.h TileSlice). Back-projection as camera.h.
 #include "scan_common.glsl"
 #include "scan_textures.glsl"
 

@@ -294,3 +294,37 @@ TEST(Groups, ManyGroupsOfOneSizeRenderAsOne) {
   EXPECT_NE(error_of([&] { render::Renderer r(gl(), m); }).find("TEXEL_GROUP_LAYERS"), std::string::npos);
   ::unsetenv("TEXEL_GROUP_LAYERS");
 }
+
+// Frustum culling per tile draws only the tiles in view, and what it drops is never seen: a
+// zoomed view (3x the focal length) draws under half of the scans' triangles, and its image is
+// the middle of a view three times as large with the same focal length (the same pixel rays),
+// which has every tile in view.
+TEST(Tiles, CullingDropsOnlyWhatIsOutOfView) {
+  const TexelModel m = first_scans(load_dataset(data_dir() / "open3d-icl-livingroom-5"), 3);
+  CameraView zoom = render::resize_view(m.scan_view(1), 160, 120);
+  zoom.intrinsics.fx *= 3;
+  zoom.intrinsics.fy *= 3;
+  CameraView wide = zoom;
+  wide.intrinsics.w = 3 * zoom.intrinsics.w;
+  wide.intrinsics.h = 3 * zoom.intrinsics.h;
+  wide.intrinsics.cx += zoom.intrinsics.w;
+  wide.intrinsics.cy += zoom.intrinsics.h;
+  for (const Mode mode : {Mode::Default, Mode::Blend}) {
+    render::RenderOptions o;
+    o.mode = mode;
+    o.compositor = Compositor::Passes;
+    o.lod = false;  // the level depends on what is in view
+    render::FrameStats zs, ws;
+    const auto z = render_opts(m, zoom, o, &zs);
+    const auto w = render_opts(m, wide, o, &ws);
+    ImageU8 middle(zoom.intrinsics.w, zoom.intrinsics.h, 4);
+    for (int y = 0; y < middle.h; ++y)
+      for (int x = 0; x < middle.w; ++x)
+        for (int c = 0; c < 4; ++c) middle.at(x, y, c) = w.rgba.at(x + middle.w, y + middle.h, c);
+    const double db = psnr_composited(z.rgba, middle);
+    std::printf("%s: zoomed view %zu triangles, wide view %zu; %.1f dB against the wide view's middle\n",
+                mode == Mode::Default ? "default" : "blend", zs.triangles, ws.triangles, db);
+    EXPECT_LT(zs.triangles * 2, ws.triangles);
+    EXPECT_GE(db, 45.0);
+  }
+}

@@ -98,7 +98,7 @@ const gpu::Program& scan_program(Shaders& shaders, const std::string& pass_defin
 }
 
 void draw_group(const Frame& f, const gpu::Program& program, const GroupDraw& d) {
-  if (d.count == 0) return;
+  if (d.commands == 0) return;
   f.scans.bind(*d.group);
   program.use();
   glVertexArrayElementBuffer(f.scans.vao(), d.group->elements.id());
@@ -106,7 +106,7 @@ void draw_group(const Frame& f, const gpu::Program& program, const GroupDraw& d)
   glBindBuffer(GL_DRAW_INDIRECT_BUFFER, f.commands);
   glMultiDrawElementsIndirect(GL_TRIANGLES, GL_UNSIGNED_INT,
                               reinterpret_cast<const void*>(static_cast<uintptr_t>(d.first_command) * sizeof(DrawElementsCommand)),
-                              d.count, 0);
+                              d.commands, 0);
 }
 
 }  // namespace texel::render

@@ -33,10 +33,11 @@ struct FrameUniforms {
 struct GroupDraw {
   const ScanGroup* group = nullptr;
   int offset = 0, count = 0;  // slice of the draw list
-  int first_command = 0;      // its scans' commands in the frame's indirect buffer (count of them)
+  int first_command = 0, commands = 0;  // its scans' commands in the frame's indirect buffer
 };
 
-// glMultiDrawElementsIndirect's command: one per drawn scan, baseInstance = the scan's index.
+// glMultiDrawElementsIndirect's command: one per run of neighbouring tiles in view of a drawn
+// scan, baseInstance = the run's first tile's attribute row (TileSlice::instance).
 struct DrawElementsCommand {
   GLuint count, instance_count, first_index;
   GLint base_vertex;

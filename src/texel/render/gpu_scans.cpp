@@ -53,6 +53,42 @@ TexelImage untessellable_placeholder(const TexelImage& s) {
   return p;  // theta kept: the scan's own angular pitch
 }
 
+// Appends one level's triangles (and their a_t) tile after tile, so each tile, and each run of
+// neighbouring tiles, is one contiguous slice that a draw command with its own a_t base can
+// draw; one attribute row per non-empty tile.
+void append_by_tile(const LodLevel& lv, int grid_w, const ScanBounds& b, int scan, int level, ScanTriangles& tri,
+                    std::vector<uint32_t>& indices, std::vector<float>& a_t, std::vector<int32_t>& attribs) {
+  const size_t tiles = b.tile_lo.size(), count = lv.a_t.size();
+  const auto w = static_cast<uint32_t>(grid_w);
+  std::vector<int> tile(count);
+  std::vector<size_t> start(tiles + 1, 0);
+  for (size_t t = 0; t < count; ++t) {
+    const uint32_t* v = &lv.indices[3 * t];
+    const uint32_t u0 = std::min({v[0] % w, v[1] % w, v[2] % w}), v0 = std::min({v[0] / w, v[1] / w, v[2] / w});
+    tile[t] = tile_of(b, static_cast<int>(u0), static_cast<int>(v0));
+    ++start[static_cast<size_t>(tile[t]) + 1];
+  }
+  for (size_t k = 0; k < tiles; ++k) start[k + 1] += start[k];
+  const size_t index_base = indices.size(), a_t_base = a_t.size();
+  indices.resize(index_base + 3 * count);
+  a_t.resize(a_t_base + count);
+  std::vector<size_t> next(start.begin(), start.end() - 1);
+  for (size_t t = 0; t < count; ++t) {
+    const size_t to = next[static_cast<size_t>(tile[t])]++;
+    std::copy_n(&lv.indices[3 * t], 3, &indices[index_base + 3 * to]);
+    a_t[a_t_base + to] = lv.a_t[t];
+  }
+  tri.tiles.assign(tiles, TileSlice{});
+  for (size_t k = 0; k < tiles; ++k) {
+    TileSlice& ts = tri.tiles[k];
+    ts.first_index = static_cast<GLuint>(index_base + 3 * start[k]);
+    ts.index_count = static_cast<GLuint>(3 * (start[k + 1] - start[k]));
+    if (ts.index_count == 0) continue;
+    ts.instance = static_cast<GLuint>(attribs.size() / 4);
+    attribs.insert(attribs.end(), {scan, static_cast<int32_t>(a_t_base + start[k]), level, 0});
+  }
+}
+
 }  // namespace
 
 ScanGpu scan_params(const TexelImage& s, int layer, int index, int group) {
@@ -178,8 +214,8 @@ GpuScans::GpuScans(const TexelModel& model, const std::vector<int>& no_evidence)
   memory_.assign(n, ScanMemory{});
   bounds_.assign(n, ScanBounds{});
   std::vector<float> a_t;  // every scan's surviving triangles, group by group, level by level
-  // Per scan and level (lod_instance): index, triangle base, level, unused.
-  std::vector<int32_t> attribs(4 * kMaxLodLevels * std::max<size_t>(1, n), 0);
+  // Per tile of each scan and level (TileSlice::instance): scan index, triangle base, level, unused.
+  std::vector<int32_t> attribs;
   double sigma_ref = std::numeric_limits<double>::infinity();
   for (const Key& key : order) {
     const std::vector<int>& all = by_key[key];
@@ -242,6 +278,8 @@ GpuScans::GpuScans(const TexelModel& model, const std::vector<int>& no_evidence)
         }
         ScanMemory& mem = memory_[static_cast<size_t>(index)];
         mem.textures += samples * (4 + 4 + (g.rays ? 16 : 0));
+        ScanBounds& bounds = bounds_[static_cast<size_t>(index)];
+        bounds = scan_bounds(s, normals, g.levels);
         const std::vector<LodLevel> lod = build_lod(s, g.levels, &free_space);
         TEXEL_CHECK(static_cast<int>(lod.size()) == g.levels, "LOD levels of one group must agree");
         for (int L = 0; L < g.levels; ++L) {
@@ -252,15 +290,10 @@ GpuScans::GpuScans(const TexelModel& model, const std::vector<int>& no_evidence)
           ScanTriangles& tri = g.triangles[static_cast<size_t>(layer)][static_cast<size_t>(L)];
           tri.first_index = static_cast<GLuint>(indices.size());
           tri.triangle_base = static_cast<GLuint>(a_t.size());
-          indices.insert(indices.end(), lv.indices.begin(), lv.indices.end());
-          a_t.insert(a_t.end(), lv.a_t.begin(), lv.a_t.end());
           tri.index_count = static_cast<GLuint>(lv.indices.size());
+          append_by_tile(lv, g.grid_w, bounds, index, L, tri, indices, a_t, attribs);
           TEXEL_CHECK(a_t.size() < (size_t{1} << 31) && indices.size() < (size_t{1} << 32),
                       "too many triangles for 32-bit indices");
-          const size_t row = static_cast<size_t>(lod_instance(index, L)) * 4;
-          attribs[row] = index;
-          attribs[row + 1] = static_cast<int32_t>(tri.triangle_base);
-          attribs[row + 2] = L;
           mem.triangles += lv.indices.size() * sizeof(uint32_t) + lv.a_t.size() * sizeof(float);
           if (L == 0) mem.triangle_count = lv.a_t.size();
         }
@@ -270,8 +303,7 @@ GpuScans::GpuScans(const TexelModel& model, const std::vector<int>& no_evidence)
                             s.color.data.data());
         params[index] = scan_params(s, layer, index, static_cast<int>(groups_.size()));
         mem.textures += static_cast<size_t>(g.color_w) * g.color_h * 4 * 4 / 3;
-        mem.params = sizeof(ScanGpu) + kMaxLodLevels * 4 * sizeof(int32_t);
-        bounds_[static_cast<size_t>(index)] = scan_bounds(s, normals, g.levels);
+        mem.params = sizeof(ScanGpu) + g.levels * bounds.tile_lo.size() * 4 * sizeof(int32_t);
         sigma_ref = std::min(sigma_ref, s.noise.total(model.r_1, s.theta));
       }
       glGenerateTextureMipmap(g.color.id());
@@ -297,6 +329,7 @@ GpuScans::GpuScans(const TexelModel& model, const std::vector<int>& no_evidence)
   glNamedBufferStorage(triangle_a_t_.id(), static_cast<GLsizeiptr>(a_t.size() * sizeof(float)), a_t.data(), 0);
   triangle_a_t_texture_ = gpu::make_texture(GL_TEXTURE_BUFFER);
   glTextureBuffer(triangle_a_t_texture_.id(), GL_R32F, triangle_a_t_.id());
+  if (attribs.empty()) attribs.assign(4, 0);
   scan_attribs_ = gpu::make_buffer();
   glNamedBufferStorage(scan_attribs_.id(), static_cast<GLsizeiptr>(attribs.size() * sizeof(int32_t)), attribs.data(), 0);
   vao_ = gpu::make_vertex_array();

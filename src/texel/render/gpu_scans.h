@@ -25,11 +25,20 @@ struct ScanGpu {
 };
 static_assert(sizeof(ScanGpu) == 3 * 64 + 8 * 16, "ScanGpu must match the std430 layout");
 
+// One tile's slice (ScanBounds::tile_*) of a scan level's triangles. The level's triangles are
+// stored tile after tile, so a run of neighbouring tiles is one contiguous slice too.
+struct TileSlice {
+  GLuint first_index = 0;  // into the group's element buffer
+  GLuint index_count = 0;  // 0: no triangle of this level lies in the tile
+  GLuint instance = 0;     // its row of the vertex attributes (the tile's first triangle's a_t base)
+};
+
 // One scan's slice, at one level, of its group's element buffer and of the a_t buffer.
 struct ScanTriangles {
   GLuint first_index = 0;    // into the group's element buffer (indices, not bytes)
   GLuint index_count = 0;    // 3 per surviving triangle
   GLuint triangle_base = 0;  // its first triangle's place in the a_t buffer
+  std::vector<TileSlice> tiles;  // the same triangles by tile (frustum culling per tile)
 };
 
 struct ScanGroup {
@@ -51,9 +60,6 @@ struct ScanMemory {
   size_t total() const { return textures + triangles + params; }
 };
 
-// baseInstance of scan `index` at LOD `level` in a multi-draw (its row of the vertex attributes).
-inline GLuint lod_instance(int index, int level) { return static_cast<GLuint>(index * kMaxLodLevels + level); }
-
 class GpuScans {
  public:
   // Uploads every scan (the context must be current). Triangles another scan sees through are
@@ -65,7 +71,7 @@ class GpuScans {
   // Buffer texture (R32F) of a_t per surviving triangle, all scans and levels (ScanTriangles::triangle_base).
   GLuint triangle_reliability() const { return triangle_a_t_texture_.id(); }
   // Vertex array of the scan draws: attribute 0 (ivec4 scan index, triangle base, level) per
-  // instance, indexed by baseInstance = lod_instance(scan, level); draw_group sets the elements.
+  // instance, indexed by baseInstance = a TileSlice's instance; draw_group sets the elements.
   GLuint vao() const { return vao_.id(); }
   // sigma_ref of the range confidence: min over scans of sigma_i(r_1) (DESIGN.md §4).
   double sigma_ref() const { return sigma_ref_; }

@@ -76,7 +76,7 @@ struct Renderer::Impl {
     std::vector<DrawElementsCommand> cmds;
     std::vector<GroupDraw> draws;
     for (const ScanGroup& g : scans->groups()) {
-      GroupDraw d{&g, static_cast<int>(list.size()), 0, static_cast<int>(cmds.size())};
+      GroupDraw d{&g, static_cast<int>(list.size()), 0, static_cast<int>(cmds.size()), 0};
       for (size_t layer = 0; layer < g.scans.size(); ++layer) {
         const int s = g.scans[layer];
         const ScanChoice& c = choice[static_cast<size_t>(s)];
@@ -91,11 +91,13 @@ struct Renderer::Impl {
         ++stats.scans_drawn;
         stats.walk_cells += c.walk_cells;
         const ScanTriangles& t = g.triangles[layer][static_cast<size_t>(level)];
-        stats.triangles += t.index_count / 3;
-        spdlog::debug("scan {}: level {} of {}, {} triangles", s, level, g.levels, t.index_count / 3);
-        cmds.push_back({t.index_count, 1, t.first_index, 0, lod_instance(s, level)});
+        const size_t before = stats.triangles;
+        add_tile_runs(t, visible_tiles(scans->bounds()[static_cast<size_t>(s)], view), cmds, stats.triangles);
+        spdlog::debug("scan {}: level {} of {}, {} of {} triangles in view", s, level, g.levels,
+                      stats.triangles - before, t.index_count / 3);
       }
       d.count = static_cast<int>(list.size()) - d.offset;
+      d.commands = static_cast<int>(cmds.size()) - d.first_command;
       draws.push_back(d);
     }
     if (cmds.empty()) cmds.push_back({});
@@ -104,6 +106,25 @@ struct Renderer::Impl {
     upload(draw_list, draw_list_capacity, list);
     upload(scan_levels, scan_levels_capacity, levels);
     return draws;
+  }
+
+  // One command per run of neighbouring tiles in view (empty tiles neither start nor break a run:
+  // their slices are empty, so the run stays contiguous).
+  static void add_tile_runs(const ScanTriangles& t, const std::vector<uint8_t>& visible,
+                            std::vector<DrawElementsCommand>& cmds, size_t& triangles) {
+    bool open = false;
+    for (size_t k = 0; k < t.tiles.size(); ++k) {
+      const TileSlice& ts = t.tiles[k];
+      if (!visible[k]) {
+        open = open && ts.index_count == 0;
+        continue;
+      }
+      if (ts.index_count == 0) continue;
+      triangles += ts.index_count / 3;
+      if (open) cmds.back().count += ts.index_count;
+      else cmds.push_back({ts.index_count, 1, ts.first_index, 0, ts.instance});
+      open = true;
+    }
   }
 
   // Grows `buffer` when needed and writes `data` to its start.

@@ -1,10 +1,13 @@
 #include "texel/render/scan_select.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <set>
 
+#include "texel/model/lod.h"
 #include "texel/model/reliability.h"
 #include "texel/render/renderer.h"
 
@@ -47,6 +50,16 @@ struct Frustum {
   }
 };
 
+// The corners of a world box in camera axes.
+std::array<Vec3d, 8> box_corners(const Vec3d& lo, const Vec3d& hi, const Mat4d& cam_from_world) {
+  std::array<Vec3d, 8> corners;
+  for (int j = 0; j < 8; ++j) {
+    const Vec3d p((j & 1) ? hi.x() : lo.x(), (j & 2) ? hi.y() : lo.y(), (j & 4) ? hi.z() : lo.z());
+    corners[static_cast<size_t>(j)] = (cam_from_world * p.homogeneous()).head<3>();
+  }
+  return corners;
+}
+
 }  // namespace
 
 // The angle a cell at (u, v) spans: the grid's pitch, or for an xyz grid (a structured scan whose
@@ -72,6 +85,23 @@ ScanBounds scan_bounds(const TexelImage& s, const std::vector<Vec3f>& normals, i
   Vec3d normal_sum = Vec3d::Zero();
   const int w = s.grid.w, h = s.grid.h;
   const int su = std::max(1, w / 32), sv = std::max(1, h / 24);
+  b.tiles_x = std::max(1, (w - 1 + kTileCells - 1) / kTileCells);
+  b.tiles_y = std::max(1, (h - 1 + kTileCells - 1) / kTileCells);
+  static_assert(kTileCells % (1 << (kMaxLodLevels - 1)) == 0, "a level's cell must not straddle tiles");
+  b.tile_lo.assign(static_cast<size_t>(b.tiles_x) * b.tiles_y, Vec3f::Constant(std::numeric_limits<float>::infinity()));
+  b.tile_hi.assign(b.tile_lo.size(), Vec3f::Constant(-std::numeric_limits<float>::infinity()));
+  // A sample on a tile border is a corner of cells on both sides.
+  auto add_to_tiles = [&](int u, int v, const Vec3f& p) {
+    const int tx = std::min(u / kTileCells, b.tiles_x - 1), ty = std::min(v / kTileCells, b.tiles_y - 1);
+    const bool left = u % kTileCells == 0 && tx > 0 && u / kTileCells == tx;
+    const bool up = v % kTileCells == 0 && ty > 0 && v / kTileCells == ty;
+    for (int dy = up ? -1 : 0; dy <= 0; ++dy)
+      for (int dx = left ? -1 : 0; dx <= 0; ++dx) {
+        const size_t t = static_cast<size_t>(ty + dy) * b.tiles_x + (tx + dx);
+        b.tile_lo[t] = b.tile_lo[t].cwiseMin(p);
+        b.tile_hi[t] = b.tile_hi[t].cwiseMax(p);
+      }
+  };
   b.cells_per_sample = double(su) * sv;
   b.noise = s.noise;
   b.model = s.grid.model;
@@ -81,6 +111,7 @@ ScanBounds scan_bounds(const TexelImage& s, const std::vector<Vec3f>& normals, i
       const Vec3d p = (wfs * s.point_sensor(u, v).homogeneous()).head<3>();
       lo = lo.cwiseMin(p);
       hi = hi.cwiseMax(p);
+      add_to_tiles(u, v, p.cast<float>());
       const size_t i = s.index(u, v);
       if (i < normals.size()) normal_sum += rot * normals[i].cast<double>();
       if (u % su == 0 && v % sv == 0) {
@@ -107,6 +138,18 @@ ScanBounds scan_bounds(const TexelImage& s, const std::vector<Vec3f>& normals, i
     b.cone_angle = std::acos(std::clamp(min_cos, -1.0, 1.0));
   }
   return b;
+}
+
+std::vector<uint8_t> visible_tiles(const ScanBounds& b, const CameraView& view) {
+  std::vector<uint8_t> out(b.tile_lo.size(), 0);
+  const Mat4d cam_from_world = view.world_from_camera.inverse();
+  const Intrinsics& k = view.intrinsics;
+  const Frustum frustum(k, 0.02 * std::max(k.w, k.h));
+  for (size_t t = 0; t < out.size(); ++t) {
+    if (!(b.tile_lo[t].x() <= b.tile_hi[t].x())) continue;
+    out[t] = frustum.may_intersect(box_corners(b.tile_lo[t].cast<double>(), b.tile_hi[t].cast<double>(), cam_from_world));
+  }
+  return out;
 }
 
 double expected_reliability(const ScanBounds& b, const Vec3d& eye, const Vec3d& target, double eye_cell) {
@@ -140,13 +183,7 @@ std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, cons
       c.why = ScanChoice::Why::OutsideFrustum;
       continue;
     }
-    std::array<Vec3d, 8> corners;
-    for (int j = 0; j < 8; ++j) {
-      const Vec3d p((j & 1) ? b.box_max.x() : b.box_min.x(), (j & 2) ? b.box_max.y() : b.box_min.y(),
-                    (j & 4) ? b.box_max.z() : b.box_min.z());
-      corners[static_cast<size_t>(j)] = (cam_from_world * p.homogeneous()).head<3>();
-    }
-    if (!frustum.may_intersect(corners)) {
+    if (!frustum.may_intersect(box_corners(b.box_min, b.box_max, cam_from_world))) {
       c.why = ScanChoice::Why::OutsideFrustum;
       continue;
     }

@@ -4,6 +4,8 @@
 // (the coarsest whose cells stay under opts.lod_pixels output pixels at the scan's nearest
 // visible sample), and --max-scans K: the K scans of highest expected reliability for the view,
 // like the k nearest cameras of unstructured lumigraph rendering.
+#include <algorithm>
+#include <cstdint>
 #include <vector>
 
 #include "texel/model/texel_image.h"
@@ -28,7 +30,21 @@ struct ScanBounds {
   DepthModel model = DepthModel::Pinhole;
   int levels = 1;                    // LOD levels uploaded
   bool empty = true;                 // no sample with a return
+  // Tiles of kTileCells x kTileCells grid cells (the last row and column may be smaller): the
+  // world AABB of the samples on each tile's cells, border samples included, so that it holds
+  // every triangle whose cell starts in the tile at every level (a level's cells are at most
+  // 2^(kMaxLodLevels-1) cells wide and aligned to that, which divides kTileCells). Empty tiles
+  // have lo > hi.
+  int tiles_x = 1, tiles_y = 1;
+  std::vector<Vec3f> tile_lo, tile_hi;  // tiles_x * tiles_y, row-major
 };
+
+constexpr int kTileCells = 64;
+
+// The tile of a triangle whose least sample column and row are (u, v).
+inline int tile_of(const ScanBounds& b, int u, int v) {
+  return std::min(v / kTileCells, b.tiles_y - 1) * b.tiles_x + std::min(u / kTileCells, b.tiles_x - 1);
+}
 
 // normals: estimate_normals(scan) (sensor axes).
 ScanBounds scan_bounds(const TexelImage& scan, const std::vector<Vec3f>& normals, int levels);
@@ -47,6 +63,10 @@ struct ScanChoice {
 // default mode's plain z-buffer shows back faces).
 std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, const CameraView& view,
                                      const RenderOptions& opts, bool composite);
+
+// Per tile of the scan (ScanBounds::tile_*): whether its box may reach the view's frustum (the
+// same margin as select_scans); empty tiles are not visible.
+std::vector<uint8_t> visible_tiles(const ScanBounds& b, const CameraView& view);
 
 // Expected reliability of a scan for a viewer at `eye` looking at `target` (both world): the
 // agreement of the directions from the target to the scan's sensor and to the eye, times how
