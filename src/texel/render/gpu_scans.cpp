@@ -66,6 +66,11 @@ void append_by_tile(const LodLevel& lv, int grid_w, const ScanBounds& b, int sca
     const uint32_t* v = &lv.indices[3 * t];
     const uint32_t u0 = std::min({v[0] % w, v[1] % w, v[2] % w}), v0 = std::min({v[0] / w, v[1] / w, v[2] / w});
     tile[t] = tile_of(b, static_cast<int>(u0), static_cast<int>(v0));
+    // The tile's box holds the samples up to its far border: a triangle must not reach beyond
+    // (one that wrapped around a grid would).
+    const uint32_t u1 = std::max({v[0] % w, v[1] % w, v[2] % w}), v1 = std::max({v[0] / w, v[1] / w, v[2] / w});
+    TEXEL_CHECK(u1 <= (u0 / kTileCells + 1) * kTileCells && v1 <= (v0 / kTileCells + 1) * kTileCells,
+                "a triangle spans more than one tile");
     ++start[static_cast<size_t>(tile[t]) + 1];
   }
   for (size_t k = 0; k < tiles; ++k) start[k + 1] += start[k];
