@@ -6,6 +6,9 @@
 #include <map>
 #include <tuple>
 
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
 #include "texel/core/error.h"
 #include "texel/core/log.h"
 #include "texel/gpu/context.h"
@@ -53,11 +56,10 @@ TexelImage untessellable_placeholder(const TexelImage& s) {
   return p;  // theta kept: the scan's own angular pitch
 }
 
-// Appends one level's triangles (and their a_t) tile after tile, so each tile, and each run of
-// neighbouring tiles, is one contiguous slice that a draw command with its own a_t base can
-// draw; one attribute row per non-empty tile.
-void append_by_tile(const LodLevel& lv, int grid_w, const ScanBounds& b, int scan, int level, ScanTriangles& tri,
-                    std::vector<uint32_t>& indices, std::vector<float>& a_t, std::vector<int32_t>& attribs) {
+// Sorts one level's triangles (and their a_t) tile after tile, so that each tile, and each run
+// of neighbouring tiles, is one contiguous slice that a draw command with its own a_t base can
+// draw. Returns where each tile's triangles start (tiles + 1 entries).
+std::vector<size_t> sort_by_tile(LodLevel& lv, int grid_w, const ScanBounds& b) {
   const size_t tiles = b.tile_lo.size(), count = lv.a_t.size();
   const auto w = static_cast<uint32_t>(grid_w);
   std::vector<int> tile(count);
@@ -74,23 +76,88 @@ void append_by_tile(const LodLevel& lv, int grid_w, const ScanBounds& b, int sca
     ++start[static_cast<size_t>(tile[t]) + 1];
   }
   for (size_t k = 0; k < tiles; ++k) start[k + 1] += start[k];
-  const size_t index_base = indices.size(), a_t_base = a_t.size();
-  indices.resize(index_base + 3 * count);
-  a_t.resize(a_t_base + count);
+  std::vector<uint32_t> indices(3 * count);
+  std::vector<float> a_t(count);
   std::vector<size_t> next(start.begin(), start.end() - 1);
   for (size_t t = 0; t < count; ++t) {
     const size_t to = next[static_cast<size_t>(tile[t])]++;
-    std::copy_n(&lv.indices[3 * t], 3, &indices[index_base + 3 * to]);
-    a_t[a_t_base + to] = lv.a_t[t];
+    std::copy_n(&lv.indices[3 * t], 3, &indices[3 * to]);
+    a_t[to] = lv.a_t[t];
   }
-  tri.tiles.assign(tiles, TileSlice{});
-  for (size_t k = 0; k < tiles; ++k) {
-    TileSlice& ts = tri.tiles[k];
-    ts.first_index = static_cast<GLuint>(index_base + 3 * start[k]);
-    ts.index_count = static_cast<GLuint>(3 * (start[k + 1] - start[k]));
-    if (ts.index_count == 0) continue;
-    ts.instance = static_cast<GLuint>(attribs.size() / 4);
-    attribs.insert(attribs.end(), {scan, static_cast<int32_t>(a_t_base + start[k]), level, 0});
+  lv.indices = std::move(indices);
+  lv.a_t = std::move(a_t);
+  return start;
+}
+
+// What one scan's upload computes on the CPU, independent of every other scan (so scans are
+// prepared in parallel and uploaded in order).
+struct PreparedScan {
+  std::vector<float> range;    // 0 where no return
+  std::vector<int8_t> normals; // RGBA8 snorm
+  std::vector<float> rays;     // xyz grids: RGBA32F
+  ScanBounds bounds;
+  std::vector<LodLevel> lod;   // each level's triangles sorted by tile
+  std::vector<std::vector<size_t>> tile_start;  // per level: sort_by_tile
+};
+
+PreparedScan prepare_scan(const TexelImage& s, int levels, const FreeSpace& free_space, bool rays) {
+  PreparedScan p;
+  const size_t samples = static_cast<size_t>(s.grid.w) * s.grid.h;
+  p.range.resize(samples);
+  for (size_t i = 0; i < samples; ++i) p.range[i] = is_return(s.range[i]) ? s.range[i] : 0.0f;
+  const std::vector<Vec3f> normals = estimate_normals(s);
+  p.normals.assign(samples * 4, 0);
+  for (size_t i = 0; i < samples; ++i)
+    for (int c = 0; c < 3; ++c) p.normals[4 * i + c] = static_cast<int8_t>(std::lround(normals[i][c] * 127.0f));
+  if (rays) {
+    p.rays.assign(samples * 4, 0.0f);
+    for (size_t i = 0; i < samples; ++i)
+      for (int c = 0; c < 3; ++c) p.rays[4 * i + c] = s.xyz_rays[i][c];
+  }
+  p.bounds = scan_bounds(s, normals, levels);
+  p.lod = build_lod(s, levels, &free_space);
+  TEXEL_CHECK(static_cast<int>(p.lod.size()) == levels, "LOD levels of one group must agree");
+  for (LodLevel& lv : p.lod) p.tile_start.push_back(sort_by_tile(lv, s.grid.w, p.bounds));
+  return p;
+}
+
+// Uploads a prepared scan's range, normals, rays and cells into its layer of the group's textures
+// and appends its triangles (every level, tile after tile) to the group's element buffer and the
+// a_t buffer, one attribute row per non-empty tile.
+void upload_scan(ScanGroup& g, GLsizei layer, int index, const PreparedScan& p, ScanMemory& mem,
+                 std::vector<uint32_t>& indices, std::vector<float>& a_t, std::vector<int32_t>& attribs) {
+  const size_t samples = static_cast<size_t>(g.grid_w) * g.grid_h;
+  const int pad = 1 << (g.levels - 1);
+  glTextureSubImage3D(g.range.id(), 0, 0, 0, layer, g.grid_w, g.grid_h, 1, GL_RED, GL_FLOAT, p.range.data());
+  glTextureSubImage3D(g.normals.id(), 0, 0, 0, layer, g.grid_w, g.grid_h, 1, GL_RGBA, GL_BYTE, p.normals.data());
+  if (g.rays)
+    glTextureSubImage3D(g.rays.id(), 0, 0, 0, layer, g.grid_w, g.grid_h, 1, GL_RGBA, GL_FLOAT, p.rays.data());
+  mem.textures += samples * (4 + 4 + (g.rays ? 16 : 0));
+  for (int L = 0; L < g.levels; ++L) {
+    const LodLevel& lv = p.lod[static_cast<size_t>(L)];
+    const std::vector<size_t>& start = p.tile_start[static_cast<size_t>(L)];
+    glTextureSubImage3D(g.cells.id(), L, 0, 0, layer, lv.w, lv.h, 1, GL_RED_INTEGER, GL_UNSIGNED_SHORT, lv.cells.data());
+    mem.textures += static_cast<size_t>((g.grid_w + pad) >> L) * ((g.grid_h + pad) >> L) * 2;
+    ScanTriangles& tri = g.triangles[static_cast<size_t>(layer)][static_cast<size_t>(L)];
+    const size_t index_base = indices.size(), a_t_base = a_t.size();
+    tri.first_index = static_cast<GLuint>(index_base);
+    tri.triangle_base = static_cast<GLuint>(a_t_base);
+    tri.index_count = static_cast<GLuint>(lv.indices.size());
+    indices.insert(indices.end(), lv.indices.begin(), lv.indices.end());
+    a_t.insert(a_t.end(), lv.a_t.begin(), lv.a_t.end());
+    TEXEL_CHECK(a_t.size() < (size_t{1} << 31) && indices.size() < (size_t{1} << 32), "too many triangles for 32-bit indices");
+    const size_t tiles = start.size() - 1;
+    tri.tiles.assign(tiles, TileSlice{});
+    for (size_t k = 0; k < tiles; ++k) {
+      TileSlice& ts = tri.tiles[k];
+      ts.first_index = static_cast<GLuint>(index_base + 3 * start[k]);
+      ts.index_count = static_cast<GLuint>(3 * (start[k + 1] - start[k]));
+      if (ts.index_count == 0) continue;
+      ts.instance = static_cast<GLuint>(attribs.size() / 4);
+      attribs.insert(attribs.end(), {index, static_cast<int32_t>(a_t_base + start[k]), L, 0});
+    }
+    mem.triangles += lv.indices.size() * sizeof(uint32_t) + lv.a_t.size() * sizeof(float);
+    if (L == 0) mem.triangle_count = lv.a_t.size();
   }
 }
 
@@ -260,56 +327,37 @@ GpuScans::GpuScans(const TexelModel& model, const std::vector<int>& no_evidence)
       glTextureParameteri(g.color.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
       gpu::check_gl("allocating scan textures");
 
-      const size_t samples = static_cast<size_t>(g.grid_w) * g.grid_h;
       std::vector<uint32_t> indices;
       g.triangles.assign(g.scans.size(), std::vector<ScanTriangles>(static_cast<size_t>(g.levels)));
       glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-      for (GLsizei layer = 0; layer < layers; ++layer) {
-        const int index = g.scans[layer];
-        const TexelImage& s = scan(static_cast<size_t>(index));
-        std::vector<float> range(samples);
-        for (size_t i = 0; i < samples; ++i) range[i] = is_return(s.range[i]) ? s.range[i] : 0.0f;
-        glTextureSubImage3D(g.range.id(), 0, 0, 0, layer, g.grid_w, g.grid_h, 1, GL_RED, GL_FLOAT, range.data());
-        const std::vector<Vec3f> normals = estimate_normals(s);
-        std::vector<int8_t> packed(samples * 4, 0);
-        for (size_t i = 0; i < samples; ++i)
-          for (int c = 0; c < 3; ++c) packed[4 * i + c] = static_cast<int8_t>(std::lround(normals[i][c] * 127.0f));
-        glTextureSubImage3D(g.normals.id(), 0, 0, 0, layer, g.grid_w, g.grid_h, 1, GL_RGBA, GL_BYTE, packed.data());
-        if (g.rays) {
-          std::vector<float> rays(samples * 4, 0.0f);
-          for (size_t i = 0; i < samples; ++i)
-            for (int c = 0; c < 3; ++c) rays[4 * i + c] = s.xyz_rays[i][c];
-          glTextureSubImage3D(g.rays.id(), 0, 0, 0, layer, g.grid_w, g.grid_h, 1, GL_RGBA, GL_FLOAT, rays.data());
+      // Scans are prepared a few at a time in parallel (the CPU work: normals, bounds, the LOD
+      // pyramid and its discontinuity and free-space tests), then uploaded in order.
+      const auto chunk = static_cast<GLsizei>(std::clamp(2 * tbb::this_task_arena::max_concurrency(), 2, 16));
+      std::vector<PreparedScan> prepared;
+      for (GLsizei first_layer = 0; first_layer < layers; first_layer += chunk) {
+        const GLsizei chunk_end = std::min(layers, first_layer + chunk);
+        prepared.assign(static_cast<size_t>(chunk_end - first_layer), PreparedScan{});
+        tbb::parallel_for(first_layer, chunk_end, [&](GLsizei layer) {
+          prepared[static_cast<size_t>(layer - first_layer)] =
+              prepare_scan(scan(static_cast<size_t>(g.scans[layer])), g.levels, free_space, static_cast<bool>(g.rays));
+        });
+        for (GLsizei layer = first_layer; layer < chunk_end; ++layer) {
+          PreparedScan& prep = prepared[static_cast<size_t>(layer - first_layer)];
+          const int index = g.scans[layer];
+          const TexelImage& s = scan(static_cast<size_t>(index));
+          ScanMemory& mem = memory_[static_cast<size_t>(index)];
+          upload_scan(g, layer, index, prep, mem, indices, a_t, attribs);
+          const GLenum format = s.color.c == 4 ? GL_RGBA : s.color.c == 1 ? GL_RED : GL_RGB;
+          TEXEL_CHECK(s.color.c == 1 || s.color.c == 3 || s.color.c == 4, "colour must have 1, 3 or 4 channels");
+          glTextureSubImage3D(g.color.id(), 0, 0, 0, layer, g.color_w, g.color_h, 1, format, GL_UNSIGNED_BYTE,
+                              s.color.data.data());
+          params[index] = scan_params(s, layer, index, static_cast<int>(groups_.size()));
+          mem.textures += static_cast<size_t>(g.color_w) * g.color_h * 4 * 4 / 3;
+          mem.params = sizeof(ScanGpu) + g.levels * prep.bounds.tile_lo.size() * 4 * sizeof(int32_t);
+          sigma_ref = std::min(sigma_ref, s.noise.total(model.r_1, s.theta));
+          bounds_[static_cast<size_t>(index)] = std::move(prep.bounds);
+          prep = PreparedScan{};  // its memory goes before the next chunk's
         }
-        ScanMemory& mem = memory_[static_cast<size_t>(index)];
-        mem.textures += samples * (4 + 4 + (g.rays ? 16 : 0));
-        ScanBounds& bounds = bounds_[static_cast<size_t>(index)];
-        bounds = scan_bounds(s, normals, g.levels);
-        const std::vector<LodLevel> lod = build_lod(s, g.levels, &free_space);
-        TEXEL_CHECK(static_cast<int>(lod.size()) == g.levels, "LOD levels of one group must agree");
-        for (int L = 0; L < g.levels; ++L) {
-          const LodLevel& lv = lod[static_cast<size_t>(L)];
-          glTextureSubImage3D(g.cells.id(), L, 0, 0, layer, lv.w, lv.h, 1, GL_RED_INTEGER, GL_UNSIGNED_SHORT,
-                              lv.cells.data());
-          mem.textures += static_cast<size_t>((g.grid_w + pad) >> L) * ((g.grid_h + pad) >> L) * 2;
-          ScanTriangles& tri = g.triangles[static_cast<size_t>(layer)][static_cast<size_t>(L)];
-          tri.first_index = static_cast<GLuint>(indices.size());
-          tri.triangle_base = static_cast<GLuint>(a_t.size());
-          tri.index_count = static_cast<GLuint>(lv.indices.size());
-          append_by_tile(lv, g.grid_w, bounds, index, L, tri, indices, a_t, attribs);
-          TEXEL_CHECK(a_t.size() < (size_t{1} << 31) && indices.size() < (size_t{1} << 32),
-                      "too many triangles for 32-bit indices");
-          mem.triangles += lv.indices.size() * sizeof(uint32_t) + lv.a_t.size() * sizeof(float);
-          if (L == 0) mem.triangle_count = lv.a_t.size();
-        }
-        const GLenum format = s.color.c == 4 ? GL_RGBA : s.color.c == 1 ? GL_RED : GL_RGB;
-        TEXEL_CHECK(s.color.c == 1 || s.color.c == 3 || s.color.c == 4, "colour must have 1, 3 or 4 channels");
-        glTextureSubImage3D(g.color.id(), 0, 0, 0, layer, g.color_w, g.color_h, 1, format, GL_UNSIGNED_BYTE,
-                            s.color.data.data());
-        params[index] = scan_params(s, layer, index, static_cast<int>(groups_.size()));
-        mem.textures += static_cast<size_t>(g.color_w) * g.color_h * 4 * 4 / 3;
-        mem.params = sizeof(ScanGpu) + g.levels * bounds.tile_lo.size() * 4 * sizeof(int32_t);
-        sigma_ref = std::min(sigma_ref, s.noise.total(model.r_1, s.theta));
       }
       glGenerateTextureMipmap(g.color.id());
 
