@@ -15,7 +15,7 @@ struct ScanGpu {
   vec4 dist_k;    // k1 k2 k3 k4
   vec4 dist_p;    // p1 p2 1/colour_w 1/colour_h
   vec4 origin;    // depth sensor origin (world), theta
-  vec4 noise;     // sigma0 sigma1, group index (its textures), unused
+  vec4 noise;     // sigma0 sigma1, group index (its textures), the lens's fold radius (undistorted)
   vec4 id_color;  // scan-id mode colour (linear)
   ivec4 info;     // depth model, layer in its group's texture arrays, grid w, grid h
 };
@@ -91,6 +91,18 @@ vec2 color_texcoord_camera(int id, vec3 pc) {
             xy.y * radial + p.x * (r2 + 2.0 * xy.y * xy.y) + 2.0 * p.y * xy.x * xy.y);
   vec4 c = u_scans[id].color_k;
   return vec2(c.x * xy.x + c.z, c.y * xy.y + c.w) * u_scans[id].dist_p.zw;
+}
+
+// Whether world point q has a colour in scan `id` (DESIGN.md §3: a texel is a range sample with a
+// colour): in front of its colour camera, inside the lens's fold and inside the image. Fragments
+// without one are not drawn in any pass (nor found by the projective walk), so another scan or the
+// background shows there, never the image's border texel smeared beyond it.
+bool scan_has_color(int id, vec3 q) {
+  vec3 pc = (u_scans[id].color_from_world * vec4(q, 1.0)).xyz;
+  if (!(-pc.z > 1e-12)) return false;
+  if (!(length(pc.xy) < u_scans[id].noise.w * -pc.z)) return false;
+  vec2 tc = color_texcoord_camera(id, pc);
+  return all(greaterThanEqual(tc, vec2(0.0))) && all(lessThanEqual(tc, vec2(1.0)));
 }
 
 // Mip level of the colour texture for a point at colour-camera depth zc and eye z-depth t_eye:

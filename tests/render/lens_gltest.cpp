@@ -65,7 +65,9 @@ TEST(Lens, ScanSeenThroughItsOwnDistortedCameraShowsItsImage_gltest) {
       std::printf("%s, %d samples: through the lens %.1f dB (%.1f %% covered), pinhole %.1f dB\n",
                   render::to_string(mode), samples, warped, 100 * cover, plain);
       EXPECT_GT(warped, 30.0);
-      EXPECT_GT(cover, 0.99);
+      // The scan has colour only inside its image (DESIGN.md §3), so the warp's bilinear taps at
+      // the image's edge meet uncovered canvas: the outermost ring is partly covered (1-1.5 %).
+      EXPECT_GT(cover, 0.98);
       EXPECT_GT(warped, plain + 10.0);
     }
 }

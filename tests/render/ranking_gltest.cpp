@@ -225,3 +225,49 @@ TEST(Ranking, ASkirtAnotherScanSeesThroughIsNotDrawnUnlessThatScanIsExcluded) {
   const auto rx = render_with(both, v, Mode::Best, render::Compositor::Projective, 1, {1});
   EXPECT_EQ(max_abs_diff(rx.rgba, ra.rgba), 0);
 }
+
+// A texel needs a colour: samples whose points project outside their colour image (a depth grid
+// wider than the camera's field, as KITTI's lidar margin or a barrel lens's rectangular ladar grid
+// gives) are not drawn, so another scan shows there instead of the image's border colour smeared
+// over them (once a 5 dB loss in best under barrel distortion, DESIGN.md §3).
+TEST(Ranking, SamplesOutsideTheirColourImageAreNotDrawn) {
+  CameraSpec spec{64, 48, 60, 0, 1};
+  const Mat4d pose = look_at({0, 0, 2}, {0, 0, 0});
+  TexelImage a = scan_scene(floor_scene(), pose, spec, &kRed);
+  // A's colour image is the left half of its field: the right half of its grid has no colour.
+  ImageU8 left(spec.w / 2, spec.h, 3);
+  for (int y = 0; y < spec.h; ++y)
+    for (int x = 0; x < left.w; ++x)
+      for (int c = 0; c < 3; ++c) left.at(x, y, c) = a.color.at(x, y, c);
+  a.color = left;
+  a.color_intrinsics.w = left.w;  // cx stays at the old centre: the new image's right edge
+  a.finalize();
+  TexelImage b = scan_scene(floor_scene(), look_at({0.3, 0, 2}, {0.3, 0, 0}), spec, &kBlue);
+  const CameraView v = make_view(pose, spec.w, spec.h, spec.f);
+  const auto alone = render_with(make_model({a}), v, Mode::Default);
+  int left_covered = 0, right_covered = 0;
+  for (int y = 4; y < spec.h - 4; ++y) {
+    for (int x = 4; x < spec.w / 2 - 2; ++x) left_covered += alone.rgba.at(x, y, 3) == 255 && near_color(alone.rgba, x, y, kRed);
+    for (int x = spec.w / 2 + 2; x < spec.w - 4; ++x) right_covered += alone.rgba.at(x, y, 3) > 0;
+  }
+  const int rows = spec.h - 8, half = spec.w / 2 - 6;
+  std::printf("A alone: %d of %d left-half pixels red, %d of %d right-half pixels covered\n", left_covered, rows * half,
+              right_covered, rows * half);
+  EXPECT_EQ(left_covered, rows * half);
+  EXPECT_EQ(right_covered, 0);
+  const TexelModel both = make_model({a, b});
+  for (Mode mode : {Mode::Default, Mode::Best, Mode::Blend}) {
+    const auto r = render_with(both, v, mode, Compositor::Passes);
+    int blue = 0, red_left = 0;
+    for (int y = 4; y < spec.h - 4; ++y) {
+      for (int x = spec.w / 2 + 2; x < spec.w - 4; ++x) blue += near_color(r.rgba, x, y, kBlue);
+      if (mode == Mode::Best)
+        for (int x = 4; x < spec.w / 2 - 2; ++x) red_left += near_color(r.rgba, x, y, kRed);
+    }
+    std::printf("A + B %s: %d of %d right-half pixels from B\n", render::to_string(mode), blue, rows * half);
+    EXPECT_EQ(blue, rows * half) << render::to_string(mode);
+    if (mode == Mode::Best) {
+      EXPECT_EQ(red_left, rows * half);  // A is head-on there and keeps it
+    }
+  }
+}

@@ -39,8 +39,11 @@ void sample_color(const ImageU8& img, float s, float t, uint8_t out[3]) {
   }
 }
 
-// The triangles the renderer draws: the discontinuity and free-space tests of DESIGN.md §4.
-void append_scan(MeshBuffer& b, const TexelImage& s, const FreeSpace& free_space) {
+// The triangles the renderer draws: samples with a colour, the discontinuity and free-space
+// tests of DESIGN.md §4.
+void append_scan(MeshBuffer& b, const TexelImage& scan, const FreeSpace& free_space) {
+  const std::optional<TexelImage> trimmed = without_uncoloured(scan);
+  const TexelImage& s = trimmed ? *trimmed : scan;
   const ScanMesh m = tessellate(s, &free_space);
   std::vector<int64_t> remap(m.positions.size(), -1);
   for (uint32_t i : m.indices) {

@@ -3,6 +3,7 @@
 // without a return skipped, triangles across depth jumps (rho >= 6) rejected, normals from
 // the range grid smoothed over a 3x3 window and oriented towards the sensor.
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "texel/model/texel_image.h"
@@ -26,16 +27,23 @@ struct ScanMesh {
 };
 
 // Cell (u, v) is split into (u,v)-(u,v+1)-(u+1,v) and (u+1,v)-(u,v+1)-(u+1,v+1); the GPU draws
-// the same triangles in the same order (render/gpu_scans.cpp builds them at upload). With
+// the same triangles (render/gpu_scans.cpp builds them at upload and stores them by tile). With
 // free-space evidence (free_space.h), triangles another scan sees through are dropped too.
 ScanMesh tessellate(const TexelImage& scan, const FreeSpace* free_space = nullptr);
 
 // The triangles the discontinuity test keeps (DESIGN.md §4), in that order and cell split: cells
 // in row order; a triangle touching a sample without a return is not drawn, nor one with rho >= 6.
 // Appends three grid indices and a_t per kept triangle; returns how many were rejected. The GPU
-// draws exactly these (render/gpu_scans.cpp).
+// draws exactly these (render/gpu_scans.cpp), of without_uncoloured's scan.
 size_t surviving_triangles(const TexelImage& scan, std::vector<uint32_t>& indices, std::vector<float>& a_t,
                            const FreeSpace* free_space = nullptr);
+
+// A texel is a range sample with a colour (DESIGN.md §3): a sample whose point projects outside
+// its colour image ([0, w] x [0, h]), behind the colour camera or beyond the fold of its lens
+// has none; drawn, it would take the image's border colour. The renderer and the PLY export
+// tessellate the scan without them (as no return), so another scan or the background shows
+// there. Returns that scan, or nullopt when every sample has a colour (the usual case).
+std::optional<TexelImage> without_uncoloured(const TexelImage& scan);
 
 // rho of the triangle with grid samples a, b, c (all valid), DESIGN.md §4; kRhoDrop (not drawn)
 // when rho > kFreeSpaceRho and free_space says another scan sees through its centre.

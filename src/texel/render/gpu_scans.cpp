@@ -196,6 +196,9 @@ ScanGpu scan_params(const TexelImage& s, int layer, int index, int group) {
   p.noise[0] = static_cast<float>(s.noise.sigma0);
   p.noise[1] = static_cast<float>(s.noise.sigma1);
   p.noise[2] = static_cast<float>(group);  // the colour pass draws one group at a time
+  // The lens's fold radius (undistorted): beyond it a point has no colour (scan_has_color).
+  const double fold = c.distortion.any() ? c.distortion.fold_radius() : 1e30;
+  p.noise[3] = static_cast<float>(std::min(fold, 1e30));
   id_color(index, p.id_color);
   p.info[0] = static_cast<int32_t>(s.grid.model);
   p.info[1] = layer;

@@ -20,7 +20,7 @@ namespace texel::render {
 // std430 mirror of ScanGpu in src/shaders/scan_common.glsl.
 struct ScanGpu {
   float world_from_sensor[16], sensor_from_world[16], color_from_world[16];
-  float grid[4], color_k[4], dist_k[4], dist_p[4], origin[4], noise[4], id_color[4];  // noise: sigma0, sigma1, group, -
+  float grid[4], color_k[4], dist_k[4], dist_p[4], origin[4], noise[4], id_color[4];  // noise: sigma0, sigma1, group, fold
   int32_t info[4];  // depth model, layer, grid w, grid h
 };
 static_assert(sizeof(ScanGpu) == 3 * 64 + 8 * 16, "ScanGpu must match the std430 layout");
