@@ -15,7 +15,7 @@ Runner add_convert(CLI::App& app, Global&) {
   app.add_option("OUT", o->out, "Output folder (native format; replaced atomically)")->required();
   app.add_option("--trajectory", o->trajectory, "Redwood: the trajectory .log to use");
   return [o] {
-    check_output_folder(o->out, {.marker = "transforms.json", .input = o->in, .same_as_input_ok = true});  // before the load
+    check_output_folder(o->out, {.marker = "transforms.json", .input = o->in});  // before the load
     LoadOptions lo;
     if (!o->trajectory.empty()) lo.trajectory = o->trajectory;
     const TexelModel m = load_dataset(o->in, lo);

@@ -13,7 +13,7 @@ Runner add_demo(CLI::App& app, Global&) {
     uint64_t seed = 1;
   };
   auto o = std::make_shared<Opts>();
-  app.add_option("--out", o->out, "Output folder (replaced atomically)")->capture_default_str();
+  app.add_option("--out", o->out, "Output folder: scene/, eval/ and demo.png, each replaced atomically (an existing folder must be empty or an earlier demo's)")->capture_default_str();
   app.add_option("--seed", o->seed, "Synthesis seed")->check(non_negative())->capture_default_str();
   return [o] {
     gpu::tune_allocator_for_rendering();

@@ -1,6 +1,9 @@
+#include <cctype>
 #include <cstdio>
+#include <filesystem>
 
 #include "commands.h"
+#include "texel/core/error.h"
 #include "texel/io/atomic_file.h"
 #include "texel/io/dataset.h"
 #include "texel/io/ply_export.h"
@@ -18,6 +21,14 @@ Runner add_export(CLI::App& app, Global&) {
   app.add_flag("--per-scan", o->per_scan, "One PLY per scan: OUT's stem + _<scan>.ply");
   app.add_option("--trajectory", o->trajectory, "Redwood: the trajectory .log to use");
   return [o] {
+    // PLY under its own name (or none: a device such as /dev/null), never as keep.png.
+    const std::filesystem::path ply(o->ply);
+    std::string ext = ply.extension().string();
+    for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    if (!ext.empty() && ext != ".ply")
+      throw Error(fmt::format("{}: export writes PLY files: name it .ply, not '{}'", o->ply, ply.extension().string()));
+    if (o->per_scan && (!ply.has_filename() || ply.stem().empty()))
+      throw Error(fmt::format("--ply '{}': --per-scan needs a file name whose stem starts each scan's file", o->ply));
     if (!o->per_scan) check_output_file(o->ply);  // before the load (per-scan names need the scans)
     LoadOptions lo;
     if (!o->trajectory.empty()) lo.trajectory = o->trajectory;

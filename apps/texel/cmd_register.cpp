@@ -36,7 +36,7 @@ Runner add_register(CLI::App& app, Global&) {
     ro.max_correspondence_distance = o->max_distance;
     ro.stride = o->stride;
     ro.check(0);
-    check_output_folder(o->out, {.marker = "transforms.json", .input = o->dataset, .same_as_input_ok = true});  // before the load
+    check_output_folder(o->out, {.marker = "transforms.json", .input = o->dataset});  // before the load
     const reg::RegisterReport r = reg::register_dataset(o->dataset, o->out, ro);
     // "Nothing to refine" is not an error: the output holds the unchanged poses, exit 0.
     if (!r.refined) std::fprintf(stderr, "texel register: %s\n", r.message.c_str());

@@ -1,5 +1,8 @@
 // texel: the command-line program. One subcommand per task; see `texel --help`.
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
+#include <iostream>
 #include <map>
 #include <new>
 #include <string>
@@ -68,13 +71,33 @@ int main(int argc, char** argv) {
     // Bad input exits 1 with its one-line message; anything else is texel's fault and exits 2.
     // Messages end at their first line break, so a library's multi-line text stays one line.
     const std::string cmd = sub->get_name();
+    // Control bytes an input file put in a message (an escape sequence in a pose file) are shown
+    // as \xNN, not sent to the terminal.
     auto report = [&](const char* kind, const char* what) {
       std::string msg(what);
       if (const auto nl = msg.find_first_of("\r\n"); nl != std::string::npos) msg.resize(nl);
-      std::fprintf(stderr, "texel %s: %s%s\n", cmd.c_str(), kind, msg.c_str());
+      std::string shown;
+      for (const char ch : msg) {
+        const auto u = static_cast<unsigned char>(ch);
+        if (u < 0x20 || u == 0x7f) shown += fmt::format("\\x{:02x}", u);
+        else shown += ch;
+      }
+      std::fprintf(stderr, "texel %s: %s%s\n", cmd.c_str(), kind, shown.c_str());
     };
     try {
-      return run();
+      const int rc = run();
+      // What went to stdout (--json, tables) must have arrived: a full disk is an error. A reader
+      // that stopped early (`| head`, EPIPE) is not: the rest was not wanted.
+      errno = 0;
+      std::cout.flush();
+      const bool flushed = std::fflush(stdout) == 0;
+      const int why = errno;
+      if (!std::cout || !flushed || std::ferror(stdout)) {
+        if (why == EPIPE) return rc;
+        report("error: ", fmt::format("stdout: write failed{}", why ? std::string(": ") + std::strerror(why) : "").c_str());
+        return 1;
+      }
+      return rc;
     } catch (const texel::Interrupted& e) {
       report("", e.what());
       return 128 + e.signo();

@@ -4,7 +4,11 @@
 // refused before any rendering.
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
+#include <iterator>
+
+#include <sys/wait.h>
 
 #include "bad_input_fixture.h"
 #include "texel/io/dataset.h"
@@ -41,6 +45,46 @@ TEST_F(BadInput, FolderOutputsNeverReplaceAFile) {
     EXPECT_EQ(read("../notes.txt"), "precious\n") << cmd;
     EXPECT_TRUE(fs::is_regular_file(notes)) << cmd;
   }
+}
+
+// Sweep 14 (A2, A3, D2): a dataset is never written over itself (it would lose the files texel
+// does not write, or a source format's own), and export writes PLY only under a PLY name.
+TEST_F(BadInput, OutputsNeverReplaceTheirInputNorTakeAnotherName) {
+  write_text("NOTES.txt", "mine\n");
+  const std::string ds = shell_quote(dir_.string()), through = shell_quote((dir_ / ".." / dir_.filename()).string());
+  for (const std::string& cmd : {"convert " + ds + " " + ds, "register " + ds + " --out " + ds,
+                                 "convert " + ds + " " + through}) {
+    const CmdResult r = run_cli(cmd);
+    expect_refused(r, dir_.filename().string(), {"is the folder of the input"});
+    EXPECT_EQ(lines(r.err), 1u) << cmd << ": " << r.err;
+    EXPECT_EQ(read("NOTES.txt"), "mine\n") << cmd;
+  }
+  const fs::path keep = dir_.parent_path() / "keep.png";
+  std::ofstream(keep) << "a picture\n";
+  const CmdResult e = run_cli("export " + ds + " --ply " + shell_quote(keep.string()));
+  expect_refused(e, "keep.png", {"name it .ply"});
+  EXPECT_EQ(read("../keep.png"), "a picture\n");
+  expect_refused(run_cli("export " + ds + " --per-scan --ply ''"), "--ply", {"--per-scan needs a file name"});
+}
+
+// Sweep 14 (D1, C6): output on stdout that never arrives (a full disk) is an error, and control
+// bytes from an input file are shown escaped, not sent to the terminal.
+TEST_F(BadInput, StdoutFailuresAreErrorsAndControlBytesAreEscaped) {
+  const fs::path err = dir_.parent_path() / "err.txt";
+  const std::string cmd = std::string(TEXEL_CLI) + " info " + shell_quote(dir_.string()) + " --json >/dev/full 2>" +
+                          shell_quote(err.string());
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  std::ifstream f(err);
+  const std::string e((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  EXPECT_NE(e.find("stdout: write failed"), std::string::npos) << e;
+  frame(0)["file_path"] = "images/a\x1b[2J.png";
+  write_json();
+  const CmdResult r = info();
+  EXPECT_EQ(r.code, 1);
+  EXPECT_EQ(r.err.find('\x1b'), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("\\x1b[2J"), std::string::npos) << r.err;
 }
 
 TEST_F(BadInput, TooSmallRangeGridContributesNothingButLoads) {

@@ -175,6 +175,16 @@ TEST(OutputPaths, FolderOutputNeverReplacesAFile) {
   EXPECT_TRUE(fs::is_symlink(dir / "out_link"));
   EXPECT_EQ(slurp(dir / "out" / "newer"), "newer");
   EXPECT_TRUE(others(dir, {"notes.txt", "out", "out_link"}).empty());
+  // A path through the folder itself ("out/../out", sweep 14 A1) once lost it: the old folder was
+  // moved away, then the path no longer resolved.
+  {
+    AtomicDir d(dir / "out" / ".." / "out");
+    write_text(d.path() / "newest", "newest");
+    d.commit();
+  }
+  EXPECT_EQ(slurp(dir / "out" / "newest"), "newest");
+  EXPECT_FALSE(fs::exists(dir / "out" / "newer"));
+  EXPECT_TRUE(others(dir, {"notes.txt", "out", "out_link"}).empty());
 }
 
 // A folder output replaces the whole folder, so a command never takes with it the dataset it reads,
@@ -184,7 +194,7 @@ TEST(OutputPaths, FolderOutputNeverReplacesItsInputOrAForeignFolder) {
   fs::create_directories(dir / "data" / "scans");
   write_text(dir / "data" / "scans" / "transforms.json", "{}");
   const OutputFolderGuard eval{.marker = "report.json", .input = dir / "data" / "scans"};
-  const OutputFolderGuard convert{.marker = "transforms.json", .input = dir / "data" / "scans", .same_as_input_ok = true};
+  const OutputFolderGuard convert{.marker = "transforms.json", .input = dir / "data" / "scans"};
   auto refused = [](const fs::path& out, const OutputFolderGuard& g) {
     return error_of([&] { check_output_folder(out, g); });
   };
@@ -196,8 +206,10 @@ TEST(OutputPaths, FolderOutputNeverReplacesItsInputOrAForeignFolder) {
   // A transforms.json names its folder.
   const OutputFolderGuard by_file{.marker = "report.json", .input = dir / "data" / "scans" / "transforms.json"};
   EXPECT_NE(refused(dir / "data" / "scans", by_file).find("is the folder of the input"), std::string::npos);
-  // A dataset may be written over itself; a sibling whose name starts the same is not inside.
-  EXPECT_EQ(refused(dir / "data" / "scans", convert), "");
+  // Nor over itself (it would lose the files texel does not write: notes, a source format's own);
+  // a sibling whose name starts the same is not inside.
+  EXPECT_NE(refused(dir / "data" / "scans", convert).find("is the folder of the input"), std::string::npos);
+  EXPECT_NE(refused(dir / "data" / "scans" / ".." / "scans", convert).find("is the folder of the input"), std::string::npos);
   EXPECT_EQ(refused(dir / "data" / "scans2", eval), "");
   EXPECT_EQ(refused(dir / "data" / "scans" / "eval", eval), "");  // a new folder inside the input
   // An existing folder: empty, or an earlier output (its marker), is replaced; anything else is not.

@@ -35,3 +35,29 @@ TEST(ViewScript, RejectsBadActionsWithTheirIndex) {
   std::ofstream(p) << R"([{"frame": 0, "dance": 1}])";
   EXPECT_THROW(view::load_script(p), Error);
 }
+
+// Sweep 14 (B1, B3, D13): every value a later frame would trip over is refused up front, naming the
+// script: a time that would block the script's end, options and flags of the wrong type, unknown
+// modes and options, camera moves that leave every later frame empty.
+TEST(ViewScript, RefusesWhatWouldHangOrThrowLater) {
+  const auto p = test::temp_dir() / "s.json";
+  for (const char* action : {R"({"time": 1e300, "orbit": [0.1, 0]})", R"({"frame": 1099511627776, "quit": true})",
+                             R"({"frame": 1, "option": {"beta": "nan"}})", R"({"frame": 1, "option": {"bta": 2}})",
+                             R"({"frame": 1, "hide_ui": "yes"})", R"({"frame": 1, "mode": "foo"})",
+                             R"({"frame": 1, "compositor": "foo"})", R"({"frame": 1, "fly": [1e300, 0, 0]})",
+                             R"({"frame": 1, "fly": ["a", 0, 0]})", R"({"frame": 1, "zoom": -1e300})",
+                             R"({"frame": 1, "orbit": [1e308, 0]})"}) {
+    std::ofstream(p) << "[{\"frame\": 0, \"mode\": \"best\"}, " << action << "]";
+    try {
+      view::load_script(p);
+      ADD_FAILURE() << action << " was accepted";
+    } catch (const Error& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("s.json"), std::string::npos) << m;
+      EXPECT_NE(m.find("action 1"), std::string::npos) << m;
+    }
+  }
+  std::ofstream(p) << R"([{"time": 3600, "quit": true}, {"frame": 2, "option": {"beta": 4, "samples": 1}},
+                         {"frame": 3, "hide_ui": true}, {"frame": 4, "fly": [1, 2, 3]}])";
+  EXPECT_EQ(view::load_script(p).size(), 4u);
+}

@@ -13,7 +13,9 @@ namespace texel::eval {
 
 DemoResult run_demo(const fs::path& dir, uint64_t seed) {
   // Each part is written atomically in turn, so the report's paths name the final files.
-  check_output_folder(dir);  // an existing file there is refused, as by every folder output
+  // An existing file there is refused, as by every folder output, and so is a folder that is not an
+  // earlier demo's (scene/, its first part): the demo writes into it part by part.
+  check_output_folder(dir, {.marker = "scene"});
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) fail(dir, "cannot create the output folder: " + ec.message());

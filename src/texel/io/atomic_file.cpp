@@ -134,11 +134,8 @@ void check_output_folder(const fs::path& target, const OutputFolderGuard& guard)
   const fs::path out = fs::weakly_canonical(resolve_output_path(target), ec);
   if (!guard.input.empty() && !out.empty()) {
     const fs::path in = input_folder(guard.input);
-    if (out == in) {
-      if (!guard.same_as_input_ok)
-        failf(target, "is the folder of the input {}; it would be replaced: choose another folder", guard.input.string());
-      return;  // a dataset written over itself: all of it is written again
-    }
+    if (out == in)
+      failf(target, "is the folder of the input {}; it would be replaced: choose another folder", guard.input.string());
     if (is_within(in, out))
       failf(target, "holds the input {}; it would be replaced: choose another folder", guard.input.string());
   }
@@ -226,7 +223,12 @@ void write_file_atomic(const fs::path& target, std::string_view bytes) {
 
 AtomicDir::AtomicDir(fs::path target) : target_(std::move(target)) {
   check_output_folder(target_);
-  resolved_ = resolve_output_path(target_);
+  // Normalised: through "x/../x" the target would stop resolving once the old x is moved away.
+  std::error_code canon_ec;
+  resolved_ = fs::weakly_canonical(resolve_output_path(target_), canon_ec);
+  if (canon_ec || resolved_.empty()) resolved_ = resolve_output_path(target_).lexically_normal();
+  if (!resolved_.has_filename() || resolved_ == resolved_.root_path())
+    fail(target_, "names no folder that can be replaced");
   fs::path parent = resolved_.parent_path();
   if (parent.empty()) parent = ".";
   std::error_code ec;
@@ -271,8 +273,13 @@ void AtomicDir::commit() {
 
 std::string read_file(const fs::path& p, size_t max_bytes) {
   std::error_code ec;
-  if (!fs::exists(p, ec)) fail(p, "file not found");
-  if (fs::is_directory(p, ec)) fail(p, "is a folder, expected a file");
+  const fs::file_status link = fs::symlink_status(p, ec);
+  if (!fs::exists(link)) fail(p, "file not found");
+  const fs::file_status st = fs::status(p, ec);
+  if (fs::is_symlink(link) && (ec || !fs::exists(st)))
+    fail(p, "is a broken symbolic link" + (ec ? " (" + ec.message() + ")" : std::string()));
+  if (fs::is_directory(st)) fail(p, "is a folder, expected a file");
+  if (!fs::is_regular_file(st)) fail(p, "is not a regular file (a device, FIFO or socket?)");
   const auto size = fs::file_size(p, ec);
   if (ec) fail(p, "cannot read: " + ec.message());
   if (size > max_bytes) failf(p, "file too large ({} bytes, limit {})", size, max_bytes);

@@ -42,15 +42,15 @@ bool same_output(const std::filesystem::path& a, const std::filesystem::path& b)
 
 // A folder output replaces the whole folder (AtomicDir), so commands also refuse, before any work,
 // a folder that would take with it what they read or what they did not write:
-//  - `target` is `input` (a dataset folder, or the folder of a transforms.json), unless
-//    `same_as_input_ok` (a dataset written over itself: every file of it is written again);
+//  - `target` is `input` (a dataset folder, or the folder of a transforms.json): written over
+//    itself, a dataset would lose every file texel does not write (notes, a source format's own
+//    files when converting);
 //  - `target` is a folder above `input`;
 //  - `target` exists, is not empty and holds no `marker` (the file every output of this kind has:
 //    transforms.json for a dataset, report.json for an evaluation), so it is not an earlier output.
 struct OutputFolderGuard {
   std::string marker;
   std::filesystem::path input;
-  bool same_as_input_ok = false;
 };
 void check_output_folder(const std::filesystem::path& target, const OutputFolderGuard& guard);
 

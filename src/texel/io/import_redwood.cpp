@@ -41,6 +41,9 @@ fs::path choose_trajectory(const fs::path& dir, const LoadOptions& opts) {
     fail(t, "trajectory file not found (given with --trajectory)");
   }
   if (fs::is_regular_file(dir / "trajectory.log", ec)) return dir / "trajectory.log";
+  // Present but not a file (a folder, a dangling link, a link loop): not silently another log.
+  if (fs::exists(fs::symlink_status(dir / "trajectory.log", ec)))
+    fail(dir / "trajectory.log", "is not a readable file (a folder, or a broken symbolic link?)");
   const auto logs = log_files(dir);
   if (logs.empty()) fail(dir, "no trajectory .log file");
   if (logs.size() > 1) {
@@ -48,6 +51,9 @@ fs::path choose_trajectory(const fs::path& dir, const LoadOptions& opts) {
     for (const auto& l : logs) names += (names.empty() ? "" : ", ") + l.filename().string();
     fail(dir, "several trajectory files (" + names + ") and no trajectory.log: choose one with --trajectory");
   }
+  if (logs.front().filename() != "trajectory.log")
+    spdlog::info("{}: no trajectory.log; the poses come from {}, the only .log file", dir.string(),
+                 logs.front().filename().string());
   return logs.front();
 }
 

@@ -34,15 +34,16 @@ ScanMesh tessellate(const TexelImage& scan, const FreeSpace* free_space = nullpt
 // The triangles the discontinuity test keeps (DESIGN.md §4), in that order and cell split: cells
 // in row order; a triangle touching a sample without a return is not drawn, nor one with rho >= 6.
 // Appends three grid indices and a_t per kept triangle; returns how many were rejected. The GPU
-// draws exactly these (render/gpu_scans.cpp), of without_uncoloured's scan.
+// draws exactly these (render/gpu_scans.cpp).
 size_t surviving_triangles(const TexelImage& scan, std::vector<uint32_t>& indices, std::vector<float>& a_t,
                            const FreeSpace* free_space = nullptr);
 
 // A texel is a range sample with a colour (DESIGN.md §3): a sample whose point projects outside
 // its colour image ([0, w] x [0, h]), behind the colour camera or beyond the fold of its lens
-// has none; drawn, it would take the image's border colour. The renderer and the PLY export
-// tessellate the scan without them (as no return), so another scan or the background shows
-// there. Returns that scan, or nullopt when every sample has a colour (the usual case).
+// has none; drawn, it would take the image's border colour. The renderer discards such fragments
+// (scan_has_color in scan_common.glsl); the PLY export, whose colours are per vertex, tessellates
+// the scan without such samples (as no return): this returns that scan, or nullopt when every
+// sample has a colour (the usual case).
 std::optional<TexelImage> without_uncoloured(const TexelImage& scan);
 
 // rho of the triangle with grid samples a, b, c (all valid), DESIGN.md §4; kRhoDrop (not drawn)

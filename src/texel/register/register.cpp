@@ -65,8 +65,10 @@ void RegisterOptions::check(size_t scans) const {
     throw Error(fmt::format("--fix-scan {} is out of range: the dataset has {} scans (0-based)", fix_scan, scans));
   if (max_iterations < 1 || max_iterations > 10000)
     throw Error(fmt::format("--max-iterations must be in 1..10000, got {}", max_iterations));
-  if (!(max_correspondence_distance > 0) || !std::isfinite(max_correspondence_distance))
-    throw Error(fmt::format("--max-correspondence-distance must be a finite number > 0 (metres), got {}",
+  // At most 1 km: the world texel accepts spans 1e8 m, but a correspondence radius beyond the
+  // scene only squares to overflowing losses (1e300 gave NaN).
+  if (!(max_correspondence_distance > 0 && max_correspondence_distance <= 1000))
+    throw Error(fmt::format("--max-correspondence-distance must be a number in (0, 1000] metres, got {}",
                             max_correspondence_distance));
   if (stride < 0 || stride > 64) throw Error(fmt::format("--stride must be in 0..64, got {}", stride));
   if (!(min_overlap >= 0 && min_overlap <= 1)) throw Error(fmt::format("min_overlap must be in [0, 1], got {}", min_overlap));

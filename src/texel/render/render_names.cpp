@@ -48,8 +48,9 @@ void check_options(const RenderOptions& o) {
   if (o.max_scans < 0) throw Error(fmt::format("--max-scans must be >= 0, got {}", o.max_scans));
   if (!(o.lod_pixels >= 0.25 && o.lod_pixels <= 64))
     throw Error(fmt::format("--lod-pixels must be in [0.25, 64], got {}", o.lod_pixels));
-  if (!(o.list_budget_mib >= 1 && std::isfinite(o.list_budget_mib)))
-    throw Error(fmt::format("--list-budget must be at least 1 MiB, got {}", o.list_budget_mib));
+  // At most 1 TiB (2^20 MiB): the byte count must stay exact in the size checks it feeds.
+  if (!(o.list_budget_mib >= 1 && o.list_budget_mib <= 1048576))
+    throw Error(fmt::format("--list-budget must be in 1..1048576 MiB, got {}", o.list_budget_mib));
   if (o.samples != 1 && o.samples != 4 && o.samples != 9 && o.samples != 16)
     throw Error(fmt::format("--samples must be 1, 4, 9 or 16 (a square supersampling grid), got {}", o.samples));
   const ReliabilityParams& p = o.reliability;

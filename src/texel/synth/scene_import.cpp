@@ -36,8 +36,15 @@ int scene_file_rank(const fs::path& p) {
 
 fs::path find_scene_file(const fs::path& dir) {
   std::vector<fs::path> found;
-  for (const auto& e : fs::directory_iterator(dir))
-    if (e.is_regular_file() && scene_file_rank(e.path()) >= 0) found.push_back(e.path());
+  std::error_code ec;
+  fs::directory_iterator it(dir, ec);
+  if (ec) fail(dir, "cannot list the folder: " + ec.message());
+  // error_code forms throughout: a dangling link or a link loop there is skipped, not thrown.
+  for (; it != fs::directory_iterator(); it.increment(ec)) {
+    if (ec) fail(dir, "cannot list the folder: " + ec.message());
+    std::error_code type_ec;
+    if (it->is_regular_file(type_ec) && !type_ec && scene_file_rank(it->path()) >= 0) found.push_back(it->path());
+  }
   if (found.empty()) fail(dir, "no .gltf, .glb or .obj scene file in this folder");
   std::sort(found.begin(), found.end(), [](const fs::path& a, const fs::path& b) {
     return std::make_pair(scene_file_rank(a), a.filename()) < std::make_pair(scene_file_rank(b), b.filename());

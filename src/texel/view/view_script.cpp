@@ -1,11 +1,14 @@
 #include "texel/view/view_script.h"
 
+#include <cmath>
+#include <cstdint>
 #include <set>
 
 #include "texel/core/error.h"
 #include "texel/io/atomic_file.h"
 #include "texel/io/image_io.h"
 #include "texel/io/json_parse.h"
+#include "texel/render/renderer.h"
 
 namespace texel::view {
 
@@ -27,12 +30,17 @@ std::vector<ScriptAction> load_script(const std::filesystem::path& file) {
     auto bad = [&](const std::string& m) { fail(file, fmt::format("action {}: {}", i, m)); };
     if (!a.is_object()) bad("must be an object");
     ScriptAction act;
+    // Bounded, so that a script always ends: a later action waits for an earlier one.
+    constexpr int64_t kMaxFrame = 10'000'000;
+    constexpr double kMaxTime = 3600;
     if (a.contains("frame")) {
-      if (!a["frame"].is_number_integer() || a["frame"].get<int>() < 0) bad("'frame' must be an integer >= 0");
-      act.frame = a["frame"].get<int>();
+      if (!a["frame"].is_number_integer() || a["frame"].get<int64_t>() < 0 || a["frame"].get<int64_t>() > kMaxFrame)
+        bad(fmt::format("'frame' must be an integer in 0..{}", kMaxFrame));
+      act.frame = static_cast<int>(a["frame"].get<int64_t>());
     }
     if (a.contains("time")) {
-      if (!a["time"].is_number() || a["time"].get<double>() < 0) bad("'time' must be a number >= 0");
+      if (!a["time"].is_number() || !(a["time"].get<double>() >= 0 && a["time"].get<double>() <= kMaxTime))
+        bad(fmt::format("'time' must be a number of seconds in [0, {}]", kMaxTime));
       act.time = a["time"].get<double>();
     }
     if (!act.frame && !act.time) bad("needs 'frame' or 'time'");
@@ -45,14 +53,35 @@ std::vector<ScriptAction> load_script(const std::filesystem::path& file) {
     }
     if (act.verb.empty()) bad("no verb");
     const json& v = act.value;
-    const bool pair = v.is_array() && v.size() == 2 && v[0].is_number() && v[1].is_number();
-    if ((act.verb == "orbit" || act.verb == "pan") && !pair) bad("'" + act.verb + "' needs [dx, dy]");
-    if (act.verb == "fly" && !(v.is_array() && v.size() == 3)) bad("'fly' needs [x, y, z]");
-    if (act.verb == "zoom" && !v.is_number()) bad("'zoom' needs a number");
+    // Camera moves: finite and within reason (1e6 radians or metres), or every later frame is empty.
+    auto numbers = [](const json& x, size_t n) {
+      if (!x.is_array() || x.size() != n) return false;
+      for (const json& e : x)
+        if (!e.is_number() || !(std::abs(e.get<double>()) <= 1e6)) return false;
+      return true;
+    };
+    if ((act.verb == "orbit" || act.verb == "pan") && !numbers(v, 2))
+      bad("'" + act.verb + "' needs [dx, dy], numbers within +-1e6");
+    if (act.verb == "fly" && !numbers(v, 3)) bad("'fly' needs [x, y, z], numbers within +-1e6");
+    if (act.verb == "zoom" && !numbers(json::array({v}), 1)) bad("'zoom' needs a number within +-1e6");
     if ((act.verb == "mode" || act.verb == "compositor" || act.verb == "view" || act.verb == "screenshot") &&
         !v.is_string())
       bad("'" + act.verb + "' needs a string");
-    if (act.verb == "option" && !v.is_object()) bad("'option' needs an object");
+    if (act.verb == "mode" && !render::parse_mode(v.get<std::string>()))
+      bad("unknown mode '" + v.get<std::string>() + "'");
+    if (act.verb == "compositor" && !render::parse_compositor(v.get<std::string>()))
+      bad("unknown compositor '" + v.get<std::string>() + "'");
+    if (act.verb == "hide_ui" && !v.is_boolean()) bad("'hide_ui' needs true or false");
+    if (act.verb == "option") {
+      if (!v.is_object()) bad("'option' needs an object");
+      static const std::set<std::string> options = {"alpha", "beta", "gamma", "delta", "k_tau", "c_tau", "samples"};
+      for (auto it = v.begin(); it != v.end(); ++it) {
+        if (!options.count(it.key()))
+          bad(fmt::format("option '{}' is not known (alpha, beta, gamma, delta, k_tau, c_tau, samples)", it.key()));
+        if (!it.value().is_number() || !std::isfinite(it.value().get<double>()))
+          bad(fmt::format("option '{}' needs a finite number", it.key()));
+      }
+    }
     if (act.verb == "screenshot") {  // a bad path fails before the window opens, not at that frame
       check_output_file(v.get<std::string>());
       check_color_output_name(v.get<std::string>());
