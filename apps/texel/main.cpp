@@ -2,6 +2,9 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+
+#include <sys/stat.h>
+#include <unistd.h>
 #include <iostream>
 #include <map>
 #include <new>
@@ -93,8 +96,13 @@ int main(int argc, char** argv) {
       const bool flushed = std::fflush(stdout) == 0;
       const int why = errno;
       if (!std::cout || !flushed || std::ferror(stdout)) {
-        if (why == EPIPE) return rc;
-        report("error: ", fmt::format("stdout: write failed{}", why ? std::string(": ") + std::strerror(why) : "").c_str());
+        // The failed write may have come earlier (errno long gone): a pipe or socket there is a
+        // reader that left.
+        struct stat st {};
+        const bool pipe = fstat(STDOUT_FILENO, &st) == 0 && (S_ISFIFO(st.st_mode) || S_ISSOCK(st.st_mode));
+        if (why == EPIPE || (why == 0 && pipe)) return rc;
+        report("error: ", fmt::format("stdout: write failed{}", why ? std::string(": ") + std::strerror(why)
+                                                                     : std::string(" (disk full or device error)")).c_str());
         return 1;
       }
       return rc;

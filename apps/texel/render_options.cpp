@@ -68,7 +68,13 @@ Eigen::Vector3f parse_background(const std::string& s) {
     }
   }
   if (v.size() != 3) throw Error(fmt::format("--background: '{}' needs three components R,G,B", s));
+  // One scale for all three: 0..1, or whole numbers 0..255 once any component is above 1 (so
+  // 1.5 or 0.5,128,0 are refused rather than guessed).
   const bool bytes = v[0] > 1 || v[1] > 1 || v[2] > 1;
+  if (bytes)
+    for (float x : v)
+      if (x != std::floor(x))
+        throw Error(fmt::format("--background: '{}' mixes scales: give 0..1 values, or whole numbers 0..255", s));
   Eigen::Vector3f c(v[0], v[1], v[2]);
   if (bytes) c /= 255.0f;
   if (!(c.minCoeff() >= 0 && c.maxCoeff() <= 1))

@@ -185,6 +185,17 @@ TEST(OutputPaths, FolderOutputNeverReplacesAFile) {
   EXPECT_EQ(slurp(dir / "out" / "newest"), "newest");
   EXPECT_FALSE(fs::exists(dir / "out" / "newer"));
   EXPECT_TRUE(others(dir, {"notes.txt", "out", "out_link"}).empty());
+  // Never the folder the command runs in, nor one above it ("." once replaced it).
+  const fs::path was = fs::current_path();
+  fs::current_path(dir / "out");
+  for (const char* here : {".", "..", "./"}) {
+    const std::string why = error_of([&] { AtomicDir d(here); d.commit(); });
+    EXPECT_NE(why.find("is the current folder or holds it"), std::string::npos) << here << ": " << why;
+  }
+  const std::string abs = error_of([&] { AtomicDir d(dir / "out"); d.commit(); });
+  fs::current_path(was);
+  EXPECT_NE(abs.find("is the current folder or holds it"), std::string::npos) << abs;
+  EXPECT_EQ(slurp(dir / "out" / "newest"), "newest");
 }
 
 // A folder output replaces the whole folder, so a command never takes with it the dataset it reads,

@@ -114,7 +114,7 @@ TEST(RenderCli, ClearOneLineErrors) {
       {" --max-scans -2", "--max-scans must be >= 0"},
       {" --compositor lists --list-budget 0.5", "--list-budget must be in 1..1048576 MiB"},
       {" --compositor lists --list-budget 1e15", "--list-budget must be in 1..1048576 MiB"},
-      {" --mode xray --xray-opacity 1.5", "xray opacity must be in (0, 1]"},
+      {" --mode xray --xray-opacity 1.5", "--xray-opacity must be in (0, 1]"},
       {" --mode shiny", "unknown mode 'shiny'"},
       {" --samples 3", "--samples must be 1, 4, 9 or 16"},
       {" --exclude-scan 7", "--exclude-scan 7: the model has 2 scans"},
@@ -123,7 +123,10 @@ TEST(RenderCli, ClearOneLineErrors) {
       {" --view scan:5", "the dataset has 2 scans"},
       {" --view test:0", "the dataset has 0 test views"},
       {" --background 1,2", "three components"},
-      {" --beta -1", "--beta must be a finite exponent >= 0"},
+      {" --beta -1", "--beta must be an exponent in 0..100"},
+      {" --beta 1e308", "--beta must be an exponent in 0..100"},
+      {" --k-tau 1e308", "--k-tau must be in 0..1000"},
+      {" --background 0.5,128,0", "mixes scales"},
   };
   for (auto [args, message] : cases) {
     const auto r = run_cli(base + args);

@@ -208,6 +208,10 @@ TEST(SynthScene, BadSceneFilesNameTheFile) {
       {"v 0 0 0\nv 1 0 0\nv 0 inf 0\nf 1 2 3\n", "inf.obj: vertex 3 is not finite"},
       {"v 0 0 0\nv 0 0 0\nv 0 0 0\nf 1 2 3\n", "point.obj: the scene has zero extent"},
       {"v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n", "line.obj: no triangle of the scene has any area"},
+      // Damaged glTF containers say what is wrong (assimp would say "No suitable reader found").
+      {"[1, 2]", "array.gltf: a glTF file must hold a JSON object"},
+      {"{\"asset\": {\"version\": \"1.0\"}}", "old.gltf: texel reads glTF 2.x"},
+      {"glTF\x01", "short.glb: not a GLB file, or cut short"},
   };
   for (const auto& [obj, message] : cases) {
     const std::string name = std::string(message).substr(0, std::string(message).find(':'));
@@ -218,6 +222,14 @@ TEST(SynthScene, BadSceneFilesNameTheFile) {
     } catch (const Error& e) {
       EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
     }
+  }
+  write_file_atomic(dir / "version.glb", std::string("glTF\x09\0\0\0\x14\0\0\0\0\0\0\0JSON", 20));
+  try {
+    load_scene(dir / "version.glb");
+    ADD_FAILURE() << "a GLB of version 9 accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("version.glb: texel reads GLB version 2; this file says 9"), std::string::npos)
+        << e.what();
   }
 }
 

@@ -46,7 +46,8 @@ TEST(ViewScript, RefusesWhatWouldHangOrThrowLater) {
                              R"({"frame": 1, "hide_ui": "yes"})", R"({"frame": 1, "mode": "foo"})",
                              R"({"frame": 1, "compositor": "foo"})", R"({"frame": 1, "fly": [1e300, 0, 0]})",
                              R"({"frame": 1, "fly": ["a", 0, 0]})", R"({"frame": 1, "zoom": -1e300})",
-                             R"({"frame": 1, "orbit": [1e308, 0]})"}) {
+                             R"({"frame": 1, "orbit": [1e308, 0]})", R"({"frame": 1, "option": {"samples": 3}})",
+                             R"({"frame": 1, "option": {"beta": -1}})"}) {
     std::ofstream(p) << "[{\"frame\": 0, \"mode\": \"best\"}, " << action << "]";
     try {
       view::load_script(p);

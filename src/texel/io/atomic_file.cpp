@@ -98,12 +98,21 @@ void check_output_file(const fs::path& target) {
   if (!fs::is_directory(parent, ec)) failf(target, "cannot write there: {} is not an existing folder", parent.string());
 }
 
+namespace {
+bool is_within(const fs::path& p, const fs::path& ancestor);  // below
+}  // namespace
+
 void check_output_folder(const fs::path& target) {
   if (target.empty()) fail(target, "empty output folder name");
   const fs::path r = resolve_output_path(target);
   std::error_code ec;
   const fs::file_status st = fs::status(r, ec);
   if (fs::exists(st) && !fs::is_directory(st)) fail(target, "exists and is not a folder");
+  // Replacing the folder the command runs in (".", "..", its own absolute path) would pull the
+  // ground from under the shell that started it.
+  const fs::path out = fs::weakly_canonical(r, ec), here = fs::weakly_canonical(fs::current_path(ec), ec);
+  if (!out.empty() && !here.empty() && is_within(here, out))
+    fail(target, "is the current folder or holds it; it would be replaced: choose another folder");
 }
 
 namespace {

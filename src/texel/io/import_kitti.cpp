@@ -78,15 +78,26 @@ Calib read_calib(const fs::path& p) {
 
 std::vector<Vec3f> read_points(const fs::path& p) {
   const std::string bytes = read_file(p, kMaxBinBytes);
+  if (bytes.empty()) fail(p, "empty file (no lidar points)");
   if (bytes.size() % 16 != 0)
     failf(p, "size {} bytes is not a multiple of 16 (float32 x, y, z, reflectance per point)", bytes.size());
   static_assert(std::endian::native == std::endian::little, "KITTI .bin files are little-endian");
   std::vector<Vec3f> pts(bytes.size() / 16);
+  size_t beyond = 0;
   for (size_t i = 0; i < pts.size(); ++i) {
     float v[3];
     std::memcpy(v, bytes.data() + 16 * i, sizeof v);
     pts[i] = Vec3f(v[0], v[1], v[2]);
+    // As depth images' sentinels (FORMAT.md): a point beyond any world texel accepts (FLT_MAX) is
+    // no return, not a distance.
+    if (!(pts[i].cast<double>().norm() <= kMaxWorldCoordinate)) {
+      pts[i] = Vec3f::Zero();
+      ++beyond;
+    }
   }
+  if (beyond > 0)
+    spdlog::warn("{}: {} of its {} points lie beyond {:.0g} m (a \"no return\" sentinel?) and are read as no return",
+                 p.string(), beyond, pts.size(), kMaxWorldCoordinate);
   return pts;
 }
 

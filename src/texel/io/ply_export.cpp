@@ -41,10 +41,15 @@ void sample_color(const ImageU8& img, float s, float t, uint8_t out[3]) {
 
 // The triangles the renderer draws: samples with a colour, the discontinuity and free-space
 // tests of DESIGN.md §4.
-void append_scan(MeshBuffer& b, const TexelImage& scan, const FreeSpace& free_space) {
-  const std::optional<TexelImage> trimmed = without_uncoloured(scan);
-  const TexelImage& s = trimmed ? *trimmed : scan;
-  const ScanMesh m = tessellate(s, &free_space);
+void append_scan(MeshBuffer& b, const TexelImage& s, const FreeSpace& free_space) {
+  ScanMesh m = tessellate(s, &free_space);
+  const std::vector<uint8_t> coloured = coloured_samples(s);
+  std::vector<uint32_t> kept;
+  kept.reserve(m.indices.size());
+  for (size_t t = 0; t + 2 < m.indices.size(); t += 3)
+    if (coloured[m.indices[t]] && coloured[m.indices[t + 1]] && coloured[m.indices[t + 2]])
+      kept.insert(kept.end(), m.indices.begin() + static_cast<std::ptrdiff_t>(t), m.indices.begin() + static_cast<std::ptrdiff_t>(t + 3));
+  m.indices = std::move(kept);
   std::vector<int64_t> remap(m.positions.size(), -1);
   for (uint32_t i : m.indices) {
     if (remap[i] >= 0) continue;

@@ -16,10 +16,7 @@ FreeSpace::FreeSpace(const TexelModel& model, const std::vector<int>& without)
 bool FreeSpace::seen_through(const TexelImage& self, const Vec3d& world) const {
   for (size_t k = 0; k < model_.scans.size(); ++k) {
     const TexelImage& j = model_.scans[k];
-    // `self` may be a trimmed copy of a model scan (the renderer's, gpu_scans.cpp): a scan at the
-    // very same sensor pose is self too (and a duplicate there gives no other evidence).
     if (!use_[k] || &j == &self || j.grid.w < 2 || j.grid.h < 2) continue;
-    if (j.world_from_color == self.world_from_color && j.color_from_depth == self.color_from_depth) continue;
     const Vec3d q = (sensor_from_world_[k] * world.homogeneous()).head<3>();
     const std::optional<Vec2d> uv = j.grid.position(q);
     if (!uv) continue;

@@ -15,8 +15,7 @@ class FreeSpace {
   // leave-one-out view holds out, so that it does not shape the model it is compared with).
   // The model must outlive this object.
   explicit FreeSpace(const TexelModel& model, const std::vector<int>& without = {});
-  // True when a pinhole or spherical scan other than `self` (nor one at its sensor pose) sees past
-  // `world` along its ray: all
+  // True when a pinhole or spherical scan other than `self` sees past `world` along its ray: all
   // four samples around the point's projection have returns beyond it by more than
   // 3 sqrt(2) sigma_j(d) plus two sample footprints (d: the point's range from scan j).
   bool seen_through(const TexelImage& self, const Vec3d& world) const;

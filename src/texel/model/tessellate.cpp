@@ -143,24 +143,19 @@ size_t surviving_triangles(const TexelImage& s, std::vector<uint32_t>& indices, 
   return rejected;
 }
 
-std::optional<TexelImage> without_uncoloured(const TexelImage& s) {
+std::vector<uint8_t> coloured_samples(const TexelImage& s) {
   const Intrinsics& k = s.color_intrinsics;
   const double fold = k.distortion.any() ? k.distortion.fold_radius() : std::numeric_limits<double>::infinity();
-  std::vector<size_t> drop;
+  std::vector<uint8_t> out(s.range.size(), 0);
   for (int v = 0; v < s.grid.h; ++v)
     for (int u = 0; u < s.grid.w; ++u) {
       if (!s.valid(u, v)) continue;
       const Vec3d pc = (s.color_from_depth * s.point_sensor(u, v).homogeneous()).head<3>();
-      const bool in_front = -pc.z() > 1e-12;
-      const std::optional<Vec2d> px = in_front ? k.project(pc) : std::nullopt;
-      const bool coloured = px && Vec2d(pc.x(), pc.y()).norm() < fold * -pc.z() && px->x() >= 0 && px->x() <= k.w &&
-                            px->y() >= 0 && px->y() <= k.h;
-      if (!coloured) drop.push_back(s.index(u, v));
+      if (!(-pc.z() > 1e-12) || !(Vec2d(pc.x(), pc.y()).norm() < fold * -pc.z())) continue;
+      const std::optional<Vec2d> px = k.project(pc);
+      out[s.index(u, v)] = px && px->x() >= 0 && px->x() <= k.w && px->y() >= 0 && px->y() <= k.h;
     }
-  if (drop.empty()) return std::nullopt;
-  TexelImage t = s;
-  for (size_t i : drop) t.range[i] = 0.0f;
-  return t;
+  return out;
 }
 
 }  // namespace texel

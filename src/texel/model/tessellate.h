@@ -41,10 +41,9 @@ size_t surviving_triangles(const TexelImage& scan, std::vector<uint32_t>& indice
 // A texel is a range sample with a colour (DESIGN.md §3): a sample whose point projects outside
 // its colour image ([0, w] x [0, h]), behind the colour camera or beyond the fold of its lens
 // has none; drawn, it would take the image's border colour. The renderer discards such fragments
-// (scan_has_color in scan_common.glsl); the PLY export, whose colours are per vertex, tessellates
-// the scan without such samples (as no return): this returns that scan, or nullopt when every
-// sample has a colour (the usual case).
-std::optional<TexelImage> without_uncoloured(const TexelImage& scan);
+// (scan_has_color in scan_common.glsl); the PLY export, whose colours are per vertex, drops the
+// triangles that touch such a sample. Per grid sample: 1 where it has a return and a colour.
+std::vector<uint8_t> coloured_samples(const TexelImage& scan);
 
 // rho of the triangle with grid samples a, b, c (all valid), DESIGN.md §4; kRhoDrop (not drawn)
 // when rho > kFreeSpaceRho and free_space says another scan sees through its centre.

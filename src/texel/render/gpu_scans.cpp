@@ -155,6 +155,7 @@ void upload_scan(ScanGroup& g, GLsizei layer, int index, const PreparedScan& p, 
       if (ts.index_count == 0) continue;
       ts.instance = static_cast<GLuint>(attribs.size() / 4);
       attribs.insert(attribs.end(), {index, static_cast<int32_t>(a_t_base + start[k]), L, 0});
+      mem.params += 4 * sizeof(int32_t);
     }
     mem.triangles += lv.indices.size() * sizeof(uint32_t) + lv.a_t.size() * sizeof(float);
     if (L == 0) mem.triangle_count = lv.a_t.size();
@@ -356,7 +357,7 @@ GpuScans::GpuScans(const TexelModel& model, const std::vector<int>& no_evidence)
                               s.color.data.data());
           params[index] = scan_params(s, layer, index, static_cast<int>(groups_.size()));
           mem.textures += static_cast<size_t>(g.color_w) * g.color_h * 4 * 4 / 3;
-          mem.params = sizeof(ScanGpu) + g.levels * prep.bounds.tile_lo.size() * 4 * sizeof(int32_t);
+          mem.params += sizeof(ScanGpu);  // plus its attribute rows (upload_scan)
           sigma_ref = std::min(sigma_ref, s.noise.total(model.r_1, s.theta));
           bounds_[static_cast<size_t>(index)] = std::move(prep.bounds);
           prep = PreparedScan{};  // its memory goes before the next chunk's

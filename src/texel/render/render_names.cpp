@@ -54,12 +54,14 @@ void check_options(const RenderOptions& o) {
   if (o.samples != 1 && o.samples != 4 && o.samples != 9 && o.samples != 16)
     throw Error(fmt::format("--samples must be 1, 4, 9 or 16 (a square supersampling grid), got {}", o.samples));
   const ReliabilityParams& p = o.reliability;
+  // Bounded: beyond an exponent of 100 every weight under 1 underflows in float, and with it the
+  // ranking; a tolerance beyond 1000 noise sigmas or pixel footprints accepts everything.
   for (auto [name, v] : {std::pair{"--alpha", p.alpha}, {"--beta", p.beta}, {"--gamma", p.gamma}, {"--delta", p.delta}})
-    if (!(v >= 0 && std::isfinite(v))) throw Error(fmt::format("{} must be a finite exponent >= 0, got {}", name, v));
-  if (!(p.k_tau >= 0 && std::isfinite(p.k_tau))) throw Error(fmt::format("--k-tau must be >= 0, got {}", p.k_tau));
-  if (!(p.c_tau >= 0 && std::isfinite(p.c_tau))) throw Error(fmt::format("--c-tau must be >= 0, got {}", p.c_tau));
+    if (!(v >= 0 && v <= 100)) throw Error(fmt::format("{} must be an exponent in 0..100, got {}", name, v));
+  if (!(p.k_tau >= 0 && p.k_tau <= 1000)) throw Error(fmt::format("--k-tau must be in 0..1000, got {}", p.k_tau));
+  if (!(p.c_tau >= 0 && p.c_tau <= 1000)) throw Error(fmt::format("--c-tau must be in 0..1000, got {}", p.c_tau));
   if (!(o.xray_opacity > 0 && o.xray_opacity <= 1))
-    throw Error(fmt::format("xray opacity must be in (0, 1], got {}", o.xray_opacity));
+    throw Error(fmt::format("--xray-opacity must be in (0, 1], got {}", o.xray_opacity));
   for (int k : o.exclude_scans)
     if (k < 0) throw Error(fmt::format("--exclude-scan {}: scan indices are 0-based and >= 0", k));
 }

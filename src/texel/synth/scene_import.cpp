@@ -1,7 +1,9 @@
 // Scenes from files (glTF, GLB, OBJ, ...) through assimp: triangles in world coordinates with
 // node transforms applied, base-colour factor and texture (embedded or beside the file).
 #include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <map>
 
 #include <assimp/GltfMaterial.h>
@@ -13,7 +15,9 @@
 #include <spdlog/spdlog.h>
 
 #include "texel/core/error.h"
+#include "texel/io/atomic_file.h"
 #include "texel/io/image_io.h"
+#include "texel/io/json_parse.h"
 #include "texel/synth/scene.h"
 
 namespace fs = std::filesystem;
@@ -207,12 +211,43 @@ class SceneBuilder {
   size_t vertices_seen_ = 0;
 };
 
+// assimp answers most damaged glTF files with "No suitable reader found": check the container
+// first, so the message says what is wrong with the file.
+void check_gltf_container(const fs::path& file) {
+  std::string ext = file.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (ext == ".gltf") {
+    const nlohmann::json j = parse_json_text(read_file(file), file);
+    if (!j.is_object()) fail(file, "a glTF file must hold a JSON object");
+    if (!j.contains("asset") || !j["asset"].is_object()) fail(file, "not glTF: no 'asset' object");
+    const auto& v = j["asset"].contains("version") ? j["asset"]["version"] : nlohmann::json();
+    if (!v.is_string() || v.get<std::string>().rfind("2.", 0) != 0)
+      fail(file, "texel reads glTF 2.x; 'asset.version' is " + (v.is_string() ? v.get<std::string>() : v.dump()));
+  } else if (ext == ".glb") {
+    const std::string bytes = read_file(file);
+    auto u32 = [&](size_t at) {
+      uint32_t x = 0;
+      for (int i = 3; i >= 0; --i) x = (x << 8) | static_cast<unsigned char>(bytes[at + static_cast<size_t>(i)]);
+      return x;
+    };
+    if (bytes.size() < 20 || bytes.compare(0, 4, "glTF") != 0) fail(file, "not a GLB file, or cut short (no 20-byte 'glTF' header and JSON chunk)");
+    if (u32(4) != 2) failf(file, "texel reads GLB version 2; this file says {}", u32(4));
+    if (u32(8) > bytes.size())
+      failf(file, "truncated: the header gives {} bytes, the file has {}", u32(8), bytes.size());
+    if (u32(16) != 0x4E4F534Au || u32(12) == 0 || u32(12) > bytes.size() - 20)
+      fail(file, "the GLB's first chunk is not a JSON chunk of a length within the file");
+    const nlohmann::json j = parse_json_text(bytes.substr(20, u32(12)), file);
+    if (!j.is_object() || !j.contains("asset")) fail(file, "the GLB's JSON is not a glTF object (no 'asset')");
+  }
+}
+
 }  // namespace
 
 Scene load_scene(const fs::path& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) fail(path, "scene not found");
   const fs::path file = fs::is_directory(path, ec) ? find_scene_file(path) : path;
+  check_gltf_container(file);
   Assimp::Importer importer;
   // FlipUVs: assimp hands out texture coordinates with t up; textures are uploaded top row
   // first, so t must point down (the glTF convention).

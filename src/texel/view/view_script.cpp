@@ -14,6 +14,20 @@ namespace texel::view {
 
 using nlohmann::json;
 
+void apply_option(render::RenderOptions& ro, const std::string& key, double v) {
+  auto& p = ro.reliability;
+  if (key == "alpha") p.alpha = v;
+  else if (key == "beta") p.beta = v;
+  else if (key == "gamma") p.gamma = v;
+  else if (key == "delta") p.delta = v;
+  else if (key == "k_tau") p.k_tau = v;
+  else if (key == "c_tau") p.c_tau = v;
+  else if (key == "samples") {
+    if (!(v >= 1 && v <= 16)) throw Error(fmt::format("--samples must be 1, 4, 9 or 16, got {}", v));
+    ro.samples = static_cast<int>(v);
+  } else throw Error("script option '" + key + "' is not known (alpha, beta, gamma, delta, k_tau, c_tau, samples)");
+}
+
 std::vector<ScriptAction> load_script(const std::filesystem::path& file) {
   const json j = parse_json_text(read_file(file, size_t(16) << 20), file);
   const json* list = &j;
@@ -74,12 +88,17 @@ std::vector<ScriptAction> load_script(const std::filesystem::path& file) {
     if (act.verb == "hide_ui" && !v.is_boolean()) bad("'hide_ui' needs true or false");
     if (act.verb == "option") {
       if (!v.is_object()) bad("'option' needs an object");
-      static const std::set<std::string> options = {"alpha", "beta", "gamma", "delta", "k_tau", "c_tau", "samples"};
+      // Applied to default options and checked as the renderer will, so a bad value fails here.
+      render::RenderOptions ro;
       for (auto it = v.begin(); it != v.end(); ++it) {
-        if (!options.count(it.key()))
-          bad(fmt::format("option '{}' is not known (alpha, beta, gamma, delta, k_tau, c_tau, samples)", it.key()));
         if (!it.value().is_number() || !std::isfinite(it.value().get<double>()))
           bad(fmt::format("option '{}' needs a finite number", it.key()));
+        try {
+          apply_option(ro, it.key(), it.value().get<double>());
+          render::check_options(ro);
+        } catch (const Error& e) {
+          bad(fmt::format("option '{}': {}", it.key(), e.what()));
+        }
       }
     }
     if (act.verb == "screenshot") {  // a bad path fails before the window opens, not at that frame

@@ -12,6 +12,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "texel/render/renderer.h"
+
 namespace texel::view {
 
 struct ScriptAction {
@@ -23,5 +25,9 @@ struct ScriptAction {
 
 // Parses and validates a script file; throws texel::Error naming the file and the action.
 std::vector<ScriptAction> load_script(const std::filesystem::path& file);
+
+// An "option" action's key and value applied to render options (alpha, beta, gamma, delta, k_tau,
+// c_tau, samples); throws texel::Error for an unknown key. load_script checks the result.
+void apply_option(render::RenderOptions& ro, const std::string& key, double v);
 
 }  // namespace texel::view

@@ -154,18 +154,6 @@ struct ViewerState {
   }
 };
 
-void apply_option(render::RenderOptions& ro, const std::string& key, double v) {
-  auto& p = ro.reliability;
-  if (key == "alpha") p.alpha = v;
-  else if (key == "beta") p.beta = v;
-  else if (key == "gamma") p.gamma = v;
-  else if (key == "delta") p.delta = v;
-  else if (key == "k_tau") p.k_tau = v;
-  else if (key == "c_tau") p.c_tau = v;
-  else if (key == "samples") ro.samples = static_cast<int>(v);
-  else throw Error("script option '" + key + "' is not known (alpha, beta, gamma, delta, k_tau, c_tau, samples)");
-}
-
 void run_action(ViewerState& st, const ScriptAction& a) {
   const auto& v = a.value;
   if (a.verb == "mode") {
