@@ -20,6 +20,12 @@ std::optional<Protocol> parse_protocol(const std::string& s) {
 }
 
 Protocol default_protocol(const TexelModel& model) {
+  // A test file whose frames are empty is valid (synth --test-views 0 writes one), but the
+  // measurement it leads to is another one: say so.
+  std::error_code ec;
+  if (model.test_views.empty() && !model.root.empty() && std::filesystem::exists(model.root / "transforms_test.json", ec))
+    spdlog::warn("{}: transforms_test.json has no test views: evaluating leave-one-out",
+                 model.root.string());
   return model.test_views.empty() ? Protocol::LeaveOneOut : Protocol::TestViews;
 }
 
