@@ -47,7 +47,9 @@ void main() {
   vec3 q = f_in.world;
   vec3 n = normalize(f_in.normal);
   float t = -(u_frame.view_from_world * vec4(q, 1.0)).z;
+#ifdef COLOR_TEST
   if (!scan_has_color(id, q)) discard;
+#endif
 #if defined(PASS_LIST)
   list_append(ivec2(gl_FragCoord.xy), t, n, scan_color(id, q, t), triangle_a_t(), id);
 #elif defined(PASS_ACCUM_BEST) || defined(PASS_ACCUM_BLEND)

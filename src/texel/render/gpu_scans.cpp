@@ -98,6 +98,7 @@ struct PreparedScan {
   ScanBounds bounds;
   std::vector<LodLevel> lod;   // each level's triangles sorted by tile
   std::vector<std::vector<size_t>> tile_start;  // per level: sort_by_tile
+  bool uncoloured = false;  // some sample with a return has no colour (coloured_samples)
 };
 
 PreparedScan prepare_scan(const TexelImage& s, int levels, const FreeSpace& free_space, bool rays) {
@@ -115,6 +116,8 @@ PreparedScan prepare_scan(const TexelImage& s, int levels, const FreeSpace& free
       for (int c = 0; c < 3; ++c) p.rays[4 * i + c] = s.xyz_rays[i][c];
   }
   p.bounds = scan_bounds(s, normals, levels);
+  const std::vector<uint8_t> coloured = coloured_samples(s);
+  for (size_t i = 0; i < samples && !p.uncoloured; ++i) p.uncoloured = is_return(s.range[i]) && !coloured[i];
   p.lod = build_lod(s, levels, &free_space);
   TEXEL_CHECK(static_cast<int>(p.lod.size()) == levels, "LOD levels of one group must agree");
   for (LodLevel& lv : p.lod) p.tile_start.push_back(sort_by_tile(lv, s.grid.w, p.bounds));
@@ -359,6 +362,7 @@ GpuScans::GpuScans(const TexelModel& model, const std::vector<int>& no_evidence)
           mem.textures += static_cast<size_t>(g.color_w) * g.color_h * 4 * 4 / 3;
           mem.params += sizeof(ScanGpu);  // plus its attribute rows (upload_scan)
           sigma_ref = std::min(sigma_ref, s.noise.total(model.r_1, s.theta));
+          uncoloured_ = uncoloured_ || prep.uncoloured;
           bounds_[static_cast<size_t>(index)] = std::move(prep.bounds);
           prep = PreparedScan{};  // its memory goes before the next chunk's
         }

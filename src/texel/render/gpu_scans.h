@@ -75,6 +75,8 @@ class GpuScans {
   GLuint vao() const { return vao_.id(); }
   // sigma_ref of the range confidence: min over scans of sigma_i(r_1) (DESIGN.md §4).
   double sigma_ref() const { return sigma_ref_; }
+  // Whether some sample with a return has no colour (outside its image: scan_has_color).
+  bool has_uncoloured() const { return uncoloured_; }
   size_t bytes(size_t scan) const { return memory_.at(scan).total(); }
   const ScanMemory& memory(size_t scan) const { return memory_.at(scan); }
   size_t scan_count() const { return memory_.size(); }
@@ -90,6 +92,7 @@ class GpuScans {
   std::vector<ScanMemory> memory_;
   std::vector<ScanBounds> bounds_;
   double sigma_ref_ = 1;
+  bool uncoloured_ = false;
 };
 
 // The parameter block of one scan (layer: its place in group number `group`).

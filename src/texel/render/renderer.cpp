@@ -43,7 +43,12 @@ struct Renderer::Impl {
     glGetIntegerv(GL_MAX_UNIFORM_BLOCK_SIZE, &max_block);
     const size_t n = std::max<size_t>(1, m.scans.size());
     scans_in_ubo = n * sizeof(ScanGpu) <= static_cast<size_t>(max_block);
-    if (scans_in_ubo) shaders.set_common_defines({fmt::format("SCANS_UBO {}", n)});
+    std::vector<std::string> defines;
+    if (scans_in_ubo) defines.push_back(fmt::format("SCANS_UBO {}", n));
+    // The per-fragment colour test (scan_has_color) only where some sample lacks a colour: its
+    // discard would cost the default mode its early depth test on GPUs that have one.
+    if (scans->has_uncoloured()) defines.push_back("COLOR_TEST 1");
+    shaders.set_common_defines(std::move(defines));
     frame_ubo = gpu::make_buffer();
     glNamedBufferStorage(frame_ubo.id(), sizeof(FrameUniforms), nullptr, GL_DYNAMIC_STORAGE_BIT);
   }
