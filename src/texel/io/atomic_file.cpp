@@ -75,14 +75,21 @@ fs::path resolve_output_path(const fs::path& target) {
   fail(target, "too many levels of symbolic links");
 }
 
+// An output's absolute, normalised path (links followed, "x/../x" and "." resolved); empty when
+// the file system cannot say.
+static fs::path canonical_output(const fs::path& target) {
+  std::error_code ec;
+  fs::path p = fs::weakly_canonical(fs::absolute(resolve_output_path(target)), ec);
+  return ec ? fs::path() : p;
+}
+
 bool same_output(const std::filesystem::path& a, const std::filesystem::path& b) {
   namespace fs = std::filesystem;
   std::error_code ec1, ec2;
   const fs::file_status st = fs::status(a, ec1);
   if (fs::exists(st) && !fs::is_regular_file(st) && !fs::is_directory(st)) return false;
-  const fs::path ra = fs::weakly_canonical(fs::absolute(resolve_output_path(a)), ec1);
-  const fs::path rb = fs::weakly_canonical(fs::absolute(resolve_output_path(b)), ec2);
-  if (!ec1 && !ec2 && ra == rb) return true;
+  const fs::path ra = canonical_output(a), rb = canonical_output(b);
+  if (!ra.empty() && ra == rb) return true;
   std::error_code ec;
   return fs::exists(a, ec) && fs::exists(b, ec) && fs::equivalent(a, b, ec);
 }
@@ -110,7 +117,7 @@ void check_output_folder(const fs::path& target) {
   if (fs::exists(st) && !fs::is_directory(st)) fail(target, "exists and is not a folder");
   // Replacing the folder the command runs in (".", "..", its own absolute path) would pull the
   // ground from under the shell that started it.
-  const fs::path out = fs::weakly_canonical(r, ec), here = fs::weakly_canonical(fs::current_path(ec), ec);
+  const fs::path out = canonical_output(target), here = fs::weakly_canonical(fs::current_path(ec), ec);
   if (!out.empty() && !here.empty() && is_within(here, out))
     fail(target, "is the current folder or holds it; it would be replaced: choose another folder");
 }
@@ -140,7 +147,7 @@ bool is_within(const fs::path& p, const fs::path& ancestor) {
 void check_output_folder(const fs::path& target, const OutputFolderGuard& guard) {
   check_output_folder(target);
   std::error_code ec;
-  const fs::path out = fs::weakly_canonical(resolve_output_path(target), ec);
+  const fs::path out = canonical_output(target);
   if (!guard.input.empty() && !out.empty()) {
     const fs::path in = input_folder(guard.input);
     if (out == in)
@@ -233,9 +240,8 @@ void write_file_atomic(const fs::path& target, std::string_view bytes) {
 AtomicDir::AtomicDir(fs::path target) : target_(std::move(target)) {
   check_output_folder(target_);
   // Normalised: through "x/../x" the target would stop resolving once the old x is moved away.
-  std::error_code canon_ec;
-  resolved_ = fs::weakly_canonical(resolve_output_path(target_), canon_ec);
-  if (canon_ec || resolved_.empty()) resolved_ = resolve_output_path(target_).lexically_normal();
+  resolved_ = canonical_output(target_);
+  if (resolved_.empty()) resolved_ = resolve_output_path(target_).lexically_normal();
   if (!resolved_.has_filename() || resolved_ == resolved_.root_path())
     fail(target_, "names no folder that can be replaced");
   fs::path parent = resolved_.parent_path();

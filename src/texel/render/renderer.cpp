@@ -97,7 +97,7 @@ struct Renderer::Impl {
         stats.walk_cells += c.walk_cells;
         const ScanTriangles& t = g.triangles[layer][static_cast<size_t>(level)];
         const size_t before = stats.triangles;
-        add_tile_runs(t, visible_tiles(scans->bounds()[static_cast<size_t>(s)], view), cmds, stats.triangles);
+        add_tile_runs(t, c.tiles, cmds, stats.triangles);
         spdlog::debug("scan {}: level {} of {}, {} of {} triangles in view", s, level, g.levels,
                       stats.triangles - before, t.index_count / 3);
       }

@@ -140,18 +140,6 @@ ScanBounds scan_bounds(const TexelImage& s, const std::vector<Vec3f>& normals, i
   return b;
 }
 
-std::vector<uint8_t> visible_tiles(const ScanBounds& b, const CameraView& view) {
-  std::vector<uint8_t> out(b.tile_lo.size(), 0);
-  const Mat4d cam_from_world = view.world_from_camera.inverse();
-  const Intrinsics& k = view.intrinsics;
-  const Frustum frustum(k, 0.02 * std::max(k.w, k.h));
-  for (size_t t = 0; t < out.size(); ++t) {
-    if (!(b.tile_lo[t].x() <= b.tile_hi[t].x())) continue;
-    out[t] = frustum.may_intersect(box_corners(b.tile_lo[t].cast<double>(), b.tile_hi[t].cast<double>(), cam_from_world));
-  }
-  return out;
-}
-
 double expected_reliability(const ScanBounds& b, const Vec3d& eye, const Vec3d& target, double eye_cell) {
   const Vec3d to_sensor = b.origin - target, to_eye = eye - target;
   if (to_sensor.norm() < 1e-12 || to_eye.norm() < 1e-12) return 1.0;
@@ -235,6 +223,10 @@ std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, cons
     const size_t visible = px_in_view.size();
     std::vector<double>& px = visible ? px_in_view : px_front;
     c.drawn = true;
+    c.tiles.assign(b.tile_lo.size(), 0);
+    for (size_t t = 0; t < c.tiles.size(); ++t)
+      if (b.tile_lo[t].x() <= b.tile_hi[t].x())
+        c.tiles[t] = frustum.may_intersect(box_corners(b.tile_lo[t].cast<double>(), b.tile_hi[t].cast<double>(), cam_from_world));
     c.level = 0;
     if (opts.lod && !px.empty()) {
       std::sort(px.begin(), px.end());

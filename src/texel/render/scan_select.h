@@ -56,6 +56,9 @@ struct ScanChoice {
   // The projective compositor's expected walk per search: full-resolution grid cells that the
   // range-compliance window spans, projected into the scan (mean over the samples in view), plus 1.
   double walk_cells = 1;
+  // Drawn scans: per tile (ScanBounds::tile_*), whether its box may reach the view's frustum (the
+  // same frustum and margin as the scan's own test); empty tiles are not visible.
+  std::vector<uint8_t> tiles;
   enum class Why { Drawn, Excluded, OutsideFrustum, BackFacing, NotTopK } why = Why::Drawn;
 };
 
@@ -63,10 +66,6 @@ struct ScanChoice {
 // default mode's plain z-buffer shows back faces).
 std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, const CameraView& view,
                                      const RenderOptions& opts, bool composite);
-
-// Per tile of the scan (ScanBounds::tile_*): whether its box may reach the view's frustum (the
-// same margin as select_scans); empty tiles are not visible.
-std::vector<uint8_t> visible_tiles(const ScanBounds& b, const CameraView& view);
 
 // Expected reliability of a scan for a viewer at `eye` looking at `target` (both world): the
 // agreement of the directions from the target to the scan's sensor and to the eye, times how

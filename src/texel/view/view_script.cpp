@@ -22,10 +22,8 @@ void apply_option(render::RenderOptions& ro, const std::string& key, double v) {
   else if (key == "delta") p.delta = v;
   else if (key == "k_tau") p.k_tau = v;
   else if (key == "c_tau") p.c_tau = v;
-  else if (key == "samples") {
-    if (!(v >= 1 && v <= 16)) throw Error(fmt::format("--samples must be 1, 4, 9 or 16, got {}", v));
-    ro.samples = static_cast<int>(v);
-  } else throw Error("script option '" + key + "' is not known (alpha, beta, gamma, delta, k_tau, c_tau, samples)");
+  else if (key == "samples") ro.samples = v >= 1 && v <= 16 ? static_cast<int>(v) : -1;  // check_options refuses -1
+  else throw Error("script option '" + key + "' is not known (alpha, beta, gamma, delta, k_tau, c_tau, samples)");
 }
 
 std::vector<ScriptAction> load_script(const std::filesystem::path& file) {
