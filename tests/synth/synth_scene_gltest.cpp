@@ -233,6 +233,58 @@ TEST(SynthScene, BadSceneFilesNameTheFile) {
   }
 }
 
+// A scene's files (glTF buffers and images, OBJ's mtllib and maps) are read only from its folder
+// or below: a scene naming "../secret" or "/etc/..." is refused, naming the reference; a link the
+// user put inside the folder is still followed.
+TEST(SynthScene, ReferencesOutsideTheSceneFolderAreRefused) {
+  const auto dir = test::temp_dir();
+  const fs::path box = test::data_dir() / "gltf-boxtextured";
+  fs::create_directories(dir / "gltf");
+  fs::copy_file(box / "BoxTextured0.bin", dir / "BoxTextured0.bin");
+  fs::copy_file(box / "CesiumLogoFlat.png", dir / "CesiumLogoFlat.png");
+  const std::string gltf = read_file(box / "BoxTextured.gltf");
+  auto with = [&](std::string text, const std::string& from, const std::string& to) {
+    const size_t at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return text.replace(at, from.size(), to);
+  };
+  const std::string buffer_out = with(gltf, "\"BoxTextured0.bin\"", "\"../BoxTextured0.bin\"");
+  // (its buffer in a subfolder, which is inside)
+  const std::string image_out = with(with(gltf, "\"CesiumLogoFlat.png\"", "\"../CesiumLogoFlat.png\""),
+                                     "\"BoxTextured0.bin\"", "\"sub/BoxTextured0.bin\"");
+  fs::create_directories(dir / "gltf" / "sub");
+  fs::copy_file(box / "BoxTextured0.bin", dir / "gltf" / "sub" / "BoxTextured0.bin");
+  fs::create_directories(dir / "obj");
+  write_file_atomic(dir / "m.mtl", "newmtl mat\nKd 1 1 1\n");
+  const std::string quad = "v -0.5 -0.5 0\nv 0.5 -0.5 0\nv 0.5 0.5 0\nv -0.5 0.5 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n"
+                           "usemtl mat\nf 1/1 2/2 3/3 4/4\n";
+  write_file_atomic(dir / "obj" / "abs.mtl", "newmtl mat\nKd 1 1 1\nmap_Kd " + (dir / "CesiumLogoFlat.png").string() + "\n");
+  const std::pair<fs::path, std::pair<std::string, std::string>> cases[] = {
+      {dir / "gltf" / "buffer.gltf", {buffer_out, "'../BoxTextured0.bin', outside the scene's folder"}},
+      {dir / "gltf" / "image.gltf", {image_out, "'../CesiumLogoFlat.png', outside the scene's folder"}},
+      {dir / "obj" / "mtllib.obj", {"mtllib ../m.mtl\n" + quad, "'../m.mtl', outside the scene's folder"}},
+      {dir / "obj" / "abs.obj", {"mtllib abs.mtl\n" + quad, "'../CesiumLogoFlat.png', outside the scene's folder"}},
+  };
+  for (const auto& [file, text_message] : cases) {
+    write_file_atomic(file, text_message.first);
+    try {
+      load_scene(file);
+      ADD_FAILURE() << file << " accepted";
+    } catch (const Error& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(file.filename().string() + ": refers to " + text_message.second), std::string::npos) << what;
+    }
+    fs::remove(file);
+  }
+  // The same references made good by links inside the folder: loaded, texture and all.
+  fs::create_symlink(dir / "BoxTextured0.bin", dir / "gltf" / "BoxTextured0.bin");
+  fs::create_symlink(dir / "CesiumLogoFlat.png", dir / "gltf" / "CesiumLogoFlat.png");
+  write_file_atomic(dir / "gltf" / "linked.gltf", gltf);
+  const Scene s = load_scene(dir / "gltf" / "linked.gltf");
+  EXPECT_EQ(s.textures.size(), 1u);
+  EXPECT_EQ(s.triangle_count(), 12u);
+}
+
 TEST(SynthCli, UnusableSceneOrTestSizeWritesNothing) {
   const auto dir = test::temp_dir();
   write_file_atomic(dir / "nan.obj", "v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <map>
 
+#include <assimp/DefaultIOSystem.h>
 #include <assimp/GltfMaterial.h>
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
@@ -56,6 +57,51 @@ fs::path find_scene_file(const fs::path& dir) {
   if (found.size() > 1 && scene_file_rank(found[0]) == scene_file_rank(found[1]))
     failf(dir, "several scene files ({}, {}, ...): name one", found[0].filename().string(), found[1].filename().string());
   return found[0];
+}
+
+// The files a scene refers to (glTF buffers and images, OBJ's mtllib and texture maps) must lie
+// in the scene file's folder or below it: a downloaded scene naming "../../etc/passwd" would
+// otherwise read any file the user can. Judged on the path as written (lexically), so that a link
+// the user placed inside the folder is still followed.
+class SceneFolder {
+ public:
+  explicit SceneFolder(const fs::path& file) : root_(fs::absolute(file).parent_path().lexically_normal()) {}
+
+  // The reference as seen from the scene's folder ("../x.bin"), or empty when it lies inside.
+  std::string outside(const fs::path& p) const {
+    const fs::path rel = fs::absolute(p).lexically_normal().lexically_relative(root_);
+    if (!rel.empty() && *rel.begin() != "..") return {};
+    return rel.empty() ? p.string() : rel.string();
+  }
+
+ private:
+  fs::path root_;
+};
+
+// assimp's file access, confined to the scene's folder; remembers the first reference refused,
+// so that the error names it rather than assimp's "cannot open file".
+class FolderIO : public Assimp::DefaultIOSystem {
+ public:
+  explicit FolderIO(const fs::path& file) : folder_(file) {}
+  bool Exists(const char* f) const override { return allowed(f) && DefaultIOSystem::Exists(f); }
+  Assimp::IOStream* Open(const char* f, const char* mode) override {
+    return allowed(f) ? DefaultIOSystem::Open(f, mode) : nullptr;
+  }
+  const std::string& refused() const { return refused_; }
+
+ private:
+  bool allowed(const char* f) const {
+    const std::string out = folder_.outside(f);
+    if (!out.empty() && refused_.empty()) refused_ = out;
+    return out.empty();
+  }
+  SceneFolder folder_;
+  mutable std::string refused_;
+};
+
+void fail_outside(const fs::path& file, const std::string& ref) {
+  failf(file, "refers to '{}', outside the scene's folder: texel reads a scene's files only from its folder or below",
+        ref);
 }
 
 Mat4d to_eigen(const aiMatrix4x4& m) {
@@ -157,6 +203,7 @@ class SceneBuilder {
       std::string rel = ref;
       std::replace(rel.begin(), rel.end(), '\\', '/');
       const fs::path p = fs::path(rel).is_absolute() ? fs::path(rel) : file_.parent_path() / rel;
+      if (const std::string out = SceneFolder(file_).outside(p); !out.empty()) fail_outside(file_, out);
       t.rgba = load_color(p, true);
     }
     scene_.textures.push_back(std::move(t));
@@ -249,10 +296,13 @@ Scene load_scene(const fs::path& path) {
   const fs::path file = fs::is_directory(path, ec) ? find_scene_file(path) : path;
   check_gltf_container(file);
   Assimp::Importer importer;
+  auto* io = new FolderIO(file);
+  importer.SetIOHandler(io);  // the importer owns it
   // FlipUVs: assimp hands out texture coordinates with t up; textures are uploaded top row
   // first, so t must point down (the glTF convention).
   const aiScene* ai = importer.ReadFile(file.string(), aiProcess_Triangulate | aiProcess_SortByPType |
                                                             aiProcess_JoinIdenticalVertices | aiProcess_FlipUVs);
+  if (!io->refused().empty()) fail_outside(file, io->refused());
   if (!ai || !ai->mRootNode || (ai->mFlags & AI_SCENE_FLAGS_INCOMPLETE))
     fail(file, std::string("cannot import scene: ") + importer.GetErrorString());
   Scene s = SceneBuilder(*ai, file).build();
