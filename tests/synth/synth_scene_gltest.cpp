@@ -212,6 +212,8 @@ TEST(SynthScene, BadSceneFilesNameTheFile) {
       {"[1, 2]", "array.gltf: a glTF file must hold a JSON object"},
       {"{\"asset\": {\"version\": \"1.0\"}}", "old.gltf: texel reads glTF 2.x"},
       {"glTF\x01", "short.glb: not a GLB file, or cut short"},
+      {"{\"asset\": {\"version\": \"2.0\"}, \"extensionsRequired\": [\"KHR_materials_unlit\", \"KHR_draco_mesh_compression\"]}",
+       "draco.gltf: requires the glTF extension KHR_draco_mesh_compression, which texel does not read"},
   };
   for (const auto& [obj, message] : cases) {
     const std::string name = std::string(message).substr(0, std::string(message).find(':'));

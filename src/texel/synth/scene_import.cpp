@@ -258,6 +258,23 @@ class SceneBuilder {
   size_t vertices_seen_ = 0;
 };
 
+// A glTF that requires an extension its reader does not apply must not load as something else
+// (Draco or meshopt geometry as no triangles, a texture transform as a misplaced texture).
+// texel takes geometry and base colour only, so material extensions (shading) and lights, which
+// it ignores anyway, are no obstacle.
+void check_required_extensions(const nlohmann::json& j, const fs::path& file) {
+  if (!j.contains("extensionsRequired")) return;
+  const nlohmann::json& req = j["extensionsRequired"];
+  if (!req.is_array()) fail(file, "'extensionsRequired' must be an array of names");
+  for (const nlohmann::json& e : req) {
+    if (!e.is_string()) fail(file, "'extensionsRequired' must be an array of names");
+    const std::string name = e.get<std::string>();
+    if (name.rfind("KHR_materials_", 0) == 0 || name == "KHR_lights_punctual") continue;
+    failf(file, "requires the glTF extension {}, which texel does not read (it reads core glTF 2.0 geometry and base colour)",
+          name);
+  }
+}
+
 // assimp answers most damaged glTF files with "No suitable reader found": check the container
 // first, so the message says what is wrong with the file.
 void check_gltf_container(const fs::path& file) {
@@ -270,6 +287,7 @@ void check_gltf_container(const fs::path& file) {
     const auto& v = j["asset"].contains("version") ? j["asset"]["version"] : nlohmann::json();
     if (!v.is_string() || v.get<std::string>().rfind("2.", 0) != 0)
       fail(file, "texel reads glTF 2.x; 'asset.version' is " + (v.is_string() ? v.get<std::string>() : v.dump()));
+    check_required_extensions(j, file);
   } else if (ext == ".glb") {
     const std::string bytes = read_file(file);
     auto u32 = [&](size_t at) {
@@ -285,6 +303,7 @@ void check_gltf_container(const fs::path& file) {
       fail(file, "the GLB's first chunk is not a JSON chunk of a length within the file");
     const nlohmann::json j = parse_json_text(bytes.substr(20, u32(12)), file);
     if (!j.is_object() || !j.contains("asset")) fail(file, "the GLB's JSON is not a glTF object (no 'asset')");
+    check_required_extensions(j, file);
   }
 }
 
