@@ -79,13 +79,7 @@ int main(int argc, char** argv) {
     auto report = [&](const char* kind, const char* what) {
       std::string msg(what);
       if (const auto nl = msg.find_first_of("\r\n"); nl != std::string::npos) msg.resize(nl);
-      std::string shown;
-      for (const char ch : msg) {
-        const auto u = static_cast<unsigned char>(ch);
-        if (u < 0x20 || u == 0x7f) shown += fmt::format("\\x{:02x}", u);
-        else shown += ch;
-      }
-      std::fprintf(stderr, "texel %s: %s%s\n", cmd.c_str(), kind, shown.c_str());
+      std::fprintf(stderr, "texel %s: %s%s\n", cmd.c_str(), kind, texel::escape_control(msg).c_str());
     };
     try {
       const int rc = run();

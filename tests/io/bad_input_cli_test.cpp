@@ -85,6 +85,16 @@ TEST_F(BadInput, StdoutFailuresAreErrorsAndControlBytesAreEscaped) {
   EXPECT_EQ(r.code, 1);
   EXPECT_EQ(r.err.find('\x1b'), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("\\x1b[2J"), std::string::npos) << r.err;
+  // Warnings quote file names too (session 15): a scan that loads, with a warning naming it.
+  frame(0)["file_path"] = "images/a.png";
+  write_text("depth/b\x1b[2J.pfm", pfm(1, 1, 2.0f));
+  frame(1)["depth_file_path"] = "depth/b\x1b[2J.pfm";
+  frame(1).erase("depth_intrinsics");
+  write_json();
+  const CmdResult w = info();
+  EXPECT_EQ(w.code, 0) << w.err;
+  EXPECT_EQ(w.err.find('\x1b'), std::string::npos) << w.err;
+  EXPECT_NE(w.err.find("b\\x1b[2J.pfm"), std::string::npos) << w.err;
 }
 
 TEST_F(BadInput, TooSmallRangeGridContributesNothingButLoads) {

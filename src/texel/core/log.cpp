@@ -6,14 +6,42 @@
 
 #include <cstdio>
 
+#include <spdlog/pattern_formatter.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 
 namespace texel {
 
+std::string escape_control(std::string_view text) {
+  std::string shown;
+  shown.reserve(text.size());
+  for (const char ch : text) {
+    const auto u = static_cast<unsigned char>(ch);
+    if (u < 0x20 || u == 0x7f) shown += fmt::format("\\x{:02x}", u);
+    else shown += ch;
+  }
+  return shown;
+}
+
+namespace {
+
+// The message, with control bytes escaped: warnings quote file names and file contents.
+class EscapedMessage : public spdlog::custom_flag_formatter {
+ public:
+  void format(const spdlog::details::log_msg& msg, const std::tm&, spdlog::memory_buf_t& dest) override {
+    const std::string shown = escape_control(std::string_view(msg.payload.data(), msg.payload.size()));
+    dest.append(shown.data(), shown.data() + shown.size());
+  }
+  std::unique_ptr<custom_flag_formatter> clone() const override { return std::make_unique<EscapedMessage>(); }
+};
+
+}  // namespace
+
 void init_logging(int verbosity) {
   auto logger = spdlog::stderr_color_mt("texel");
   spdlog::set_default_logger(logger);
-  spdlog::set_pattern("%^%l%$: %v");
+  auto formatter = std::make_unique<spdlog::pattern_formatter>();
+  formatter->add_flag<EscapedMessage>('*').set_pattern("%^%l%$: %*");
+  spdlog::set_formatter(std::move(formatter));
   spdlog::set_level(verbosity >= 2 ? spdlog::level::debug
                     : verbosity == 1 ? spdlog::level::info
                                      : spdlog::level::warn);

@@ -2,10 +2,15 @@
 // Logging goes to stderr (stdout is kept for --json output); a progress bar for long loops.
 #include <chrono>
 #include <string>
+#include <string_view>
 
 #include <spdlog/spdlog.h>
 
 namespace texel {
+
+// Control bytes (an escape sequence from an input file) as \xNN, so that messages quoting file
+// names or contents cannot drive the terminal.
+std::string escape_control(std::string_view text);
 
 // verbosity: 0 = warnings and errors only, 1 = info, 2 = debug.
 void init_logging(int verbosity);
