@@ -56,6 +56,10 @@ Runner add_render(CLI::App& app, Global&) {
     const TexelModel model = load_dataset(o->dataset);
     render::check_exclusions(model, opts.exclude_scans);
     CameraView view = o->camera.empty() ? render::select_view(model, o->view) : load_camera_json(o->camera);
+    if (!o->camera.empty() && o->width == 0 && o->height == 0 &&
+        (view.intrinsics.w > 16384 || view.intrinsics.h > 16384))
+      failf(o->camera, "the camera is {}x{}, beyond the render limit of 16384: give --width or --height",
+            view.intrinsics.w, view.intrinsics.h);
     view = render::resize_view(view, o->width, o->height);
     auto ctx = gpu::create_headless_context();
     render::Renderer renderer(*ctx, model);

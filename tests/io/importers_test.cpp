@@ -266,6 +266,11 @@ TEST(Importers, TumDefaultIntrinsicsAndBrokenInput) {
   write_text(fx.dir / "groundtruth.txt", "1305031199 0 0 0 0 0 0 1\n");
   e = error_of([&] { load_dataset(fx.dir); });
   EXPECT_NE(e.find("no frames"), std::string::npos) << e;
+  EXPECT_NE(e.find("without a ground-truth pose in groundtruth.txt"), std::string::npos) << e;
+  write_text(fx.dir / "groundtruth.txt", "# timestamp tx ty tz qx qy qz qw\n");
+  e = error_of([&] { load_dataset(fx.dir); });
+  EXPECT_NE(e.find("groundtruth.txt: no poses"), std::string::npos) << e;
+  write_text(fx.dir / "groundtruth.txt", "1305031199 0 0 0 0 0 0 1\n");
   write_text(fx.dir / "camera.txt", "517.3 516.5 318.6\n");
   e = error_of([&] { load_dataset(fx.dir); });
   EXPECT_NE(e.find("camera.txt: expected 'fx fy cx cy'"), std::string::npos) << e;
@@ -343,6 +348,31 @@ TEST(Importers, StanfordBrokenInputNamesTheFile) {
   write_text(dir / "bun.conf", "bmesh bun090.ply 0 0 0 0 0 0.5 0.5\n");
   e = error_of([&] { load_dataset(dir); });
   EXPECT_NE(e.find("bun.conf:1: quaternion has norm 0.707107"), std::string::npos) << e;
+  // A .conf that is not a Stanford one is named rather than "no dataset found" (session 15).
+  write_text(dir / "bun.conf", "");
+  e = error_of([&] { load_dataset(dir); });
+  EXPECT_NE(e.find("bun.conf: "), std::string::npos) << e;
+  EXPECT_EQ(e.find("no dataset found"), std::string::npos) << e;
+  write_text(dir / "bun.conf", "garbage here\n");
+  e = error_of([&] { load_dataset(dir); });
+  EXPECT_NE(e.find("bun.conf:1: unknown keyword 'garbage'"), std::string::npos) << e;
+  fs::remove(dir / "bun.conf");
+  fs::create_directory(dir / "bun.conf");
+  e = error_of([&] { load_dataset(dir); });
+  EXPECT_NE(e.find("bun.conf: not a readable Stanford .conf"), std::string::npos) << e;
+}
+
+// A transforms.json that is a link loop or a dangling link is named as such, not "no dataset found".
+TEST(Importers, BrokenTransformsJsonLinkIsNamed) {
+  const fs::path dir = test::temp_dir() / "ds";
+  fs::create_directories(dir);
+  fs::create_symlink("transforms.json", dir / "transforms.json");
+  std::string e = error_of([&] { load_dataset(dir); });
+  EXPECT_NE(e.find("transforms.json: is a broken symbolic link"), std::string::npos) << e;
+  fs::remove(dir / "transforms.json");
+  fs::create_symlink("gone.json", dir / "transforms.json");
+  e = error_of([&] { load_dataset(dir); });
+  EXPECT_NE(e.find("transforms.json: is a broken symbolic link"), std::string::npos) << e;
 }
 
 TEST(Importers, KittiSphericalGridAndCameraProjection) {

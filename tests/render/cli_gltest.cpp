@@ -102,6 +102,19 @@ TEST(RenderCli, CameraFileAndBackground) {
   EXPECT_EQ(img.at(20, 15, 3), 255);  // the plane, 1 m away, fills the middle
   EXPECT_EQ(img.at(0, 0, 3), 0);  // its ray meets z = 0 at x = -2.4 m, beyond the plane: alpha 0
   EXPECT_TRUE(near_color(img, 0, 0, Eigen::Vector3i(0, 255, 0), 0));
+  // A camera beyond the render limit is named, and --width makes it renderable.
+  std::ofstream(dir / "big.json") << R"({"transform_matrix": [[1,0,0,0],[0,1,0,0],[0,0,1,1.0],[0,0,0,1]],
+    "fl_x": 8000, "w": 20000, "h": 15000})";
+  const std::string big = "render " + shell_quote(ds.string()) + " --mode default --samples 1 --camera " +
+                          shell_quote((dir / "big.json").string()) + " --out " + shell_quote((dir / "big.png").string());
+  const auto refused = run_cli(big);
+  EXPECT_EQ(refused.code, 1);
+  EXPECT_NE(refused.err.find("big.json: the camera is 20000x15000, beyond the render limit of 16384"), std::string::npos)
+      << refused.err;
+  EXPECT_FALSE(fs::exists(dir / "big.png"));
+  const auto resized = run_cli(big + " --width 40");
+  ASSERT_EQ(resized.code, 0) << resized.err;
+  EXPECT_EQ(load_color(dir / "big.png", true).h, 30);
 }
 
 TEST(RenderCli, ClearOneLineErrors) {

@@ -120,6 +120,13 @@ TEST(Viewer, BadArgumentsGiveOneLine) {
   const auto m = run_cli("view /nonexistent/dataset --frames 1");
   EXPECT_EQ(m.code, 1) << m.err;
   EXPECT_NE(m.err.find("/nonexistent/dataset"), std::string::npos) << m.err;
+  // A script's view this model lacks is blamed on the script's action, before a window opens.
+  const fs::path script = temp_dir() / "views.json";
+  std::ofstream(script) << R"({"actions": [{"frame": 0, "view": "scan:1"}, {"frame": 1, "view": "scan:99"}]})";
+  const auto s = run_cli("view " + shell_quote(icl().string()) + " --script " + shell_quote(script.string()));
+  EXPECT_EQ(s.code, 1) << s.err;
+  EXPECT_NE(s.err.find("views.json: action 1: view scan:99: index out of range (0..4)"), std::string::npos) << s.err;
+  EXPECT_EQ(s.err.find("--view"), std::string::npos) << s.err;
 }
 
 // Output paths are refused before a window opens, with the path named, and nothing is left behind.

@@ -34,6 +34,7 @@ std::string detect_format(const fs::path& path) {
   }
   for (const auto& imp : importers())
     if (imp.detect(path)) return imp.name;
+  explain_stanford(path);
   fail(path, "no dataset found (expected transforms.json, or a Redwood, 7-Scenes, TUM, Stanford or KITTI layout)");
 }
 

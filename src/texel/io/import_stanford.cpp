@@ -251,6 +251,22 @@ bool detect_stanford(const fs::path& dir) {
   return false;
 }
 
+void explain_stanford(const fs::path& dir) {
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    std::string ext = it->path().extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if (ext != ".conf") continue;
+    const fs::path& conf = it->path();
+    std::error_code type_ec;
+    if (!fs::is_regular_file(conf, type_ec))
+      fail(conf, type_ec ? "not a readable Stanford .conf: " + type_ec.message()
+                         : std::string("not a readable Stanford .conf (a folder or a special file)"));
+    if (read_conf(conf).empty())  // throws, naming the line, where a line is not a scan entry
+      fail(conf, "lists no scans: a Stanford .conf needs 'bmesh FILE tx ty tz qx qy qz qw' lines");
+  }
+}
+
 TexelModel load_stanford(const fs::path& dir, const LoadOptions&) {
   const auto confs = conf_files(dir);
   if (confs.empty()) fail(dir, "no .conf file");

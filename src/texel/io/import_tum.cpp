@@ -155,6 +155,7 @@ TexelModel load_tum(const fs::path& dir, const LoadOptions&) {
   const auto depth = read_list(dir, "depth.txt");
   const fs::path gt_path = dir / "groundtruth.txt";
   const auto gt = read_groundtruth(gt_path);
+  if (gt.empty()) failf(gt_path, "no poses (every scan needs one within {} s of its colour image)", kMaxDt);
   const auto pairs = associate(rgb, depth);
   std::error_code ec;
   const bool have_camera = fs::exists(dir / "camera.txt", ec);
@@ -196,8 +197,8 @@ TexelModel load_tum(const fs::path& dir, const LoadOptions&) {
   spdlog::info("tum: {} colour, {} depth images, {} associated pairs, {} without a ground-truth pose within {} s",
                rgb.size(), depth.size(), pairs.size(), no_pose, kMaxDt);
   if (model.scans.empty())
-    failf(dir, "no frames: {} colour/depth pairs within {} s, {} of them without a ground-truth pose", pairs.size(), kMaxDt,
-          no_pose);
+    failf(dir, "no frames: {} colour/depth pairs within {} s, {} of them without a ground-truth pose in {}", pairs.size(),
+          kMaxDt, no_pose, gt_path.filename().string());
   return model;
 }
 

@@ -25,6 +25,9 @@ TexelModel load_tum(const std::filesystem::path& dir, const LoadOptions& opts);
 // Stanford 3D Scanning Repository range scans: ASCII PLY with a range_grid + a .conf of poses.
 bool detect_stanford(const std::filesystem::path& dir);
 TexelModel load_stanford(const std::filesystem::path& dir, const LoadOptions& opts);
+// When no importer recognised `dir`: a .conf there that is not a Stanford one is named, with
+// what is wrong with it (throws); returns when there is none.
+void explain_stanford(const std::filesystem::path& dir);
 
 // KITTI object benchmark: velodyne/*.bin + image_2/*.png + calib/*.txt, one scan per frame.
 bool detect_kitti(const std::filesystem::path& dir);

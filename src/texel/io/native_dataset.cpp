@@ -362,7 +362,7 @@ fs::path find_scans_json(const fs::path& path) {
   std::error_code ec;
   if (fs::is_regular_file(path, ec)) return path;
   for (const char* n : {"transforms.json", "transforms_train.json"})
-    if (fs::exists(path / n, ec)) return path / n;
+    if (fs::exists(fs::symlink_status(path / n, ec))) return path / n;  // a broken one is named by its reader
   fail(path, "no transforms.json");
 }
 
@@ -370,7 +370,10 @@ fs::path find_scans_json(const fs::path& path) {
 
 bool detect_native(const fs::path& dir) {
   std::error_code ec;
-  return fs::exists(dir / "transforms.json", ec) || fs::exists(dir / "transforms_train.json", ec);
+  // The entry, not what it points to: a dangling link or a link loop named transforms.json is a
+  // native dataset whose file cannot be read (and says so), not "no dataset found".
+  return fs::exists(fs::symlink_status(dir / "transforms.json", ec)) ||
+         fs::exists(fs::symlink_status(dir / "transforms_train.json", ec));
 }
 
 TexelModel load_native(const fs::path& path, const LoadOptions& opts) {

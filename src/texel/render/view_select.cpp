@@ -34,9 +34,15 @@ CameraView select_view(const TexelModel& model, const std::string& spec) {
 }
 
 CameraView resize_view(const CameraView& view, int width, int height) {
-  if (width < 0 || height < 0) throw Error(fmt::format("--width/--height must be > 0, got {}x{}", width, height));
-  if (width == 0 && height == 0) return view;
+  if (width < 0) throw Error(fmt::format("--width must be > 0, got {}", width));
+  if (height < 0) throw Error(fmt::format("--height must be > 0, got {}", height));
   const Intrinsics& k = view.intrinsics;
+  if (width == 0 && height == 0) {
+    if (k.w > 16384 || k.h > 16384)
+      throw Error(fmt::format("view {} is {}x{}, beyond the render limit of 16384: give --width or --height", view.name,
+                              k.w, k.h));
+    return view;
+  }
   if (height == 0) height = static_cast<int>(std::lround(static_cast<double>(width) * k.h / k.w));
   if (width == 0) width = static_cast<int>(std::lround(static_cast<double>(height) * k.w / k.h));
   if (width > 16384 || height > 16384 || width < 1 || height < 1)

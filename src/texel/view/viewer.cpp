@@ -89,14 +89,15 @@ struct ViewerState {
     exact_view = v;
     dirty = true;
   }
-  // "scan:K", "test:K", "home"; throws texel::Error on a bad spec.
-  void go_to(const std::string& spec) {
+  // "scan:K", "test:K", "home"; throws texel::Error on a bad spec, its message starting with
+  // `who` (the option or the script action that gave it).
+  void go_to(const std::string& spec, const std::string& who = "--view") {
     auto index = [&](size_t prefix, size_t n) {
       const std::string num = spec.substr(prefix);
       char* end = nullptr;
       const long k = std::strtol(num.c_str(), &end, 10);
       if (num.empty() || *end || k < 0 || static_cast<size_t>(k) >= n)
-        throw Error(fmt::format("--view {}: index out of range (0..{})", spec, n == 0 ? 0 : n - 1));
+        throw Error(fmt::format("{} {}: index out of range (0..{})", who, spec, n == 0 ? 0 : n - 1));
       return static_cast<size_t>(k);
     };
     if (spec == "home") {
@@ -104,10 +105,10 @@ struct ViewerState {
     } else if (spec.rfind("scan:", 0) == 0) {
       go_to(model.scan_view(index(5, model.scans.size())));
     } else if (spec.rfind("test:", 0) == 0) {
-      if (model.test_views.empty()) throw Error("--view " + spec + ": the dataset has no test views");
+      if (model.test_views.empty()) throw Error(who + " " + spec + ": the dataset has no test views");
       go_to(model.test_views[index(5, model.test_views.size())]);
     } else {
-      throw Error("--view " + spec + ": expected scan:K, test:K or home");
+      throw Error(who + " " + spec + ": expected scan:K, test:K or home");
     }
   }
   void home() {
@@ -391,7 +392,11 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
   if (!opts.script.empty()) script = load_script(opts.script);
 
   ViewerState st(model, opts);
-  // Bad --view specs fail before a window opens.
+  // Bad --view specs, and a script's views this model lacks, fail before a window opens.
+  // (The camera these moves leave is reset below, and the history cleared.)
+  for (size_t i = 0; i < script.size(); ++i)
+    if (script[i].verb == "view")
+      st.go_to(script[i].value.get<std::string>(), fmt::format("{}: action {}: view", opts.script.string(), i));
   if (!opts.initial_view.empty()) st.go_to(opts.initial_view);
   gpu::WindowContext ctx(opts.width, opts.height, "texel view - " + model.root.filename().string());
   GLFWwindow* win = ctx.window();
