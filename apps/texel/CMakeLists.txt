@@ -1,6 +1,7 @@
 add_executable(texel_cli
   main.cpp
   commands.h
+  cli_errors.cpp
   cmd_info.cpp
   cmd_convert.cpp
   cmd_export.cpp

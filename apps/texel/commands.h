@@ -1,6 +1,7 @@
 #pragma once
 // Each subcommand registers its options on the app and returns the function that runs it.
 // Subcommands only parse options and call the library.
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <sstream>
@@ -22,7 +23,16 @@ inline CLI::Validator non_negative() {
   return CLI::Validator(
       [](std::string& v) -> std::string {
         const auto first = v.find_first_not_of(" \t");
-        return first != std::string::npos && v[first] == '-' ? "must be >= 0, got " + v : std::string();
+        if (first != std::string::npos && v[first] == '-') return "must be >= 0, got " + v;
+        // Beyond 64 bits CLI11's conversion saturates silently (--seed 1e20 digits = 2^64 - 1).
+        std::string digits = v.substr(first == std::string::npos ? v.size() : first);
+        if (!digits.empty() && digits[0] == '+') digits.erase(0, 1);
+        digits.erase(0, std::min(digits.find_first_not_of('0'), digits.size() - 1));
+        const std::string max = "18446744073709551615";
+        if (!digits.empty() && digits.find_first_not_of("0123456789") == std::string::npos &&
+            (digits.size() > max.size() || (digits.size() == max.size() && digits > max)))
+          return v + " is beyond the largest value, " + max;
+        return std::string();
       },
       "", "NON-NEGATIVE");
 }

@@ -10,6 +10,7 @@
 #include <new>
 #include <string>
 
+#include "cli_errors.h"
 #include "commands.h"
 #include "texel/core/error.h"
 #include "texel/core/interrupt.h"
@@ -62,9 +63,9 @@ int main(int argc, char** argv) {
     // A command-line error is bad input like any other: one line, "texel CMD: error: ...", exit 1.
     std::string cmd = "texel";
     for (const CLI::App* sub : app.get_subcommands()) cmd += " " + sub->get_name();
-    std::string msg = e.what();
-    if (const auto nl = msg.find_first_of("\r\n"); nl != std::string::npos) msg.resize(nl);
-    std::fprintf(stderr, "%s: error: %s (%s --help lists the options)\n", cmd.c_str(), msg.c_str(), cmd.c_str());
+    const std::string msg = texel::app::explain_parse_error(e, app, command_names);
+    std::fprintf(stderr, "%s: error: %s (%s --help lists the options)\n", cmd.c_str(), texel::escape_control(msg).c_str(),
+                 cmd.c_str());
     return 1;
   }
   texel::init_logging(g.verbosity);

@@ -257,13 +257,20 @@ TEST_F(BadInput, CommandLineErrorsAreOneLineWithTheCommand) {
   const std::pair<std::string, const char*> cases[] = {
       {"frob", "texel: error: unknown command 'frob'"},
       {"-v frob " + ds, "texel: error: unknown command 'frob'"},
-      {"", "texel: error: A subcommand is required"},
+      {"", "texel: error: a command is required: one of info, convert"},
       {"register " + ds + " --out " + out + " --fix-scan -1", "texel register: error: --fix-scan: must be >= 0, got -1"},
       {"synth --out " + out + " --seed -1", "texel synth: error: --seed: must be >= 0, got -1"},
+      {"synth --out " + out + " --seed 99999999999999999999", "texel synth: error: --seed: 99999999999999999999 is beyond the largest"},
       {"render " + ds + " --out x.png --exclude-scan -2", "texel render: error: --exclude-scan: must be >= 0, got -2"},
-      {"render " + ds + " --out x.png --width abc", "texel render: error: Could not convert: --width = abc"},
+      {"render " + ds + " --out x.png --width abc", "texel render: error: --width: expected a whole number, got 'abc'"},
+      {"render " + ds + " --out x.png --width 1e3", "texel render: error: --width: expected a whole number written as digits, got '1e3'"},
+      {"render " + ds + " --out x.png --width 99999999999", "texel render: error: --width: 99999999999 is out of range"},
+      {"render " + ds + " --out x.png --alpha one", "texel render: error: --alpha: expected a number, got 'one'"},
+      {"render " + ds + " --out x.png --samples 1 --samples 4", "texel render: error: --samples is given 2 times: give it once"},
+      {"render " + ds + " --out x.png --exclude-scan", "texel render: error: --exclude-scan needs a whole number after it"},
       {"render " + ds, "texel render: error: --out is required"},
-      {"info " + ds + " --no-such-flag", "texel info: error: The following argument was not expected: --no-such-flag"},
+      {"info " + ds + " --no-such-flag", "texel info: error: unknown option or misplaced value: --no-such-flag"},
+      {"info " + ds + " extra", "texel info: error: unexpected argument: extra"},
   };
   for (const auto& [cmd, message] : cases) {
     const CmdResult r = run_cli(cmd);

@@ -1,0 +1,67 @@
+#include "cli_errors.h"
+
+#include <cerrno>
+#include <cstdlib>
+#include <regex>
+
+namespace texel::app {
+
+namespace {
+
+// The option of the parsed subcommand (or of the top level) called `name` ("--width"), if any.
+const CLI::Option* find_option(const CLI::App& app, const std::string& name) {
+  std::vector<const CLI::App*> apps = {&app};
+  for (const CLI::App* sub : app.get_subcommands()) apps.insert(apps.begin(), sub);
+  for (const CLI::App* a : apps)
+    for (const CLI::Option* o : a->get_options())
+      if (o->check_name(name)) return o;
+  return nullptr;
+}
+
+bool is_integer_type(const std::string& type) { return type.rfind("INT", 0) == 0 || type.rfind("UINT", 0) == 0; }
+
+std::string what_it_expects(const CLI::Option* o) {
+  if (!o) return "a value";
+  const std::string type = o->get_type_name();
+  if (type.rfind("UINT", 0) == 0) return "a whole number >= 0";
+  if (type.rfind("INT", 0) == 0) return "a whole number";
+  if (type.rfind("FLOAT", 0) == 0) return "a number";
+  return "a value";
+}
+
+std::string conversion(const std::string& name, const std::string& value, const CLI::App& app) {
+  const CLI::Option* o = find_option(app, name);
+  if (o && is_integer_type(o->get_type_name())) {
+    // An integer written plainly but beyond the type's range, or a number that is not one.
+    if (std::regex_match(value, std::regex("[+-]?[0-9]+")))
+      return name + ": " + value + " is out of range for " + what_it_expects(o);
+    errno = 0;
+    char* end = nullptr;
+    const double d = std::strtod(value.c_str(), &end);
+    if (!value.empty() && *end == '\0' && errno == 0 && d == static_cast<double>(static_cast<long long>(d)))
+      return name + ": expected " + what_it_expects(o) + " written as digits, got '" + value + "'";
+  }
+  return name + ": expected " + what_it_expects(o) + ", got '" + value + "'";
+}
+
+}  // namespace
+
+std::string explain_parse_error(const CLI::ParseError& e, const CLI::App& app, const std::string& command_names) {
+  std::string msg = e.what();
+  if (const auto nl = msg.find_first_of("\r\n"); nl != std::string::npos) msg.resize(nl);
+  std::smatch m;
+  if (std::regex_match(msg, m, std::regex("Could not convert: (\\S+) = (.*)")))
+    return conversion(m[1], m[2], app);
+  if (std::regex_match(msg, m, std::regex("(\\S+): At Most 1 required but received ([0-9]+)")))
+    return std::string(m[1]) + " is given " + std::string(m[2]) + " times: give it once";
+  if (std::regex_match(msg, m, std::regex("(\\S+): [0-9]+ required \\S+ missing")))
+    return std::string(m[1]) + " needs " + what_it_expects(find_option(app, m[1])) + " after it";
+  if (msg == "A subcommand is required") return "a command is required: one of " + command_names;
+  if (std::regex_match(msg, m, std::regex("The following arguments? (?:was|were) not expected: (.*)"))) {
+    const std::string rest = m[1];
+    return (rest.rfind('-', 0) == 0 ? "unknown option or misplaced value: " : "unexpected argument: ") + rest;
+  }
+  return msg;
+}
+
+}  // namespace texel::app
