@@ -26,7 +26,7 @@ Runner add_bench(CLI::App& app, Global&) {
   app.add_option("--warmup", o->b.warmup, fmt::format("Untimed frames before timing, 0..{}", eval::BenchOptions::kMaxWarmup))
       ->capture_default_str();
   app.add_option("--modes", o->modes, "Comma-separated modes to time")->capture_default_str();
-  app.add_option("--json", o->json, "Write the figures as JSON to FILE ('-' = stdout)");
+  app.add_option("--json", o->json, "Write the figures as JSON to FILE ('-' = stdout)")->check(non_empty());
   app.add_flag("--no-lod-compare", [o](std::int64_t) { o->b.lod_compare = false; },
                "Skip timing every mode again at full resolution");
   app.add_option("--dolly", o->b.dolly, "Move the view back: distance to the scene centre times this (>= 1)")

@@ -32,10 +32,11 @@ Runner add_render(CLI::App& app, Global&) {
       ->capture_default_str();
   app.add_option("--camera", o->camera,
                  "JSON file holding one frame object (transform_matrix + intrinsics keys) to render from")
+      ->check(non_empty())
       ->excludes(app.get_option("--view"));
   app.add_option("--width", o->width, "Output width (keeps the vertical field of view; 0 = the view's)");
   app.add_option("--height", o->height, "Output height (0 = the view's)");
-  app.add_option("--depth-out", o->depth_out, "Also write the z-depth (metres, 0 = uncovered) as float EXR");
+  app.add_option("--depth-out", o->depth_out, "Also write the z-depth (metres, 0 = uncovered) as float EXR")->check(non_empty());
   auto args = add_render_options(app);
   return [o, args] {
     gpu::tune_allocator_for_rendering();

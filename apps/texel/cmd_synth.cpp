@@ -55,7 +55,7 @@ Runner add_synth(CLI::App& app, Global&) {
   auto o = std::make_shared<Opts>();
   const synth::SynthOptions d;
   app.add_option("--out", o->out, "Output dataset folder (replaced atomically)")->required();
-  app.add_option("--scene", o->scene, "glTF / GLB / OBJ file or a folder holding one (default: built-in room corner)");
+  app.add_option("--scene", o->scene, "glTF / GLB / OBJ file or a folder holding one (default: built-in room corner)")->check(non_empty());
   app.add_option("--seed", o->s.seed, "Random seed: noise, dropout, cap poses, pose error")
       ->check(non_negative())
       ->capture_default_str();

@@ -24,10 +24,10 @@ Runner add_view(CLI::App& app, Global&) {
   app.add_option("--width", o->v.width, "Window width")->capture_default_str()->check(CLI::Range(64, 16384));
   app.add_option("--height", o->v.height, "Window height")->capture_default_str()->check(CLI::Range(64, 16384));
   app.add_flag("--hide-ui", o->v.hide_ui, "Hide the panel (H toggles it)");
-  app.add_option("--screenshot", o->screenshot, "With --frames N: render N frames, save this PNG and exit");
+  app.add_option("--screenshot", o->screenshot, "With --frames N: render N frames, save this PNG and exit")->check(non_empty());
   app.add_option("--frames", o->v.frames, "Render this many frames, then exit (0 = until closed)")
       ->check(non_negative());
-  app.add_option("--script", o->script, "A JSON script of timed actions (camera moves, mode changes, screenshots)");
+  app.add_option("--script", o->script, "A JSON script of timed actions (camera moves, mode changes, screenshots)")->check(non_empty());
   app.add_option("--moving-scale", o->v.moving_scale, "Resolution scale while the camera moves (1 = full)")
       ->capture_default_str()->check(finite_in(0.1, 1.0));
   app.add_option("--moving-target-ms", o->v.moving_target_ms,
@@ -35,7 +35,7 @@ Runner add_view(CLI::App& app, Global&) {
                              "until whole frames take about this long (0 = fixed --moving-scale, all scans)",
                              view::kMinMovingScale, view::kMinMovingScans))
       ->capture_default_str()->check(finite_in(0.0, 10000.0));
-  app.add_option("--stats", o->stats, "Write frame times as JSON on exit");
+  app.add_option("--stats", o->stats, "Write frame times as JSON on exit")->check(non_empty());
   auto args = add_render_options(app, {true, render::Mode::Blend});
   return [o, args] {
     gpu::tune_allocator_for_rendering();

@@ -37,6 +37,13 @@ inline CLI::Validator non_negative() {
       "", "NON-NEGATIVE");
 }
 
+// A file or folder name, which may not be empty: an option given as '' is refused rather than
+// read as "not given".
+inline CLI::Validator non_empty() {
+  return CLI::Validator([](std::string& v) -> std::string { return v.empty() ? "needs a name, got ''" : std::string(); },
+                        "", "NON-EMPTY");
+}
+
 // A number in [lo, hi]: CLI::Range lets NaN through (every comparison with it is false) and
 // prints its bounds with all their digits; this refuses NaN and infinities by name.
 inline CLI::Validator finite_in(double lo, double hi) {

@@ -271,6 +271,8 @@ TEST_F(BadInput, CommandLineErrorsAreOneLineWithTheCommand) {
       {"render " + ds, "texel render: error: --out is required"},
       {"info " + ds + " --no-such-flag", "texel info: error: unknown option or misplaced value: --no-such-flag"},
       {"info " + ds + " extra", "texel info: error: unexpected argument: extra"},
+      {"render " + ds + " --out x.png --depth-out ''", "texel render: error: --depth-out: needs a name, got ''"},
+      {"bench " + ds + " --json ''", "texel bench: error: --json: needs a name, got ''"},
   };
   for (const auto& [cmd, message] : cases) {
     const CmdResult r = run_cli(cmd);
