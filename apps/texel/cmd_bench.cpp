@@ -35,14 +35,7 @@ Runner add_bench(CLI::App& app, Global&) {
   return [o, args] {
     o->b.render = render_options(*args);
     if (!o->json.empty() && o->json != "-") check_output_file(o->json);  // before the (long) run
-    o->b.modes.clear();
-    std::stringstream in(o->modes);
-    std::string item;
-    while (std::getline(in, item, ',')) {
-      const auto m = render::parse_mode(item);
-      if (!m) throw Error(fmt::format("--modes: unknown mode '{}'", item));
-      o->b.modes.push_back(*m);
-    }
+    o->b.modes = parse_mode_list(o->modes);
     const nlohmann::json j = eval::run_bench(o->dataset, o->b);
     std::fputs(eval::format_bench(j).c_str(), stderr);
     if (o->json == "-") std::printf("%s\n", j.dump(2).c_str());

@@ -1,31 +1,17 @@
 // texel eval: fidelity of a model's renders against ground truth (texel/eval/evaluate.h).
+#include <algorithm>
 #include <cstdio>
 #include <sstream>
 
 #include "commands.h"
 #include "render_options.h"
 #include "texel/core/error.h"
+#include "texel/core/log.h"
 #include "texel/eval/evaluate.h"
 #include "texel/io/atomic_file.h"
 #include "texel/io/dataset.h"
 
 namespace texel::app {
-
-namespace {
-
-std::vector<render::Mode> parse_modes(const std::string& s) {
-  std::vector<render::Mode> modes;
-  std::stringstream in(s);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    const auto m = render::parse_mode(item);
-    if (!m) throw Error(fmt::format("--modes: unknown mode '{}' (default, scan-id, reliability, best, blend, xray)", item));
-    modes.push_back(*m);
-  }
-  return modes;
-}
-
-}  // namespace
 
 Runner add_eval(CLI::App& app, Global&) {
   struct Opts {
@@ -37,7 +23,8 @@ Runner add_eval(CLI::App& app, Global&) {
   app.add_option("DATASET", o->dataset, "Dataset folder or transforms.json")->required();
   app.add_option("--modes", o->modes, "Comma-separated modes to evaluate")->capture_default_str();
   app.add_option("--protocol", o->protocol,
-                 "test-views (ground-truth views; default when transforms_test.json exists) | leave-one-out");
+                 "test-views (ground-truth views; default when transforms_test.json exists) | leave-one-out")
+      ->check(non_empty());
   app.add_option("--every", o->every, "Evaluate every N-th view (or scan)")->capture_default_str();
   app.add_option("--out", o->out, "Report folder (replaced atomically)")->capture_default_str();
   app.add_flag("--ablate", o->ablate, "Re-run best/blend with each reliability term off in turn");
@@ -47,13 +34,16 @@ Runner add_eval(CLI::App& app, Global&) {
   return [o, args] {
     eval::EvalOptions e;
     e.render = render_options(*args);
-    e.modes = parse_modes(o->modes);
+    e.modes = parse_mode_list(o->modes);
     if (!o->protocol.empty()) {
       e.protocol = eval::parse_protocol(o->protocol);
       if (!e.protocol) throw Error(fmt::format("--protocol: expected test-views or leave-one-out, got '{}'", o->protocol));
     }
     e.every = o->every;
     e.ablate = o->ablate;
+    if (e.ablate && std::find(e.modes.begin(), e.modes.end(), render::Mode::Best) == e.modes.end() &&
+        std::find(e.modes.begin(), e.modes.end(), render::Mode::Blend) == e.modes.end())
+      spdlog::warn("--ablate re-runs best and blend, and --modes has neither: nothing is ablated");
     e.images = !o->no_images;
     check_output_folder(o->out, {.marker = "report.json", .input = o->dataset});  // before the load
     const TexelModel model = load_dataset(o->dataset);

@@ -41,8 +41,7 @@ Runner add_render(CLI::App& app, Global&) {
   return [o, args] {
     gpu::tune_allocator_for_rendering();
     const render::RenderOptions opts = render_options(*args);
-    if (opts.xray_complexity && opts.mode != render::Mode::Xray)
-      spdlog::warn("--xray-complexity applies to --mode xray only; this is {}", render::to_string(opts.mode));
+    warn_unused_options(opts);
     // Refuse bad output paths before the (possibly long) load and render.
     check_output_file(o->out);
     check_color_output_name(o->out);

@@ -1,8 +1,10 @@
 #include "render_options.h"
 
+#include <algorithm>
 #include <sstream>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include "commands.h"
 #include "texel/core/error.h"
@@ -82,10 +84,29 @@ Eigen::Vector3f parse_background(const std::string& s) {
   return c;
 }
 
+std::vector<render::Mode> parse_mode_list(const std::string& s) {
+  std::vector<render::Mode> modes;
+  size_t start = 0;
+  while (true) {
+    const size_t comma = s.find(',', start);
+    const std::string item = s.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    const auto m = render::parse_mode(item);
+    if (!m)
+      throw Error(item.empty() ? fmt::format("--modes '{}': an empty mode name", s)
+                               : fmt::format("--modes: unknown mode '{}' ({})", item, kModeNames));
+    if (std::find(modes.begin(), modes.end(), *m) != modes.end())
+      throw Error(fmt::format("--modes: '{}' is listed twice", item));
+    modes.push_back(*m);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return modes;
+}
+
 render::RenderOptions render_options(const RenderArgs& a) {
   render::RenderOptions o = a.opts;
   if (auto m = render::parse_mode(a.mode)) o.mode = *m;
-  else throw Error(fmt::format("--mode: unknown mode '{}' (default, scan-id, reliability, best, blend, xray)", a.mode));
+  else throw Error(fmt::format("--mode: unknown mode '{}' ({})", a.mode, kModeNames));
   if (auto c = render::parse_compositor(a.compositor)) o.compositor = *c;
   else throw Error(fmt::format("--compositor: unknown compositor '{}' (auto, projective, passes, lists)", a.compositor));
   if (auto t = render::parse_reliability_term(a.term)) o.reliability_term = *t;
@@ -96,6 +117,20 @@ render::RenderOptions render_options(const RenderArgs& a) {
   o.background = parse_background(a.background);
   render::check_options(o);
   return o;
+}
+
+void warn_unused_options(const render::RenderOptions& o) {
+  using render::Mode;
+  const render::RenderOptions d;
+  const char* mode = render::to_string(o.mode);
+  if (o.compositor != d.compositor && o.mode != Mode::Best && o.mode != Mode::Blend)
+    spdlog::warn("--compositor applies to --mode best and blend; {} {}", mode,
+                 o.mode == Mode::Xray ? "always composites fragment lists" : "has no compositor");
+  if (o.reliability_term != d.reliability_term && o.mode != Mode::Reliability)
+    spdlog::warn("--reliability-term applies to --mode reliability only; this is {}", mode);
+  if (o.mode != Mode::Xray && o.xray_complexity) spdlog::warn("--xray-complexity applies to --mode xray only; this is {}", mode);
+  if (o.mode != Mode::Xray && o.xray_opacity != d.xray_opacity)
+    spdlog::warn("--xray-opacity applies to --mode xray only; this is {}", mode);
 }
 
 }  // namespace texel::app

@@ -3,6 +3,7 @@
 // (`render`, `eval`, `bench`, `view`): the help text and defaults come from RenderOptions.
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -28,6 +29,16 @@ std::shared_ptr<RenderArgs> add_render_options(CLI::App& app, const RenderArgsSp
 
 // Validates the parsed strings; throws texel::Error with a one-line message on bad input.
 render::RenderOptions render_options(const RenderArgs& args);
+
+// Every mode's name, for messages.
+inline constexpr const char* kModeNames = "default, scan-id, reliability, best, blend, xray";
+
+// "best,blend": each a mode, none twice, none empty (--modes of eval and bench).
+std::vector<render::Mode> parse_mode_list(const std::string& s);
+
+// Warns about options the chosen mode does not use (--compositor with default, --reliability-term
+// outside reliability, the x-ray options outside xray): for commands that render one mode.
+void warn_unused_options(const render::RenderOptions& o);
 
 // "R,G,B" in 0..1, or 0..255 when any component is above 1.
 Eigen::Vector3f parse_background(const std::string& s);

@@ -284,6 +284,14 @@ TEST_F(BadTestViews, ValidTestViewLoads) {
   EXPECT_EQ(json::parse(r.out)["test_views"].size(), 1u);
 }
 
+// A view listed twice would count twice in eval's means: refused, naming both frames.
+TEST_F(BadTestViews, RepeatedViewIsRefused) {
+  t_["frames"].push_back(t_["frames"][0]);
+  t_["frames"][1]["file_path"] = "./images/a.png";
+  write_test_json();
+  expect_refused(info(), "transforms_test.json", {"frame 1 repeats frame 0 (./images/a.png)", "ground-truth image"});
+}
+
 TEST_F(BadTestViews, Malformed) {
   write_text("transforms_test.json", "{\"frames\": [");
   expect_refused(info(), "transforms_test.json", {"truncated", "malformed"});

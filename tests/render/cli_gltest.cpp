@@ -149,6 +149,27 @@ TEST(RenderCli, ClearOneLineErrors) {
   }
 }
 
+// Options the chosen mode does not use are named in a warning, and the render goes on.
+TEST(RenderCli, OptionsTheModeIgnoresAreWarnedAbout) {
+  const fs::path dir = temp_dir();
+  const fs::path ds = small_dataset(dir);
+  const std::string base = "render " + shell_quote(ds.string()) + " --samples 1 --out " + shell_quote((dir / "x.png").string());
+  const std::pair<const char*, const char*> cases[] = {
+      {" --mode xray --compositor projective", "--compositor applies to --mode best and blend; xray always composites"},
+      {" --mode default --compositor passes", "--compositor applies to --mode best and blend; default has no compositor"},
+      {" --mode blend --reliability-term normal", "--reliability-term applies to --mode reliability only; this is blend"},
+      {" --mode best --xray-opacity 0.5", "--xray-opacity applies to --mode xray only; this is best"},
+  };
+  for (const auto& [args, warning] : cases) {
+    const auto r = run_cli(base + args);
+    EXPECT_EQ(r.code, 0) << args << ": " << r.err;
+    EXPECT_NE(r.err.find(warning), std::string::npos) << args << ": " << r.err;
+  }
+  const auto quiet = run_cli(base + " --mode best --compositor passes --xray-opacity 0.35");
+  EXPECT_EQ(quiet.code, 0) << quiet.err;
+  EXPECT_EQ(quiet.err.find("warning"), std::string::npos) << quiet.err;
+}
+
 TEST(RenderCli, ScaleOptionsAndGpuReport) {
   const fs::path dir = temp_dir();
   const fs::path ds = small_dataset(dir);

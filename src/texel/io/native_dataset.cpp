@@ -439,6 +439,7 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
     if (camera.is_object())
       for (auto it = camera.begin(); it != camera.end(); ++it)
         if (!with_camera.contains(it.key())) with_camera[it.key()] = it.value();
+    std::map<std::string, size_t> seen_views;
     for (size_t i = 0; i < tframes.size(); ++i) {
       const json& f = tframes[i];
       if (!f.is_object()) fail(test_file, fmt::format("frame {}: must be an object", i));
@@ -455,6 +456,9 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
       v.name = fs::path(*rel).stem().string();
       v.world_from_camera = parse_matrix(f.at("transform_matrix"), k, "transform_matrix");
       v.color_path = resolve(base, *rel, k, "file_path");
+      // A view listed twice would count twice in every mean of the report.
+      if (const auto [it, fresh] = seen_views.emplace(same_file_key(v.color_path), i); !fresh)
+        failf(test_file, "frame {} repeats frame {} ({}): the same ground-truth image", i, it->second, *rel);
       // Ground truth is decoded only when evaluated; here the headers are checked (size limits,
       // truncation, format, bit depth, channels) so a broken file is reported now.
       const ImageHeader hd = probe_color_file(v.color_path);
