@@ -1,6 +1,7 @@
 #include "render_options.h"
 
 #include <algorithm>
+#include <charconv>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -58,16 +59,19 @@ std::shared_ptr<RenderArgs> add_render_options(CLI::App& app, const RenderArgsSp
 
 Eigen::Vector3f parse_background(const std::string& s) {
   std::vector<float> v;
-  std::stringstream ss(s);
-  std::string part;
-  while (std::getline(ss, part, ',')) {
-    try {
-      size_t used = 0;
-      v.push_back(std::stof(part, &used));
-      if (used != part.size()) throw std::invalid_argument(part);
-    } catch (const std::exception&) {
+  // Plain decimal numbers only, with nothing after the third: "0x10", " 1" and "0,0,0," are slips.
+  size_t start = 0;
+  while (true) {
+    const size_t comma = s.find(',', start);
+    const std::string part = s.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    float x = 0;
+    const auto [end, ec] = std::from_chars(part.data(), part.data() + part.size(), x);
+    if (part.empty() || ec != std::errc() || end != part.data() + part.size() || !std::isfinite(x) ||
+        part.find_first_of("xXpP") != std::string::npos)
       throw Error(fmt::format("--background: '{}' is not R,G,B numbers", s));
-    }
+    v.push_back(x);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
   }
   if (v.size() != 3) throw Error(fmt::format("--background: '{}' needs three components R,G,B", s));
   // One scale for all three: 0..1, or whole numbers 0..255 once any component is above 1 (so

@@ -140,6 +140,11 @@ TEST(RenderCli, ClearOneLineErrors) {
       {" --beta 1e308", "--beta must be an exponent in 0..100"},
       {" --k-tau 1e308", "--k-tau must be in 0..1000"},
       {" --background 0.5,128,0", "mixes scales"},
+      {" --background 0,0,0,", "is not R,G,B numbers"},
+      {" --background 0x10,0,0", "is not R,G,B numbers"},
+      {" --background nan,0,0", "is not R,G,B numbers"},
+      {" --view scan:+1", "expected scan:K or test:K"},
+      {" --view 'scan: 1'", "expected scan:K or test:K"},
   };
   for (auto [args, message] : cases) {
     const auto r = run_cli(base + args);

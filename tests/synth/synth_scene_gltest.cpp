@@ -304,3 +304,16 @@ TEST(SynthCli, UnusableSceneOrTestSizeWritesNothing) {
     EXPECT_FALSE(fs::exists(dir / "x")) << cmd;
   }
 }
+
+// assimp's errors in an import that still succeeds are warnings naming the scene: an OBJ whose
+// mtllib is missing loads with the default material, and says so.
+TEST(SynthCli, MissingMaterialFileIsWarnedAbout) {
+  const auto dir = test::temp_dir();
+  write_file_atomic(dir / "q.obj", "mtllib nothere.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  const auto r = test::run_cli("synth --scene " + test::shell_quote((dir / "q.obj").string()) + " --out " +
+                               test::shell_quote((dir / "x").string()) + " --scans 1 --color-size 16x12 --depth-size 8x6");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: " + (dir / "q.obj").string() + ": OBJ: Unable to locate material file nothere.mtl"),
+            std::string::npos)
+      << r.err;
+}

@@ -34,6 +34,15 @@ TEST(ViewScript, RejectsBadActionsWithTheirIndex) {
   EXPECT_THROW(view::load_script(p), Error);  // no time
   std::ofstream(p) << R"([{"frame": 0, "dance": 1}])";
   EXPECT_THROW(view::load_script(p), Error);
+  std::ofstream(p) << "null";
+  try {
+    view::load_script(p);
+    FAIL() << "null accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("s.json: a view script is an object {\"actions\": [...]} or an array"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 // Sweep 14 (B1, B3, D13): every value a later frame would trip over is refused up front, naming the

@@ -12,14 +12,10 @@ CameraView select_view(const TexelModel& model, const std::string& spec) {
   const auto colon = spec.find(':');
   const std::string kind = spec.substr(0, colon);
   long k = -1;
+  // K in plain digits: "scan:+1", "scan: 1" and "test:-0" are slips, not indices.
   if (colon != std::string::npos) {
-    try {
-      size_t used = 0;
-      k = std::stol(spec.substr(colon + 1), &used);
-      if (used != spec.size() - colon - 1) k = -1;
-    } catch (const std::exception&) {
-      k = -1;
-    }
+    const std::string num = spec.substr(colon + 1);
+    if (!num.empty() && num.size() <= 9 && num.find_first_not_of("0123456789") == std::string::npos) k = std::stol(num);
   }
   if ((kind != "scan" && kind != "test") || k < 0)
     throw Error(fmt::format("--view '{}': expected scan:K or test:K with K >= 0", spec));

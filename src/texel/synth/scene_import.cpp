@@ -5,8 +5,11 @@
 #include <cmath>
 #include <cstdint>
 #include <map>
+#include <mutex>
 
 #include <assimp/DefaultIOSystem.h>
+#include <assimp/DefaultLogger.hpp>
+#include <assimp/LogStream.hpp>
 #include <assimp/GltfMaterial.h>
 #include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
@@ -97,6 +100,36 @@ class FolderIO : public Assimp::DefaultIOSystem {
   }
   SceneFolder folder_;
   mutable std::string refused_;
+};
+
+// assimp's errors during an import that still succeeds (an OBJ's mtllib that is missing, a
+// material file it cannot parse) are warnings naming the scene: the import would otherwise go on
+// silently with default materials.
+class ErrorsAsWarnings : public Assimp::LogStream {
+ public:
+  explicit ErrorsAsWarnings(fs::path file) : file_(std::move(file)) {}
+  void write(const char* message) override {
+    std::string m(message);
+    // "Error, T0: OBJ: Unable to locate material file x.mtl\n" -> "OBJ: Unable to locate ..."
+    if (const size_t colon = m.find(": "); m.rfind("Error", 0) == 0 && colon != std::string::npos) m.erase(0, colon + 2);
+    while (!m.empty() && (m.back() == '\n' || m.back() == '\r')) m.pop_back();
+    spdlog::warn("{}: {}", file_.string(), m);
+  }
+
+ private:
+  fs::path file_;
+};
+
+// The logger is process-wide in assimp: one import at a time attaches it.
+class ImportLog {
+ public:
+  explicit ImportLog(const fs::path& file) {
+    Assimp::DefaultLogger::create("", Assimp::Logger::NORMAL, 0);
+    Assimp::DefaultLogger::get()->attachStream(new ErrorsAsWarnings(file), Assimp::Logger::Err);
+  }
+  ~ImportLog() { Assimp::DefaultLogger::kill(); }
+  ImportLog(const ImportLog&) = delete;
+  ImportLog& operator=(const ImportLog&) = delete;
 };
 
 void fail_outside(const fs::path& file, const std::string& ref) {
@@ -314,6 +347,9 @@ Scene load_scene(const fs::path& path) {
   if (!fs::exists(path, ec)) fail(path, "scene not found");
   const fs::path file = fs::is_directory(path, ec) ? find_scene_file(path) : path;
   check_gltf_container(file);
+  static std::mutex import_mutex;
+  const std::lock_guard<std::mutex> lock(import_mutex);
+  const ImportLog log(file);
   Assimp::Importer importer;
   auto* io = new FolderIO(file);
   importer.SetIOHandler(io);  // the importer owns it

@@ -5,6 +5,7 @@
 #include <set>
 
 #include "texel/core/error.h"
+#include "texel/core/log.h"
 #include "texel/io/atomic_file.h"
 #include "texel/io/image_io.h"
 #include "texel/io/json_parse.h"
@@ -29,11 +30,13 @@ void apply_option(render::RenderOptions& ro, const std::string& key, double v) {
 std::vector<ScriptAction> load_script(const std::filesystem::path& file) {
   const json j = parse_json_text(read_file(file, size_t(16) << 20), file);
   const json* list = &j;
+  if (!j.is_object() && !j.is_array()) fail(file, "a view script is an object {\"actions\": [...]} or an array of actions");
   if (j.is_object()) {
     if (!j.contains("actions")) fail(file, "missing 'actions'");
     list = &j["actions"];
   }
   if (!list->is_array()) fail(file, "'actions' must be an array");
+  if (list->empty()) spdlog::warn("{}: the script has no actions", file.string());
   static const std::set<std::string> verbs = {"mode", "compositor", "orbit", "pan", "zoom", "fly", "view",
                                               "screenshot", "hide_ui", "option", "quit"};
   std::vector<ScriptAction> out;

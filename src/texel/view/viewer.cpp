@@ -94,9 +94,9 @@ struct ViewerState {
   void go_to(const std::string& spec, const std::string& who = "--view") {
     auto index = [&](size_t prefix, size_t n) {
       const std::string num = spec.substr(prefix);
-      char* end = nullptr;
-      const long k = std::strtol(num.c_str(), &end, 10);
-      if (num.empty() || *end || k < 0 || static_cast<size_t>(k) >= n)
+      const bool digits = !num.empty() && num.size() <= 9 && num.find_first_not_of("0123456789") == std::string::npos;
+      const long k = digits ? std::stol(num) : -1;
+      if (k < 0 || static_cast<size_t>(k) >= n)
         throw Error(fmt::format("{} {}: index out of range (0..{})", who, spec, n == 0 ? 0 : n - 1));
       return static_cast<size_t>(k);
     };
