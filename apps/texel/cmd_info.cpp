@@ -21,13 +21,22 @@ Runner add_info(CLI::App& app, Global&) {
     LoadOptions lo;
     if (!o->trajectory.empty()) lo.trajectory = o->trajectory;
     const TexelModel m = load_dataset(o->dataset, lo);
+    const auto info = describe_model(m);
     if (o->gpu) {
-      const auto g = render::describe_gpu(m);
-      if (o->json) std::printf("%s\n", g.dump(2).c_str());
-      else std::fputs(render::format_gpu_description(g).c_str(), stdout);
+      auto g = render::describe_gpu(m);
+      if (o->json) {
+        // Everything plain --json prints, too: the GPU's figures are added to it, per scan.
+        for (auto it = info.begin(); it != info.end(); ++it)
+          if (!g.contains(it.key())) g[it.key()] = it.value();
+        for (size_t i = 0; i < g["scans"].size() && i < info["scans"].size(); ++i)
+          for (auto it = info["scans"][i].begin(); it != info["scans"][i].end(); ++it)
+            if (!g["scans"][i].contains(it.key())) g["scans"][i][it.key()] = it.value();
+        std::printf("%s\n", g.dump(2).c_str());
+      } else {
+        std::fputs(render::format_gpu_description(g).c_str(), stdout);
+      }
       return 0;
     }
-    const auto info = describe_model(m);
     if (o->json) std::printf("%s\n", info.dump(2).c_str());
     else std::fputs(format_model_description(info).c_str(), stdout);
     return 0;

@@ -197,6 +197,11 @@ TEST(RenderCli, ScaleOptionsAndGpuReport) {
   }
   EXPECT_EQ(j["total_bytes"].get<size_t>(), sum);
   EXPECT_GT(j["limits"]["max_texture_size"].get<int>(), 1000);
+  // Every key of plain --json is there too, per scan as well.
+  const auto plain = nlohmann::json::parse(run_cli("info " + shell_quote(ds.string()) + " --json").out);
+  for (auto it = plain.begin(); it != plain.end(); ++it) EXPECT_TRUE(j.contains(it.key())) << it.key();
+  for (auto it = plain["scans"][0].begin(); it != plain["scans"][0].end(); ++it)
+    EXPECT_EQ(j["scans"][0][it.key()], it.value()) << it.key();
 }
 
 TEST(RenderCli, ModelThatDoesNotFitIsAClearError) {
