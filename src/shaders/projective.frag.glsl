@@ -48,8 +48,8 @@ void consider(int id, Front front, vec3 eye, vec3 dir, float z_per_m, mat4 senso
   vec3 q = eye + s * dir;
   float t_q = s * z_per_m;
   if (!range_compliant(front, id, q, t_q)) return;  // before the normal's fetches
-#ifdef COLOR_TEST
-  if (!scan_has_color(id, q)) return;  // as the passes' fragments (scan.frag.glsl)
+#if defined(COLOR_TEST) || defined(COLOR_CLIP)
+  if (!scan_has_color(id, q)) return;  // as the passes' fragments (clipped, or scan.frag.glsl)
 #endif
   vec3 n = normalize(mat3(u_scans[id].world_from_sensor) *
                      (bary.x * sample_normal_sensor(id, c[0]) + bary.y * sample_normal_sensor(id, c[1]) +

@@ -28,4 +28,11 @@ void main() {
   v_out.scan = id;
   v_out.triangle_base = a_scan.y;
   gl_Position = u_frame.clip_from_world * vec4(world, 1.0);
+#ifdef COLOR_CLIP
+  vec4 d = color_clip_distances(id, world);
+  gl_ClipDistance[0] = d.x;
+  gl_ClipDistance[1] = d.y;
+  gl_ClipDistance[2] = d.z;
+  gl_ClipDistance[3] = d.w;
+#endif
 }

@@ -105,6 +105,21 @@ bool scan_has_color(int id, vec3 q) {
   return all(greaterThanEqual(tc, vec2(0.0))) && all(lessThanEqual(tc, vec2(1.0)));
 }
 
+// Signed distances of world point q from the four planes of scan `id`'s colour frustum, >= 0
+// inside (the image's left, right, top and bottom edges; in front of the camera follows from
+// them). Linear in q, so a triangle clipped by them keeps exactly its part that scan_has_color
+// accepts, for an undistorted colour camera; a distorted one's border is curved, so it is not
+// clipped here (1) and scan_has_color runs per fragment (COLOR_TEST).
+vec4 color_clip_distances(int id, vec3 q) {
+  if (any(notEqual(u_scans[id].dist_k, vec4(0.0))) || any(notEqual(u_scans[id].dist_p.xy, vec2(0.0)))) return vec4(1.0);
+  vec3 pc = (u_scans[id].color_from_world * vec4(q, 1.0)).xyz;
+  float depth = -pc.z;
+  vec4 c = u_scans[id].color_k;
+  float u = (c.x * pc.x + c.z * depth) * u_scans[id].dist_p.z;   // tc.x * depth
+  float v = (-c.y * pc.y + c.w * depth) * u_scans[id].dist_p.w;  // tc.y * depth
+  return vec4(u, depth - u, v, depth - v);
+}
+
 // Mip level of the colour texture for a point at colour-camera depth zc and eye z-depth t_eye:
 // colour texels per eye (sub)pixel. The same analytic choice in every compositor, so they sample
 // the same level.

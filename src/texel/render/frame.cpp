@@ -104,9 +104,15 @@ void draw_group(const Frame& f, const gpu::Program& program, const GroupDraw& d)
   glVertexArrayElementBuffer(f.scans.vao(), d.group->elements.id());
   glBindVertexArray(f.scans.vao());
   glBindBuffer(GL_DRAW_INDIRECT_BUFFER, f.commands);
+  // The scans' vertex shader writes four clip distances (COLOR_CLIP) only when some sample lacks
+  // a colour; they are enabled for these draws alone (a shader that does not write an enabled
+  // one leaves the clipping undefined).
+  const bool clip = f.scans.has_uncoloured();
+  for (int i = 0; clip && i < 4; ++i) glEnable(GL_CLIP_DISTANCE0 + static_cast<GLenum>(i));
   glMultiDrawElementsIndirect(GL_TRIANGLES, GL_UNSIGNED_INT,
                               reinterpret_cast<const void*>(static_cast<uintptr_t>(d.first_command) * sizeof(DrawElementsCommand)),
                               d.commands, 0);
+  for (int i = 0; clip && i < 4; ++i) glDisable(GL_CLIP_DISTANCE0 + static_cast<GLenum>(i));
 }
 
 }  // namespace texel::render

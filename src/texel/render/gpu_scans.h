@@ -77,6 +77,10 @@ class GpuScans {
   double sigma_ref() const { return sigma_ref_; }
   // Whether some sample with a return has no colour (outside its image: scan_has_color).
   bool has_uncoloured() const { return uncoloured_; }
+  // Whether such a sample belongs to a scan whose colour camera has a lens distortion: there the
+  // image's border is curved in the camera's axes and needs the per-fragment test; undistorted
+  // scans are clipped to their colour frustum's four planes instead (scan.vert.glsl).
+  bool has_uncoloured_distorted() const { return uncoloured_distorted_; }
   size_t bytes(size_t scan) const { return memory_.at(scan).total(); }
   const ScanMemory& memory(size_t scan) const { return memory_.at(scan); }
   size_t scan_count() const { return memory_.size(); }
@@ -93,6 +97,7 @@ class GpuScans {
   std::vector<ScanBounds> bounds_;
   double sigma_ref_ = 1;
   bool uncoloured_ = false;
+  bool uncoloured_distorted_ = false;
 };
 
 // The parameter block of one scan (layer: its place in group number `group`).

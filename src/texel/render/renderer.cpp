@@ -45,9 +45,13 @@ struct Renderer::Impl {
     scans_in_ubo = n * sizeof(ScanGpu) <= static_cast<size_t>(max_block);
     std::vector<std::string> defines;
     if (scans_in_ubo) defines.push_back(fmt::format("SCANS_UBO {}", n));
-    // The per-fragment colour test (scan_has_color) only where some sample lacks a colour: its
-    // discard would cost the default mode its early depth test on GPUs that have one.
-    if (scans->has_uncoloured()) defines.push_back("COLOR_TEST 1");
+    // Where some sample lacks a colour, its scan's triangles are clipped to the colour camera's
+    // frustum (COLOR_CLIP: four clip distances, exact for an undistorted camera). The
+    // per-fragment test (COLOR_TEST, scan_has_color) only where such a camera has a lens: its
+    // discard costs the geometry passes their early depth test (llvmpipe: the default mode took
+    // 1.9x as long on ICL with it).
+    if (scans->has_uncoloured()) defines.push_back("COLOR_CLIP 1");
+    if (scans->has_uncoloured_distorted()) defines.push_back("COLOR_TEST 1");
     shaders.set_common_defines(std::move(defines));
     frame_ubo = gpu::make_buffer();
     glNamedBufferStorage(frame_ubo.id(), sizeof(FrameUniforms), nullptr, GL_DYNAMIC_STORAGE_BIT);
