@@ -180,7 +180,8 @@ TEST_F(BadInput, PosesAndRangesBeyondFloatRangeAreRefused) {
   EXPECT_NE(r.err.find("a.exr"), std::string::npos) << r.err;
   save_exr(dir_ / "depth" / "b.exr", ImageF(16, 12, 1, std::numeric_limits<float>::max()));
   expect_refused(info(), "ds", {"no scan has a valid depth sample"});
-  // UTM-sized coordinates load, with a warning about float precision there.
+  // UTM-sized coordinates load without a warning (renders are exact there: GpuScans'
+  // render origin); a PLY export warns about its float vertices.
   SetUp();
   for (size_t i = 0; i < 2; ++i) {
     frame(i)["transform_matrix"][0][3] = 5.0e5;
@@ -189,7 +190,11 @@ TEST_F(BadInput, PosesAndRangesBeyondFloatRangeAreRefused) {
   write_json();
   r = info();
   EXPECT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.err.find("float coordinates resolve"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+  const fs::path ply = dir_.parent_path() / "far.ply";
+  r = test::run_cli("export " + test::shell_quote(dir_.string()) + " --ply " + test::shell_quote(ply.string()));
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("PLY's float coordinates resolve only"), std::string::npos) << r.err;
 }
 
 TEST_F(BadInput, TrajectoryOptionOutsideRedwoodIsRefused) {

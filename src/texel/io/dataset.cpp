@@ -74,8 +74,8 @@ void check_has_returns(const TexelModel& m, const fs::path& path) {
                                                : s.no_returns_reason);
 }
 
-// Every importer's poses and ranges must keep the points within float range of the origin: the
-// renderer works in float world coordinates, so a pose of 1e300 m would become inf there and draw
+// Every importer's poses and ranges must keep the points within float range of the origin: a
+// pose of 1e300 m would become inf in the float parts (tessellation, the GPU's offsets) and draw
 // nothing. Read from m.bounds (TexelModel::finalize, which already visits every point); the scans
 // are searched only to name the one at fault.
 void check_world_extent(const TexelModel& m, const fs::path& path) {
@@ -96,12 +96,8 @@ void check_world_extent(const TexelModel& m, const fs::path& path) {
     failf(path, "points reach {:.3g} m from the origin, beyond the {:.0g} m that texel accepts (the GPU's float coordinates)",
           widest, kMaxWorldCoordinate);
   }
-  // Float resolves 2^-24 of a coordinate: 0.3 m at UTM's 5e6 m. Such models load, but render blurred.
-  constexpr double kPrecise = 1e5;
-  if (widest > kPrecise)
-    spdlog::warn("{}: points lie up to {:.3g} m from the world origin, where the renderer's float coordinates resolve "
-                 "only {:.2g} m: move the origin near the scans (subtract a common offset from the poses) for sharp renders",
-                 path.string(), widest, widest * std::ldexp(1.0, -24));
+  // Far from the origin (UTM's 5e6 m) the renderer stays exact: its GPU coordinates are offsets
+  // from the model's centre (GpuScans::render_origin). The PLY export's float vertices are not.
 }
 
 }  // namespace

@@ -167,9 +167,10 @@ void upload_scan(ScanGroup& g, GLsizei layer, int index, const PreparedScan& p, 
 
 }  // namespace
 
-ScanGpu scan_params(const TexelImage& s, int layer, int index, int group) {
+// `gpu_from_world`: the render origin's offset (GpuScans::render_origin), applied in double.
+ScanGpu scan_params(const TexelImage& s, int layer, int index, int group, const Mat4d& gpu_from_world) {
   ScanGpu p{};
-  const Mat4d wfs = s.world_from_sensor();
+  const Mat4d wfs = gpu_from_world * s.world_from_sensor();
   const Mat4d sfw = wfs.inverse();
   put(p.world_from_sensor, wfs);
   put(p.sensor_from_world, sfw);
@@ -194,7 +195,7 @@ ScanGpu scan_params(const TexelImage& s, int layer, int index, int group) {
   p.dist_p[1] = static_cast<float>(c.distortion.p2);
   p.dist_p[2] = 1.0f / static_cast<float>(std::max(1, s.color.w));
   p.dist_p[3] = 1.0f / static_cast<float>(std::max(1, s.color.h));
-  const Vec3d o = s.sensor_origin();
+  const Vec3d o = (gpu_from_world * s.sensor_origin().homogeneous()).head<3>();
   for (int i = 0; i < 3; ++i) p.origin[i] = static_cast<float>(o[i]);
   p.origin[3] = static_cast<float>(s.theta);
   p.noise[0] = static_cast<float>(s.noise.sigma0);
@@ -245,8 +246,15 @@ size_t layers_per_group(const Key& key, size_t count, int max_layers, const Texe
   return static_cast<size_t>(lo);
 }
 
+Mat4d GpuScans::gpu_from_world() const {
+  Mat4d m = Mat4d::Identity();
+  m.block<3, 1>(0, 3) = -origin_;
+  return m;
+}
+
 GpuScans::GpuScans(const TexelModel& model, const std::vector<int>& no_evidence) {
   StageTimer timer("upload scans");
+  if (!model.bounds.empty()) origin_ = model.bounds.center();
   const FreeSpace free_space(model, no_evidence);
   const size_t n = model.scans.size();
   static_assert(static_cast<int>(DepthModel::Pinhole) == 0 && static_cast<int>(DepthModel::Spherical) == 1 &&
@@ -358,7 +366,7 @@ GpuScans::GpuScans(const TexelModel& model, const std::vector<int>& no_evidence)
           TEXEL_CHECK(s.color.c == 1 || s.color.c == 3 || s.color.c == 4, "colour must have 1, 3 or 4 channels");
           glTextureSubImage3D(g.color.id(), 0, 0, 0, layer, g.color_w, g.color_h, 1, format, GL_UNSIGNED_BYTE,
                               s.color.data.data());
-          params[index] = scan_params(s, layer, index, static_cast<int>(groups_.size()));
+          params[index] = scan_params(s, layer, index, static_cast<int>(groups_.size()), gpu_from_world());
           mem.textures += static_cast<size_t>(g.color_w) * g.color_h * 4 * 4 / 3;
           mem.params += sizeof(ScanGpu);  // plus its attribute rows (upload_scan)
           sigma_ref = std::min(sigma_ref, s.noise.total(model.r_1, s.theta));

@@ -81,6 +81,12 @@ class GpuScans {
   // image's border is curved in the camera's axes and needs the per-fragment test; undistorted
   // scans are clipped to their colour frustum's four planes instead (scan.vert.glsl).
   bool has_uncoloured_distorted() const { return uncoloured_distorted_; }
+  // The world point the GPU's coordinates are relative to (the model's centre): scans and frames
+  // are uploaded as offsets from it, computed in double, so that a model far from its world's
+  // origin (UTM, ECEF) renders as sharply as one near it.
+  const Vec3d& render_origin() const { return origin_; }
+  // Maps world coordinates to the GPU's (a translation by -render_origin()).
+  Mat4d gpu_from_world() const;
   size_t bytes(size_t scan) const { return memory_.at(scan).total(); }
   const ScanMemory& memory(size_t scan) const { return memory_.at(scan); }
   size_t scan_count() const { return memory_.size(); }
@@ -98,6 +104,7 @@ class GpuScans {
   double sigma_ref_ = 1;
   bool uncoloured_ = false;
   bool uncoloured_distorted_ = false;
+  Vec3d origin_ = Vec3d::Zero();
 };
 
 // The parameter block of one scan (layer: its place in group number `group`).

@@ -149,7 +149,8 @@ struct Renderer::Impl {
 
   void upload_frame(const CameraView& view, const RenderOptions& opts, int ss) {
     const Intrinsics k = view.intrinsics.scaled_to(view.intrinsics.w * ss, view.intrinsics.h * ss);
-    const Mat4d view_from_world = view.world_from_camera.inverse();
+    // Relative to the render origin (GpuScans::render_origin), in double before the cast.
+    const Mat4d view_from_world = view.world_from_camera.inverse() * scans->gpu_from_world().inverse();
     const Mat4d clip = clip_from_camera(k) * view_from_world;
     FrameUniforms u{};
     for (int c = 0; c < 4; ++c)
@@ -157,7 +158,7 @@ struct Renderer::Impl {
         u.clip_from_world[c * 4 + r] = static_cast<float>(clip(r, c));
         u.view_from_world[c * 4 + r] = static_cast<float>(view_from_world(r, c));
       }
-    const Vec3d eye = view.world_from_camera.block<3, 1>(0, 3);
+    const Vec3d eye = view.world_from_camera.block<3, 1>(0, 3) - scans->render_origin();
     for (int i = 0; i < 3; ++i) u.eye[i] = static_cast<float>(eye[i]);
     u.view[0] = static_cast<float>(view.intrinsics.fy / eye_pixel_scale);  // f_eye of the output pixels
     u.view[1] = static_cast<float>(k.fy);
@@ -202,7 +203,7 @@ struct Renderer::Impl {
     upload_frame(view, opts, ss);
     {
       const Intrinsics k = view.intrinsics.scaled_to(w * ss, h * ss);
-      const Mat4d inv = (clip_from_camera(k) * view.world_from_camera.inverse()).inverse();
+      const Mat4d inv = scans->gpu_from_world() * (clip_from_camera(k) * view.world_from_camera.inverse()).inverse();
       for (int c = 0; c < 4; ++c)
         for (int r = 0; r < 4; ++r) f.world_from_clip[c * 4 + r] = static_cast<float>(inv(r, c));
     }

@@ -88,10 +88,10 @@ ScanBounds scan_bounds(const TexelImage& s, const std::vector<Vec3f>& normals, i
   b.tiles_x = std::max(1, (w - 1 + kTileCells - 1) / kTileCells);
   b.tiles_y = std::max(1, (h - 1 + kTileCells - 1) / kTileCells);
   static_assert(kTileCells % (1 << (kMaxLodLevels - 1)) == 0, "a level's cell must not straddle tiles");
-  b.tile_lo.assign(static_cast<size_t>(b.tiles_x) * b.tiles_y, Vec3f::Constant(std::numeric_limits<float>::infinity()));
-  b.tile_hi.assign(b.tile_lo.size(), Vec3f::Constant(-std::numeric_limits<float>::infinity()));
+  b.tile_lo.assign(static_cast<size_t>(b.tiles_x) * b.tiles_y, Vec3d::Constant(std::numeric_limits<double>::infinity()));
+  b.tile_hi.assign(b.tile_lo.size(), Vec3d::Constant(-std::numeric_limits<double>::infinity()));
   // A sample on a tile border is a corner of cells on both sides.
-  auto add_to_tiles = [&](int u, int v, const Vec3f& p) {
+  auto add_to_tiles = [&](int u, int v, const Vec3d& p) {
     const int tx = std::min(u / kTileCells, b.tiles_x - 1), ty = std::min(v / kTileCells, b.tiles_y - 1);
     const bool left = u % kTileCells == 0 && tx > 0 && u / kTileCells == tx;
     const bool up = v % kTileCells == 0 && ty > 0 && v / kTileCells == ty;
@@ -111,7 +111,7 @@ ScanBounds scan_bounds(const TexelImage& s, const std::vector<Vec3f>& normals, i
       const Vec3d p = (wfs * s.point_sensor(u, v).homogeneous()).head<3>();
       lo = lo.cwiseMin(p);
       hi = hi.cwiseMax(p);
-      add_to_tiles(u, v, p.cast<float>());
+      add_to_tiles(u, v, p);
       const size_t i = s.index(u, v);
       if (i < normals.size()) normal_sum += rot * normals[i].cast<double>();
       if (u % su == 0 && v % sv == 0) {
@@ -226,7 +226,7 @@ std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, cons
     c.tiles.assign(b.tile_lo.size(), 0);
     for (size_t t = 0; t < c.tiles.size(); ++t)
       if (b.tile_lo[t].x() <= b.tile_hi[t].x())
-        c.tiles[t] = frustum.may_intersect(box_corners(b.tile_lo[t].cast<double>(), b.tile_hi[t].cast<double>(), cam_from_world));
+        c.tiles[t] = frustum.may_intersect(box_corners(b.tile_lo[t], b.tile_hi[t], cam_from_world));
     c.level = 0;
     if (opts.lod && !px.empty()) {
       std::sort(px.begin(), px.end());

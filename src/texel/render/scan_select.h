@@ -36,7 +36,7 @@ struct ScanBounds {
   // 2^(kMaxLodLevels-1) cells wide and aligned to that, which divides kTileCells). Empty tiles
   // have lo > hi.
   int tiles_x = 1, tiles_y = 1;
-  std::vector<Vec3f> tile_lo, tile_hi;  // tiles_x * tiles_y, row-major
+  std::vector<Vec3d> tile_lo, tile_hi;  // tiles_x * tiles_y, row-major (double: exact far from the origin)
 };
 
 constexpr int kTileCells = 64;
