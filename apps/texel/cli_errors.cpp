@@ -64,4 +64,19 @@ std::string explain_parse_error(const CLI::ParseError& e, const CLI::App& app, c
   return msg;
 }
 
+std::string empty_value_error(const CLI::App& app) {
+  std::vector<const CLI::App*> apps = {&app};
+  for (const CLI::App* sub : app.get_subcommands()) apps.push_back(sub);
+  for (const CLI::App* a : apps)
+    for (const CLI::Option* o : a->get_options()) {
+      if (o->get_type_size() == 0 || o->count() == 0) continue;  // flags; options not given
+      for (const std::string& r : o->results())
+        if (r.empty()) {
+          const std::string name = o->get_name(false, true).empty() ? o->get_name() : o->get_name(false, true);
+          return name + ": needs " + what_it_expects(o) + ", got ''";
+        }
+    }
+  return {};
+}
+
 }  // namespace texel::app

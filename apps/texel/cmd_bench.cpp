@@ -35,6 +35,7 @@ Runner add_bench(CLI::App& app, Global&) {
   return [o, args] {
     o->b.render = render_options(*args);
     if (!o->json.empty() && o->json != "-") check_output_file(o->json);  // before the (long) run
+    o->b.json_out = o->json;  // and, once the dataset is loaded, not one of its files
     o->b.modes = parse_mode_list(o->modes);
     const nlohmann::json j = eval::run_bench(o->dataset, o->b);
     std::fputs(eval::format_bench(j).c_str(), stderr);

@@ -54,6 +54,8 @@ Runner add_render(CLI::App& app, Global&) {
         fail(o->depth_out, "--depth-out writes OpenEXR (float metres): name it .exr, not '" + ext + "'");
     }
     const TexelModel model = load_dataset(o->dataset);
+    check_output_not_input(model, o->out, "--out");
+    if (!o->depth_out.empty()) check_output_not_input(model, o->depth_out, "--depth-out");
     render::check_exclusions(model, opts.exclude_scans);
     CameraView view = o->camera.empty() ? render::select_view(model, o->view) : load_camera_json(o->camera);
     if (!o->camera.empty() && o->width == 0 && o->height == 0 &&

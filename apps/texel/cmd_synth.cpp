@@ -148,6 +148,8 @@ Runner add_synth(CLI::App& app, Global&) {
     }
     s.Check();
     check_output_folder(o->out, {.marker = "transforms.json", .input = o->scene});
+    // A pose file is an input too: inside --out it would be deleted with the folder.
+    if (!s.poses.file.empty()) check_output_folder(o->out, {.input = s.poses.file});
     gpu::tune_allocator_for_rendering();
     synth::synthesize(s, o->out);
     std::fprintf(stderr, "wrote %s\n", o->out.c_str());

@@ -55,6 +55,8 @@ Runner add_view(CLI::App& app, Global&) {
         fail(o->stats, "--screenshot and --stats name the same file (" + o->screenshot + ")");
     }
     const TexelModel model = load_dataset(o->dataset);
+    if (!o->screenshot.empty()) check_output_not_input(model, o->screenshot, "--screenshot");
+    if (!o->stats.empty()) check_output_not_input(model, o->stats, "--stats");
     return view::run_viewer(model, o->v);
   };
 }

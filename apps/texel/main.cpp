@@ -56,18 +56,21 @@ int main(int argc, char** argv) {
     }
     break;
   }
+  // A command-line error is bad input like any other: one line, "texel CMD: error: ...", exit 1.
+  auto command_line_error = [&](const std::string& msg) {
+    std::string cmd = "texel";
+    for (const CLI::App* sub : app.get_subcommands()) cmd += " " + sub->get_name();
+    std::fprintf(stderr, "%s: error: %s (%s --help lists the options)\n", cmd.c_str(), texel::escape_control(msg).c_str(),
+                 cmd.c_str());
+    return 1;
+  };
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
-    // A command-line error is bad input like any other: one line, "texel CMD: error: ...", exit 1.
-    std::string cmd = "texel";
-    for (const CLI::App* sub : app.get_subcommands()) cmd += " " + sub->get_name();
-    const std::string msg = texel::app::explain_parse_error(e, app, command_names);
-    std::fprintf(stderr, "%s: error: %s (%s --help lists the options)\n", cmd.c_str(), texel::escape_control(msg).c_str(),
-                 cmd.c_str());
-    return 1;
+    return command_line_error(texel::app::explain_parse_error(e, app, command_names));
   }
+  if (const std::string empty = texel::app::empty_value_error(app); !empty.empty()) return command_line_error(empty);
   texel::init_logging(g.verbosity);
   texel::install_interrupt_handlers();
   for (auto& [sub, run] : runners) {

@@ -240,3 +240,26 @@ TEST(Eval, ThroughALensTheRendersMatchTheDistortedTruth) {
   EXPECT_GE(psnr_lens, 27.0);
   EXPECT_GE(psnr_lens, psnr_pinhole_eye + 5.0);
 }
+
+// Sweep 15 (B4, B5): a view with no scan left to draw is left out, with a warning, rather than
+// scored as an empty render; an evaluation that can measure no view at all is an error, and
+// writes no report.
+TEST(Eval, ViewsWithNothingToDrawOrMeasureAreNotScored) {
+  const fs::path dir = temp_dir();
+  synth::SynthOptions o = exact_sensor(3, 64, 48, 64, 48);
+  o.scans = 2;
+  o.test_views = 2;
+  synth::synthesize(o, dir / "ds");
+  const std::string ds = shell_quote((dir / "ds").string()), out = shell_quote((dir / "o").string());
+  const auto loo = run_cli("eval " + ds + " --protocol leave-one-out --exclude-scan 0 --samples 1 --no-images --json --out " + out);
+  ASSERT_EQ(loo.code, 0) << loo.err;
+  EXPECT_NE(loo.err.find("1 view(s) left out"), std::string::npos) << loo.err;
+  const json j = json::parse(loo.out);
+  for (const auto& v : j["views"]) EXPECT_EQ(v["view"].get<std::string>().rfind("scan:0", 0), 0u) << v.dump();
+  // Every ground-truth view fully transparent: no mask, nothing to measure.
+  for (const auto& e : fs::directory_iterator(dir / "ds" / "images_test")) save_png(e.path(), ImageU8(64, 48, 4, 0));
+  const auto none = run_cli("eval " + ds + " --samples 1 --no-images --out " + shell_quote((dir / "o2").string()));
+  EXPECT_EQ(none.code, 1) << none.err;
+  EXPECT_NE(none.err.find("none of the 2 views could be measured"), std::string::npos) << none.err;
+  EXPECT_FALSE(fs::exists(dir / "o2"));
+}

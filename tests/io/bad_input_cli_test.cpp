@@ -64,7 +64,54 @@ TEST_F(BadInput, OutputsNeverReplaceTheirInputNorTakeAnotherName) {
   const CmdResult e = run_cli("export " + ds + " --ply " + shell_quote(keep.string()));
   expect_refused(e, "keep.png", {"name it .ply"});
   EXPECT_EQ(read("../keep.png"), "a picture\n");
-  expect_refused(run_cli("export " + ds + " --per-scan --ply ''"), "--ply", {"--per-scan needs a file name"});
+  expect_refused(run_cli("export " + ds + " --per-scan --ply ''"), "--ply", {"--ply: needs a value, got ''"});
+}
+
+// Sweep 15 (A1-A3): a file output never replaces a file the dataset is read from (a scan's image
+// or depth, transforms.json, another top-level file), in any command; synth does not delete a pose
+// file inside its --out; a folder whose transforms.json texel did not write is not an earlier output.
+TEST_F(BadInput, FileOutputsNeverReplaceTheDatasetsFiles) {
+  write_text("poses.txt", "mine\n");
+  write_text("notes.ply", "mine\n");
+  j_.erase("texel_version");  // as a dataset written by hand or by another tool
+  write_json();
+  const std::string before_json = read("transforms.json"), before_depth = read("depth/a.exr");
+  const std::string ds = shell_quote(dir_.string());
+  auto at = [&](const std::string& rel) { return shell_quote((dir_ / rel).string()); };
+  const std::pair<std::string, std::string> cases[] = {
+      {"render " + ds + " --samples 1 --out " + at("images/a.png"), "--out names a file of the dataset"},
+      {"render " + ds + " --samples 1 --out " + at("x.png") + " --depth-out " + at("depth/a.exr"), "--depth-out names"},
+      {"export " + ds + " --ply " + at("notes.ply"), "--ply names a file of the dataset"},
+      {"bench " + ds + " --frames 1 --warmup 0 --samples 1 --width 16 --no-lod-compare --json " + at("transforms.json"),
+       "--json names a file of the dataset"},
+      {"bench " + ds + " --frames 1 --warmup 0 --samples 1 --width 16 --no-lod-compare --json " + at("poses.txt"),
+       "--json names a file of the dataset"},
+  };
+  for (const auto& [cmd, message] : cases) {
+    const CmdResult r = run_cli(cmd);
+    EXPECT_EQ(r.code, 1) << cmd << ": " << r.err;
+    EXPECT_NE(r.err.find(message), std::string::npos) << cmd << ": " << r.err;
+    EXPECT_EQ(lines(r.err), 1u) << cmd << ": " << r.err;
+  }
+  EXPECT_EQ(read("transforms.json"), before_json);
+  EXPECT_EQ(read("depth/a.exr"), before_depth);
+  EXPECT_EQ(read("poses.txt"), "mine\n");
+  EXPECT_EQ(read("notes.ply"), "mine\n");
+  EXPECT_FALSE(fs::exists(dir_ / "x.png"));
+  // A new file inside the dataset's folder is fine.
+  EXPECT_EQ(run_cli("render " + ds + " --samples 1 --out " + at("preview.png")).code, 0);
+  // This dataset's transforms.json was written by the test, not by texel: not an earlier output.
+  const CmdResult s = run_cli("synth --scans 1 --color-size 16x12 --depth-size 8x6 --out " + ds);
+  expect_refused(s, dir_.filename().string(), {"holds a transforms.json that texel did not write"});
+  EXPECT_EQ(read("transforms.json"), before_json);
+  // A pose file inside synth's --out would go with the folder.
+  const fs::path out = dir_.parent_path() / "synth";
+  ASSERT_EQ(run_cli("synth --scans 1 --color-size 16x12 --depth-size 8x6 --out " + shell_quote(out.string())).code, 0);
+  std::ofstream(out / "poses.json") << R"({"frames": [{"transform_matrix": [[1,0,0,0],[0,1,0,0],[0,0,1,3],[0,0,0,1]]}]})";
+  const CmdResult p = run_cli("synth --color-size 16x12 --depth-size 8x6 --poses " + shell_quote((out / "poses.json").string()) +
+                              " --out " + shell_quote(out.string()));
+  expect_refused(p, "synth", {"is the folder of the input"});
+  EXPECT_TRUE(fs::exists(out / "poses.json"));
 }
 
 // Sweep 14 (D1, C6): output on stdout that never arrives (a full disk) is an error, and control
@@ -271,6 +318,9 @@ TEST_F(BadInput, CommandLineErrorsAreOneLineWithTheCommand) {
       {"render " + ds, "texel render: error: --out is required"},
       {"info " + ds + " --no-such-flag", "texel info: error: unknown option or misplaced value: --no-such-flag"},
       {"info " + ds + " extra", "texel info: error: unexpected argument: extra"},
+      {"render " + ds + " --out x.png --exclude-scan ''", "texel render: error: --exclude-scan: needs a whole number, got ''"},
+      {"render " + ds + " --out x.png --alpha ''", "texel render: error: --alpha: needs a number, got ''"},
+      {"synth --out " + out + " --color-size ''", "texel synth: error: --color-size: needs a value, got ''"},
       {"render " + ds + " --out x.png --depth-out ''", "texel render: error: --depth-out: needs a name, got ''"},
       {"bench " + ds + " --json ''", "texel bench: error: --json: needs a name, got ''"},
   };

@@ -297,6 +297,19 @@ TEST_F(BadTestViews, RepeatedViewIsRefused) {
   expect_refused(info(), "transforms_test.json", {"frame 1 repeats frame 0 (./images/a.png)", "ground-truth image"});
 }
 
+// Sweep 15 (B10): a view with its own camera_angle_x takes w and h from its image, not from
+// transforms.json's top level (intrinsics come as a set from the nearest level defining a camera).
+TEST_F(BadTestViews, OwnCameraAngleTakesTheImageSize) {
+  j_["w"] = 99;  // the scans' frames give their own w and h, which win
+  j_["h"] = 77;
+  write_json();
+  t_["frames"][0]["camera_angle_x"] = 1.0;
+  write_test_json();
+  const auto r = info("--json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(json::parse(r.out)["test_views"].size(), 1u);
+}
+
 TEST_F(BadTestViews, Malformed) {
   write_text("transforms_test.json", "{\"frames\": [");
   expect_refused(info(), "transforms_test.json", {"truncated", "malformed"});

@@ -229,7 +229,10 @@ TEST(OutputPaths, FolderOutputNeverReplacesItsInputOrAForeignFolder) {
   fs::create_directories(dir / "mine");
   write_text(dir / "mine" / "thesis.tex", "precious");
   EXPECT_NE(refused(dir / "mine", eval).find("holds no report.json"), std::string::npos);
+  // A JSON marker must be texel's own (its texel_version key): one written by hand is not.
   write_text(dir / "mine" / "report.json", "{}");
+  EXPECT_NE(refused(dir / "mine", eval).find("holds a report.json that texel did not write"), std::string::npos);
+  write_text(dir / "mine" / "report.json", "{\"texel_version\": \"0.1.0\"}");
   EXPECT_EQ(refused(dir / "mine", eval), "");
   EXPECT_NE(refused(dir / "mine", convert).find("holds no transforms.json"), std::string::npos);
 }

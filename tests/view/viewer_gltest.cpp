@@ -180,3 +180,19 @@ TEST(Viewer, ScreenshotFollowsItsExtension) {
   EXPECT_EQ(magic[2], 0xFF);
   fs::remove(out);
 }
+
+// --exclude-scan hides those scans from the first frame (sweep 15: it was accepted and ignored),
+// and an index the model lacks is refused as render refuses it.
+TEST(Viewer, ExcludedScansAreNotDrawn) {
+  const fs::path dir = temp_dir();
+  const std::string base = shell_quote(icl().string()) + " --view scan:1 --width 160 --height 120 --hide-ui --samples 1 --frames 2";
+  ASSERT_EQ(run_view(base + " --screenshot " + shell_quote((dir / "all.png").string())), 0);
+  ASSERT_EQ(run_view(base + " --exclude-scan 1 --exclude-scan 2 --exclude-scan 3 --exclude-scan 4 --screenshot " +
+                     shell_quote((dir / "less.png").string())),
+            0);
+  const ImageU8 all = load_color(dir / "all.png", true), less = load_color(dir / "less.png", true);
+  EXPECT_LT(psnr(all, less), 30) << "scan 1's own view from scan 0 alone must differ";
+  const auto r = run_cli("view " + base + " --exclude-scan 9");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("--exclude-scan 9: the model has 5 scans"), std::string::npos) << r.err;
+}

@@ -110,6 +110,7 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
 
   auto t0 = std::chrono::steady_clock::now();
   const TexelModel model = load_dataset(dataset);
+  check_output_not_input(model, opts.json_out, "--json");
   j["load_ms"] = ms_since(t0);
   j["scans"] = model.scans.size();
   render::check_exclusions(model, opts.render.exclude_scans);

@@ -22,6 +22,7 @@ struct BenchOptions {
   render::RenderOptions render;  // everything but mode and compositor
   bool lod_compare = true;       // with LOD on: time every mode at full resolution too
   double dolly = 1;              // move the view back along its axis: distance to the scene centre x this
+  std::filesystem::path json_out;  // where the caller writes the figures: refused up front if a dataset file
   void Check() const;
 };
 

@@ -1,6 +1,7 @@
 #include "texel/eval/evaluate.h"
 
 #include <algorithm>
+#include <set>
 #include <cmath>
 #include <map>
 
@@ -73,7 +74,23 @@ EvalReport evaluate(const TexelModel& model, const EvalOptions& opts, const fs::
   rep.dataset = model.root.string();
   rep.protocol = opts.protocol.value_or(default_protocol(model));
   rep.options = opts;
-  const std::vector<EvalCase> cases = make_cases(model, rep.protocol, opts.every);
+  std::vector<EvalCase> cases = make_cases(model, rep.protocol, opts.every);
+  // A held-out view whose model --exclude-scan empties has nothing to draw: left out, said once.
+  {
+    std::vector<std::string> empty;
+    std::erase_if(cases, [&](const EvalCase& c) {
+      std::set<int> out(opts.render.exclude_scans.begin(), opts.render.exclude_scans.end());
+      out.insert(c.exclude.begin(), c.exclude.end());
+      const bool none_left = out.size() >= model.scans.size();
+      if (none_left) empty.push_back(c.name);
+      return none_left;
+    });
+    if (!empty.empty())
+      spdlog::warn("eval: {} view(s) left out: --exclude-scan and the held-out scan leave no scan to draw ({}{})",
+                   empty.size(), empty.front(), empty.size() > 1 ? ", ..." : "");
+    if (cases.empty() && !empty.empty())
+      fail(model.root, "eval: no view has a scan left to draw once --exclude-scan and the held-out scan are left out");
+  }
 
   // Ablation runs best and blend (those asked for; both when neither is).
   std::vector<Mode> ablated;
@@ -187,6 +204,10 @@ EvalReport evaluate(const TexelModel& model, const EvalOptions& opts, const fs::
       rep.ablation.push_back(row);
     }
   }
+  // Every view's mask empty: nothing was measured, and a report of null means would say nothing.
+  if (!cases.empty() && std::all_of(rep.summary.begin(), rep.summary.end(), [](const ModeSummary& s) { return s.views == 0; }))
+    failf(model.root, "eval: none of the {} views could be measured: each one's ground-truth mask is empty (no "
+          "foreground / no valid depth)", cases.size());
   for (const ModeSummary& s : rep.summary)
     spdlog::info("eval: {:<8} PSNR {:.2f} dB  SSIM {:.4f}  coverage {:.4f}  {:.1f} ms/frame ({} views)", s.mode, s.psnr,
                  s.ssim, s.coverage, s.render_ms, s.views);

@@ -10,6 +10,8 @@
 #include <fstream>
 #include <iterator>
 
+#include <nlohmann/json.hpp>
+
 #include "texel/core/error.h"
 
 namespace fs = std::filesystem;
@@ -156,9 +158,23 @@ void check_output_folder(const fs::path& target, const OutputFolderGuard& guard)
       failf(target, "holds the input {}; it would be replaced: choose another folder", guard.input.string());
   }
   if (guard.marker.empty() || !fs::is_directory(out, ec)) return;
-  if (fs::is_empty(out, ec) || fs::exists(out / guard.marker, ec)) return;
-  failf(target, "is a folder that holds no {}, so not an earlier output of this command; it is not replaced: "
-        "remove it or choose another folder", guard.marker);
+  if (fs::is_empty(out, ec)) return;
+  if (!fs::exists(out / guard.marker, ec))
+    failf(target, "is a folder that holds no {}, so not an earlier output of this command; it is not replaced: "
+          "remove it or choose another folder", guard.marker);
+  // A JSON marker must be texel's own: a dataset the user wrote by hand (or another tool did)
+  // holds a transforms.json too, and replacing the folder would delete it.
+  if (fs::path(guard.marker).extension() != ".json") return;
+  bool ours = false;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(read_file(out / guard.marker, size_t(64) << 20));
+    ours = j.is_object() && (j.contains("texel_version") || j.contains("texel_synth"));
+  } catch (const std::exception&) {
+    ours = false;
+  }
+  if (!ours)
+    failf(target, "holds a {} that texel did not write (no 'texel_version' key), so not an earlier output of this "
+          "command; it is not replaced: remove it or choose another folder", guard.marker);
 }
 
 StagedFile::StagedFile(fs::path target, std::string_view bytes) : target_(std::move(target)) {

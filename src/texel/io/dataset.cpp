@@ -1,11 +1,15 @@
 #include "texel/io/dataset.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <map>
+#include <set>
 
 #include <spdlog/spdlog.h>
 
 #include "texel/core/error.h"
+#include "texel/io/atomic_file.h"
 #include "texel/io/importers.h"
 
 namespace fs = std::filesystem;
@@ -101,6 +105,47 @@ void check_world_extent(const TexelModel& m, const fs::path& path) {
 }
 
 }  // namespace
+
+void check_output_not_input(const TexelModel& model, const fs::path& out, const std::string& option) {
+  check_outputs_not_input(model, {out}, option);
+}
+
+void check_outputs_not_input(const TexelModel& model, const std::vector<fs::path>& outs, const std::string& option) {
+  std::vector<fs::path> inputs;
+  for (const TexelImage& s : model.scans)
+    for (const fs::path* p : {&s.color_path, &s.depth_path, &s.mask_path})
+      if (!p->empty()) inputs.push_back(*p);
+  for (const CameraView& v : model.test_views)
+    for (const fs::path* p : {&v.color_path, &v.depth_path})
+      if (!p->empty()) inputs.push_back(*p);
+  // The dataset's own metadata (transforms.json, a trajectory, pose lists, a .conf): every
+  // non-image file at the top of its folder.
+  std::error_code ec;
+  const fs::path root = fs::is_directory(model.root, ec) ? model.root : model.root.parent_path();
+  static const std::set<std::string> images = {".png", ".jpg", ".jpeg", ".exr", ".pfm", ".tif", ".tiff", ".bmp"};
+  for (fs::directory_iterator it(root.empty() ? fs::path(".") : root, ec), end; !ec && it != end; it.increment(ec)) {
+    std::string ext = it->path().extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    std::error_code type_ec;
+    if (it->is_regular_file(type_ec) && !images.count(ext)) inputs.push_back(it->path());
+  }
+  // Compared as resolved paths (links followed), each input once: per-scan exports name many files.
+  auto key = [](const fs::path& p) {
+    std::error_code e;
+    const fs::path r = fs::weakly_canonical(fs::absolute(resolve_output_path(p)), e);
+    return e ? std::string() : r.string();
+  };
+  std::map<std::string, fs::path> by_key;
+  for (const fs::path& in : inputs)
+    if (const std::string k = key(in); !k.empty()) by_key.emplace(k, in);
+  for (const fs::path& out : outs) {
+    if (out.empty() || out == "-") continue;
+    const auto it = by_key.find(key(out));
+    if (it != by_key.end())
+      failf(out, "{} names a file of the dataset it reads{}; it would be replaced: choose another name", option,
+            it->second == out ? std::string() : " (" + it->second.string() + ")");
+  }
+}
 
 TexelModel load_dataset(const fs::path& path, const LoadOptions& opts) {
   const std::string fmt = detect_format(path);

@@ -297,6 +297,7 @@ void load_depth_into(TexelImage& s, const Keys& k, const fs::path& base, const j
   if (frame.contains("mask_path")) {
     const auto mrel = k.string("mask_path");
     const fs::path mp = resolve(base, *mrel, k, "mask_path");
+    s.mask_path = mp;
     const ImageU8 mask = load_mask(mp);
     const bool depth_size = mask.w == s.grid.w && mask.h == s.grid.h;
     const bool color_size = mask.w == s.color.w && mask.h == s.color.h;
@@ -462,7 +463,12 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
       // Ground truth is decoded only when evaluated; here the headers are checked (size limits,
       // truncation, format, bit depth, channels) so a broken file is reported now.
       const ImageHeader hd = probe_color_file(v.color_path);
-      v.intrinsics = color_intrinsics(k, static_cast<int>(hd.w), static_cast<int>(hd.h), v.color_path);
+      // Intrinsics come as a set from the nearest level that defines a camera: a view giving its
+      // own camera_angle_x (w and h from its image) must not take transforms.json's w and h.
+      Keys ik = k;
+      for (const json* level : {&f, &ttop})
+        if (level->contains("fl_x") || level->contains("camera_angle_x")) ik.fallback = nullptr;
+      v.intrinsics = color_intrinsics(ik, static_cast<int>(hd.w), static_cast<int>(hd.h), v.color_path);
       if (const auto drel = k.string("depth_file_path")) {
         v.depth_path = resolve(base, *drel, k, "depth_file_path");
         const ImageHeader dh = probe_depth_file(v.depth_path, 1);

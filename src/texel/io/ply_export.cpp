@@ -9,6 +9,7 @@
 #include "texel/core/error.h"
 #include "texel/core/log.h"
 #include "texel/io/atomic_file.h"
+#include "texel/io/dataset.h"
 #include "texel/model/free_space.h"
 #include "texel/model/tessellate.h"
 
@@ -123,11 +124,15 @@ std::vector<fs::path> export_ply(const TexelModel& model, const fs::path& out, c
       if (clash[i]) names[i] = fmt::format("{:03d}", i);
     // Every file is staged before any is put in place: a failure leaves none of them (nor a mix
     // of new and older files).
+    std::vector<fs::path> paths;
+    for (size_t i = 0; i < model.scans.size(); ++i)
+      paths.push_back(out.parent_path() / (out.stem().string() + "_" + names[i] + ".ply"));
+    check_outputs_not_input(model, paths, "--ply");
     std::vector<std::unique_ptr<StagedFile>> staged;
     for (size_t i = 0; i < model.scans.size(); ++i) {
       MeshBuffer b;
       append_scan(b, model.scans[i], free_space);
-      const fs::path p = out.parent_path() / (out.stem().string() + "_" + names[i] + ".ply");
+      const fs::path& p = paths[i];
       staged.push_back(std::make_unique<StagedFile>(p, encode_ply(b, "texel scan " + model.scans[i].name)));
       written.push_back(p);
     }
@@ -135,6 +140,7 @@ std::vector<fs::path> export_ply(const TexelModel& model, const fs::path& out, c
     for (auto& f : staged) files.push_back(f.get());
     commit_together(files);
   } else {
+    check_output_not_input(model, out, "--ply");
     MeshBuffer b;
     for (const TexelImage& s : model.scans) append_scan(b, s, free_space);
     write_file_atomic(out, encode_ply(b, fmt::format("texel model, {} scans", model.scans.size())));

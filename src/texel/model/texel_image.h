@@ -41,6 +41,7 @@ struct TexelImage {
   double theta = 0;  // angular pitch of the range grid (DESIGN.md §3), set by finalize()
 
   std::filesystem::path color_path, depth_path;  // where it came from (for info)
+  std::filesystem::path mask_path;               // native datasets: its mask_path, if any
   std::string no_returns_reason;  // why a loader left it without returns, when it knows (the depth scale)
   nlohmann::json extra = nlohmann::json::object();  // per-frame keys texel does not use
 

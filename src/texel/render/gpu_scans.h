@@ -81,9 +81,10 @@ class GpuScans {
   // image's border is curved in the camera's axes and needs the per-fragment test; undistorted
   // scans are clipped to their colour frustum's four planes instead (scan.vert.glsl).
   bool has_uncoloured_distorted() const { return uncoloured_distorted_; }
-  // The world point the GPU's coordinates are relative to (the model's centre): scans and frames
-  // are uploaded as offsets from it, computed in double, so that a model far from its world's
-  // origin (UTM, ECEF) renders as sharply as one near it.
+  // The world point the GPU's coordinates are relative to: the model's centre when the model
+  // reaches beyond 1e4 m from the world's origin (UTM, ECEF), else the origin itself. Scans and
+  // frames are uploaded as offsets from it, computed in double, so that a far model renders as
+  // sharply as a near one.
   const Vec3d& render_origin() const { return origin_; }
   // Maps world coordinates to the GPU's (a translation by -render_origin()).
   Mat4d gpu_from_world() const;

@@ -262,6 +262,7 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
   top["depth_type"] = to_string(opts.depth_type);
   top["depth_unit_scale_factor"] = opts.depth_format == DepthFormat::Exr ? 1.0 : opts.depth_unit;
   top["range_noise"] = {{"sigma0", opts.ladar.sigma0}, {"sigma1", opts.ladar.sigma1}};
+  top["texel_version"] = TEXEL_VERSION;
   top["texel_synth"] = {{"scene", scene.name},
                         {"seed", opts.seed},
                         {"supersample", opts.supersample},

@@ -5,6 +5,9 @@
 //   "mode": NAME, "compositor": NAME, "orbit": [dx, dy] (radians), "pan": [dx, dy] (pivot distances),
 //   "zoom": STEPS, "fly": [x, y, z] (metres, camera axes), "view": "scan:K" | "test:K" | "home",
 //   "screenshot": FILE, "hide_ui": BOOL, "option": {"beta": 4, ...}, "quit": true.
+// Actions run strictly in their order in the file: one waits until every earlier one has run,
+// so {"time": 100, ...} followed by {"frame": 5, "quit": true} quits after 100 s, not at frame 5.
+// A top-level array is the actions alone.
 #include <filesystem>
 #include <optional>
 #include <string>

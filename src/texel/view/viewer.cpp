@@ -13,6 +13,7 @@
 #include <backends/imgui_impl_opengl3.h>
 
 #include "texel/core/error.h"
+#include "texel/io/dataset.h"
 #include "texel/core/log.h"
 #include "texel/gpu/gl_objects.h"
 #include "texel/gpu/window.h"
@@ -69,7 +70,10 @@ struct ViewerState {
   std::optional<CameraView> exact_view;
 
   explicit ViewerState(const TexelModel& m, const ViewerOptions& o)
-      : model(m), opts(o), ro(o.render), camera(estimate_up(m)), visible(m.scans.size(), 1), hide_ui(o.hide_ui) {}
+      : model(m), opts(o), ro(o.render), camera(estimate_up(m)), visible(m.scans.size(), 1), hide_ui(o.hide_ui) {
+    // --exclude-scan: those scans start hidden (the panel's check boxes can bring them back).
+    for (int k : o.render.exclude_scans) visible.at(static_cast<size_t>(k)) = 0;
+  }
 
   void moved() {
     exact_view.reset();
@@ -388,15 +392,20 @@ void on_key(GLFWwindow* win, int key, int, int action, int mods) {
 
 int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
   render::check_options(opts.render);
+  render::check_exclusions(model, opts.render.exclude_scans);
   std::vector<ScriptAction> script;
   if (!opts.script.empty()) script = load_script(opts.script);
 
   ViewerState st(model, opts);
   // Bad --view specs, and a script's views this model lacks, fail before a window opens.
   // (The camera these moves leave is reset below, and the history cleared.)
-  for (size_t i = 0; i < script.size(); ++i)
+  for (size_t i = 0; i < script.size(); ++i) {
     if (script[i].verb == "view")
       st.go_to(script[i].value.get<std::string>(), fmt::format("{}: action {}: view", opts.script.string(), i));
+    if (script[i].verb == "screenshot")
+      check_output_not_input(model, script[i].value.get<std::string>(),
+                             fmt::format("{}: action {}: screenshot", opts.script.string(), i));
+  }
   if (!opts.initial_view.empty()) st.go_to(opts.initial_view);
   gpu::WindowContext ctx(opts.width, opts.height, "texel view - " + model.root.filename().string());
   GLFWwindow* win = ctx.window();
