@@ -49,6 +49,9 @@ Runner add_view(CLI::App& app, Global&) {
       check_output_file(o->screenshot);
       check_color_output_name(o->screenshot);
     }
+    for (const std::string* out : {&o->screenshot, &o->stats})
+      if (!out->empty() && !o->script.empty() && same_output(*out, o->script))
+        fail(*out, "names the --script file, which would be replaced: choose another name");
     if (!o->stats.empty()) {
       check_output_file(o->stats);
       if (!o->screenshot.empty() && same_output(o->screenshot, o->stats))

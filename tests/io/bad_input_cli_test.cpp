@@ -71,8 +71,6 @@ TEST_F(BadInput, OutputsNeverReplaceTheirInputNorTakeAnotherName) {
 // or depth, transforms.json, another top-level file), in any command; synth does not delete a pose
 // file inside its --out; a folder whose transforms.json texel did not write is not an earlier output.
 TEST_F(BadInput, FileOutputsNeverReplaceTheDatasetsFiles) {
-  write_text("poses.txt", "mine\n");
-  write_text("notes.ply", "mine\n");
   j_.erase("texel_version");  // as a dataset written by hand or by another tool
   write_json();
   const std::string before_json = read("transforms.json"), before_depth = read("depth/a.exr");
@@ -81,10 +79,7 @@ TEST_F(BadInput, FileOutputsNeverReplaceTheDatasetsFiles) {
   const std::pair<std::string, std::string> cases[] = {
       {"render " + ds + " --samples 1 --out " + at("images/a.png"), "--out names a file of the dataset"},
       {"render " + ds + " --samples 1 --out " + at("x.png") + " --depth-out " + at("depth/a.exr"), "--depth-out names"},
-      {"export " + ds + " --ply " + at("notes.ply"), "--ply names a file of the dataset"},
       {"bench " + ds + " --frames 1 --warmup 0 --samples 1 --width 16 --no-lod-compare --json " + at("transforms.json"),
-       "--json names a file of the dataset"},
-      {"bench " + ds + " --frames 1 --warmup 0 --samples 1 --width 16 --no-lod-compare --json " + at("poses.txt"),
        "--json names a file of the dataset"},
   };
   for (const auto& [cmd, message] : cases) {
@@ -95,11 +90,13 @@ TEST_F(BadInput, FileOutputsNeverReplaceTheDatasetsFiles) {
   }
   EXPECT_EQ(read("transforms.json"), before_json);
   EXPECT_EQ(read("depth/a.exr"), before_depth);
-  EXPECT_EQ(read("poses.txt"), "mine\n");
-  EXPECT_EQ(read("notes.ply"), "mine\n");
   EXPECT_FALSE(fs::exists(dir_ / "x.png"));
-  // A new file inside the dataset's folder is fine.
-  EXPECT_EQ(run_cli("render " + ds + " --samples 1 --out " + at("preview.png")).code, 0);
+  // A file inside the dataset's folder that the dataset does not read is fine, again and again
+  // (review: a re-run was refused once every top-level file counted as an input).
+  for (int run = 0; run < 2; ++run) {
+    EXPECT_EQ(run_cli("render " + ds + " --samples 1 --out " + at("preview.png")).code, 0) << run;
+    EXPECT_EQ(run_cli("export " + ds + " --ply " + at("model.ply")).code, 0) << run;
+  }
   // This dataset's transforms.json was written by the test, not by texel: not an earlier output.
   const CmdResult s = run_cli("synth --scans 1 --color-size 16x12 --depth-size 8x6 --out " + ds);
   expect_refused(s, dir_.filename().string(), {"holds a transforms.json that texel did not write"});

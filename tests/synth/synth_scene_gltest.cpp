@@ -278,6 +278,11 @@ TEST(SynthScene, ReferencesOutsideTheSceneFolderAreRefused) {
     }
     fs::remove(file);
   }
+  // A reference outside whose file also lies beside the scene (assimp's fallback finds it there)
+  // loads: only what is read counts.
+  write_file_atomic(dir / "obj" / "m.mtl", "newmtl mat\nKd 1 1 1\n");
+  write_file_atomic(dir / "obj" / "beside.obj", "mtllib ../m.mtl\n" + quad);
+  EXPECT_NO_THROW(load_scene(dir / "obj" / "beside.obj"));
   // The same references made good by links inside the folder: loaded, texture and all.
   fs::create_symlink(dir / "BoxTextured0.bin", dir / "gltf" / "BoxTextured0.bin");
   fs::create_symlink(dir / "CesiumLogoFlat.png", dir / "gltf" / "CesiumLogoFlat.png");

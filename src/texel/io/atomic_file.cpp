@@ -79,7 +79,7 @@ fs::path resolve_output_path(const fs::path& target) {
 
 // An output's absolute, normalised path (links followed, "x/../x" and "." resolved); empty when
 // the file system cannot say.
-static fs::path canonical_output(const fs::path& target) {
+fs::path canonical_output(const fs::path& target) {
   std::error_code ec;
   fs::path p = fs::weakly_canonical(fs::absolute(resolve_output_path(target)), ec);
   return ec ? fs::path() : p;
@@ -165,14 +165,15 @@ void check_output_folder(const fs::path& target, const OutputFolderGuard& guard)
   // A JSON marker must be texel's own: a dataset the user wrote by hand (or another tool did)
   // holds a transforms.json too, and replacing the folder would delete it.
   if (fs::path(guard.marker).extension() != ".json") return;
-  bool ours = false;
+  nlohmann::json j;
   try {
-    const nlohmann::json j = nlohmann::json::parse(read_file(out / guard.marker, size_t(64) << 20));
-    ours = j.is_object() && (j.contains("texel_version") || j.contains("texel_synth"));
+    j = nlohmann::json::parse(read_file(out / guard.marker, size_t(1) << 30));
+  } catch (const Error& e) {
+    failf(target, "cannot tell whether it is an earlier output of this command: {}", e.what());
   } catch (const std::exception&) {
-    ours = false;
+    j = nullptr;  // not JSON: not texel's
   }
-  if (!ours)
+  if (!(j.is_object() && (j.contains("texel_version") || j.contains("texel_synth"))))
     failf(target, "holds a {} that texel did not write (no 'texel_version' key), so not an earlier output of this "
           "command; it is not replaced: remove it or choose another folder", guard.marker);
 }

@@ -40,6 +40,9 @@ void check_output_folder(const std::filesystem::path& target);
 // exist). A device or FIFO (/dev/null) may take both: it is written in place, nothing is replaced.
 bool same_output(const std::filesystem::path& a, const std::filesystem::path& b);
 
+// Where an output really goes, absolute and normalised (links followed); empty when unresolvable.
+std::filesystem::path canonical_output(const std::filesystem::path& target);
+
 // A folder output replaces the whole folder (AtomicDir), so commands also refuse, before any work,
 // a folder that would take with it what they read or what they did not write:
 //  - `target` is `input` (a dataset folder, or the folder of a transforms.json): written over

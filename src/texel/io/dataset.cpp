@@ -110,7 +110,29 @@ void check_output_not_input(const TexelModel& model, const fs::path& out, const 
   check_outputs_not_input(model, {out}, option);
 }
 
+// The metadata files each layout reads at the top of its folder (the scans' own files are on the
+// model): only these, so that a file texel wrote there earlier (an exported PLY, bench's JSON) is
+// not mistaken for an input.
+bool is_metadata_of(const std::string& format, const fs::path& file) {
+  std::string ext = file.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const std::string name = file.filename().string();
+  if (format == "native") return name == "transforms.json" || name == "transforms_train.json" || name == "transforms_test.json";
+  if (format == "redwood") return ext == ".log" || ext == ".json" || ext == ".match" || ext == ".txt";
+  if (format == "7scenes" || format == "tum") return ext == ".txt";
+  if (format == "stanford") return ext == ".conf";
+  return false;  // kitti: calib/ and the frames, all on the model or below the top
+}
+
 void check_outputs_not_input(const TexelModel& model, const std::vector<fs::path>& outs, const std::string& option) {
+  // An output that does not exist yet replaces nothing: most calls end here, before any listing.
+  std::vector<std::pair<fs::path, fs::path>> existing;  // (as given, resolved)
+  for (const fs::path& out : outs) {
+    std::error_code ec;
+    if (out.empty() || out == "-" || !fs::exists(out, ec)) continue;
+    if (fs::path r = canonical_output(out); !r.empty()) existing.emplace_back(out, std::move(r));
+  }
+  if (existing.empty()) return;
   std::vector<fs::path> inputs;
   for (const TexelImage& s : model.scans)
     for (const fs::path* p : {&s.color_path, &s.depth_path, &s.mask_path})
@@ -118,33 +140,19 @@ void check_outputs_not_input(const TexelModel& model, const std::vector<fs::path
   for (const CameraView& v : model.test_views)
     for (const fs::path* p : {&v.color_path, &v.depth_path})
       if (!p->empty()) inputs.push_back(*p);
-  // The dataset's own metadata (transforms.json, a trajectory, pose lists, a .conf): every
-  // non-image file at the top of its folder.
   std::error_code ec;
   const fs::path root = fs::is_directory(model.root, ec) ? model.root : model.root.parent_path();
-  static const std::set<std::string> images = {".png", ".jpg", ".jpeg", ".exr", ".pfm", ".tif", ".tiff", ".bmp"};
   for (fs::directory_iterator it(root.empty() ? fs::path(".") : root, ec), end; !ec && it != end; it.increment(ec)) {
-    std::string ext = it->path().extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
     std::error_code type_ec;
-    if (it->is_regular_file(type_ec) && !images.count(ext)) inputs.push_back(it->path());
+    if (it->is_regular_file(type_ec) && is_metadata_of(model.source_format, it->path())) inputs.push_back(it->path());
   }
-  // Compared as resolved paths (links followed), each input once: per-scan exports name many files.
-  auto key = [](const fs::path& p) {
-    std::error_code e;
-    const fs::path r = fs::weakly_canonical(fs::absolute(resolve_output_path(p)), e);
-    return e ? std::string() : r.string();
-  };
-  std::map<std::string, fs::path> by_key;
+  std::map<fs::path, fs::path> by_resolved;
   for (const fs::path& in : inputs)
-    if (const std::string k = key(in); !k.empty()) by_key.emplace(k, in);
-  for (const fs::path& out : outs) {
-    if (out.empty() || out == "-") continue;
-    const auto it = by_key.find(key(out));
-    if (it != by_key.end())
+    if (fs::path r = canonical_output(in); !r.empty()) by_resolved.emplace(std::move(r), in);
+  for (const auto& [out, resolved] : existing)
+    if (const auto it = by_resolved.find(resolved); it != by_resolved.end())
       failf(out, "{} names a file of the dataset it reads{}; it would be replaced: choose another name", option,
             it->second == out ? std::string() : " (" + it->second.string() + ")");
-  }
 }
 
 TexelModel load_dataset(const fs::path& path, const LoadOptions& opts) {

@@ -32,9 +32,9 @@ std::string detect_format(const std::filesystem::path& path);
 TexelModel load_dataset(const std::filesystem::path& path, const LoadOptions& opts = {});
 
 // Refuses (texel::Error naming `out` and `option`) a file output that would replace a file the
-// model was read from: a scan's colour, depth or mask, a test view's images, or a file at the
-// top of the dataset's folder that is not an image (transforms.json, a trajectory, poses, a
-// .conf). Commands that read a dataset and write single files call it before writing.
+// model was read from: a scan's colour, depth or mask, a test view's images, or a metadata file
+// of its layout at the top of its folder (transforms.json, a trajectory, pose lists, a .conf).
+// Commands that read a dataset and write single files call it before writing.
 void check_output_not_input(const TexelModel& model, const std::filesystem::path& out, const std::string& option);
 void check_outputs_not_input(const TexelModel& model, const std::vector<std::filesystem::path>& outs,
                              const std::string& option);

@@ -373,7 +373,7 @@ GpuScans::GpuScans(const TexelModel& model, const std::vector<int>& no_evidence)
           mem.params += sizeof(ScanGpu);  // plus its attribute rows (upload_scan)
           sigma_ref = std::min(sigma_ref, s.noise.total(model.r_1, s.theta));
           uncoloured_ = uncoloured_ || prep.uncoloured;
-          uncoloured_distorted_ = uncoloured_distorted_ || (prep.uncoloured && s.color_intrinsics.distortion.any());
+          distorted_ = distorted_ || s.color_intrinsics.distortion.any();
           bounds_[static_cast<size_t>(index)] = std::move(prep.bounds);
           prep = PreparedScan{};  // its memory goes before the next chunk's
         }

@@ -77,10 +77,11 @@ class GpuScans {
   double sigma_ref() const { return sigma_ref_; }
   // Whether some sample with a return has no colour (outside its image: scan_has_color).
   bool has_uncoloured() const { return uncoloured_; }
-  // Whether such a sample belongs to a scan whose colour camera has a lens distortion: there the
-  // image's border is curved in the camera's axes and needs the per-fragment test; undistorted
-  // scans are clipped to their colour frustum's four planes instead (scan.vert.glsl).
-  bool has_uncoloured_distorted() const { return uncoloured_distorted_; }
+  // Whether, with such samples, some scan's colour camera has a lens: its image's border is curved
+  // in the camera's axes (and not convex near the corners under a barrel lens, so even a triangle
+  // between coloured samples may leave it), so it needs the per-fragment test; undistorted scans
+  // are clipped to their colour frustum's four planes instead (scan.vert.glsl).
+  bool needs_color_test() const { return uncoloured_ && distorted_; }
   // The world point the GPU's coordinates are relative to: the model's centre when the model
   // reaches beyond 1e4 m from the world's origin (UTM, ECEF), else the origin itself. Scans and
   // frames are uploaded as offsets from it, computed in double, so that a far model renders as
@@ -104,11 +105,11 @@ class GpuScans {
   std::vector<ScanBounds> bounds_;
   double sigma_ref_ = 1;
   bool uncoloured_ = false;
-  bool uncoloured_distorted_ = false;
+  bool distorted_ = false;
   Vec3d origin_ = Vec3d::Zero();
 };
 
 // The parameter block of one scan (layer: its place in group number `group`).
-ScanGpu scan_params(const TexelImage& s, int layer, int index, int group);
+ScanGpu scan_params(const TexelImage& s, int layer, int index, int group, const Mat4d& gpu_from_world);
 
 }  // namespace texel::render

@@ -51,7 +51,7 @@ struct Renderer::Impl {
     // discard costs the geometry passes their early depth test (llvmpipe: the default mode took
     // 1.9x as long on ICL with it).
     if (scans->has_uncoloured()) defines.push_back("COLOR_CLIP 1");
-    if (scans->has_uncoloured_distorted()) defines.push_back("COLOR_TEST 1");
+    if (scans->needs_color_test()) defines.push_back("COLOR_TEST 1");
     shaders.set_common_defines(std::move(defines));
     frame_ubo = gpu::make_buffer();
     glNamedBufferStorage(frame_ubo.id(), sizeof(FrameUniforms), nullptr, GL_DYNAMIC_STORAGE_BIT);

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <map>
 #include <mutex>
+#include <set>
 
 #include <assimp/DefaultIOSystem.h>
 #include <assimp/DefaultLogger.hpp>
@@ -90,46 +91,59 @@ class FolderIO : public Assimp::DefaultIOSystem {
   Assimp::IOStream* Open(const char* f, const char* mode) override {
     return allowed(f) ? DefaultIOSystem::Open(f, mode) : nullptr;
   }
-  const std::string& refused() const { return refused_; }
+  // The first reference refused for which no file of the same name was found inside instead:
+  // assimp tries several spellings of a reference ("../m/x.mtl", then "x.mtl" beside the scene),
+  // and one that resolves inside the folder is fine.
+  std::string refused() const {
+    for (const auto& [name, ref] : refused_)
+      if (!found_inside_.count(name)) return ref;
+    return {};
+  }
 
  private:
   bool allowed(const char* f) const {
     const std::string out = folder_.outside(f);
-    if (!out.empty() && refused_.empty()) refused_ = out;
+    const std::string name = fs::path(f).filename().string();
+    if (!out.empty()) refused_.emplace_back(name, out);
+    else if (DefaultIOSystem::Exists(f)) found_inside_.insert(name);
     return out.empty();
   }
   SceneFolder folder_;
-  mutable std::string refused_;
+  mutable std::vector<std::pair<std::string, std::string>> refused_;  // (file name, reference)
+  mutable std::set<std::string> found_inside_;
 };
 
 // assimp's errors during an import that still succeeds (an OBJ's mtllib that is missing, a
 // material file it cannot parse) are warnings naming the scene: the import would otherwise go on
 // silently with default materials.
-class ErrorsAsWarnings : public Assimp::LogStream {
+// Kept, and shown only once the import has succeeded with nothing refused: a failed import's
+// own error is the one line then, and a refused reference is not "unable to locate".
+class CollectErrors : public Assimp::LogStream {
  public:
-  explicit ErrorsAsWarnings(fs::path file) : file_(std::move(file)) {}
+  explicit CollectErrors(std::vector<std::string>& out) : out_(out) {}
   void write(const char* message) override {
     std::string m(message);
     // "Error, T0: OBJ: Unable to locate material file x.mtl\n" -> "OBJ: Unable to locate ..."
     if (const size_t colon = m.find(": "); m.rfind("Error", 0) == 0 && colon != std::string::npos) m.erase(0, colon + 2);
     while (!m.empty() && (m.back() == '\n' || m.back() == '\r')) m.pop_back();
-    spdlog::warn("{}: {}", file_.string(), m);
+    out_.push_back(std::move(m));
   }
 
  private:
-  fs::path file_;
+  std::vector<std::string>& out_;
 };
 
 // The logger is process-wide in assimp: one import at a time attaches it.
 class ImportLog {
  public:
-  explicit ImportLog(const fs::path& file) {
+  ImportLog() {
     Assimp::DefaultLogger::create("", Assimp::Logger::NORMAL, 0);
-    Assimp::DefaultLogger::get()->attachStream(new ErrorsAsWarnings(file), Assimp::Logger::Err);
+    Assimp::DefaultLogger::get()->attachStream(new CollectErrors(errors), Assimp::Logger::Err);
   }
   ~ImportLog() { Assimp::DefaultLogger::kill(); }
   ImportLog(const ImportLog&) = delete;
   ImportLog& operator=(const ImportLog&) = delete;
+  std::vector<std::string> errors;
 };
 
 void fail_outside(const fs::path& file, const std::string& ref) {
@@ -302,7 +316,11 @@ void check_required_extensions(const nlohmann::json& j, const fs::path& file) {
   for (const nlohmann::json& e : req) {
     if (!e.is_string()) fail(file, "'extensionsRequired' must be an array of names");
     const std::string name = e.get<std::string>();
-    if (name.rfind("KHR_materials_", 0) == 0 || name == "KHR_lights_punctual") continue;
+    // Material extensions change shading, which texel ignores, except spec-gloss: it defines the
+    // diffuse colour itself (assimp leaves the base colour white).
+    if ((name.rfind("KHR_materials_", 0) == 0 && name != "KHR_materials_pbrSpecularGlossiness") ||
+        name == "KHR_lights_punctual")
+      continue;
     failf(file, "requires the glTF extension {}, which texel does not read (it reads core glTF 2.0 geometry and base colour)",
           name);
   }
@@ -349,7 +367,7 @@ Scene load_scene(const fs::path& path) {
   check_gltf_container(file);
   static std::mutex import_mutex;
   const std::lock_guard<std::mutex> lock(import_mutex);
-  const ImportLog log(file);
+  ImportLog log;
   Assimp::Importer importer;
   auto* io = new FolderIO(file);
   importer.SetIOHandler(io);  // the importer owns it
@@ -357,9 +375,10 @@ Scene load_scene(const fs::path& path) {
   // first, so t must point down (the glTF convention).
   const aiScene* ai = importer.ReadFile(file.string(), aiProcess_Triangulate | aiProcess_SortByPType |
                                                             aiProcess_JoinIdenticalVertices | aiProcess_FlipUVs);
-  if (!io->refused().empty()) fail_outside(file, io->refused());
+  if (const std::string refused = io->refused(); !refused.empty()) fail_outside(file, refused);
   if (!ai || !ai->mRootNode || (ai->mFlags & AI_SCENE_FLAGS_INCOMPLETE))
     fail(file, std::string("cannot import scene: ") + importer.GetErrorString());
+  for (const std::string& e : log.errors) spdlog::warn("{}: {}", file.string(), e);
   Scene s = SceneBuilder(*ai, file).build();
   spdlog::info("scene {}: {} meshes, {} triangles, {} textures", file.string(), s.meshes.size(), s.triangle_count(),
                s.textures.size());

@@ -20,8 +20,14 @@ SensorOverlay::SensorOverlay(const TexelModel& model) : program_({"view_lines.ve
   const double size = std::max(model.bounds.size().norm(), 1e-3);
   near_ = size * 1e-3;
   far_ = size * 100;
+  // Vertices relative to the model's centre (in double first), as the renderer's are far from
+  // the origin: in float world coordinates the frusta would snap to 0.5 m at UTM's 5e6 m.
+  if (!model.bounds.empty()) origin_ = model.bounds.center();
   auto line = [&](const Vec3d& a, const Vec3d& b, const Eigen::Vector3f& c) {
-    for (const Vec3d* p : {&a, &b}) v.insert(v.end(), {float(p->x()), float(p->y()), float(p->z()), c.x(), c.y(), c.z()});
+    for (const Vec3d* p : {&a, &b}) {
+      const Vec3d q = *p - origin_;
+      v.insert(v.end(), {float(q.x()), float(q.y()), float(q.z()), c.x(), c.y(), c.z()});
+    }
   };
   for (size_t i = 0; i < model.scans.size(); ++i) {
     const TexelImage& s = model.scans[i];
@@ -55,7 +61,9 @@ SensorOverlay::SensorOverlay(const TexelModel& model) : program_({"view_lines.ve
 
 void SensorOverlay::draw(const CameraView& view, unsigned target_fbo) {
   if (count_ == 0) return;
-  const Mat4d clip_from_world = clip_from_camera(view.intrinsics, near_, far_) * view.world_from_camera.inverse();
+  Mat4d world_from_local = Mat4d::Identity();
+  world_from_local.block<3, 1>(0, 3) = origin_;
+  const Mat4d clip_from_world = clip_from_camera(view.intrinsics, near_, far_) * view.world_from_camera.inverse() * world_from_local;
   glBindFramebuffer(GL_DRAW_FRAMEBUFFER, target_fbo);
   glViewport(0, 0, view.intrinsics.w, view.intrinsics.h);
   glDisable(GL_DEPTH_TEST);

@@ -17,6 +17,7 @@ class SensorOverlay {
   gpu::VertexArray vao_;
   int count_ = 0;
   double near_ = 0.01, far_ = 100;
+  Vec3d origin_ = Vec3d::Zero();  // the vertices are relative to it (the model's centre)
 };
 
 }  // namespace texel::view

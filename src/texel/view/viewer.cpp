@@ -399,13 +399,17 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
   ViewerState st(model, opts);
   // Bad --view specs, and a script's views this model lacks, fail before a window opens.
   // (The camera these moves leave is reset below, and the history cleared.)
+  std::vector<std::filesystem::path> shots;
   for (size_t i = 0; i < script.size(); ++i) {
     if (script[i].verb == "view")
       st.go_to(script[i].value.get<std::string>(), fmt::format("{}: action {}: view", opts.script.string(), i));
-    if (script[i].verb == "screenshot")
-      check_output_not_input(model, script[i].value.get<std::string>(),
-                             fmt::format("{}: action {}: screenshot", opts.script.string(), i));
+    if (script[i].verb == "screenshot") {
+      shots.emplace_back(script[i].value.get<std::string>());
+      if (!opts.stats.empty() && same_output(shots.back(), opts.stats))
+        fail(opts.stats, fmt::format("--stats and {}'s screenshot action {} name the same file", opts.script.string(), i));
+    }
   }
+  check_outputs_not_input(model, shots, opts.script.string() + ": a screenshot action");
   if (!opts.initial_view.empty()) st.go_to(opts.initial_view);
   gpu::WindowContext ctx(opts.width, opts.height, "texel view - " + model.root.filename().string());
   GLFWwindow* win = ctx.window();
