@@ -1,5 +1,8 @@
 #pragma once
 // Small math types used across texel (Eigen, double precision on the CPU).
+#include <algorithm>
+#include <limits>
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -21,6 +24,8 @@ struct Aabb {
   void add(const Aabb& b) { if (!b.empty()) { add(b.lo); add(b.hi); } }
   Vec3d center() const { return 0.5 * (lo + hi); }
   Vec3d size() const { return empty() ? Vec3d::Zero() : Vec3d(hi - lo); }
+  // The largest |coordinate| of the box (how far from the origin it reaches); 0 when empty.
+  double reach() const { return empty() ? 0.0 : std::max(lo.cwiseAbs().maxCoeff(), hi.cwiseAbs().maxCoeff()); }
 };
 
 // OpenCV camera axes (x right, y down, z forward) <-> OpenGL axes (x right, y up, -z forward).

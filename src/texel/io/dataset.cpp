@@ -83,7 +83,7 @@ void check_has_returns(const TexelModel& m, const fs::path& path) {
 // nothing. Read from m.bounds (TexelModel::finalize, which already visits every point); the scans
 // are searched only to name the one at fault.
 void check_world_extent(const TexelModel& m, const fs::path& path) {
-  double widest = m.bounds.empty() ? 0.0 : std::max(m.bounds.lo.cwiseAbs().maxCoeff(), m.bounds.hi.cwiseAbs().maxCoeff());
+  double widest = m.bounds.reach();
   for (const TexelImage& s : m.scans) widest = std::max(widest, s.sensor_origin().cwiseAbs().maxCoeff());
   if (!(widest <= kMaxWorldCoordinate)) {
     for (const TexelImage& s : m.scans) {

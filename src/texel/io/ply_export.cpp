@@ -106,8 +106,7 @@ std::string file_safe(const std::string& name) {
 std::vector<fs::path> export_ply(const TexelModel& model, const fs::path& out, const PlyExportOptions& opts) {
   std::vector<fs::path> written;
   // PLY's float vertices resolve 2^-24 of a coordinate: 0.3 m at UTM's 5e6 m.
-  const double widest =
-      model.bounds.empty() ? 0.0 : std::max(model.bounds.lo.cwiseAbs().maxCoeff(), model.bounds.hi.cwiseAbs().maxCoeff());
+  const double widest = model.bounds.reach();
   if (widest > 1e5)
     spdlog::warn("{}: vertices lie up to {:.3g} m from the world origin, where PLY's float coordinates resolve only {:.2g} m "
                  "(subtract a common offset from the poses for a sharp mesh; renders are exact either way)",

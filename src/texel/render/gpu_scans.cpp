@@ -255,7 +255,7 @@ Mat4d GpuScans::gpu_from_world() const {
 GpuScans::GpuScans(const TexelModel& model, const std::vector<int>& no_evidence) {
   StageTimer timer("upload scans");
   // Near the origin float is exact enough (1 mm at 1e4 m) and the coordinates stay as they are.
-  if (!model.bounds.empty() && std::max(model.bounds.lo.cwiseAbs().maxCoeff(), model.bounds.hi.cwiseAbs().maxCoeff()) > 1e4)
+  if (model.bounds.reach() > 1e4)
     origin_ = model.bounds.center();
   const FreeSpace free_space(model, no_evidence);
   const size_t n = model.scans.size();

@@ -8,15 +8,17 @@
 
 namespace texel::render {
 
+std::optional<size_t> parse_view_index(const std::string& digits) {
+  if (digits.empty() || digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos) return std::nullopt;
+  return static_cast<size_t>(std::stoul(digits));
+}
+
 CameraView select_view(const TexelModel& model, const std::string& spec) {
   const auto colon = spec.find(':');
   const std::string kind = spec.substr(0, colon);
   long k = -1;
-  // K in plain digits: "scan:+1", "scan: 1" and "test:-0" are slips, not indices.
-  if (colon != std::string::npos) {
-    const std::string num = spec.substr(colon + 1);
-    if (!num.empty() && num.size() <= 9 && num.find_first_not_of("0123456789") == std::string::npos) k = std::stol(num);
-  }
+  if (colon != std::string::npos)
+    if (const auto i = parse_view_index(spec.substr(colon + 1))) k = static_cast<long>(*i);
   if ((kind != "scan" && kind != "test") || k < 0)
     throw Error(fmt::format("--view '{}': expected scan:K or test:K with K >= 0", spec));
   if (kind == "scan") {

@@ -97,9 +97,8 @@ struct ViewerState {
   // `who` (the option or the script action that gave it).
   void go_to(const std::string& spec, const std::string& who = "--view") {
     auto index = [&](size_t prefix, size_t n) {
-      const std::string num = spec.substr(prefix);
-      const bool digits = !num.empty() && num.size() <= 9 && num.find_first_not_of("0123456789") == std::string::npos;
-      const long k = digits ? std::stol(num) : -1;
+      const auto i = render::parse_view_index(spec.substr(prefix));
+      const long k = i ? static_cast<long>(*i) : -1;
       if (k < 0 || static_cast<size_t>(k) >= n)
         throw Error(fmt::format("{} {}: index out of range (0..{})", who, spec, n == 0 ? 0 : n - 1));
       return static_cast<size_t>(k);
