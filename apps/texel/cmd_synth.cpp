@@ -59,7 +59,7 @@ Runner add_synth(CLI::App& app, Global&) {
   app.add_option("--seed", o->s.seed, "Random seed: noise, dropout, cap poses, pose error")
       ->check(non_negative())
       ->capture_default_str();
-  app.add_option("--scans", o->s.scans, "Number of texel images")->capture_default_str();
+  CLI::Option* scans_opt = app.add_option("--scans", o->s.scans, "Number of texel images (a pose file: its frame count)")->capture_default_str();
   app.add_option("--test-views", o->s.test_views, "Number of ground-truth views between the scans")->capture_default_str();
   app.add_option("--color-size", o->color_size, fmt::format("EO camera image size WxH [{}x{}]", d.color_w, d.color_h));
   app.add_option("--test-size", o->test_size, "Ground-truth view size WxH: the colour camera's vertical field of view and square pixels [the colour size]");
@@ -71,7 +71,7 @@ Runner add_synth(CLI::App& app, Global&) {
   app.add_option("--depth-size", o->depth_size, fmt::format("Ladar grid size WxH, co-axial [{}x{}]", d.depth_w, d.depth_h));
   app.add_option("--depth-type", o->depth_type, "Depth files hold 'range' (along the ray) or 'z'")->capture_default_str();
   app.add_option("--depth-format", o->depth_format, "Depth files: 'exr' (float metres) or 'png16'")->capture_default_str();
-  app.add_option("--depth-unit", o->s.depth_unit,
+  CLI::Option* unit_opt = app.add_option("--depth-unit", o->s.depth_unit,
                  "Metres per 16-bit PNG depth unit. Refused when a scan's depth exceeds 65534 units, or when the rounding "
                  "error (unit / sqrt(12)) exceeds both the range noise and 0.1% of the depth at the nearest return")
       ->capture_default_str();
@@ -90,7 +90,7 @@ Runner add_synth(CLI::App& app, Global&) {
   app.add_option("--height", o->height, "Ring: camera height above the look-at point (default: fit the scene)")
       ->each([o](const std::string&) { o->has_height = true; });
   app.add_option("--look-at", o->look_at, "Look-at point X,Y,Z (default: the scene's centre)");
-  return [o] {
+  return [o, scans_opt, unit_opt] {
     synth::SynthOptions& s = o->s;
     s.scene = o->scene;
     if (!o->color_size.empty()) parse_size("--color-size", o->color_size, s.color_w, s.color_h);
@@ -136,6 +136,19 @@ Runner add_synth(CLI::App& app, Global&) {
       s.poses.kind = synth::PoseKind::File;
       s.poses.file = o->poses;
     }
+    // Options a pose file or the cap generator would ignore are refused, not dropped in silence.
+    if (s.poses.kind == synth::PoseKind::File) {
+      std::string given;
+      for (const auto& [flag, set] : {std::pair<const char*, bool>{"--scans", scans_opt->count() > 0}, {"--radius", !o->radius.empty()},
+                                      {"--height", o->has_height}, {"--look-at", !o->look_at.empty()}})
+        if (set) given += (given.empty() ? "" : ", ") + std::string(flag);
+      if (!given.empty())
+        throw Error(fmt::format("{} cannot be combined with the pose file '{}': its frames are the scans", given, o->poses));
+    }
+    if (o->has_height && s.poses.kind != synth::PoseKind::Ring)
+      throw Error("--height applies to --poses ring only (a cap's heights come from its polar angles)");
+    if (unit_opt->count() > 0 && s.depth_format != synth::DepthFormat::Png16)
+      throw Error("--depth-unit applies to --depth-format png16 only (exr depth is in float metres)");
     if (!o->radius.empty()) {
       const auto v = parse_numbers("--radius", o->radius, 1, 2, "R or RMIN,RMAX");
       s.poses.radius_min = v[0];

@@ -21,8 +21,8 @@ Runner add_view(CLI::App& app, Global&) {
   auto o = std::make_shared<Opts>();
   app.add_option("DATASET", o->dataset, "Dataset folder or transforms.json")->required();
   app.add_option("--view", o->v.initial_view, "Start at scan:K or test:K (0-based); default frames the whole model");
-  app.add_option("--width", o->v.width, "Window width")->capture_default_str()->check(CLI::Range(64, 16384));
-  app.add_option("--height", o->v.height, "Window height")->capture_default_str()->check(CLI::Range(64, 16384));
+  app.add_option("--width", o->v.width, "Window width, 64..16384")->capture_default_str();
+  app.add_option("--height", o->v.height, "Window height, 64..16384")->capture_default_str();
   app.add_flag("--hide-ui", o->v.hide_ui, "Hide the panel (H toggles it)");
   app.add_option("--screenshot", o->screenshot, "With --frames N: render N frames, save this PNG and exit")->check(non_empty());
   app.add_option("--frames", o->v.frames, "Render this many frames, then exit (0 = until closed)")
@@ -38,6 +38,9 @@ Runner add_view(CLI::App& app, Global&) {
   app.add_option("--stats", o->stats, "Write frame times as JSON on exit")->check(non_empty());
   auto args = add_render_options(app, {true, render::Mode::Blend});
   return [o, args] {
+    // Worded as render's size check, with the window's own lower bound.
+    for (const auto& [flag, v] : {std::pair<const char*, int>{"--width", o->v.width}, {"--height", o->v.height}})
+      if (v < 64 || v > 16384) throw Error(fmt::format("{} must be in 64..16384, got {}", flag, v));
     gpu::tune_allocator_for_rendering();
     o->v.render = render_options(*args);
     o->v.screenshot = o->screenshot;

@@ -133,6 +133,14 @@ TEST(Eval, AblationTabulatesEveryTerm) {
   EXPECT_EQ(off, 8);
   const std::string md = eval::report_markdown(r);
   EXPECT_NE(md.find("blation"), std::string::npos);
+
+  // A term already off as given is not "switched off" again, and the baseline says so.
+  o.render.reliability.alpha = 0;
+  o.modes = {render::Mode::Blend};
+  const eval::EvalReport given = eval::evaluate(m, o, {});
+  ASSERT_EQ(given.ablation.size(), 4u);
+  EXPECT_EQ(given.ablation[0].term, "none (alpha off as given)");
+  for (const auto& row : given.ablation) EXPECT_EQ(row.term.find("alpha (normal accuracy) off"), std::string::npos) << row.term;
 }
 
 TEST(Eval, LeaveOneOutOnTheRealCapture) {

@@ -320,6 +320,15 @@ TEST_F(BadInput, CommandLineErrorsAreOneLineWithTheCommand) {
       {"synth --out " + out + " --color-size ''", "texel synth: error: --color-size: needs a value, got ''"},
       {"render " + ds + " --out x.png --depth-out ''", "texel render: error: --depth-out: needs a name, got ''"},
       {"bench " + ds + " --json ''", "texel bench: error: --json: needs a name, got ''"},
+      // One wording for a size, whichever command takes it.
+      {"render " + ds + " --out x.png --width -5", "texel render: error: --width must be in 1..16384 (0: the view's), got -5"},
+      {"bench " + ds + " --height 20000", "texel bench: error: --height must be in 1..16384 (0: the view's), got 20000"},
+      {"view " + ds + " --width -5", "texel view: error: --width must be in 64..16384, got -5"},
+      // Options the chosen pose generator or depth format would ignore.
+      {"synth --out " + out + " --poses p.json --scans 3 --look-at 0,0,0",
+       "texel synth: error: --scans, --look-at cannot be combined with the pose file 'p.json'"},
+      {"synth --out " + out + " --poses cap --height 2", "texel synth: error: --height applies to --poses ring only"},
+      {"synth --out " + out + " --depth-unit 0.001", "texel synth: error: --depth-unit applies to --depth-format png16 only"},
   };
   for (const auto& [cmd, message] : cases) {
     const CmdResult r = run_cli(cmd);

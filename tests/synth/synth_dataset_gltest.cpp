@@ -223,6 +223,23 @@ TEST(SynthCli, WritesADatasetThatInfoLoads) {
   EXPECT_NE(empty.err.find("no scan has a valid depth sample"), std::string::npos) << empty.err;
   EXPECT_EQ(empty.err.find(".tmp"), std::string::npos) << empty.err;  // names --out, not its temporary
   EXPECT_FALSE(fs::exists(dir / "z"));
+
+  // A warning about a file being written names it where it will be, not in the staging folder:
+  // here a scan turned away from the room, which sees nothing.
+  const auto one = test::run_cli("synth --out " + test::shell_quote((dir / "one").string()) +
+                                 " --scans 1 --test-views 0 --color-size 32x24 --depth-size 16x12");
+  ASSERT_EQ(one.code, 0) << one.err;
+  const Mat4d seen = load_dataset(dir / "one").scans[0].world_from_color;
+  Mat4d away = seen;
+  away.block<3, 1>(0, 0) *= -1;  // half a turn about the camera's own y axis
+  away.block<3, 1>(0, 2) *= -1;
+  const auto warned = test::run_cli("synth --out " + test::shell_quote((dir / "w").string()) + " --poses " +
+                                    test::shell_quote(test::write_pose_file(dir, {seen, away}).string()) +
+                                    " --test-views 1 --color-size 32x24 --depth-size 16x12");
+  EXPECT_EQ(warned.code, 0) << warned.err;
+  EXPECT_NE(warned.err.find((dir / "w" / "depth" / "scan_001.exr").string() + ": no valid depth sample"), std::string::npos)
+      << warned.err;
+  EXPECT_EQ(warned.err.find(".tmp"), std::string::npos) << warned.err;
 }
 
 // Robustness sweep B7: a 16-bit PNG depth unit that cannot hold the scene's depth faithfully is

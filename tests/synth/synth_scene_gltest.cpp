@@ -53,12 +53,13 @@ std::string base64(const std::string& in) {
 }
 
 // A unit quad in z = 0 with the quadrant texture, as a glTF 2.0 file with the buffer and the
-// PNG embedded as data URIs; parent node translated by (10, 0, 0), child scaled by 2.
-fs::path write_gltf_fixture(const fs::path& dir) {
+// PNG embedded as data URIs; parent node translated by (10, 0, 0), child scaled by 2. `u0` is the
+// first vertex's u (a NaN makes a broken file).
+fs::path write_gltf_fixture(const fs::path& dir, float u0 = 0) {
   std::string buf;
   auto put = [&](const auto& v) { buf.append(reinterpret_cast<const char*>(&v), sizeof v); };
   const float pos[4][3] = {{-0.5f, -0.5f, 0}, {0.5f, -0.5f, 0}, {0.5f, 0.5f, 0}, {-0.5f, 0.5f, 0}};
-  const float uv[4][2] = {{0, 1}, {1, 1}, {1, 0}, {0, 0}};  // glTF: (0, 0) is the image's top-left
+  const float uv[4][2] = {{u0, 1}, {1, 1}, {1, 0}, {0, 0}};  // glTF: (0, 0) is the image's top-left
   const uint16_t idx[6] = {0, 1, 2, 0, 2, 3};
   put(pos);
   put(uv);
@@ -207,6 +208,8 @@ TEST(SynthScene, BadSceneFilesNameTheFile) {
       {"v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "nan.obj: vertex 1 is not finite"},
       {"v 0 0 0\nv 1 0 0\nv 0 inf 0\nf 1 2 3\n", "inf.obj: vertex 3 is not finite"},
       {"v 0 0 0\nv 0 0 0\nv 0 0 0\nf 1 2 3\n", "point.obj: the scene has zero extent"},
+      // A NaN texture coordinate or colour would render black, not fail.
+      {"mtllib nan.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n", "nancolour.obj: material 1 'm': base colour is not finite"},
       {"v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n", "line.obj: no triangle of the scene has any area"},
       // Damaged glTF containers say what is wrong (assimp would say "No suitable reader found").
       {"[1, 2]", "array.gltf: a glTF file must hold a JSON object"},
@@ -215,6 +218,7 @@ TEST(SynthScene, BadSceneFilesNameTheFile) {
       {"{\"asset\": {\"version\": \"2.0\"}, \"extensionsRequired\": [\"KHR_materials_unlit\", \"KHR_draco_mesh_compression\"]}",
        "draco.gltf: requires the glTF extension KHR_draco_mesh_compression, which texel does not read"},
   };
+  write_file_atomic(dir / "nan.mtl", "newmtl m\nKd nan 0.5 0.5\n");
   for (const auto& [obj, message] : cases) {
     const std::string name = std::string(message).substr(0, std::string(message).find(':'));
     write_file_atomic(dir / name, obj);
@@ -224,6 +228,13 @@ TEST(SynthScene, BadSceneFilesNameTheFile) {
     } catch (const Error& e) {
       EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
     }
+  }
+  try {
+    fs::create_directories(dir / "nanuv");
+    load_scene(write_gltf_fixture(dir / "nanuv", std::nanf("")));
+    ADD_FAILURE() << "a NaN texture coordinate accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("quad.gltf: texture coordinate of vertex 1 is not finite"), std::string::npos) << e.what();
   }
   write_file_atomic(dir / "version.glb", std::string("glTF\x09\0\0\0\x14\0\0\0\0\0\0\0JSON", 20));
   try {

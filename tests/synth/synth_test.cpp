@@ -146,6 +146,18 @@ TEST(SynthPoses, PoseFileAndTestViewsInterpolated) {
     EXPECT_NE(std::string(e.what()).find("bad.json"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("frame 0"), std::string::npos) << e.what();
   }
+
+  // A pose file is held to --scans' bound: each frame becomes a rendered scan.
+  std::string many = R"({"frames": [)";
+  for (int i = 0; i < 10001; ++i) many += std::string(i ? "," : "") + R"({"transform_matrix": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]})";
+  const auto huge = dir / "many.json";
+  write_file_atomic(huge, many + "]}");
+  try {
+    read_pose_file(huge);
+    FAIL() << "10001 poses accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("10001 frames"), std::string::npos) << e.what();
+  }
 }
 
 TEST(SynthPoses, PerturbationHasExactMagnitude) {

@@ -4,7 +4,11 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <mutex>
+#include <utility>
+#include <vector>
 
 #include <spdlog/pattern_formatter.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -24,17 +28,42 @@ std::string escape_control(std::string_view text) {
 
 namespace {
 
-// The message, with control bytes escaped: warnings quote file names and file contents.
+std::mutex g_shown_mutex;
+std::vector<std::pair<std::string, std::string>> g_shown;  // ShowPathAs's (from, to), newest last
+
+std::string with_paths_shown(std::string text) {
+  std::lock_guard lock(g_shown_mutex);
+  for (auto it = g_shown.rbegin(); it != g_shown.rend(); ++it)
+    for (size_t at = text.find(it->first); at != std::string::npos; at = text.find(it->first, at + it->second.size()))
+      text.replace(at, it->first.size(), it->second);
+  return text;
+}
+
+// The message, with staging folders shown as their outputs and control bytes escaped: warnings
+// quote file names and file contents.
 class EscapedMessage : public spdlog::custom_flag_formatter {
  public:
   void format(const spdlog::details::log_msg& msg, const std::tm&, spdlog::memory_buf_t& dest) override {
-    const std::string shown = escape_control(std::string_view(msg.payload.data(), msg.payload.size()));
+    const std::string shown = escape_control(with_paths_shown(std::string(msg.payload.data(), msg.payload.size())));
     dest.append(shown.data(), shown.data() + shown.size());
   }
   std::unique_ptr<custom_flag_formatter> clone() const override { return std::make_unique<EscapedMessage>(); }
 };
 
 }  // namespace
+
+ShowPathAs::ShowPathAs(std::string from, std::string to) : from_(from) {
+  if (from.empty()) return;
+  std::lock_guard lock(g_shown_mutex);
+  g_shown.emplace_back(std::move(from), std::move(to));
+}
+
+ShowPathAs::~ShowPathAs() {
+  if (from_.empty()) return;
+  std::lock_guard lock(g_shown_mutex);
+  const auto it = std::find_if(g_shown.rbegin(), g_shown.rend(), [&](const auto& p) { return p.first == from_; });
+  if (it != g_shown.rend()) g_shown.erase(std::next(it).base());
+}
 
 void init_logging(int verbosity) {
   auto logger = spdlog::stderr_color_mt("texel");

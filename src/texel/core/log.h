@@ -12,6 +12,19 @@ namespace texel {
 // names or contents cannot drive the terminal.
 std::string escape_control(std::string_view text);
 
+// While alive, log messages show `from` (a staging folder) as `to` (the output the user named),
+// so a warning about a file being written names the file the user will find.
+class ShowPathAs {
+ public:
+  ShowPathAs(std::string from, std::string to);
+  ~ShowPathAs();
+  ShowPathAs(const ShowPathAs&) = delete;
+  ShowPathAs& operator=(const ShowPathAs&) = delete;
+
+ private:
+  std::string from_;
+};
+
 // verbosity: 0 = warnings and errors only, 1 = info, 2 = debug.
 void init_logging(int verbosity);
 

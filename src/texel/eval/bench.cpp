@@ -90,7 +90,7 @@ void BenchOptions::Check() const {
   // Bounded like the other counts: a typo must not start a run that never ends.
   if (frames < 1 || frames > kMaxFrames) throw Error(fmt::format("--frames must be in 1..{}, got {}", kMaxFrames, frames));
   if (warmup < 0 || warmup > kMaxWarmup) throw Error(fmt::format("--warmup must be in 0..{}, got {}", kMaxWarmup, warmup));
-  if (width < 0 || height < 0) throw Error(fmt::format("--width/--height must be >= 0, got {}x{}", width, height));
+  render::check_render_size(width, height);
   if (modes.empty()) throw Error("--modes: give at least one mode");
   if (!(dolly >= 1 && dolly <= 1000)) throw Error(fmt::format("--dolly must be in [1, 1000], got {}", dolly));
 }

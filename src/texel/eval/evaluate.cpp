@@ -100,8 +100,23 @@ EvalReport evaluate(const TexelModel& model, const EvalOptions& opts, const fs::
     if (ablated.empty()) ablated = {Mode::Best, Mode::Blend};
   }
   auto in_modes = [&](Mode m) { return std::find(opts.modes.begin(), opts.modes.end(), m) != opts.modes.end(); };
+  // A term whose exponent is already 0 has nothing to switch off: its row would repeat the
+  // baseline, which is then labelled with the terms that are off as given.
+  std::vector<size_t> terms;
+  std::string given_off;
+  for (size_t t = 0; t < std::size(kTerms); ++t) {
+    if (opts.render.reliability.*kTerms[t].exponent != 0) {
+      terms.push_back(t);
+      continue;
+    }
+    const std::string name = kTerms[t].name;
+    given_off += (given_off.empty() ? "" : ", ") + name.substr(0, name.find(' '));
+  }
+  if (!ablated.empty() && !given_off.empty())
+    spdlog::warn("eval --ablate: {} {} 0 as given, so {} left out of the ablation", given_off,
+                 terms.size() + 1 < std::size(kTerms) ? "are" : "is", terms.size() + 1 < std::size(kTerms) ? "their rows are" : "its row is");
   size_t renders_per_case = opts.modes.size();
-  for (Mode m : ablated) renders_per_case += std::size(kTerms) + (in_modes(m) ? 0 : 1);
+  for (Mode m : ablated) renders_per_case += terms.size() + (in_modes(m) ? 0 : 1);
 
   gpu::tune_allocator_for_rendering();
   auto ctx = gpu::create_headless_context();
@@ -163,7 +178,7 @@ EvalReport evaluate(const TexelModel& model, const EvalOptions& opts, const fs::
         abl[{int(m), -1}].push_back(measure(render_checked(c, options_for(m, c), gt).rgba, gt));
         progress.step();
       }
-      for (size_t t = 0; t < std::size(kTerms); ++t) {
+      for (size_t t : terms) {
         render::RenderOptions ro = options_for(m, c);
         ro.reliability.*kTerms[t].exponent = 0;
         abl[{int(m), int(t)}].push_back(measure(render_checked(c, ro, gt).rgba, gt));
@@ -193,9 +208,9 @@ EvalReport evaluate(const TexelModel& model, const EvalOptions& opts, const fs::
     AblationRow full;
     means(abl[{int(m), -1}], full.psnr, full.ssim, full.coverage);
     full.mode = render::to_string(m);
-    full.term = "none (all terms on)";
+    full.term = given_off.empty() ? "none (all terms on)" : "none (" + given_off + " off as given)";
     rep.ablation.push_back(full);
-    for (size_t t = 0; t < std::size(kTerms); ++t) {
+    for (size_t t : terms) {
       AblationRow row;
       row.mode = full.mode;
       row.term = std::string(kTerms[t].name) + " off";

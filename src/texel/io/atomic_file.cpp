@@ -1,5 +1,7 @@
 #include "texel/io/atomic_file.h"
 
+#include "texel/core/log.h"
+
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -268,6 +270,7 @@ AtomicDir::AtomicDir(fs::path target) : target_(std::move(target)) {
   if (ec) failf(target_, "cannot create the folder {}: {}", parent.string(), ec.message());
   tmp_ = parent / ("." + resolved_.filename().string() + ".tmp-" + unique_tag());
   registration_ = std::make_unique<TempRegistration>(tmp_);
+  shown_ = std::make_unique<ShowPathAs>(tmp_.string(), target_.string());
   fs::create_directories(tmp_, ec);
   if (ec) fail(target_, "cannot create output folder: " + ec.message());
 }

@@ -89,6 +89,8 @@ void write_file_atomic(const std::filesystem::path& target, std::string_view byt
 // A temporary folder beside `target`; commit() renames it into place (replacing an existing
 // folder); the destructor removes it when not committed. An existing `target` that is not a
 // folder is refused (texel::Error), never replaced.
+class ShowPathAs;
+
 class AtomicDir {
  public:
   explicit AtomicDir(std::filesystem::path target);
@@ -101,6 +103,7 @@ class AtomicDir {
  private:
   std::filesystem::path target_, resolved_, tmp_;
   std::unique_ptr<TempRegistration> registration_;  // removed by a forced exit on SIGINT/SIGTERM
+  std::unique_ptr<ShowPathAs> shown_;               // warnings name the target, not the staging folder
   bool committed_ = false;
 };
 

@@ -31,9 +31,14 @@ CameraView select_view(const TexelModel& model, const std::string& spec) {
   return model.test_views[static_cast<size_t>(k)];
 }
 
+void check_render_size(int width, int height) {
+  // One wording for render, eval, bench: 0 keeps the view's size (or its aspect).
+  for (const auto& [flag, v] : {std::pair<const char*, int>{"--width", width}, {"--height", height}})
+    if (v < 0 || v > 16384) throw Error(fmt::format("{} must be in 1..16384 (0: the view's), got {}", flag, v));
+}
+
 CameraView resize_view(const CameraView& view, int width, int height) {
-  if (width < 0) throw Error(fmt::format("--width must be > 0, got {}", width));
-  if (height < 0) throw Error(fmt::format("--height must be > 0, got {}", height));
+  check_render_size(width, height);
   const Intrinsics& k = view.intrinsics;
   if (width == 0 && height == 0) {
     if (k.w > 16384 || k.h > 16384)

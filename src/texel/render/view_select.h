@@ -19,4 +19,7 @@ std::optional<size_t> parse_view_index(const std::string& digits);
 // only one given keeps the aspect ratio).
 CameraView resize_view(const CameraView& view, int width, int height);
 
+// Throws unless --width and --height are 0 (the view's) or 1..16384.
+void check_render_size(int width, int height);
+
 }  // namespace texel::render

@@ -151,6 +151,8 @@ std::vector<Mat4d> read_pose_file(const fs::path& file) {
   nlohmann::json j = parse_json_text(read_file(file, size_t(64) << 20), file);
   if (!j.is_object() || !j.contains("frames") || !j["frames"].is_array() || j["frames"].empty())
     fail(file, "pose file needs a non-empty 'frames' array");
+  // The same bound as --scans: each frame becomes a rendered scan.
+  if (j["frames"].size() > 10000) failf(file, "pose file has {} frames; at most 10000 scans are synthesised", j["frames"].size());
   std::vector<Mat4d> poses;
   for (size_t i = 0; i < j["frames"].size(); ++i) {
     const auto& f = j["frames"][i];

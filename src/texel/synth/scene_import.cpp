@@ -158,12 +158,17 @@ Mat4d to_eigen(const aiMatrix4x4& m) {
 }
 
 // Decodes an embedded texture: compressed (PNG/JPEG bytes, mHeight == 0) or raw BGRA texels.
-ImageU8 decode_embedded(const aiTexture& t, const fs::path& file) {
+// `ref` is the material's reference ("*0"), named when the texture has no file name of its own.
+ImageU8 decode_embedded(const aiTexture& t, const std::string& ref, const fs::path& file) {
   ImageU8 img;
   if (t.mHeight == 0) {
     const cv::Mat bytes(1, static_cast<int>(t.mWidth), CV_8UC1, const_cast<aiTexel*>(t.pcData));
     cv::Mat m = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
-    if (m.empty()) failf(file, "cannot decode embedded texture '{}'", t.mFilename.C_Str());
+    if (m.empty()) {
+      const std::string name = t.mFilename.length ? t.mFilename.C_Str() : "";
+      failf(file, "cannot decode embedded texture {}{} ({} bytes, not a PNG or JPEG image)", ref,
+            name.empty() || name == ref ? "" : " '" + name + "'", t.mWidth);
+    }
     if (m.depth() != CV_8U) m.convertTo(m, CV_8U, m.depth() == CV_16U ? 1.0 / 257 : 1.0);
     cv::Mat rgba;
     if (m.channels() == 1) cv::cvtColor(m, rgba, cv::COLOR_GRAY2RGBA);
@@ -189,7 +194,7 @@ class SceneBuilder {
   SceneBuilder(const aiScene& ai, fs::path file) : ai_(ai), file_(std::move(file)) {}
 
   Scene build() {
-    for (unsigned i = 0; i < ai_.mNumMaterials; ++i) scene_.materials.push_back(material(*ai_.mMaterials[i]));
+    for (unsigned i = 0; i < ai_.mNumMaterials; ++i) scene_.materials.push_back(material(*ai_.mMaterials[i], i));
     if (scene_.materials.empty()) scene_.materials.emplace_back();
     add_node(*ai_.mRootNode, Mat4d::Identity());
     if (scene_.triangle_count() == 0) fail(file_, "the scene has no triangles");
@@ -217,16 +222,26 @@ class SceneBuilder {
     fail(file_, "no triangle of the scene has any area (all are degenerate: points or lines)");
   }
 
-  Material material(const aiMaterial& am) {
+  Material material(const aiMaterial& am, unsigned index) {
     Material m;
     aiColor4D c;
+    // A NaN colour would render black in every scan and truth image: refused, naming the material
+    // (by index where it has no name).
+    const auto name = [&] {
+      const std::string n = am.GetName().C_Str();
+      return n.empty() ? fmt::format("material {}", index) : fmt::format("material {} '{}'", index, n);
+    };
     if (aiGetMaterialColor(&am, AI_MATKEY_BASE_COLOR, &c) == AI_SUCCESS ||
-        aiGetMaterialColor(&am, AI_MATKEY_COLOR_DIFFUSE, &c) == AI_SUCCESS)
+        aiGetMaterialColor(&am, AI_MATKEY_COLOR_DIFFUSE, &c) == AI_SUCCESS) {
       m.base_color = Eigen::Vector4f(c.r, c.g, c.b, c.a);
+      if (!m.base_color.allFinite())
+        failf(file_, "{}: base colour is not finite ({} {} {} {})", name(), c.r, c.g, c.b, c.a);
+    }
     aiString mode;
     if (aiGetMaterialString(&am, AI_MATKEY_GLTF_ALPHAMODE, &mode) == AI_SUCCESS && std::string(mode.C_Str()) == "MASK") {
       float cutoff = 0.5f;
       aiGetMaterialFloat(&am, AI_MATKEY_GLTF_ALPHACUTOFF, &cutoff);
+      if (!std::isfinite(cutoff)) failf(file_, "{}: alpha cutoff is not finite ({})", name(), cutoff);
       m.alpha_cutoff = cutoff;
     }
     for (const aiTextureType type : {aiTextureType_BASE_COLOR, aiTextureType_DIFFUSE}) {
@@ -245,7 +260,7 @@ class SceneBuilder {
     Texture t;
     t.repeat = repeat;
     if (const aiTexture* emb = ai_.GetEmbeddedTexture(ref.c_str())) {
-      t.rgba = decode_embedded(*emb, file_);
+      t.rgba = decode_embedded(*emb, ref, file_);
     } else {
       std::string rel = ref;
       std::replace(rel.begin(), rel.end(), '\\', '/');
@@ -286,8 +301,13 @@ class SceneBuilder {
     if (am.HasTextureCoords(0)) {
       m.uvs.reserve(2 * am.mNumVertices);
       for (unsigned i = 0; i < am.mNumVertices; ++i) {
-        m.uvs.push_back(am.mTextureCoords[0][i].x);
-        m.uvs.push_back(am.mTextureCoords[0][i].y);
+        const aiVector3D& t = am.mTextureCoords[0][i];
+        // A NaN texture coordinate samples NaN (black) over its triangles.
+        if (!std::isfinite(t.x) || !std::isfinite(t.y))
+          failf(file_, "texture coordinate of vertex {} is not finite ({} {})", vertices_seen_ - am.mNumVertices + i + 1, t.x,
+                t.y);
+        m.uvs.push_back(t.x);
+        m.uvs.push_back(t.y);
       }
     }
     for (unsigned f = 0; f < am.mNumFaces; ++f) {
