@@ -2,6 +2,8 @@ add_executable(texel_cli
   main.cpp
   commands.h
   cli_errors.cpp
+  stdout_check.cpp
+  stdout_check.h
   cmd_info.cpp
   cmd_convert.cpp
   cmd_export.cpp

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "commands.h"
+#include "stdout_check.h"
 #include "render_options.h"
 #include "texel/core/error.h"
 #include "texel/core/log.h"
@@ -47,8 +48,11 @@ Runner add_eval(CLI::App& app, Global&) {
     e.images = !o->no_images;
     check_output_folder(o->out, {.marker = "report.json", .input = o->dataset});  // before the load
     const TexelModel model = load_dataset(o->dataset);
-    const eval::EvalReport r = eval::evaluate_to_dir(model, e, o->out);
-    if (o->json) std::printf("%s\n", eval::report_json(r).dump(2).c_str());
+    // --json goes out before the folder is committed: if stdout cannot take it (a full disk), the
+    // command fails and leaves no report behind.
+    const eval::EvalReport r = eval::evaluate_to_dir(model, e, o->out, [&](const eval::EvalReport& rep) {
+      if (o->json) print_to_stdout_checked(eval::report_json(rep).dump(2) + "\n");
+    });
     for (const eval::ModeSummary& s : r.summary)
       std::fprintf(stderr, "%-8s PSNR %6.2f dB  SSIM %.4f  coverage %.4f  (%zu views)\n", s.mode.c_str(), s.psnr, s.ssim,
                    s.coverage, s.views);

@@ -1,6 +1,7 @@
 #include <cstdio>
 
 #include "commands.h"
+#include "stdout_check.h"
 #include "texel/io/atomic_file.h"
 #include "texel/register/register.h"
 
@@ -37,11 +38,13 @@ Runner add_register(CLI::App& app, Global&) {
     ro.stride = o->stride;
     ro.check(0);
     check_output_folder(o->out, {.marker = "transforms.json", .input = o->dataset});  // before the load
-    const reg::RegisterReport r = reg::register_dataset(o->dataset, o->out, ro);
-    // "Nothing to refine" is not an error: the output holds the unchanged poses, exit 0.
-    if (!r.refined) std::fprintf(stderr, "texel register: %s\n", r.message.c_str());
-    if (o->json) std::printf("%s\n", reg::report_json(r).dump(2).c_str());
-    else std::fputs(reg::format_report(r).c_str(), stdout);
+    // The report goes out before the dataset is put in place: if stdout cannot take it (a full
+    // disk), the command fails and leaves no output behind.
+    reg::register_dataset(o->dataset, o->out, ro, [&](const reg::RegisterReport& r) {
+      // "Nothing to refine" is not an error: the output holds the unchanged poses, exit 0.
+      if (!r.refined) std::fprintf(stderr, "texel register: %s\n", r.message.c_str());
+      print_to_stdout_checked(o->json ? reg::report_json(r).dump(2) + "\n" : reg::format_report(r));
+    });
     return 0;
   };
 }

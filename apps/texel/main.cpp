@@ -1,10 +1,6 @@
 // texel: the command-line program. One subcommand per task; see `texel --help`.
-#include <cerrno>
 #include <cstdio>
-#include <cstring>
 
-#include <sys/stat.h>
-#include <unistd.h>
 #include <iostream>
 #include <map>
 #include <new>
@@ -12,6 +8,7 @@
 
 #include "cli_errors.h"
 #include "commands.h"
+#include "stdout_check.h"
 #include "texel/core/error.h"
 #include "texel/core/interrupt.h"
 #include "texel/core/log.h"
@@ -87,20 +84,9 @@ int main(int argc, char** argv) {
     };
     try {
       const int rc = run();
-      // What went to stdout (--json, tables) must have arrived: a full disk is an error. A reader
-      // that stopped early (`| head`, EPIPE) is not: the rest was not wanted.
-      errno = 0;
-      std::cout.flush();
-      const bool flushed = std::fflush(stdout) == 0;
-      const int why = errno;
-      if (!std::cout || !flushed || std::ferror(stdout)) {
-        // The failed write may have come earlier (errno long gone): a pipe or socket there is a
-        // reader that left.
-        struct stat st {};
-        const bool pipe = fstat(STDOUT_FILENO, &st) == 0 && (S_ISFIFO(st.st_mode) || S_ISSOCK(st.st_mode));
-        if (why == EPIPE || (why == 0 && pipe)) return rc;
-        report("error: ", fmt::format("stdout: write failed{}", why ? std::string(": ") + std::strerror(why)
-                                                                     : std::string(" (disk full or device error)")).c_str());
+      // What went to stdout (--json, tables) must have arrived: a full disk is an error.
+      if (const auto why = texel::app::stdout_write_error()) {
+        report("error: ", why->c_str());
         return 1;
       }
       return rc;

@@ -7,6 +7,8 @@
 #include <fstream>
 
 #include <gtest/gtest.h>
+
+#include <sys/wait.h>
 #include <nlohmann/json.hpp>
 
 #include "support/test_support.h"
@@ -270,4 +272,13 @@ TEST(Eval, ViewsWithNothingToDrawOrMeasureAreNotScored) {
   EXPECT_EQ(none.code, 1) << none.err;
   EXPECT_NE(none.err.find("none of the 2 views could be measured"), std::string::npos) << none.err;
   EXPECT_FALSE(fs::exists(dir / "o2"));
+
+  // --json that stdout cannot take (a full disk) fails the command before the report is put in
+  // place, so no report is left that the run's exit status disowns.
+  const std::string full = std::string(TEXEL_CLI) + " eval " + ds + " --protocol leave-one-out --samples 1 --no-images --json --out " +
+                           shell_quote((dir / "o3").string()) + " >/dev/full 2>/dev/null";
+  const int status = std::system(full.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  EXPECT_FALSE(fs::exists(dir / "o3"));
 }

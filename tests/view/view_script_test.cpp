@@ -56,7 +56,7 @@ TEST(ViewScript, RefusesWhatWouldHangOrThrowLater) {
                              R"({"frame": 1, "compositor": "foo"})", R"({"frame": 1, "fly": [1e300, 0, 0]})",
                              R"({"frame": 1, "fly": ["a", 0, 0]})", R"({"frame": 1, "zoom": -1e300})",
                              R"({"frame": 1, "orbit": [1e308, 0]})", R"({"frame": 1, "option": {"samples": 3}})",
-                             R"({"frame": 1, "option": {"beta": -1}})"}) {
+                             R"({"frame": 1, "option": {"beta": -1}})", R"({"frame": 1, "screenshot": "a\u0000b.png"})"}) {
     std::ofstream(p) << "[{\"frame\": 0, \"mode\": \"best\"}, " << action << "]";
     try {
       view::load_script(p);

@@ -229,11 +229,13 @@ EvalReport evaluate(const TexelModel& model, const EvalOptions& opts, const fs::
   return rep;
 }
 
-EvalReport evaluate_to_dir(const TexelModel& model, const EvalOptions& opts, const fs::path& out) {
+EvalReport evaluate_to_dir(const TexelModel& model, const EvalOptions& opts, const fs::path& out,
+                           const std::function<void(const EvalReport&)>& before_commit) {
   AtomicDir dir(out);
   EvalReport rep = evaluate(model, opts, opts.images ? dir.path() : fs::path());
   write_file_atomic(dir.path() / "report.json", report_json(rep).dump(2) + "\n");
   write_file_atomic(dir.path() / "report.md", report_markdown(rep));
+  if (before_commit) before_commit(rep);
   dir.commit();
   return rep;
 }

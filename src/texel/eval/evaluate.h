@@ -3,6 +3,7 @@
 // measures PSNR / SSIM / coverage / render time against the ground truth, optionally ablates
 // each reliability term, and writes a report folder.
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -65,7 +66,10 @@ EvalReport evaluate(const TexelModel& model, const EvalOptions& opts, const std:
 
 // evaluate() into `out` (written atomically: the folder appears complete or not at all), with
 // report.json and report.md.
-EvalReport evaluate_to_dir(const TexelModel& model, const EvalOptions& opts, const std::filesystem::path& out);
+// `before_commit` (may be empty) runs on the finished report before the folder is put in place:
+// a throw there leaves no folder.
+EvalReport evaluate_to_dir(const TexelModel& model, const EvalOptions& opts, const std::filesystem::path& out,
+                           const std::function<void(const EvalReport&)>& before_commit = {});
 
 // A mean over finite-or-infinite values: infinity counted as kPsnrCapDb, NaN skipped.
 double mean_psnr(const std::vector<double>& v);

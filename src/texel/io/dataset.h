@@ -2,6 +2,7 @@
 // Loading any supported dataset (native transforms.json or an importer's source layout,
 // auto-detected from the folder) and writing the native format.
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -41,8 +42,10 @@ void check_outputs_not_input(const TexelModel& model, const std::vector<std::fil
 
 // Writes a native dataset into `out` (atomically: a temporary folder renamed into place).
 // Depth is float32 EXR in the scan's source depth type (xyz: 3-channel), colour PNG;
-// test views' ground-truth files are copied.
-void write_native_dataset(const TexelModel& model, const std::filesystem::path& out);
+// test views' ground-truth files are copied. `before_commit` (may be empty) runs once the folder
+// is complete and before it is put in place: a throw there leaves nothing.
+void write_native_dataset(const TexelModel& model, const std::filesystem::path& out,
+                          const std::function<void()>& before_commit = {});
 
 // `texel synth`'s true_poses.json as parsed JSON, checked to name `model`'s scans in order (one frame
 // per scan, file_path stem = scan name). Throws std::exception with the reason otherwise.

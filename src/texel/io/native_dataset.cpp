@@ -533,7 +533,7 @@ json load_true_poses(const fs::path& file, const TexelModel& model) {
   return j;
 }
 
-void write_native_dataset(const TexelModel& model, const fs::path& out) {
+void write_native_dataset(const TexelModel& model, const fs::path& out, const std::function<void()>& before_commit) {
   AtomicDir dir(out);
   const fs::path root = dir.path();
   fs::create_directories(root / "images");
@@ -626,6 +626,7 @@ void write_native_dataset(const TexelModel& model, const fs::path& out) {
     }
     write_file_atomic(root / "transforms_test.json", tt.dump(2));
   }
+  if (before_commit) before_commit();
   dir.commit();
 }
 

@@ -472,7 +472,8 @@ void compare_with_truth(const std::filesystem::path& in, const std::vector<Mat4d
 }  // namespace
 
 RegisterReport register_dataset(const std::filesystem::path& in, const std::filesystem::path& out,
-                                const RegisterOptions& opts) {
+                                const RegisterOptions& opts,
+                                const std::function<void(const RegisterReport&)>& before_commit) {
   TexelModel model = load_dataset(in);
   std::vector<Mat4d> before;
   for (const TexelImage& s : model.scans) before.push_back(s.world_from_color);
@@ -480,7 +481,9 @@ RegisterReport register_dataset(const std::filesystem::path& in, const std::file
   compare_with_truth(in, before, model, r);
   model.metadata["texel_register"] = {{"method", r.method}, {"fix_scan", r.fix_scan}, {"refined", r.refined},
                                       {"message", r.message}};
-  write_native_dataset(model, out);
+  write_native_dataset(model, out, [&] {
+    if (before_commit) before_commit(r);
+  });
   return r;
 }
 
@@ -544,7 +547,12 @@ std::string format_report(const RegisterReport& r) {
   s += "scan  name                  correction (deg)  (mm)    1-sigma (deg)  (mm)\n";
   for (const auto& c : r.scans) {
     s += fmt::format("{:>4}  {:<20}  {:>10.4f}  {:>10.2f}", c.index, c.name, c.rotation_deg, 1e3 * c.translation_m);
-    if (c.refined) s += fmt::format("    {:>9.4f}  {:>6.2f}", c.sigma_deg, 1e3 * c.sigma_m);
+    // Below the printed resolution a 1-sigma is shown as such, not as an exact 0.
+    const auto fixed_or_below = [](double v, int digits) {
+      const double unit = std::pow(10.0, -digits);
+      return v > 0 && v < 0.5 * unit ? fmt::format("<{:.{}f}", unit, digits) : fmt::format("{:.{}f}", v, digits);
+    };
+    if (c.refined) s += fmt::format("    {:>9}  {:>6}", fixed_or_below(c.sigma_deg, 4), fixed_or_below(1e3 * c.sigma_m, 2));
     s += c.fixed ? "  (fixed)\n" : (c.refined ? "\n" : "  (unchanged)\n");
   }
   if (!r.pairs.empty())

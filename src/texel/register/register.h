@@ -5,6 +5,7 @@
 // fixed. Degenerate input (one scan, no overlapping pair, a degree of freedom left unconstrained,
 // or a refinement that does not lower the residual) leaves every pose unchanged and says why.
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -92,8 +93,10 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts);
 
 // load_dataset(in), register_model, write_native_dataset(out) (always written, atomically; the
 // same poses when nothing was refined).
+// `before_commit` (may be empty) sees the report before the output folder is put in place.
 RegisterReport register_dataset(const std::filesystem::path& in, const std::filesystem::path& out,
-                                const RegisterOptions& opts);
+                                const RegisterOptions& opts,
+                                const std::function<void(const RegisterReport&)>& before_commit = {});
 
 Method parse_method(const std::string& s);  // "point-to-plane" | "colored"; throws texel::Error
 std::string to_string(Method m);

@@ -132,7 +132,7 @@ struct SceneRenderer::Impl {
   // Draws the scene into the target (w x h, `channels` float channels) and reads it back.
   ImageF draw(const gpu::Program& program, const Intrinsics& k, const Mat4d& world_from_sensor, int channels) const {
     if (k.w > max_size || k.h > max_size)
-      throw Error(fmt::format("synth: a {}x{} render exceeds the GL limit of {} pixels per side", k.w, k.h, max_size));
+      throw Error(fmt::format("a {}x{} render exceeds the GL limit of {} pixels per side", k.w, k.h, max_size));
     target.ensure(k.w, k.h, channels == 4 ? GL_RGBA32F : GL_RG32F);
     const Mat4d sensor_from_world = world_from_sensor.inverse();
     const Mat4f clip_from_world = (clip_from_camera(k, near) * sensor_from_world).cast<float>();

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <tuple>
 
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
@@ -203,6 +204,15 @@ class LensCamera {
     const int canvas_ss = std::max(1, (supersample + kOversample - 1) / kOversample);
     return warp_image(*color_warp_, renderer_.color(color_warp_->pinhole, pose, canvas_ss));
   }
+  // The side of the largest colour or depth canvas this camera draws: checked against the GL
+  // limit before anything is rendered, so a size that cannot be drawn fails at once.
+  int largest_canvas(int supersample) const {
+    const Intrinsics& c = color_warp_ ? color_warp_->pinhole : k_;
+    const int s = color_warp_ ? std::max(1, (supersample + kOversample - 1) / kOversample) : supersample;
+    const Intrinsics& d = depth_warp_ ? depth_warp_->pinhole : k_;
+    return std::max({c.w * s, c.h * s, d.w, d.h});
+  }
+  bool has_lens() const { return color_warp_.has_value(); }
   // Range and z at each pixel centre; through a lens from the nearest canvas pixel (no mixing
   // across depth edges; the canvas is as dense as the image, or up to 2x denser for pincushion).
   ImageF range(const Mat4d& pose) const {
@@ -281,6 +291,15 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
   json truth = {{"frames", json::array()}};
 
   const LensCamera scan_camera(renderer, kc);
+  const Intrinsics kt = opts.test_intrinsics();
+  const LensCamera test_camera(renderer, kt);
+  for (const auto& [flag, cam, k] : {std::tuple<const char*, const LensCamera&, const Intrinsics&>{"--color-size", scan_camera, kc},
+                                     {"--test-size", test_camera, kt}})
+    if (const int side = cam.largest_canvas(opts.supersample); side > renderer.max_size())
+      bad_option(fmt::format("{} {}x{} at --supersample {} needs a render {} pixels wide{}, beyond this GL's limit of {}: "
+                             "lower the size or --supersample",
+                             flag, k.w, k.h, opts.supersample, side, cam.has_lens() ? " (the lens's canvas)" : "",
+                             renderer.max_size()));
   Progress progress("synth", poses.scans.size() + poses.tests.size());
   for (size_t i = 0; i < poses.scans.size(); ++i) {
     const std::string name = fmt::format("scan_{:03d}", i);
@@ -300,12 +319,10 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
 
   json tests;
   tests["camera_model"] = "PINHOLE";
-  const Intrinsics kt = opts.test_intrinsics();
   put_intrinsics(tests, kt);
   tests["depth_type"] = "z";
   tests["depth_unit_scale_factor"] = 1.0;
   tests["frames"] = json::array();
-  const LensCamera test_camera(renderer, kt);
   for (size_t j = 0; j < poses.tests.size(); ++j) {
     const std::string name = fmt::format("test_{:03d}", j);
     const Mat4d& pose = poses.tests[j];

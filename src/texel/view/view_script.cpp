@@ -103,6 +103,8 @@ std::vector<ScriptAction> load_script(const std::filesystem::path& file) {
       }
     }
     if (act.verb == "screenshot") {  // a bad path fails before the window opens, not at that frame
+      // The file system would cut the name at a NUL and write another file.
+      if (v.get<std::string>().find('\0') != std::string::npos) bad("'screenshot' holds a NUL character (\\u0000)");
       check_output_file(v.get<std::string>());
       check_color_output_name(v.get<std::string>());
     }
