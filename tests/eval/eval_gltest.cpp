@@ -13,6 +13,7 @@
 
 #include "support/test_support.h"
 #include "texel/eval/evaluate.h"
+#include "texel/io/atomic_file.h"
 #include "texel/io/dataset.h"
 #include "texel/io/image_io.h"
 #include "texel/synth/synthesize.h"
@@ -186,6 +187,33 @@ TEST(Eval, NoiseFreeBlendReproducesTheTestViews) {
   const double blend = summary_of(r, "blend").psnr;
   std::printf("noise-free blend: %.2f dB mean PSNR over %zu test views\n", blend, r.views.size());
   EXPECT_GE(blend, 30.0);
+  // The geometry too: the rendered front z against the views' true z (depth_test/*.exr). Exact
+  // ranges leave only the depth edges, where a pixel straddles two surfaces, off by more than 1 %.
+  const eval::ModeSummary& s = summary_of(r, "blend");
+  std::printf("noise-free blend depth: mean abs %.2f mm, RMS %.2f mm, %.4f within 1 %% (%zu views)\n", 1e3 * s.depth_mae,
+              1e3 * s.depth_rmse, s.depth_inliers, s.depth_views);
+  EXPECT_EQ(s.depth_views, r.views.size());
+  EXPECT_LT(s.depth_mae, 0.01);
+  EXPECT_GT(s.depth_inliers, 0.97);
+
+  // A test view's mask_path limits what is compared: an all-zero mask leaves nothing to measure
+  // in that view, and a mask of another size is refused when the dataset loads.
+  json tt = json::parse(read_file(d / "transforms_test.json"));
+  save_png(d / "images_test" / "none.png", ImageU8(320, 240, 1, 0));
+  tt["frames"][0]["mask_path"] = "images_test/none.png";
+  write_file_atomic(d / "transforms_test.json", tt.dump());
+  const eval::EvalReport masked = eval::evaluate(load_dataset(d), o, {});
+  ASSERT_EQ(masked.views.size(), r.views.size());
+  EXPECT_TRUE(std::isnan(masked.views[0].psnr)) << masked.views[0].psnr;
+  EXPECT_TRUE(std::isnan(masked.views[0].depth_inliers));
+  EXPECT_DOUBLE_EQ(masked.views[1].psnr, r.views[1].psnr);
+  save_png(d / "images_test" / "none.png", ImageU8(32, 24, 1, 0));
+  try {
+    (void)load_dataset(d);
+    ADD_FAILURE() << "a mask of the wrong size was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("none.png: mask is 32x24 but test_000.png is 320x240"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Eval, DemoCommandWritesPictureReportAndTable) {
@@ -263,7 +291,7 @@ TEST(Eval, ViewsWithNothingToDrawOrMeasureAreNotScored) {
   const std::string ds = shell_quote((dir / "ds").string()), out = shell_quote((dir / "o").string());
   const auto loo = run_cli("eval " + ds + " --protocol leave-one-out --exclude-scan 0 --samples 1 --no-images --json --out " + out);
   ASSERT_EQ(loo.code, 0) << loo.err;
-  EXPECT_NE(loo.err.find("1 view(s) left out"), std::string::npos) << loo.err;
+  EXPECT_NE(loo.err.find("1 view left out"), std::string::npos) << loo.err;
   const json j = json::parse(loo.out);
   for (const auto& v : j["views"]) EXPECT_EQ(v["view"].get<std::string>().rfind("scan:0", 0), 0u) << v.dump();
   // Every ground-truth view fully transparent: no mask, nothing to measure.

@@ -222,10 +222,10 @@ TEST(Importers, SevenScenesColourFramesWithoutAPoseAreReported) {
   fs::remove(dir / "frame-000210.pose.txt");
   const test::CmdResult r = test::run_cli("info " + test::shell_quote(dir.string()));
   EXPECT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.err.find("1 colour frame(s) without a .pose.txt are skipped (the first: frame-000210.color.jpg)"),
+  EXPECT_NE(r.err.find("1 colour frame without a .pose.txt is skipped (frame-000210.color.jpg)"),
             std::string::npos)
       << r.err;
-  EXPECT_NE(r.out.find("1 scans"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("1 scan,"), std::string::npos) << r.out;
 }
 
 TEST(Importers, TumReproducesTheSevenScenesFrames) {

@@ -7,10 +7,12 @@
 #include <epoxy/gl.h>
 #include <fmt/format.h>
 
+#include "texel/core/plural.h"
 #include "texel/core/error.h"
 #include "texel/core/log.h"
 #include "texel/gpu/context.h"
 #include "texel/io/dataset.h"
+#include "texel/eval/evaluate.h"
 #include "texel/eval/metrics.h"
 #include "texel/io/image_io.h"
 #include "texel/model/free_space.h"
@@ -72,7 +74,9 @@ json lod_section(render::Renderer& r, const CameraView& view, const json& modes,
            {"speedup", full_ms / lod_ms},
            {"triangles", tri_lod},
            {"triangles_full", r.last_frame().triangles},
-           {"psnr_vs_full", std::min(99.0, psnr(with_lod, full))}};  // identical: +inf, shown as 99
+           // Identical images (+inf) count as eval's cap, and say so.
+           {"psnr_vs_full", std::min(kPsnrCapDb, psnr(with_lod, full))},
+           {"identical_to_full", with_lod.data == full.data}};
     if (gt) {
       const double a = psnr(with_lod, *gt, &*gt_mask), b = psnr(full, *gt, &*gt_mask);
       e["psnr_gt"] = a;
@@ -240,8 +244,8 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
 }
 
 std::string format_bench(const json& j) {
-  std::string s = fmt::format("{}: {} scans, {} on {}x{} ({})\n", j["dataset"].get<std::string>(),
-                              j["scans"].get<size_t>(), j["view"].get<std::string>(), j["width"].get<int>(),
+  std::string s = fmt::format("{}: {}, {} on {}x{} ({})\n", j["dataset"].get<std::string>(),
+                              counted(j["scans"].get<size_t>(), "scan"), j["view"].get<std::string>(), j["width"].get<int>(),
                               j["height"].get<int>(), j["gl_renderer"].get<std::string>());
   s += fmt::format("load {:.1f} ms, tessellate {:.1f} ms (CPU), upload {:.1f} ms, GPU memory {:.2f} MiB\n",
                    j["load_ms"].get<double>(), j["tessellate_ms"].get<double>(), j["upload_ms"].get<double>(),
@@ -264,10 +268,11 @@ std::string format_bench(const json& j) {
   }
   if (j.contains("lod"))
     for (const auto& [name, e] : j["lod"].items()) {
-      s += fmt::format("LOD {:<8} {:8.2f} ms vs {:.2f} ms full (x{:.2f}), {} vs {} triangles, {:.2f} dB vs full",
-                       name, e["frame_ms"].get<double>(), e["frame_ms_full"].get<double>(), e["speedup"].get<double>(),
+      s += fmt::format("LOD {:<8} {:8.2f} ms vs {:.2f} ms full (x{:.2f}), {} vs {} triangles, {} vs full", name,
+                       e["frame_ms"].get<double>(), e["frame_ms_full"].get<double>(), e["speedup"].get<double>(),
                        e["triangles"].get<size_t>(), e["triangles_full"].get<size_t>(),
-                       e["psnr_vs_full"].get<double>());
+                       e.value("identical_to_full", false) ? std::string("identical")
+                                                            : fmt::format("{:.2f} dB", e["psnr_vs_full"].get<double>()));
       if (e.contains("cost_db"))
         s += fmt::format("; vs truth {:.2f} dB (full {:.2f}, cost {:.2f} dB)", e["psnr_gt"].get<double>(),
                          e["psnr_gt_full"].get<double>(), e["cost_db"].get<double>());

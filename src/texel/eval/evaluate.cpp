@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include "texel/core/plural.h"
 #include "texel/core/error.h"
 #include "texel/core/log.h"
 #include "texel/eval/metrics.h"
@@ -36,6 +37,31 @@ struct Measured {
 
 Measured measure(const ImageU8& rendered, const GroundTruth& gt) {
   return {psnr(rendered, gt.rgb, &gt.mask), ssim(rendered, gt.rgb, &gt.mask), coverage(rendered, &gt.mask)};
+}
+
+// The rendered z against the true z (ViewMetrics::depth_*): the geometry the colour sits on.
+void measure_depth(const ImageF& z, const GroundTruth& gt, ViewMetrics& vm) {
+  if (gt.z.data.empty()) return;
+  TEXEL_CHECK(z.w == gt.z.w && z.h == gt.z.h, "rendered depth size differs from the view");
+  double abs_sum = 0, sq_sum = 0;
+  size_t truth = 0, covered = 0, inliers = 0;
+  for (size_t i = 0; i < gt.z.data.size(); ++i) {
+    const double t = gt.z.data[i];
+    if (!(t > 0) || !gt.mask.data[i]) continue;
+    ++truth;
+    const double r = z.data[i];
+    if (!(r > 0)) continue;
+    ++covered;
+    const double e = std::abs(r - t);
+    abs_sum += e;
+    sq_sum += e * e;
+    inliers += e <= 0.01 * t;
+  }
+  if (truth == 0) return;
+  vm.depth_inliers = static_cast<double>(inliers) / static_cast<double>(truth);
+  if (covered == 0) return;
+  vm.depth_mae = abs_sum / static_cast<double>(covered);
+  vm.depth_rmse = std::sqrt(sq_sum / static_cast<double>(covered));
 }
 
 double mean_of(const std::vector<double>& v) {
@@ -86,8 +112,8 @@ EvalReport evaluate(const TexelModel& model, const EvalOptions& opts, const fs::
       return none_left;
     });
     if (!empty.empty())
-      spdlog::warn("eval: {} view(s) left out: --exclude-scan and the held-out scan leave no scan to draw ({}{})",
-                   empty.size(), empty.front(), empty.size() > 1 ? ", ..." : "");
+      spdlog::warn("eval: {} left out: --exclude-scan and the held-out scan leave no scan to draw ({}{})",
+                   counted(empty.size(), "view"), empty.front(), empty.size() > 1 ? ", ..." : "");
     if (cases.empty() && !empty.empty())
       fail(model.root, "eval: no view has a scan left to draw once --exclude-scan and the held-out scan are left out");
   }
@@ -159,6 +185,7 @@ EvalReport evaluate(const TexelModel& model, const EvalOptions& opts, const fs::
       const render::RenderResult r = render_checked(c, options_for(m, c), gt);
       const Measured me = measure(r.rgba, gt);
       ViewMetrics vm{c.name, render::to_string(m), me.psnr, me.ssim, me.coverage, r.gpu_ms, "", c.gt_path};
+      measure_depth(r.depth, gt, vm);
       abl[{int(m), -1}].push_back(me);
       if (!image_dir.empty()) {
         const ImageU8 rgb = composite_on_black(r.rgba);
@@ -202,6 +229,15 @@ EvalReport evaluate(const TexelModel& model, const EvalOptions& opts, const fs::
       if (v.mode == s.mode && !std::isnan(v.psnr)) ms.push_back(v.render_ms), ++s.views;
     means(abl[{int(m), -1}], s.psnr, s.ssim, s.coverage);
     s.render_ms = mean_of(ms);
+    std::vector<double> mae, rmse, inl;
+    for (const ViewMetrics& v : rep.views)
+      if (v.mode == s.mode && !std::isnan(v.depth_inliers)) {
+        inl.push_back(v.depth_inliers);
+        if (!std::isnan(v.depth_mae)) mae.push_back(v.depth_mae), rmse.push_back(v.depth_rmse);
+      }
+    s.depth_views = inl.size();
+    if (!inl.empty()) s.depth_inliers = mean_of(inl);
+    if (!mae.empty()) s.depth_mae = mean_of(mae), s.depth_rmse = mean_of(rmse);
     rep.summary.push_back(s);
   }
   for (Mode m : ablated) {
@@ -224,8 +260,8 @@ EvalReport evaluate(const TexelModel& model, const EvalOptions& opts, const fs::
     failf(model.root, "eval: none of the {} views could be measured: each one's ground-truth mask is empty (no "
           "foreground / no valid depth)", cases.size());
   for (const ModeSummary& s : rep.summary)
-    spdlog::info("eval: {:<8} PSNR {:.2f} dB  SSIM {:.4f}  coverage {:.4f}  {:.1f} ms/frame ({} views)", s.mode, s.psnr,
-                 s.ssim, s.coverage, s.render_ms, s.views);
+    spdlog::info("eval: {:<8} PSNR {:.2f} dB  SSIM {:.4f}  coverage {:.4f}  {:.1f} ms/frame ({})", s.mode, s.psnr,
+                 s.ssim, s.coverage, s.render_ms, counted(s.views, "view"));
   return rep;
 }
 

@@ -2,6 +2,7 @@
 // `texel eval` (DESIGN.md §8, issue 5): renders a model at held-out views in several modes,
 // measures PSNR / SSIM / coverage / render time against the ground truth, optionally ablates
 // each reliability term, and writes a report folder.
+#include <cmath>
 #include <filesystem>
 #include <functional>
 #include <optional>
@@ -34,12 +35,19 @@ struct ViewMetrics {
   double render_ms = 0;                      // Renderer's glFinish-fenced frame time
   std::string image;                         // rendered PNG, relative to the report folder ("" if none)
   std::filesystem::path gt;                  // ground-truth image, absolute
+  // Against the view's ground-truth depth (NaN without one, or with no pixel to compare): over
+  // masked pixels with a true depth, the mean absolute and RMS z error (metres) where the render
+  // covers them, and the fraction of them the render covers within 1 % of the true z.
+  double depth_mae = std::nan(""), depth_rmse = std::nan(""), depth_inliers = std::nan("");
 };
 
 struct ModeSummary {
   std::string mode;
   double psnr = 0, ssim = 0, coverage = 0, render_ms = 0;  // means over views with a non-empty mask
   size_t views = 0;
+  // Means over the views with ground-truth depth (ViewMetrics); NaN when none has it.
+  double depth_mae = std::nan(""), depth_rmse = std::nan(""), depth_inliers = std::nan("");
+  size_t depth_views = 0;
 };
 
 // One reliability term switched off (exponent 0) for one mode, against the full weighting.

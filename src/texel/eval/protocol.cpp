@@ -4,6 +4,8 @@
 
 #include <fmt/format.h>
 
+#include "texel/core/plural.h"
+#include "texel/core/camera.h"
 #include "texel/core/error.h"
 #include "texel/core/log.h"
 #include "texel/eval/metrics.h"
@@ -57,7 +59,8 @@ std::vector<EvalCase> make_cases(const TexelModel& model, Protocol protocol, int
       fail(model.root, "leave-one-out compares renders with each scan's colour image, and these scans have none "
                        "(range only: a grey placeholder); nothing to evaluate");
     if (without)
-      spdlog::warn("eval: {} scans have no colour image of their own and are not evaluated", without);
+      spdlog::warn("eval: {} no colour image of {} own and {} not evaluated", counted(without, "scan") + (without == 1 ? " has" : " have"),
+                   without == 1 ? "its" : "their", without == 1 ? "is" : "are");
   }
   return cases;
 }
@@ -91,6 +94,25 @@ GroundTruth load_ground_truth(const TexelModel& model, Protocol protocol, const 
       failf(c.view.color_path, "ground truth is {}x{} but the view's intrinsics are {}x{}", rgba.w, rgba.h, k.w, k.h);
     gt.rgb = composite_on_black(rgba);
     gt.mask = alpha_mask(rgba);
+    if (!c.view.mask_path.empty()) {
+      const ImageU8 m = load_mask(c.view.mask_path);
+      if (m.w != k.w || m.h != k.h) failf(c.view.mask_path, "mask is {}x{} but the view is {}x{}", m.w, m.h, k.w, k.h);
+      for (size_t i = 0; i < gt.mask.data.size(); ++i)
+        if (!m.data[i]) gt.mask.data[i] = 0;
+    }
+    if (!c.view.depth_path.empty()) {
+      DepthImage d = load_depth(c.view.depth_path, c.view.depth_scale);
+      if (d.values.w != k.w || d.values.h != k.h)
+        failf(c.view.depth_path, "ground-truth depth is {}x{} but the view is {}x{}", d.values.w, d.values.h, k.w, k.h);
+      gt.z = std::move(d.values);
+      for (int v = 0; v < k.h; ++v)
+        for (int u = 0; u < k.w; ++u) {
+          float& z = gt.z.at(u, v);
+          if (!is_return(z)) z = 0;
+          // Along the pinhole ray (a lens's own ray would differ slightly off-axis).
+          else if (c.view.depth_type == DepthType::Range) z = static_cast<float>(range_to_z(k, u, v, z));
+        }
+    }
   } else {
     TEXEL_CHECK(c.exclude.size() == 1, "leave-one-out case without its scan");
     const TexelImage& s = model.scans.at(static_cast<size_t>(c.exclude[0]));

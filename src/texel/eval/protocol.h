@@ -38,8 +38,10 @@ std::vector<EvalCase> make_cases(const TexelModel& model, Protocol protocol, int
 struct GroundTruth {
   ImageU8 rgb;   // straight alpha composited on black, 8 bits
   ImageU8 mask;  // 1 channel, 255 = compared
+  ImageF z;      // test views with a depth file: z-depth in metres, 0 = none; empty otherwise
 };
-// test-views: the view's colour image and its foreground (alpha > 127; all pixels without alpha).
+// test-views: the view's colour image and its foreground (alpha > 127; all pixels without alpha),
+// within the view's mask_path where it has one; its depth file as z when it has one.
 // leave-one-out: scan k's colour image and the pixels its valid range samples project to.
 // Throws texel::Error naming the file when the image does not match the view's size.
 GroundTruth load_ground_truth(const TexelModel& model, Protocol protocol, const EvalCase& c);

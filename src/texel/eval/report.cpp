@@ -1,4 +1,5 @@
 // report.json and report.md of `texel eval`.
+#include <algorithm>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -26,6 +27,11 @@ const char* kSsimDefinition =
 const char* kPsnrDefinition =
     "PSNR: 8-bit RGB, peak 255, MSE over the mask and the three channels. Both images are composited on black by "
     "their own straight alpha (rounded to 8 bits) first, so render holes count as errors.";
+const char* kDepthDefinition =
+    "for test views with a depth file (z along the view axis; a range file is converted along the pinhole ray), over "
+    "masked pixels with a true depth: the mean absolute and RMS error of the rendered front z where the render "
+    "covers them (depth_mae_m, depth_rmse_m, metres), and the fraction of them rendered within 1 % of the true z "
+    "(depth_inliers, holes count as misses).";
 
 }  // namespace
 
@@ -56,14 +62,21 @@ json report_json(const EvalReport& r) {
                      {"coverage", num(v.coverage)},
                      {"render_ms", num(v.render_ms)},
                      {"image", v.image},
-                     {"gt", v.gt.string()}});
+                     {"gt", v.gt.string()},
+                     {"depth_mae_m", num(v.depth_mae)},
+                     {"depth_rmse_m", num(v.depth_rmse)},
+                     {"depth_inliers", num(v.depth_inliers)}});
   json summary = json::object();
   for (const ModeSummary& s : r.summary)
     summary[s.mode] = {{"psnr", num(s.psnr)},
                        {"ssim", num(s.ssim)},
                        {"coverage", num(s.coverage)},
                        {"render_ms", num(s.render_ms)},
-                       {"views", s.views}};
+                       {"views", s.views},
+                       {"depth_mae_m", num(s.depth_mae)},
+                       {"depth_rmse_m", num(s.depth_rmse)},
+                       {"depth_inliers", num(s.depth_inliers)},
+                       {"depth_views", s.depth_views}};
   json ablation = json::array();
   for (const AblationRow& a : r.ablation)
     ablation.push_back({{"mode", a.mode},
@@ -89,6 +102,7 @@ json report_json(const EvalReport& r) {
                 {"ssim", kSsimDefinition},
                 {"coverage", "fraction of the mask where the render has alpha > 127"},
                 {"render_ms", "the renderer's glFinish-fenced frame time"},
+                {"depth", kDepthDefinition},
                 {"infinite_psnr", fmt::format("an identical render has psnr null and psnr_infinite true; means count "
                                               "it as {} dB; null metrics elsewhere mean an empty mask",
                                               kPsnrCapDb)}}},
@@ -121,13 +135,20 @@ std::string report_markdown(const EvalReport& r) {
                         fmt_num(a.ssim, 4), fmt_num(a.coverage, 4));
     md += "\nA negative change means the term earns its place: switching it off costs PSNR.\n";
   }
+  if (std::any_of(r.summary.begin(), r.summary.end(), [](const ModeSummary& s) { return s.depth_views > 0; })) {
+    md += "\n## Depth against the ground truth (means over views with a depth file)\n\n"
+          "| mode | mean abs error (mm) | RMS error (mm) | within 1 % | views |\n|---|---:|---:|---:|---:|\n";
+    for (const ModeSummary& s : r.summary)
+      md += fmt::format("| {} | {} | {} | {} | {} |\n", s.mode, fmt_num(1e3 * s.depth_mae, 2), fmt_num(1e3 * s.depth_rmse, 2),
+                        fmt_num(s.depth_inliers, 4), s.depth_views);
+  }
   md += "\n## Views\n\n| view | mode | PSNR (dB) | SSIM | coverage | ms | image |\n|---|---|---:|---:|---:|---:|---|\n";
   for (const ViewMetrics& v : r.views)
     md += fmt::format("| {} | {} | {} | {} | {} | {} | {} |\n", v.view, v.mode, fmt_psnr(v.psnr), fmt_num(v.ssim, 4),
                       fmt_num(v.coverage, 4), fmt_num(v.render_ms, 1), v.image.empty() ? "" : "`" + v.image + "`");
   md += fmt::format("\n## Metrics\n\n- {}\n- {}\n- Coverage: the fraction of the mask the render covers "
-                    "(alpha > 127).\n- An infinite PSNR (identical images) counts as {} dB in means.\n",
-                    kPsnrDefinition, kSsimDefinition, kPsnrCapDb);
+                    "(alpha > 127).\n- An infinite PSNR (identical images) counts as {} dB in means.\n- Depth: {}\n",
+                    kPsnrDefinition, kSsimDefinition, kPsnrCapDb, kDepthDefinition);
   return md;
 }
 

@@ -138,7 +138,7 @@ void check_outputs_not_input(const TexelModel& model, const std::vector<fs::path
     for (const fs::path* p : {&s.color_path, &s.depth_path, &s.mask_path})
       if (!p->empty()) inputs.push_back(*p);
   for (const CameraView& v : model.test_views)
-    for (const fs::path* p : {&v.color_path, &v.depth_path})
+    for (const fs::path* p : {&v.color_path, &v.depth_path, &v.mask_path})
       if (!p->empty()) inputs.push_back(*p);
   std::error_code ec;
   const fs::path root = fs::is_directory(model.root, ec) ? model.root : model.root.parent_path();

@@ -1,5 +1,7 @@
 #include "texel/io/dataset_info.h"
 
+#include "texel/core/plural.h"
+
 #include <algorithm>
 
 #include <fmt/format.h>
@@ -55,8 +57,8 @@ json describe_model(const TexelModel& model) {
 }
 
 std::string format_model_description(const json& j) {
-  std::string out = fmt::format("dataset {} ({}), {} scans, {} test views\n", j["root"].get<std::string>(),
-                                j["format"].get<std::string>(), j["scans"].size(), j["test_views"].size());
+  std::string out = fmt::format("dataset {} ({}), {}, {}\n", j["root"].get<std::string>(),
+                                j["format"].get<std::string>(), counted(j["scans"].size(), "scan"), counted(j["test_views"].size(), "test view"));
   out += fmt::format("  {:>3}  {:<20} {:<9} {:<5} {:>9} {:>9} {:>6}  {:>24}  {}\n", "#", "name", "model", "type",
                      "depth", "colour", "valid", "range min/med/max (m)", "sensor position");
   for (const auto& s : j["scans"]) {

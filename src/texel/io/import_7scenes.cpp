@@ -2,6 +2,7 @@
 // 0 and 65535 = no return), frame-NNNNNN.pose.txt (4x4 camera-to-world, OpenCV axes) and, as
 // tsdf-fusion ships it, camera-intrinsics.txt (3x3 K). Conventions:
 // tests/data/7scenes-redkitchen-20/SOURCE.md.
+#include "texel/core/plural.h"
 #include "texel/core/error.h"
 #include "texel/core/log.h"
 #include "texel/io/image_io.h"
@@ -72,7 +73,8 @@ TexelModel load_7scenes(const fs::path& dir, const LoadOptions&) {
     }
   }
   if (unposed > 0)
-    spdlog::warn("{}: {} colour frame(s) without a .pose.txt are skipped (the first: {})", dir.string(), unposed, first);
+    spdlog::warn("{}: {} without a .pose.txt {} skipped ({}{})", dir.string(), counted(unposed, "colour frame"),
+                 unposed == 1 ? "is" : "are", unposed == 1 ? "" : "the first: ", first);
 
   TexelModel model;
   model.root = dir;

@@ -482,6 +482,15 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
         if (type != "z" && type != "range") k.bad(fmt::format("unknown depth_type '{}' (z or range)", type));
         v.depth_type = type == "z" ? DepthType::Z : DepthType::Range;
       }
+      // A test view's mask limits what eval compares (with the image's alpha); checked now, read
+      // when evaluated. Only the view's own key: a scans' top-level mask is not the view's.
+      if (f.contains("mask_path")) {
+        const auto mrel = k.string("mask_path");
+        v.mask_path = resolve(base, *mrel, k, "mask_path");
+        const ImageHeader mh = probe_image_file(v.mask_path);
+        if (mh.w != hd.w || mh.h != hd.h)
+          fail(v.mask_path, fmt::format("mask is {}x{} but {} is {}x{}", mh.w, mh.h, v.color_path.filename().string(), hd.w, hd.h));
+      }
       for (auto e = f.begin(); e != f.end(); ++e)
         if (!kFrameKeys.count(e.key())) v.extra[e.key()] = e.value();
       model.test_views.push_back(std::move(v));
@@ -619,6 +628,11 @@ void write_native_dataset(const TexelModel& model, const fs::path& out, const st
         copy_file_to(v.depth_path, root / "depth_test" / (name + dext));
         f["depth_unit_scale_factor"] = v.depth_scale;
         f["depth_type"] = to_string(v.depth_type);
+      }
+      if (!v.mask_path.empty()) {
+        const std::string mext = v.mask_path.extension().string();
+        f["mask_path"] = "images_test/" + name + "_mask" + mext;
+        copy_file_to(v.mask_path, root / "images_test" / (name + "_mask" + mext));
       }
       f["transform_matrix"] = matrix_to_json(v.world_from_camera);
       put_intrinsics(f, v.intrinsics);

@@ -70,6 +70,7 @@ struct CameraView {
   Intrinsics intrinsics;
   Mat4d world_from_camera = Mat4d::Identity();
   std::filesystem::path color_path, depth_path;  // optional ground truth
+  std::filesystem::path mask_path;               // optional: pixels eval compares (non-zero)
   double depth_scale = 1.0;                      // metres per unit of depth_path
   DepthType depth_type = DepthType::Z;
   nlohmann::json extra = nlohmann::json::object();

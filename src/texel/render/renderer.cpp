@@ -8,6 +8,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "texel/core/plural.h"
 #include "texel/core/error.h"
 #include "texel/gpu/context.h"
 #include "texel/render/compositor.h"
@@ -63,7 +64,7 @@ struct Renderer::Impl {
   void use_exclusions(std::vector<int> excluded) {
     for (int k : excluded)
       if (k < 0 || k >= static_cast<int>(model.scans.size()))
-        throw Error(fmt::format("--exclude-scan {}: the model has {} scans (0-based)", k, model.scans.size()));
+        throw Error(fmt::format("--exclude-scan {}: the model has {} (0-based)", k, counted(model.scans.size(), "scan")));
     std::sort(excluded.begin(), excluded.end());
     excluded.erase(std::unique(excluded.begin(), excluded.end()), excluded.end());
     if (scans && excluded == evidence_excluded) return;
@@ -328,12 +329,14 @@ struct Renderer::Impl {
 void check_exclusions(const TexelModel& model, const std::vector<int>& exclude_scans) {
   const int n = static_cast<int>(model.scans.size());
   for (int k : exclude_scans)
-    if (k < 0 || k >= n) throw Error(fmt::format("--exclude-scan {}: the model has {} scans (0-based)", k, n));
+    if (k < 0 || k >= n)
+      throw Error(fmt::format("--exclude-scan {}: the model has {} (0-based)", k, counted(static_cast<size_t>(n), "scan")));
   std::vector<int> ex = exclude_scans;
   std::sort(ex.begin(), ex.end());
   ex.erase(std::unique(ex.begin(), ex.end()), ex.end());
   if (n > 0 && static_cast<int>(ex.size()) >= n)
-    throw Error(fmt::format("--exclude-scan leaves out all {} scans of the model: nothing to draw", n));
+    throw Error(n == 1 ? std::string("--exclude-scan leaves out the model's only scan: nothing to draw")
+                       : fmt::format("--exclude-scan leaves out all {} scans of the model: nothing to draw", n));
 }
 
 Renderer::Renderer(gpu::Context& ctx, const TexelModel& model) : impl_(std::make_unique<Impl>(ctx, model)) {}

@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include "texel/core/plural.h"
 #include "texel/core/error.h"
 
 namespace texel::render {
@@ -23,11 +24,11 @@ CameraView select_view(const TexelModel& model, const std::string& spec) {
     throw Error(fmt::format("--view '{}': expected scan:K or test:K with K >= 0", spec));
   if (kind == "scan") {
     if (static_cast<size_t>(k) >= model.scans.size())
-      fail(model.root, fmt::format("--view {}: the dataset has {} scans (0-based)", spec, model.scans.size()));
+      fail(model.root, fmt::format("--view {}: the dataset has {} (0-based)", spec, counted(model.scans.size(), "scan")));
     return model.scan_view(static_cast<size_t>(k));
   }
   if (static_cast<size_t>(k) >= model.test_views.size())
-    fail(model.root, fmt::format("--view {}: the dataset has {} test views (0-based)", spec, model.test_views.size()));
+    fail(model.root, fmt::format("--view {}: the dataset has {} (0-based)", spec, counted(model.test_views.size(), "test view")));
   return model.test_views[static_cast<size_t>(k)];
 }
 

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <spdlog/spdlog.h>
 
+#include "texel/core/plural.h"
 #include "texel/core/error.h"
 #include "texel/core/lens.h"
 #include "texel/core/log.h"
@@ -247,7 +248,7 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
   std::vector<bool> perturb(poses.scans.size(), false);
   for (int k : opts.pose_error_all ? std::vector<int>{} : opts.pose_error_scans)
     if (k >= static_cast<int>(perturb.size()))
-      bad_option(fmt::format("--pose-error-scans {}: there are {} scans (0-based)", k, perturb.size()));
+      bad_option(fmt::format("--pose-error-scans {}: there {} (0-based)", k, (perturb.size() == 1 ? "is " : "are ") + counted(perturb.size(), "scan")));
   if (opts.pose_error_deg > 0 || opts.pose_error_m > 0) {
     if (opts.pose_error_all) std::fill(perturb.begin(), perturb.end(), true);
     else if (opts.pose_error_scans.empty()) std::fill(perturb.begin() + (perturb.empty() ? 0 : 1), perturb.end(), true);
