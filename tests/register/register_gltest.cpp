@@ -12,6 +12,7 @@
 #include "register/analytic_scans.h"
 #include "support/test_support.h"
 #include "texel/eval/evaluate.h"
+#include "texel/io/atomic_file.h"
 #include "texel/io/dataset.h"
 #include "texel/register/register.h"
 #include "texel/synth/synthesize.h"
@@ -154,6 +155,31 @@ TEST(RegisterSynth, ASurfaceOfRevolutionIsNotRefinedIntoAWrongMinimum) {
     for (size_t k = 0; k < in.scans.size(); ++k)
       EXPECT_LT((in.scans[k].world_from_color - out.scans[k].world_from_color).norm(), 1e-9) << k;
   }
+}
+
+// A scan read at 1e7 times its depth (a wrong depth_unit_scale_factor: tens of thousands of km
+// away) overlaps nothing and stays unchanged; it must not pull the internal frame and the
+// rotation scale away from the others, which refine as without it (before the fix: scan 1 left
+// at its 1 degree error, "refined" by 0.000004 degrees).
+TEST(RegisterSynth, AScanFarFromTheRestDoesNotSkewTheOthers) {
+  const fs::path dir = temp_dir();
+  synth::SynthOptions o;
+  o.seed = 3;
+  o.scans = 3;
+  o.test_views = 0;
+  o.pose_error_deg = 1;
+  o.pose_error_m = 0.02;
+  synth::synthesize(o, dir / "in");
+  json j = json::parse(read_file(dir / "in" / "transforms.json"));
+  j["frames"][2]["depth_unit_scale_factor"] = 1e7;
+  write_file_atomic(dir / "in" / "transforms.json", j.dump());
+  const reg::RegisterReport r = reg::register_dataset(dir / "in", dir / "out", reg::RegisterOptions{});
+  std::fputs(reg::format_report(r).c_str(), stdout);
+  ASSERT_TRUE(r.refined) << r.message;
+  ASSERT_TRUE(r.has_truth);
+  EXPECT_LT(r.scans[1].truth_after_deg, 0.1);
+  EXPECT_LT(r.scans[1].truth_after_m, 0.005);
+  EXPECT_FALSE(r.scans[2].refined);
 }
 
 TEST(RegisterReal, SevenScenesIsNotMadeWorse) {

@@ -12,6 +12,7 @@
 #include <spdlog/spdlog.h>
 #include <tbb/parallel_for.h>
 
+#include "texel/core/plural.h"
 #include "texel/core/error.h"
 #include "texel/core/log.h"
 #include "texel/io/dataset.h"
@@ -29,6 +30,41 @@ Mat4d translation(const Vec3d& t) {
   Mat4d m = Mat4d::Identity();
   m.block<3, 1>(0, 3) = t;
   return m;
+}
+
+// Which scans set the internal frame (register_model): those whose point centroid lies within
+// 10x the median distance of the centroids from their coordinate-wise median. Scans without
+// points are left out; with nothing else left, every scan counts.
+std::vector<bool> central_scans(const TexelModel& model, const std::vector<ScanCloud>& clouds) {
+  const size_t n = clouds.size();
+  std::vector<Vec3d> c(n, Vec3d::Zero());
+  std::vector<size_t> with;
+  for (size_t k = 0; k < n; ++k) {
+    if (clouds[k].p.empty()) continue;
+    const Mat4d T = model.scans[k].world_from_sensor();
+    for (const Vec3d& p : clouds[k].p) c[k] += (T * p.homogeneous()).head<3>();
+    c[k] /= static_cast<double>(clouds[k].p.size());
+    with.push_back(k);
+  }
+  std::vector<bool> keep(n, with.empty());
+  if (with.empty()) return keep;
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  Vec3d m;
+  for (int a = 0; a < 3; ++a) {
+    std::vector<double> v;
+    for (size_t k : with) v.push_back(c[k][a]);
+    m[a] = median(v);
+  }
+  std::vector<double> d;
+  for (size_t k : with) d.push_back((c[k] - m).norm());
+  const double limit = 10 * median(d);
+  for (size_t k : with) keep[k] = (c[k] - m).norm() <= limit || limit == 0;
+  for (size_t k : with)
+    if (!keep[k]) spdlog::debug("register: scan {} lies {:.3g} m from the others; it does not set the internal frame", k, (c[k] - m).norm());
+  return keep;
 }
 
 double rotation_deg(const Mat3d& r) {
@@ -62,7 +98,7 @@ std::string to_string(Method m) { return m == Method::Colored ? "colored" : "poi
 
 void RegisterOptions::check(size_t scans) const {
   if (scans > 0 && fix_scan >= scans)
-    throw Error(fmt::format("--fix-scan {} is out of range: the dataset has {} scans (0-based)", fix_scan, scans));
+    throw Error(fmt::format("--fix-scan {} is out of range: the dataset has {} (0-based)", fix_scan, counted(static_cast<size_t>(scans), "scan")));
   if (max_iterations < 1 || max_iterations > 10000)
     throw Error(fmt::format("--max-iterations must be in 1..10000, got {}", max_iterations));
   // At most 1 km: the world texel accepts spans 1e8 m, but a correspondence radius beyond the
@@ -131,11 +167,16 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
   });
   for (const auto& c : clouds) rep.points += c.size();
 
-  // Internal frame: the model's point centroid at the origin.
+  // Internal frame: the model's point centroid at the origin. A scan far from the rest (a wrong
+  // depth unit, a stray pose) must not move it, nor the rotation scale, away from the others: both
+  // come from the scans whose centroid lies within 10x the median distance of the scans'
+  // centroids from their coordinate-wise median (every scan, unless one is that far).
+  const std::vector<bool> central = central_scans(model, clouds);
   Vec3d centre = Vec3d::Zero();
   {
     double count = 0;
     for (size_t k = 0; k < n; ++k) {
+      if (!central[k]) continue;
       const Mat4d T = model.scans[k].world_from_sensor();
       for (const Vec3d& p : clouds[k].p) centre += (T * p.homogeneous()).head<3>(), count += 1;
     }
@@ -144,6 +185,7 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
   {
     double sum = 0, count = 0;
     for (size_t k = 0; k < n; ++k) {
+      if (!central[k]) continue;
       const Mat4d T = translation(-centre) * model.scans[k].world_from_sensor();
       for (const Vec3d& p : clouds[k].p) sum += (T * p.homogeneous()).head<3>().squaredNorm(), count += 1;
     }
