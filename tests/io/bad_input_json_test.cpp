@@ -1,7 +1,10 @@
 // Broken transforms.json / transforms_test.json: each refused with a short message naming the
 // file and the problem, through `texel info`.
+#include <algorithm>
 #include <fstream>
 #include <limits>
+
+#include <opencv2/core.hpp>
 
 #include "bad_input_fixture.h"
 #include "texel/io/dataset.h"
@@ -308,6 +311,27 @@ TEST_F(BadTestViews, OwnCameraAngleTakesTheImageSize) {
   const auto r = info("--json");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(json::parse(r.out)["test_views"].size(), 1u);
+}
+
+// A mask of another size than the view's image is refused; keys of a scan's range sensor are
+// warned about once each, as they mean nothing for a ground-truth view.
+TEST_F(BadTestViews, MaskSizeIsCheckedAndScanOnlyKeysAreWarnedAbout) {
+  t_["frames"][0]["mask_path"] = "images/b.png";
+  write_test_json();
+  const auto ok = info("--json");
+  ASSERT_EQ(ok.code, 0) << ok.err;  // the fixture's images share one size
+  t_["frames"][0]["range_noise"] = {{"sigma0", 0.01}, {"sigma1", 0}};
+  t_["depth_model"] = "spherical";
+  write_test_json();
+  const auto w = info();
+  EXPECT_EQ(w.code, 0) << w.err;
+  EXPECT_NE(w.err.find("'range_noise' describes a scan's range sensor and is ignored for test views"), std::string::npos) << w.err;
+  EXPECT_NE(w.err.find("'depth_model' describes"), std::string::npos) << w.err;
+  EXPECT_EQ(std::count(w.err.begin(), w.err.end(), '\n'), 2) << w.err;
+  write_text("images/small.png", test::encode_with_opencv(".png", 2, 2, CV_8UC1, 255));
+  t_["frames"][0]["mask_path"] = "images/small.png";
+  write_test_json();
+  expect_refused(info(), "small.png", {"mask is 2x2 but a.png is"});
 }
 
 TEST_F(BadTestViews, Malformed) {

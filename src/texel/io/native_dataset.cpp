@@ -441,6 +441,19 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
       for (auto it = camera.begin(); it != camera.end(); ++it)
         if (!with_camera.contains(it.key())) with_camera[it.key()] = it.value();
     std::map<std::string, size_t> seen_views;
+    // Keys that describe a scan's range sensor mean nothing for a ground-truth view (its depth
+    // file is z or range at its image's size): said once per key, not dropped in silence.
+    std::set<std::string> ignored;
+    const auto note_ignored = [&](const json& level) {
+      for (const char* key : {"depth_model", "depth_intrinsics", "depth_to_color", "range_noise"})
+        if (level.contains(key)) ignored.insert(key);
+    };
+    note_ignored(ttop);
+    for (const json& f : tframes)
+      if (f.is_object()) note_ignored(f);
+    for (const std::string& key : ignored)
+      spdlog::warn("{}: '{}' describes a scan's range sensor and is ignored for test views (their depth file is z or "
+                   "range at the image's size)", test_file.string(), key);
     for (size_t i = 0; i < tframes.size(); ++i) {
       const json& f = tframes[i];
       if (!f.is_object()) fail(test_file, fmt::format("frame {}: must be an object", i));
