@@ -1,6 +1,7 @@
 #include <cstdio>
 
 #include "commands.h"
+#include "texel/core/plural.h"
 #include "texel/io/atomic_file.h"
 #include "texel/io/dataset.h"
 
@@ -20,7 +21,7 @@ Runner add_convert(CLI::App& app, Global&) {
     if (!o->trajectory.empty()) lo.trajectory = o->trajectory;
     const TexelModel m = load_dataset(o->in, lo);
     write_native_dataset(m, o->out);
-    std::fprintf(stderr, "wrote %zu scans to %s\n", m.scans.size(), o->out.c_str());
+    std::fprintf(stderr, "wrote %s to %s\n", counted(m.scans.size(), "scan").c_str(), o->out.c_str());
     return 0;
   };
 }

@@ -7,6 +7,7 @@
 #include "stdout_check.h"
 #include "render_options.h"
 #include "texel/core/error.h"
+#include "texel/core/plural.h"
 #include "texel/core/log.h"
 #include "texel/eval/evaluate.h"
 #include "texel/io/atomic_file.h"
@@ -44,7 +45,12 @@ Runner add_eval(CLI::App& app, Global&) {
     e.ablate = o->ablate;
     if (e.ablate && std::find(e.modes.begin(), e.modes.end(), render::Mode::Best) == e.modes.end() &&
         std::find(e.modes.begin(), e.modes.end(), render::Mode::Blend) == e.modes.end())
-      spdlog::warn("--ablate re-runs best and blend, and --modes has neither: nothing is ablated");
+      spdlog::warn("--ablate ablates best and blend, and --modes has neither: both are rendered for the ablation table only");
+    std::vector<render::Mode> rendered = e.modes;  // with what --ablate renders
+    if (e.ablate)
+      for (render::Mode m : {render::Mode::Best, render::Mode::Blend})
+        if (std::find(rendered.begin(), rendered.end(), m) == rendered.end()) rendered.push_back(m);
+    warn_unused_options(e.render, rendered);
     e.images = !o->no_images;
     check_output_folder(o->out, {.marker = "report.json", .input = o->dataset});  // before the load
     const TexelModel model = load_dataset(o->dataset);
@@ -54,8 +60,10 @@ Runner add_eval(CLI::App& app, Global&) {
       if (o->json) print_to_stdout_checked(eval::report_json(rep).dump(2) + "\n");
     });
     for (const eval::ModeSummary& s : r.summary)
-      std::fprintf(stderr, "%-8s PSNR %6.2f dB  SSIM %.4f  coverage %.4f  (%zu views)\n", s.mode.c_str(), s.psnr, s.ssim,
-                   s.coverage, s.views);
+      std::fprintf(stderr, "%-8s PSNR %6.2f dB  SSIM %.4f  coverage %.4f  (%s)%s\n", s.mode.c_str(), s.psnr, s.ssim,
+                   s.coverage, counted(s.views, "view").c_str(),
+                   s.depth_views ? fmt::format("  depth error {:.2f} mm, {:.4f} within 1 %", 1e3 * s.depth_mae, s.depth_inliers).c_str()
+                                 : "");
     std::fprintf(stderr, "wrote %s/report.md\n", o->out.c_str());
     return 0;
   };

@@ -41,7 +41,7 @@ Runner add_render(CLI::App& app, Global&) {
   return [o, args] {
     gpu::tune_allocator_for_rendering();
     const render::RenderOptions opts = render_options(*args);
-    warn_unused_options(opts);
+    warn_unused_options(opts, {opts.mode});
     // Refuse bad output paths before the (possibly long) load and render.
     check_output_file(o->out);
     check_color_output_name(o->out);

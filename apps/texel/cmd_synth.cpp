@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <sstream>
 
+#include <spdlog/spdlog.h>
+
 #include "commands.h"
 #include "texel/core/error.h"
 #include "texel/gpu/context.h"
@@ -100,6 +102,7 @@ Runner add_synth(CLI::App& app, Global&) {
       if (s.test_w < 1 || s.test_h < 1)
         throw Error(fmt::format("--test-size must be between 1x1 and 16384x16384, got {}x{}", s.test_w, s.test_h));
     }
+    if (!o->test_size.empty() && s.test_views == 0) spdlog::warn("--test-size applies to test views; --test-views is 0");
     if (!o->depth_size.empty()) parse_size("--depth-size", o->depth_size, s.depth_w, s.depth_h);
     if (o->depth_type == "z") s.depth_type = DepthType::Z;
     else if (o->depth_type == "range") s.depth_type = DepthType::Range;

@@ -123,18 +123,36 @@ render::RenderOptions render_options(const RenderArgs& a) {
   return o;
 }
 
-void warn_unused_options(const render::RenderOptions& o) {
+void warn_unused_options(const render::RenderOptions& o, const std::vector<render::Mode>& modes) {
   using render::Mode;
   const render::RenderOptions d;
-  const char* mode = render::to_string(o.mode);
-  if (o.compositor != d.compositor && o.mode != Mode::Best && o.mode != Mode::Blend)
-    spdlog::warn("--compositor applies to --mode best and blend; {} {}", mode,
-                 o.mode == Mode::Xray ? "always composites fragment lists" : "has no compositor");
-  if (o.reliability_term != d.reliability_term && o.mode != Mode::Reliability)
-    spdlog::warn("--reliability-term applies to --mode reliability only; this is {}", mode);
-  if (o.mode != Mode::Xray && o.xray_complexity) spdlog::warn("--xray-complexity applies to --mode xray only; this is {}", mode);
-  if (o.mode != Mode::Xray && o.xray_opacity != d.xray_opacity)
-    spdlog::warn("--xray-opacity applies to --mode xray only; this is {}", mode);
+  const auto any = [&](std::initializer_list<Mode> of) {
+    return std::any_of(modes.begin(), modes.end(), [&](Mode m) { return std::find(of.begin(), of.end(), m) != of.end(); });
+  };
+  std::string names;
+  for (Mode m : modes) names += (names.empty() ? "" : ", ") + std::string(render::to_string(m));
+  const std::string these = modes.size() == 1 ? "this is " + names : "the modes are " + names;
+  if (o.compositor != d.compositor && !any({Mode::Best, Mode::Blend}))
+    spdlog::warn("--compositor applies to --mode best and blend; {}",
+                 modes.size() != 1 ? these
+                 : modes[0] == Mode::Xray ? std::string("xray always composites fragment lists")
+                                          : names + " has no compositor");
+  if (o.reliability_term != d.reliability_term && !any({Mode::Reliability}))
+    spdlog::warn("--reliability-term applies to --mode reliability only; {}", these);
+  if (o.xray_complexity && !any({Mode::Xray})) spdlog::warn("--xray-complexity applies to --mode xray only; {}", these);
+  if (o.xray_opacity != d.xray_opacity && !any({Mode::Xray})) spdlog::warn("--xray-opacity applies to --mode xray only; {}", these);
+  const ReliabilityParams& p = o.reliability;
+  const ReliabilityParams& q = d.reliability;
+  if ((p.alpha != q.alpha || p.beta != q.beta || p.gamma != q.gamma || p.delta != q.delta || p.k_tau != q.k_tau ||
+       p.c_tau != q.c_tau) &&
+      !any({Mode::Best, Mode::Blend, Mode::Reliability}))
+    spdlog::warn("the reliability options (--alpha, --beta, --gamma, --delta, --k-tau, --c-tau) apply to --mode best, blend "
+                 "and reliability; {}", these);
+  if (!o.lod && o.lod_pixels != d.lod_pixels) spdlog::warn("--lod-pixels applies with --lod on; this is --lod off");
+  const bool lists = o.compositor == render::Compositor::Lists && any({Mode::Best, Mode::Blend});
+  if (o.list_budget_mib != d.list_budget_mib && !lists && !any({Mode::Xray}))
+    spdlog::warn("--list-budget applies to --compositor lists and --mode xray (fragment lists); {}{}", these,
+                 any({Mode::Best, Mode::Blend}) ? " with --compositor " + std::string(render::to_string(o.compositor)) : "");
 }
 
 }  // namespace texel::app

@@ -36,9 +36,10 @@ inline constexpr const char* kModeNames = "default, scan-id, reliability, best, 
 // "best,blend": each a mode, none twice, none empty (--modes of eval and bench).
 std::vector<render::Mode> parse_mode_list(const std::string& s);
 
-// Warns about options the chosen mode does not use (--compositor with default, --reliability-term
-// outside reliability, the x-ray options outside xray): for commands that render one mode.
-void warn_unused_options(const render::RenderOptions& o);
+// Warns about options none of the modes renders with (--compositor with default, --reliability-term
+// outside reliability, the x-ray options outside xray, the reliability exponents outside best,
+// blend and reliability, --lod-pixels with --lod off, --list-budget without fragment lists).
+void warn_unused_options(const render::RenderOptions& o, const std::vector<render::Mode>& modes);
 
 // "R,G,B" in 0..1, or 0..255 when any component is above 1.
 Eigen::Vector3f parse_background(const std::string& s);

@@ -207,7 +207,24 @@ TEST(Eval, NoiseFreeBlendReproducesTheTestViews) {
   EXPECT_TRUE(std::isnan(masked.views[0].psnr)) << masked.views[0].psnr;
   EXPECT_TRUE(std::isnan(masked.views[0].depth_inliers));
   EXPECT_DOUBLE_EQ(masked.views[1].psnr, r.views[1].psnr);
+  // The same truth as range along each pixel's ray ("depth_type": "range") measures the same.
+  tt["frames"][0].erase("mask_path");
+  const std::string z_rel = tt["frames"][1]["depth_file_path"].get<std::string>();
+  ImageF range = load_depth(d / z_rel, 1.0).values;
+  const Intrinsics& k1 = load_dataset(d).test_views[1].intrinsics;
+  for (int v = 0; v < range.h; ++v)
+    for (int u = 0; u < range.w; ++u)
+      if (range.at(u, v) > 0) range.at(u, v) = static_cast<float>(z_to_range(k1, u, v, range.at(u, v)));
+  save_exr(d / "depth_test" / "range.exr", range);
+  tt["frames"][1]["depth_file_path"] = "depth_test/range.exr";
+  tt["frames"][1]["depth_type"] = "range";
+  write_file_atomic(d / "transforms_test.json", tt.dump());
+  const eval::EvalReport ranged = eval::evaluate(load_dataset(d), o, {});
+  EXPECT_NEAR(ranged.views[1].depth_mae, r.views[1].depth_mae, 1e-4);
+  EXPECT_NEAR(ranged.views[1].depth_inliers, r.views[1].depth_inliers, 1e-3);
   save_png(d / "images_test" / "none.png", ImageU8(32, 24, 1, 0));
+  tt["frames"][0]["mask_path"] = "images_test/none.png";
+  write_file_atomic(d / "transforms_test.json", tt.dump());
   try {
     (void)load_dataset(d);
     ADD_FAILURE() << "a mask of the wrong size was accepted";

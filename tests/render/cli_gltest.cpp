@@ -164,13 +164,16 @@ TEST(RenderCli, OptionsTheModeIgnoresAreWarnedAbout) {
       {" --mode default --compositor passes", "--compositor applies to --mode best and blend; default has no compositor"},
       {" --mode blend --reliability-term normal", "--reliability-term applies to --mode reliability only; this is blend"},
       {" --mode best --xray-opacity 0.5", "--xray-opacity applies to --mode xray only; this is best"},
+      {" --mode default --beta 3", "the reliability options (--alpha, --beta, --gamma, --delta, --k-tau, --c-tau) apply to"},
+      {" --lod off --lod-pixels 4", "--lod-pixels applies with --lod on"},
+      {" --mode blend --list-budget 64", "--list-budget applies to --compositor lists and --mode xray"},
   };
   for (const auto& [args, warning] : cases) {
     const auto r = run_cli(base + args);
     EXPECT_EQ(r.code, 0) << args << ": " << r.err;
     EXPECT_NE(r.err.find(warning), std::string::npos) << args << ": " << r.err;
   }
-  const auto quiet = run_cli(base + " --mode best --compositor passes --xray-opacity 0.35");
+  const auto quiet = run_cli(base + " --mode best --compositor passes --xray-opacity 0.35 --beta 3");
   EXPECT_EQ(quiet.code, 0) << quiet.err;
   EXPECT_EQ(quiet.err.find("warning"), std::string::npos) << quiet.err;
 }

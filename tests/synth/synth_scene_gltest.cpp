@@ -313,7 +313,7 @@ TEST(SynthCli, UnusableSceneOrTestSizeWritesNothing) {
       {"synth --test-size 0x10" + out, "--test-size must be between 1x1"},
       // Supersampled beyond the GL's limit: refused before the first scan is drawn, not at the first test view.
       {"synth --test-size 16384x16384 --supersample 3" + out,
-       "texel synth: error: --test-size 16384x16384 at --supersample 3 needs a render 49152 pixels wide"},
+       "texel synth: error: --test-size 16384x16384 at --supersample 3 needs a render 49152 pixels on a side"},
   };
   for (const auto& [cmd, message] : cases) {
     const auto r = test::run_cli(cmd);

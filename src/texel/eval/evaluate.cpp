@@ -4,6 +4,7 @@
 #include <set>
 #include <cmath>
 #include <map>
+#include <optional>
 
 #include <fmt/format.h>
 
@@ -167,16 +168,19 @@ EvalReport evaluate(const TexelModel& model, const EvalOptions& opts, const fs::
 
   // The first frame of each mode compiles shaders and allocates targets: render it once so
   // render_ms measures steady frames.
+  // The first view's ground truth is kept for its turn (loaded once: its warnings said once).
+  std::optional<GroundTruth> first_gt;
   if (!cases.empty()) {
-    const GroundTruth gt0 = load_ground_truth(model, rep.protocol, cases[0]);
-    for (Mode m : opts.modes) render_checked(cases[0], options_for(m, cases[0]), gt0);
+    first_gt = load_ground_truth(model, rep.protocol, cases[0]);
+    for (Mode m : opts.modes) render_checked(cases[0], options_for(m, cases[0]), *first_gt);
   }
 
   // Per-mode accumulators for the ablation: key (mode, term index; -1 = all terms on).
   std::map<std::pair<int, int>, std::vector<Measured>> abl;
   Progress progress("eval", cases.size() * renders_per_case);
   for (const EvalCase& c : cases) {
-    const GroundTruth gt = load_ground_truth(model, rep.protocol, c);
+    const GroundTruth gt = first_gt ? std::move(*first_gt) : load_ground_truth(model, rep.protocol, c);
+    first_gt.reset();
     if (mask_count(&gt.mask, gt.mask.w, gt.mask.h) == 0)
       spdlog::warn("eval: {} has an empty mask (no foreground / no valid depth): metrics are null", c.name);
     const std::string slug = case_slug(c.name);

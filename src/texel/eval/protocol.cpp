@@ -105,13 +105,36 @@ GroundTruth load_ground_truth(const TexelModel& model, Protocol protocol, const 
       if (d.values.w != k.w || d.values.h != k.h)
         failf(c.view.depth_path, "ground-truth depth is {}x{} but the view is {}x{}", d.values.w, d.values.h, k.w, k.h);
       gt.z = std::move(d.values);
+      const double fold = k.distortion.fold_radius();
+      size_t valid = 0;
       for (int v = 0; v < k.h; ++v)
         for (int u = 0; u < k.w; ++u) {
           float& z = gt.z.at(u, v);
-          if (!is_return(z)) z = 0;
-          // Along the pinhole ray (a lens's own ray would differ slightly off-axis).
-          else if (c.view.depth_type == DepthType::Range) z = static_cast<float>(range_to_z(k, u, v, z));
+          if (!is_return(z)) {
+            z = 0;
+            continue;
+          }
+          ++valid;
+          if (c.view.depth_type != DepthType::Range) continue;
+          // Along the pixel's own ray: through the lens where the view has one.
+          Vec2d xy((u + 0.5 - k.cx) / k.fx, (v + 0.5 - k.cy) / k.fy);
+          if (k.distortion.any()) {
+            const auto und = k.distortion.undistort(xy, fold);
+            if (!und) {
+              z = 0;
+              --valid;
+              continue;
+            }
+            xy = *und;
+          }
+          z = static_cast<float>(z / std::sqrt(1 + xy.squaredNorm()));
         }
+      // Said once here rather than shown as a missing row of the depth table.
+      if (valid == 0) {
+        spdlog::warn("{}: the ground-truth depth has no valid value (every one is 0, negative, not finite or beyond range "
+                     "once scaled): the view's depth is not measured", c.view.depth_path.string());
+        gt.z = ImageF();
+      }
     }
   } else {
     TEXEL_CHECK(c.exclude.size() == 1, "leave-one-out case without its scan");

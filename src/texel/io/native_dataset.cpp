@@ -224,7 +224,7 @@ RangeNoise range_noise(const Keys& k) {
   return n;
 }
 
-void load_depth_into(TexelImage& s, const Keys& k, const fs::path& base, const json& frame) {
+void load_depth_into(TexelImage& s, const Keys& k, const fs::path& base) {
   const auto rel = k.string("depth_file_path");
   if (!rel) k.bad("missing 'depth_file_path'");
   s.depth_path = resolve(base, *rel, k, "depth_file_path");
@@ -294,7 +294,7 @@ void load_depth_into(TexelImage& s, const Keys& k, const fs::path& base, const j
       fill_pinhole_scan(s, d.values, type == "z" ? DepthType::Z : DepthType::Range, dkn);
     }
   }
-  if (frame.contains("mask_path")) {
+  if (k.find("mask_path")) {  // per frame, or one for every scan at the top level
     const auto mrel = k.string("mask_path");
     const fs::path mp = resolve(base, *mrel, k, "mask_path");
     s.mask_path = mp;
@@ -417,7 +417,7 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
     s.noise = range_noise(k);
     for (auto e = f.begin(); e != f.end(); ++e)
       if (!kFrameKeys.count(e.key())) s.extra[e.key()] = e.value();
-    load_depth_into(s, k, base, f);
+    load_depth_into(s, k, base);
     spdlog::debug("frame {}: {} ({}x{} colour, {}x{} depth, {} returns)", i, s.name, s.color.w, s.color.h, s.grid.w, s.grid.h,
                   s.valid_count());
     model.scans.push_back(std::move(s));
@@ -482,23 +482,27 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
       for (const json* level : {&f, &ttop})
         if (level->contains("fl_x") || level->contains("camera_angle_x")) ik.fallback = nullptr;
       v.intrinsics = color_intrinsics(ik, static_cast<int>(hd.w), static_cast<int>(hd.h), v.color_path);
+      // The ground truth's own files: their keys come from this file only, not from the scans'
+      // transforms.json (whose depth unit is the scans' sensor's, not the truth's).
+      Keys own = k;
+      own.fallback = nullptr;
       if (const auto drel = k.string("depth_file_path")) {
         v.depth_path = resolve(base, *drel, k, "depth_file_path");
         const ImageHeader dh = probe_depth_file(v.depth_path, 1);
         if (dh.w != hd.w || dh.h != hd.h)
           fail(v.depth_path, fmt::format("ground-truth depth is {}x{} but {} is {}x{}", dh.w, dh.h,
                                          v.color_path.filename().string(), hd.w, hd.h));
-        const auto scale = k.number("depth_unit_scale_factor");
+        const auto scale = own.number("depth_unit_scale_factor");
         if (scale && !(*scale > 0)) k.bad(fmt::format("'depth_unit_scale_factor' must be > 0, got {}", *scale));
         v.depth_scale = scale.value_or(dh.is_float ? 1.0 : 0.001);
-        const std::string type = k.string("depth_type").value_or("z");
+        const std::string type = own.string("depth_type").value_or("z");
         if (type != "z" && type != "range") k.bad(fmt::format("unknown depth_type '{}' (z or range)", type));
         v.depth_type = type == "z" ? DepthType::Z : DepthType::Range;
       }
       // A test view's mask limits what eval compares (with the image's alpha); checked now, read
-      // when evaluated. Only the view's own key: a scans' top-level mask is not the view's.
-      if (f.contains("mask_path")) {
-        const auto mrel = k.string("mask_path");
+      // when evaluated. Not the scans' top-level mask: that one is not the view's.
+      if (own.find("mask_path")) {  // per view, or one for every view at this file's top level
+        const auto mrel = own.string("mask_path");
         v.mask_path = resolve(base, *mrel, k, "mask_path");
         const ImageHeader mh = probe_image_file(v.mask_path);
         if (mh.w != hd.w || mh.h != hd.h)

@@ -258,8 +258,20 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
           if (x == k && !seen[y]) seen[y] = true, fixed[y] = false, stack.push_back(y);
     }
   }
+  if (clouds[opts.fix_scan].p.empty())
+    return finish(fmt::format("nothing to refine: the fixed scan {} has no valid depth sample to register to (choose "
+                              "another with --fix-scan)", opts.fix_scan));
   if (std::none_of(fixed.begin(), fixed.end(), [](bool f) { return !f; }))
     return finish(fmt::format("nothing to refine: no scan overlaps the fixed scan {}", opts.fix_scan));
+  // Scans outside the anchor's component keep their pose: said, not only marked in the table.
+  std::vector<std::string> left;
+  for (size_t k = 0; k < n; ++k)
+    if (fixed[k] && k != opts.fix_scan) left.push_back(fmt::format("{} ({})", k, model.scans[k].name));
+  if (!left.empty())
+    spdlog::warn("register: {} overlap{} neither the fixed scan {} nor a scan that does: {} kept unchanged{}",
+                 left.size() == 1 ? "scan " + left.front() : fmt::format("{} scans", left.size()), left.size() == 1 ? "s" : "",
+                 opts.fix_scan, left.size() == 1 ? "its pose is" : "their poses are",
+                 left.size() == 1 ? "" : fmt::format(" (the first: scan {})", left.front()));
   std::erase_if(edges, [&](const Edge& e) { return fixed[e.a] && fixed[e.b]; });
 
   // Degeneracy (docs/REGISTER.md): per scan, its overlap's point-to-plane shape matrix. Noise in the
@@ -575,8 +587,8 @@ json report_json(const RegisterReport& r) {
 }
 
 std::string format_report(const RegisterReport& r) {
-  std::string s = fmt::format("register: {} scans, {} pairs, method {}, fixed scan {}, stride {} ({} points), {:.2f} s\n",
-                              r.scans.size(), r.pairs.size(), r.method, r.fix_scan, r.stride, r.points, r.seconds);
+  std::string s = fmt::format("register: {}, {}, method {}, fixed scan {}, stride {} ({} points), {:.2f} s\n",
+                              counted(r.scans.size(), "scan"), counted(r.pairs.size(), "pair"), r.method, r.fix_scan, r.stride, r.points, r.seconds);
   if (!r.message.empty()) s += r.message + "\n";
   // Rejected refinements still show what they would have done, marked as not applied.
   const char* mark = r.refined ? "" : "*";

@@ -47,10 +47,17 @@ CameraView resize_view(const CameraView& view, int width, int height) {
                               k.w, k.h));
     return view;
   }
+  const bool one = width == 0 || height == 0;
+  const char* given = width == 0 ? "--height" : "--width";
   if (height == 0) height = static_cast<int>(std::lround(static_cast<double>(width) * k.h / k.w));
   if (width == 0) width = static_cast<int>(std::lround(static_cast<double>(height) * k.w / k.h));
-  if (width > 16384 || height > 16384 || width < 1 || height < 1)
+  if (width > 16384 || height > 16384 || width < 1 || height < 1) {
+    if (one)
+      throw Error(fmt::format("{} alone keeps view {}'s aspect ratio ({}x{}), which makes the render {}x{}, outside "
+                              "1..16384 per side: give both --width and --height, or a smaller size",
+                              given, view.name, k.w, k.h, width, height));
     throw Error(fmt::format("render size {}x{} is outside 1..16384", width, height));
+  }
   CameraView v = view;
   v.intrinsics = k.resized_keep_vfov(width, height);
   return v;

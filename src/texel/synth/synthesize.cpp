@@ -297,7 +297,7 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
   for (const auto& [flag, cam, k] : {std::tuple<const char*, const LensCamera&, const Intrinsics&>{"--color-size", scan_camera, kc},
                                      {"--test-size", test_camera, kt}})
     if (const int side = cam.largest_canvas(opts.supersample); side > renderer.max_size())
-      bad_option(fmt::format("{} {}x{} at --supersample {} needs a render {} pixels wide{}, beyond this GL's limit of {}: "
+      bad_option(fmt::format("{} {}x{} at --supersample {} needs a render {} pixels on a side{}, beyond this GL's limit of {}: "
                              "lower the size or --supersample",
                              flag, k.w, k.h, opts.supersample, side, cam.has_lens() ? " (the lens's canvas)" : "",
                              renderer.max_size()));
