@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <regex>
+#include <sstream>
 
 namespace texel::app {
 
@@ -58,7 +59,12 @@ std::string explain_parse_error(const CLI::ParseError& e, const CLI::App& app, c
     return std::string(m[1]) + " needs " + what_it_expects(find_option(app, m[1])) + " after it";
   if (msg == "A subcommand is required") return "a command is required: one of " + command_names;
   if (std::regex_match(msg, m, std::regex("The following arguments? (?:was|were) not expected: (.*)"))) {
-    const std::string rest = m[1];
+    // CLI11 lists what is left over last first: shown in the command line's order.
+    std::vector<std::string> words;
+    std::istringstream in{std::string(m[1])};
+    for (std::string w; in >> w;) words.insert(words.begin(), w);
+    std::string rest;
+    for (const std::string& w : words) rest += (rest.empty() ? "" : " ") + w;
     return (rest.rfind('-', 0) == 0 ? "unknown option or misplaced value: " : "unexpected argument: ") + rest;
   }
   return msg;

@@ -312,6 +312,8 @@ TEST(SynthCli, UnusableSceneOrTestSizeWritesNothing) {
       {"synth --test-size 0x0" + out, "--test-size must be between 1x1"},
       {"synth --test-size 0x10" + out, "--test-size must be between 1x1"},
       // Supersampled beyond the GL's limit: refused before the first scan is drawn, not at the first test view.
+      // Poses beyond the world extent are the options' fault, not a file's that was never written.
+      {"synth --radius 1e9" + out, "texel synth: error: scan 0 would sit 7.07e+08 m from the origin, beyond the 1e+08 m"},
       {"synth --test-size 16384x16384 --supersample 3" + out,
        "texel synth: error: --test-size 16384x16384 at --supersample 3 needs a render 49152 pixels on a side"},
   };

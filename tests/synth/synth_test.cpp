@@ -147,6 +147,15 @@ TEST(SynthPoses, PoseFileAndTestViewsInterpolated) {
     EXPECT_NE(std::string(e.what()).find("frame 0"), std::string::npos) << e.what();
   }
 
+  // texel's own true_poses.json is not a pose file: its key is named.
+  write_file_atomic(bad, R"({"frames": [{"transform_matrix_true": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]}]})");
+  try {
+    read_pose_file(bad);
+    FAIL() << "a frame without transform_matrix accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("frame 0: missing 'transform_matrix' (a true_poses.json"), std::string::npos) << e.what();
+  }
+
   // A pose file is held to --scans' bound: each frame becomes a rendered scan.
   std::string many = R"({"frames": [)";
   for (int i = 0; i < 10001; ++i) many += std::string(i ? "," : "") + R"({"transform_matrix": [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]})";

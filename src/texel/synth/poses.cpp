@@ -157,7 +157,10 @@ std::vector<Mat4d> read_pose_file(const fs::path& file) {
   for (size_t i = 0; i < j["frames"].size(); ++i) {
     const auto& f = j["frames"][i];
     const auto bad = [&] { failf(file, "frame {}: 'transform_matrix' must be a rigid 4x4 array of rows", i); };
-    if (!f.is_object() || !f.contains("transform_matrix")) bad();
+    if (!f.is_object()) failf(file, "frame {}: must be an object holding 'transform_matrix'", i);
+    if (!f.contains("transform_matrix"))
+      failf(file, "frame {}: missing 'transform_matrix'{}", i,
+            f.contains("transform_matrix_true") ? " (a true_poses.json holds 'transform_matrix_true': use the dataset's transforms.json)" : "");
     const auto& t = f["transform_matrix"];
     if (!t.is_array() || t.size() != 4) bad();
     Mat4d m;

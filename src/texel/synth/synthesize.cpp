@@ -238,6 +238,14 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
 
   const SceneRenderer renderer(scene);
   const PoseSet poses = make_poses(opts.poses, scene.hint, opts.scans, opts.test_views, opts.seed);
+  // Sensors beyond the world extent every command accepts are the options' fault: say which.
+  for (const auto* set : {&poses.scans, &poses.tests})
+    for (size_t i = 0; i < set->size(); ++i)
+      if (const double far = (*set)[i].block<3, 1>(0, 3).cwiseAbs().maxCoeff(); !(far <= kMaxWorldCoordinate))
+        bad_option(fmt::format("{} {} would sit {:.3g} m from the origin, beyond the {:g} m texel accepts: {}",
+                               set == &poses.scans ? "scan" : "test view", i, far, kMaxWorldCoordinate,
+                               opts.poses.kind == PoseKind::File ? "check the pose file " + opts.poses.file.string()
+                                                                 : std::string("lower --radius, --height or --look-at")));
   const Intrinsics kc = opts.color_intrinsics(), kd = opts.depth_intrinsics();
   const int m = beam_oversample(opts.ladar.beam_sigma, kd.w, kd.h, opts.ladar.max_oversample, renderer.max_size());
   spdlog::info("synth: scene {} ({} triangles), {} scans {}x{} colour / {}x{} depth (beam oversampling {}), {} test views",
