@@ -211,7 +211,7 @@ TEST(Eval, NoiseFreeBlendReproducesTheTestViews) {
   tt["frames"][0].erase("mask_path");
   const std::string z_rel = tt["frames"][1]["depth_file_path"].get<std::string>();
   ImageF range = load_depth(d / z_rel, 1.0).values;
-  const Intrinsics& k1 = load_dataset(d).test_views[1].intrinsics;
+  const Intrinsics k1 = load_dataset(d).test_views[1].intrinsics;  // a copy: the model is a temporary
   for (int v = 0; v < range.h; ++v)
     for (int u = 0; u < range.w; ++u)
       if (range.at(u, v) > 0) range.at(u, v) = static_cast<float>(z_to_range(k1, u, v, range.at(u, v)));
