@@ -32,6 +32,14 @@ Mat4d translation(const Vec3d& t) {
   return m;
 }
 
+// The upper median (0 for none): one rule for the frame's spread and the sample pitch.
+template <class T>
+T median(std::vector<T> v) {
+  if (v.empty()) return T(0);
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
 // Which scans set the internal frame (register_model): those whose point centroid lies within
 // 10x the median distance of the centroids from their coordinate-wise median. Scans without
 // points are left out; with nothing else left, every scan counts.
@@ -48,10 +56,6 @@ std::vector<bool> central_scans(const TexelModel& model, const std::vector<ScanC
   }
   std::vector<bool> keep(n, with.empty());
   if (with.empty()) return keep;
-  auto median = [](std::vector<double> v) {
-    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-    return v[v.size() / 2];
-  };
   Vec3d m;
   for (int a = 0; a < 3; ++a) {
     std::vector<double> v;
@@ -368,11 +372,6 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
   // off by the stride-dependent overlap; summing the scores per world cell of 15 sample pitches
   // (three windows) before their outer product accounts for both, and uses the actual residuals
   // instead of the noise model.
-  auto median = [](std::vector<float> v) {
-    if (v.empty()) return 0.0f;
-    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-    return v[v.size() / 2];
-  };
   std::vector<float> pitch;  // per scan: the median sample pitch (m)
   for (const ScanCloud& c : clouds)
     if (!c.spacing.empty()) pitch.push_back(median(c.spacing) / float(std::max(1, rep.stride)));
