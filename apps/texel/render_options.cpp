@@ -54,6 +54,9 @@ std::shared_ptr<RenderArgs> add_render_options(CLI::App& app, const RenderArgsSp
   app.add_option("--xray-opacity", o.xray_opacity, "xray: opacity of each fragment, front to back")->capture_default_str();
   app.add_flag("--xray-complexity", o.xray_complexity, "xray: show fragments per pixel in false colour");
   app.add_option("--list-budget", o.list_budget_mib, "lists / xray: node memory limit, MiB")->capture_default_str();
+  app.add_option("--layer-budget", o.layer_budget_mib,
+                 "passes: per-scan layer memory limit, MiB (all scans within it: one geometry pass)")
+      ->capture_default_str();
   return a;
 }
 
@@ -150,6 +153,11 @@ void warn_unused_options(const render::RenderOptions& o, const std::vector<rende
                  "and reliability; {}", these);
   if (!o.lod && o.lod_pixels != d.lod_pixels) spdlog::warn("--lod-pixels applies with --lod on; this is --lod off");
   const bool lists = o.compositor == render::Compositor::Lists && any({Mode::Best, Mode::Blend});
+  const bool passes = (o.compositor == render::Compositor::Passes || o.compositor == render::Compositor::Auto) &&
+                      any({Mode::Best, Mode::Blend});
+  if (o.layer_budget_mib != d.layer_budget_mib && !passes)
+    spdlog::warn("--layer-budget applies to --mode best and blend with --compositor passes or auto; {}{}", these,
+                 any({Mode::Best, Mode::Blend}) ? " with --compositor " + std::string(render::to_string(o.compositor)) : "");
   if (o.list_budget_mib != d.list_budget_mib && !lists && !any({Mode::Xray}))
     spdlog::warn("--list-budget applies to --compositor lists and --mode xray (fragment lists); {}{}", these,
                  any({Mode::Best, Mode::Blend}) ? " with --compositor " + std::string(render::to_string(o.compositor)) : "");

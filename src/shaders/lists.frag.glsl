@@ -1,7 +1,7 @@
 // The lists compositor's second pass (DESIGN.md §5): per supersample, the fragment list sorted by
 // depth (the nearest LIST_MAX kept), the front surface is its first front-facing fragment, and
 // range compliance and best / blend run over the sorted list with the same weights as the other
-// compositors. XRAY: every fragment front to back at u_xray_opacity, or (XRAY_COMPLEXITY) the
+// compositors, each scan's nearest front-facing fragment only. XRAY: every fragment front to back at u_xray_opacity, or (XRAY_COMPLEXITY) the
 // number of fragments in false colour. Defines: BEST, BLEND or XRAY [XRAY_COMPLEXITY]; LIST_MAX.
 #include "scan_common.glsl"
 #include "scan_textures.glsl"
@@ -64,12 +64,21 @@ void main() {
 #else
   // The front surface: the nearest front-facing fragment (as the geometry pass's, which culls
   // back faces).
+  // Each scan competes with its nearest front-facing fragment only (DESIGN.md §4): scans[k] is -1
+  // for a back-facing fragment or one of a scan met nearer.
   int front_k = -1;
   vec3 normals[LIST_MAX];
+  int scans[LIST_MAX];
   for (int k = 0; k < n; ++k) {
     normals[k] = oct_decode(unpackSnorm2x16(imageLoad(u_nodes, int(ids[k])).y));
     vec3 q = eye + dir * (ts[k] / z_per_m);
-    if (front_k < 0 && dot(normals[k], eye - q) > 0.0) front_k = k;
+    scans[k] = -1;
+    if (!(dot(normals[k], eye - q) > 0.0)) continue;
+    int id = int(imageLoad(u_links, int(ids[k])).y);
+    bool nearer = false;
+    for (int j = 0; j < k; ++j) nearer = nearer || scans[j] == id;
+    if (!nearer) scans[k] = id;
+    if (front_k < 0) front_k = k;
   }
   if (front_k < 0) discard;
   Front front = make_front(eye + dir * (ts[front_k] / z_per_m), ts[front_k], normals[front_k],
@@ -77,9 +86,10 @@ void main() {
   float best_w = 0.0, sum_w = 0.0;
   vec3 best_c = vec3(0.0), sum_c = vec3(0.0);
   for (int k = 0; k < n; ++k) {
+    int id = scans[k];
+    if (id < 0) continue;
     float t = ts[k];
     uvec4 d = imageLoad(u_nodes, int(ids[k]));
-    int id = int(imageLoad(u_links, int(ids[k])).y);
     vec3 q = eye + dir * (t / z_per_m);
     vec2 b_at = unpackHalf2x16(d.w);
     float w = competing_weight(front, id, q, normals[k], t, b_at.y);

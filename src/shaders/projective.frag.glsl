@@ -41,39 +41,47 @@ bool cross_points(vec3 ps[3], vec3 eye_s, vec3 dir_s, out vec3 bary, out float s
   return all(greaterThanEqual(bary, vec3(-kEdge)));
 }
 
-// One crossing of the eye ray with scan `id`'s drawn triangle: range compliance, w and colour,
-// added to this group's sums (best: kept when it beats the best so far).
-void consider(int id, Front front, vec3 eye, vec3 dir, float z_per_m, mat4 sensor_from_world, ivec2 c[3],
-              vec3 ps[3], float r[3], vec3 bary, float s, int drawn, float child_a_t) {
+// One crossing of the eye ray with scan `id`'s drawn triangle, the nearest not yet ruled out:
+// true when it decides the scan's vote (DESIGN.md §4: each scan competes with its nearest
+// front-facing fragment), which is then added to this group's sums (best: kept when it beats the
+// best so far); false when it is back-facing or has no colour (the passes' fragments would not be
+// drawn) and the walk goes on.
+bool consider(int id, Front front, vec3 eye, vec3 dir, float z_per_m, ivec2 c[3], vec3 ps[3], float r[3], vec3 bary,
+              float s, int drawn, float child_a_t) {
   vec3 q = eye + s * dir;
   float t_q = s * z_per_m;
-  if (!range_compliant(front, id, q, t_q)) return;  // before the normal's fetches
+  // Beyond tau: so is every crossing after it (before the normal's fetches).
+  if (!range_compliant(front, id, q, t_q)) return true;
 #if defined(COLOR_TEST) || defined(COLOR_CLIP)
-  if (!scan_has_color(id, q)) return;  // as the passes' fragments (clipped, or scan.frag.glsl)
+  if (!scan_has_color(id, q)) return false;  // as the passes' fragments (clipped, or scan.frag.glsl)
 #endif
   vec3 n = normalize(mat3(u_scans[id].world_from_sensor) *
                      (bary.x * sample_normal_sensor(id, c[0]) + bary.y * sample_normal_sensor(id, c[1]) +
                       bary.z * sample_normal_sensor(id, c[2])));
+  if (dot(n, eye - q) <= 0.0) return false;  // back-facing, as the passes' layers
   // The cell bits already hold the discontinuity test (at this level's pitch); rho gives a_t.
   float longest = max(max(distance(ps[0], ps[1]), distance(ps[1], ps[2])), distance(ps[2], ps[0]));
   float rbar = (r[0] + r[1] + r[2]) / 3.0;
   float rho = triangle_rho(longest, rbar, u_scans[id].origin.w * float(1 << drawn), scan_sigma(id, rbar));
   float a_t = min(triangle_reliability(rho), child_a_t);
   float w = compliant_weight(id, q, n, a_t);
-  if (!(w > 0.0)) return;
+  if (!(w > 0.0)) return true;
 #ifdef BEST
-  if (!(w > g_best_w)) return;  // ties keep the lower scan index, then the nearer crossing
+  if (!(w > g_best_w)) return true;  // ties keep the lower scan index
 #endif
   vec3 col = scan_color(id, q, t_q);
   g_best_w = w;
   g_best_c = col;
   g_sum_w += w;
   g_sum_c += w * col;
+  return true;
 }
 
-// Every crossing of the eye ray with scan `id`'s drawn triangles for ray parameters in
-// [s_lo, s_hi], the range-compliance window around the front: the fragments the passes
-// compositor would rasterize for this scan at this (sub)pixel, a noisy surface's folds included.
+// The crossings of the eye ray with scan `id`'s drawn triangles for ray parameters in [s_lo,
+// s_hi], the range-compliance window around the front, nearest first, until one decides the
+// scan's vote (consider): the fragment the passes compositor keeps in this scan's layer at this
+// (sub)pixel. The walk runs along the ray, so cells come nearest first; a cell's two triangles
+// are taken in the order of their crossings.
 // The window's segment, projected into the scan's grid, is walked cell by cell (a 2D DDA at level
 // 0, exact for pinhole grids, whose triangles project onto the grid's cells; spherical grids in
 // four straight pieces); each cell is looked up at the level it is drawn at (the coarsest whole
@@ -176,24 +184,37 @@ void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_l
             z_lo = min(z0, z1) - slack;
             z_hi = max(z0, z1) + slack;
           }
+          // This cell's crossings, nearest first.
+          float cs[2] = float[2](-1.0, -1.0);
+          vec3 cb[2];
           for (int tri = 0; tri < 2; ++tri) {
             if ((bits & (1u << tri)) == 0u) continue;
             ivec3 k = tri == 0 ? ivec3(0, 1, 2) : ivec3(2, 1, 3);
             vec3 ps[3] = vec3[3](cp[k.x], cp[k.y], cp[k.z]);
-            float r[3] = float[3](cr[k.x], cr[k.y], cr[k.z]);
-            if (!(r[0] > 0.0 && r[1] > 0.0 && r[2] > 0.0)) continue;
+            if (!(cr[k.x] > 0.0 && cr[k.y] > 0.0 && cr[k.z] > 0.0)) continue;
             if (!spherical) {
               float zmin = -max(max(ps[0].z, ps[1].z), ps[2].z), zmax = -min(min(ps[0].z, ps[1].z), ps[2].z);
               if (zmax < z_lo || zmin > z_hi) continue;
             }
-            ivec2 c[3] = ivec2[3](cuv[k.x], cuv[k.y], cuv[k.z]);
             vec3 bary;
             float s;
             if (!cross_points(ps, eye_s, dir_s, bary, s)) continue;
             if (s < s_lo || s > s_hi) continue;
+            cs[tri] = s;
+            cb[tri] = bary;
+          }
+          int first = cs[1] >= 0.0 && (cs[0] < 0.0 || cs[1] < cs[0]) ? 1 : 0;
+          for (int j = 0; j < 2; ++j) {
+            int tri = j == 0 ? first : 1 - first;
+            float s = cs[tri];
+            if (s < 0.0) continue;
             if (abs(s - last_s) <= 1e-5 * s) continue;  // the same crossing, on a shared edge
             last_s = s;
-            consider(id, front, eye, dir, z_per_m, sensor_from_world, c, ps, r, bary, s, l, child_a_t);
+            ivec3 k = tri == 0 ? ivec3(0, 1, 2) : ivec3(2, 1, 3);
+            vec3 ps[3] = vec3[3](cp[k.x], cp[k.y], cp[k.z]);
+            float r[3] = float[3](cr[k.x], cr[k.y], cr[k.z]);
+            ivec2 c[3] = ivec2[3](cuv[k.x], cuv[k.y], cuv[k.z]);
+            if (consider(id, front, eye, dir, z_per_m, c, ps, r, cb[tri], s, l, child_a_t)) return;
           }
           break;
         }

@@ -2,7 +2,8 @@
 //   PASS_DIRECT (DIRECT_MODE 0 default, 1 scan-id, 2 reliability): a plain z-buffer; scan-id and
 //     reliability write their colour, default leaves it to the colour pass (color.frag.glsl);
 //   PASS_FRONT: the front surface for best / blend (back-facing fragments culled, DESIGN.md §4);
-//   PASS_ACCUM_BEST, PASS_ACCUM_BLEND: the passes compositor's second pass over the geometry;
+//   PASS_LAYER: the passes compositor's second pass over the geometry, one scan per layer (its
+//     nearest front-facing fragment: back faces discarded, the layer's own depth test);
 //   PASS_LIST: every fragment into the per-pixel fragment lists (the lists compositor, xray).
 #include "scan_common.glsl"
 #include "scan_textures.glsl"
@@ -29,8 +30,8 @@ float triangle_a_t() { return texelFetch(u_triangle_a_t, f_in.triangle_base + gl
 
 #if defined(PASS_LIST)
 // No colour output: the fragment goes into its pixel's list.
-#elif defined(PASS_ACCUM_BEST) || defined(PASS_ACCUM_BLEND)
-layout(location = 0) out vec4 f_accum;  // best: (colour, w), depth = w; blend: (sum w c, sum w)
+#elif defined(PASS_LAYER)
+layout(location = 0) out uvec4 f_layer;  // t, normal (x, y | z, a_t as half floats), 0
 #else
 layout(location = 0) out vec4 f_g0;  // world point, z-depth
 layout(location = 1) out vec4 f_g1;  // unit normal, scan index
@@ -52,18 +53,9 @@ void main() {
 #endif
 #if defined(PASS_LIST)
   list_append(ivec2(gl_FragCoord.xy), t, n, scan_color(id, q, t), triangle_a_t(), id);
-#elif defined(PASS_ACCUM_BEST) || defined(PASS_ACCUM_BLEND)
-  Front front;
-  if (!read_front(ivec2(gl_FragCoord.xy), front)) discard;
-  float w = competing_weight(front, id, q, n, t, triangle_a_t());
-  if (!(w > 0.0)) discard;
-  vec3 c = scan_color(id, q, t);
-#ifdef PASS_ACCUM_BEST
-  f_accum = vec4(c, w);
-  gl_FragDepth = w;  // depth test GL_GREATER keeps the largest w; equal w keeps the earlier scan
-#else
-  f_accum = vec4(w * c, w);
-#endif
+#elif defined(PASS_LAYER)
+  if (dot(n, u_frame.eye.xyz - q) <= 0.0) discard;  // back-facing, as in the front pass
+  f_layer = uvec4(floatBitsToUint(t), packHalf2x16(n.xy), packHalf2x16(vec2(n.z, triangle_a_t())), 0u);
 #else
 #ifdef PASS_FRONT
   if (dot(n, u_frame.eye.xyz - q) <= 0.0) discard;  // back-facing: n.v <= 0

@@ -134,9 +134,10 @@ TEST(Compositors, UniformAndStorageBlockScanParametersRenderTheSame) {
     }
 }
 
-// auto (the default) runs projective where its searches (covered supersamples x drawn scans)
-// cost less than passes' second geometry pass, picks the faster one in the measured
-// configurations, and gives exactly the image of the compositor it picked. The frame's covered
+// auto (the default) runs passes when every drawn scan fits a layer (one geometry pass); beyond,
+// projective where its searches (covered supersamples x drawn scans) cost less than passes' second
+// geometry pass, the faster one in the measured configurations. It gives exactly the image of
+// the compositor it picked. The frame's covered
 // supersamples are counted exactly.
 TEST(Compositors, AutoRunsTheCheaperCompositorAndGivesItsImage) {
   using render::choose_compositor;
@@ -188,10 +189,11 @@ TEST(Compositors, AutoRunsTheCheaperCompositorAndGivesItsImage) {
         EXPECT_GT(st.covered_samples, px * 16 / 2);
         EXPECT_LE(st.covered_samples, px * 16);
       }
-      // 16 supersamples tip both to passes (measured here before session 13: best 271 / 113 ms,
-      // blend 131 / 107 ms with the pixel-rate pass, projective / passes; at 1 sample blend
-      // 36-43 / 49 ms).
-      const Compositor expected = samples == 16 ? Compositor::Passes : Compositor::Projective;
+      // Every scan fits a passes layer here, so auto runs passes in one geometry pass, which was
+      // the faster in every frame measured (docs/PERFORMANCE.md "One geometry pass"); the cost
+      // model decides only for frames beyond the layers.
+      EXPECT_TRUE(st.layers_fit);
+      const Compositor expected = Compositor::Passes;
       EXPECT_EQ(picked, expected) << render::to_string(mode) << ", " << samples << " samples, " << st.triangles
                                   << " triangles, " << st.covered_samples << " covered";
       o.compositor = picked;
@@ -199,4 +201,41 @@ TEST(Compositors, AutoRunsTheCheaperCompositorAndGivesItsImage) {
       std::printf("%s, %d samples: auto ran %s\n", render::to_string(mode), samples, render::to_string(picked));
       EXPECT_EQ(max_abs_diff(a.rgba, b.rgba), 0);
     }
+}
+
+// passes in one geometry pass (every scan in its layer, the front made from the layers) and in
+// batches (a layer budget too small for two scans: the front pass, then each scan drawn again into
+// the one layer and ranked) give the same image, and auto leaves the one pass to the cost model.
+TEST(Compositors, PassesInBatchesGivesTheOnePassImage) {
+  Scene s;
+  s.rects.push_back(Rect{2, 0.0, {-1.5, -1.0}, {1.5, 1.0}, {230, 200, 60}, {30, 90, 160}, 0.15});
+  s.rects.push_back(Rect{2, 0.4, {-0.5, -0.4}, {0.3, 0.5}, {200, 40, 40}, {240, 240, 240}, 0.1});
+  std::vector<TexelImage> scans;
+  for (int i = 0; i < 3; ++i)
+    scans.push_back(scan_scene(s, look_at({0.6 * i - 0.6, 0.2, 3}, {0, 0, 0}, Vec3d(0, 1, 0)), {192, 144, 160, 0.003, uint32_t(i + 1)}));
+  const TexelModel m = make_model(std::move(scans));
+  render::Renderer r(gl(), m);
+  const CameraView v = make_view(look_at({0.3, 0.1, 2.5}, {0, 0, 0}, Vec3d(0, 1, 0)), 128, 96, 120);
+  for (Mode mode : {Mode::Best, Mode::Blend}) {
+    render::RenderOptions o;
+    o.mode = mode;
+    o.compositor = Compositor::Passes;
+    const auto one = r.render(v, o);
+    EXPECT_TRUE(r.last_frame().layers_fit);
+    o.layer_budget_mib = 1;  // 128x96 at 4 samples: 0.94 MiB per layer
+    const auto batched = r.render(v, o);
+    EXPECT_FALSE(r.last_frame().layers_fit);
+    EXPECT_EQ(r.last_frame().compositor, Compositor::Passes);
+    const double db = psnr_rgb(one.rgba, batched.rgba);
+    std::printf("%s: passes in one pass vs in batches of one layer: %.2f dB, max %d\n", render::to_string(mode), db,
+                max_abs_diff(one.rgba, batched.rgba));
+    EXPECT_GE(db, 60.0) << render::to_string(mode);
+    size_t alpha_diff = 0;  // the same front: the same coverage
+    for (size_t i = 3; i < one.rgba.data.size(); i += 4) alpha_diff += one.rgba.data[i] != batched.rgba.data[i];
+    EXPECT_EQ(alpha_diff, 0u) << render::to_string(mode);
+    o.compositor = Compositor::Auto;  // beyond the layers: the cost model's pick
+    r.render(v, o);
+    EXPECT_EQ(r.last_frame().compositor, render::choose_compositor(r.last_frame().triangles, r.last_frame().covered_samples,
+                                                                   r.last_frame().scans_drawn, r.last_frame().walk_cells));
+  }
 }

@@ -14,6 +14,8 @@ set(TEXEL_SHADERS
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/scan.frag.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/fullscreen.vert.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/projective.frag.glsl
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/layers.frag.glsl
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/layers_front.frag.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/color.frag.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/resolve.frag.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/fragment_list.glsl

@@ -12,6 +12,9 @@ namespace {
 class PassesCompositor final : public CompositorPass {
  public:
   void accumulate(const Frame& f) override {
+    int most = 0;
+    for (const GroupDraw& d : f.draws) most = std::max(most, d.count);
+    f.targets.ensure_layers(most, f.opts.layer_budget_mib);  // once, for the largest group
     for (const GroupDraw& d : f.draws) accumulate_by_geometry(f, d);
   }
 };
@@ -54,9 +57,67 @@ void accumulation_state(Mode mode) {
   }
 }
 
+void clear_layers(const Frame& f, int n) {
+  FrameTargets& t = f.targets;
+  const GLuint zero[4] = {0, 0, 0, 0};
+  const float depth_far = 0;
+  const int sw = t.w * t.ss, sh = t.h * t.ss;
+  glClearTexSubImage(t.layers.id(), 0, 0, 0, 0, sw, sh, n, GL_RGBA_INTEGER, GL_UNSIGNED_INT, zero);
+  glClearTexSubImage(t.layers_depth.id(), 0, 0, 0, 0, sw, sh, n, GL_DEPTH_COMPONENT, GL_FLOAT, &depth_far);
+}
+
+void draw_layers(const Frame& f, const GroupDraw& d, int first, int n, int layer_base) {
+  if (n <= 0 || d.commands == 0) return;
+  FrameTargets& t = f.targets;
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, t.layer_fbo.id());
+  glDisable(GL_BLEND);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_GREATER);
+  glDepthMask(GL_TRUE);
+  f.scans.bind(*d.group);
+  scan_program(f.shaders, "PASS_LAYER").use();
+  for (int k = 0; k < n; ++k) {
+    glNamedFramebufferTextureLayer(t.layer_fbo.id(), GL_COLOR_ATTACHMENT0, t.layers.id(), 0, layer_base + k);
+    glNamedFramebufferTextureLayer(t.layer_fbo.id(), GL_DEPTH_ATTACHMENT, t.layers_depth.id(), 0, layer_base + k);
+    const auto [cmd, count] = d.scan_commands[static_cast<size_t>(first + k)];
+    draw_commands(f, d, cmd, count);
+  }
+}
+
+namespace {
+
+// The scans [first, first + n) of group d, in layers layer_base.., ranked against the front into
+// the accumulation target (bound with accumulation_state's state here).
+void composite_layers(const Frame& f, const GroupDraw& d, int first, int n, int layer_base) {
+  const gpu::Program& composite =
+      f.shaders.get({"fullscreen.vert.glsl", "layers.frag.glsl"}, {f.opts.mode == Mode::Best ? "BEST" : "BLEND"});
+  glBindFramebuffer(GL_DRAW_FRAMEBUFFER, f.targets.accumulation.id());
+  accumulation_state(f.opts.mode);
+  f.scans.bind(*d.group);
+  glBindTextureUnit(10, f.targets.layers.id());
+  composite.use();
+  composite.set("u_list_offset", d.offset + first);
+  composite.set("u_list_count", n);
+  composite.set("u_layer_base", layer_base);
+  glBindVertexArray(f.vao);
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+}
+
+}  // namespace
+
 void accumulate_by_geometry(const Frame& f, const GroupDraw& d) {
-  const bool best = f.opts.mode == Mode::Best;
-  draw_group(f, scan_program(f.shaders, best ? "PASS_ACCUM_BEST" : "PASS_ACCUM_BLEND"), d);
+  if (d.count == 0 || d.commands == 0) return;
+  if (f.layers_drawn) {  // the frame drew every scan into its layer (renderer.cpp: one geometry pass)
+    composite_layers(f, d, 0, d.count, d.offset);
+    return;
+  }
+  const int batch = f.targets.ensure_layers(d.count, f.opts.layer_budget_mib);
+  for (int b = 0; b < d.count; b += batch) {
+    const int n = std::min(batch, d.count - b);
+    clear_layers(f, n);
+    draw_layers(f, d, b, n, 0);
+    composite_layers(f, d, b, n, 0);
+  }
 }
 
 Compositor choose_compositor(size_t triangles, size_t covered_samples, int scans_drawn, double walk_cells) {
@@ -76,6 +137,9 @@ Compositor choose_compositor(size_t triangles, size_t covered_samples, int scans
 }
 
 Compositor choose_compositor(const FrameStats& frame) {
+  // passes in one geometry pass (every drawn scan in its layer) was the faster in every frame
+  // measured (docs/PERFORMANCE.md "One geometry pass"); the model decides only beyond the layers.
+  if (frame.layers_fit) return Compositor::Passes;
   return choose_compositor(frame.triangles, frame.covered_samples, frame.scans_drawn, frame.walk_cells);
 }
 

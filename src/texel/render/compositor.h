@@ -20,7 +20,7 @@ class CompositorPass {
 // Blend adds (w c, w); best keeps the largest w with a depth test on w.
 void accumulation_state(Mode mode);
 
-// passes: a second pass over the geometry. projective: one full-screen pass per scan group
+// passes: a second pass over the geometry, into per-scan layers. projective: one full-screen pass per scan group
 // (xyz groups, which have no grid to project into, take the passes path).
 std::unique_ptr<CompositorPass> make_compositor(Compositor c);
 
@@ -31,10 +31,19 @@ std::unique_ptr<CompositorPass> make_compositor(Compositor c);
 // projective compositor").
 Compositor choose_compositor(size_t triangles, size_t covered_samples, int scans_drawn, double walk_cells);
 // The same for a frame the renderer drew (frame.triangles of frame.scans_drawn scans, its
-// covered supersamples): the renderer's choice, and bench's report of it.
+// covered supersamples): the renderer's choice, and bench's report of it. passes whenever every
+// drawn scan fits a layer (its one geometry pass); the model above beyond.
 Compositor choose_compositor(const FrameStats& frame);
 
-// The passes path for one group, shared by both compositors.
+// The passes path for one group, shared by both compositors: its scans drawn again, each into its
+// own layer (its nearest front-facing fragment per supersample), a batch of layers at a time, then
+// a full-screen pass ranks each batch's layers against the front (layers.frag.glsl).
 void accumulate_by_geometry(const Frame& f, const GroupDraw& d);
+
+// The per-scan layers (FrameTargets::ensure_layers): the first n cleared; group d's drawn scans
+// [first, first + n) drawn, scan first + k into layer layer_base + k (its nearest front-facing
+// fragment per supersample: back faces discarded, the layer's own depth test).
+void clear_layers(const Frame& f, int n);
+void draw_layers(const Frame& f, const GroupDraw& d, int first, int n, int layer_base);
 
 }  // namespace texel::render

@@ -1,5 +1,7 @@
 #include "texel/render/frame.h"
 
+#include <algorithm>
+
 #include <fmt/format.h>
 
 #include "texel/core/error.h"
@@ -48,6 +50,7 @@ void FrameTargets::ensure(int width, int height, int samples_per_axis) {
                             "llvmpipe creates none over 2 GiB): try a smaller --width/--height or fewer --samples",
                             size, sw, sh, int64_t{sw} * sh * 16 / 1048576.0));
   w = h = ss = 0;  // not valid until every target is made
+  layer_count = 0;  // the layers follow the size (ensure_layers)
   g0 = target(GL_RGBA32F, sw, sh);
   g1 = target(GL_RGBA16F, sw, sh);
   g2 = target(GL_RGBA16F, sw, sh);
@@ -82,6 +85,43 @@ void FrameTargets::ensure(int width, int height, int samples_per_axis) {
   ss = samples_per_axis;
 }
 
+int FrameTargets::layers_that_fit(double budget_mib) const {
+  // 16 bytes (RGBA32UI) + 4 (depth) per supersample and layer. The budget bounds a batch: more
+  // scans than fit are composited a batch at a time (the front pass gives every batch its front).
+  const auto budget = static_cast<int64_t>(budget_mib * 1048576.0);
+  const int64_t per_layer = int64_t{w} * ss * h * ss * 20;
+  GLint max_layers = 256;
+  glGetIntegerv(GL_MAX_ARRAY_TEXTURE_LAYERS, &max_layers);
+  // llvmpipe creates no texture over 2 GiB: the RGBA32UI array stays below it.
+  const int64_t by_texture = ((int64_t{1} << 31) - 1) / std::max<int64_t>(1, per_layer / 20 * 16);
+  return static_cast<int>(std::clamp<int64_t>(std::min(budget / std::max<int64_t>(1, per_layer), by_texture), 1, max_layers));
+}
+
+int FrameTargets::ensure_layers(int wanted, double budget_mib) {
+  const int sw = w * ss, sh = h * ss;
+  const int64_t per_layer = int64_t{sw} * sh * 20;
+  const int fit = layers_that_fit(budget_mib);
+  const int n = std::clamp(wanted, 1, fit);
+  if (n <= layer_count && layer_count <= fit) return layer_count;
+  gpu::check_fits(per_layer * n, fmt::format("the passes compositor's {} scan layers", n).c_str());
+  layer_count = 0;  // not valid until made
+  layers = gpu::make_texture(GL_TEXTURE_2D_ARRAY);
+  glTextureStorage3D(layers.id(), 1, GL_RGBA32UI, sw, sh, n);
+  layers_depth = gpu::make_texture(GL_TEXTURE_2D_ARRAY);
+  glTextureStorage3D(layers_depth.id(), 1, GL_DEPTH_COMPONENT32F, sw, sh, n);
+  for (GLuint t : {layers.id(), layers_depth.id()}) {
+    glTextureParameteri(t, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTextureParameteri(t, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  }
+  layer_fbo = gpu::make_framebuffer();
+  glNamedFramebufferTextureLayer(layer_fbo.id(), GL_COLOR_ATTACHMENT0, layers.id(), 0, 0);
+  glNamedFramebufferTextureLayer(layer_fbo.id(), GL_DEPTH_ATTACHMENT, layers_depth.id(), 0, 0);
+  check_complete(layer_fbo.id(), "scan layers", fmt::format("{}x{} supersamples x {} layers", sw, sh, n));
+  gpu::check_gl("creating the scan layers");
+  layer_count = n;
+  return n;
+}
+
 const gpu::Program& Shaders::get(const std::vector<std::string>& files, const std::vector<std::string>& defines) {
   std::vector<std::string> all = common_;
   all.insert(all.end(), defines.begin(), defines.end());
@@ -101,6 +141,11 @@ void draw_group(const Frame& f, const gpu::Program& program, const GroupDraw& d)
   if (d.commands == 0) return;
   f.scans.bind(*d.group);
   program.use();
+  draw_commands(f, d, d.first_command, d.commands);
+}
+
+void draw_commands(const Frame& f, const GroupDraw& d, int first, int count) {
+  if (count == 0) return;
   glVertexArrayElementBuffer(f.scans.vao(), d.group->elements.id());
   glBindVertexArray(f.scans.vao());
   glBindBuffer(GL_DRAW_INDIRECT_BUFFER, f.commands);
@@ -110,8 +155,8 @@ void draw_group(const Frame& f, const gpu::Program& program, const GroupDraw& d)
   const bool clip = f.scans.has_uncoloured();
   for (int i = 0; clip && i < 4; ++i) glEnable(GL_CLIP_DISTANCE0 + static_cast<GLenum>(i));
   glMultiDrawElementsIndirect(GL_TRIANGLES, GL_UNSIGNED_INT,
-                              reinterpret_cast<const void*>(static_cast<uintptr_t>(d.first_command) * sizeof(DrawElementsCommand)),
-                              d.commands, 0);
+                              reinterpret_cast<const void*>(static_cast<uintptr_t>(first) * sizeof(DrawElementsCommand)),
+                              count, 0);
   for (int i = 0; clip && i < 4; ++i) glDisable(GL_CLIP_DISTANCE0 + static_cast<GLenum>(i));
 }
 

@@ -4,6 +4,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "texel/gpu/gl_objects.h"
@@ -21,7 +22,17 @@ struct FrameTargets {
   gpu::Texture accum, accum_depth; // best: (colour, w) with depth = w; blend: (sum w c, sum w)
   gpu::Texture out_color, out_depth;
   gpu::Framebuffer geometry, color, accumulation, output;  // color: g2 alone (the colour pass)
+  // The passes compositor's per-scan layers (compositor.cpp): each drawn scan's nearest
+  // front-facing fragment per supersample, (t, normal, a_t) packed, with its own depth buffer.
+  gpu::Texture layers, layers_depth;
+  gpu::Framebuffer layer_fbo;
+  int layer_count = 0;
   void ensure(int width, int height, int samples_per_axis);
+  // Layers for up to `wanted` scans at once within budget_mib; returns how many there are (at
+  // least 1).
+  int ensure_layers(int wanted, double budget_mib);
+  // How many layers budget_mib allows at the current size (at least 1).
+  int layers_that_fit(double budget_mib) const;
 };
 
 // std140 mirror of the Frame block in scan_common.glsl.
@@ -34,6 +45,7 @@ struct GroupDraw {
   const ScanGroup* group = nullptr;
   int offset = 0, count = 0;  // slice of the draw list
   int first_command = 0, commands = 0;  // its scans' commands in the frame's indirect buffer
+  std::vector<std::pair<int, int>> scan_commands;  // per drawn scan (draw-list order): first, count
 };
 
 // glMultiDrawElementsIndirect's command: one per run of neighbouring tiles in view of a drawn
@@ -67,6 +79,7 @@ struct Frame {
   GLuint commands = 0;  // the draws' DrawElementsCommands (bound as GL_DRAW_INDIRECT_BUFFER)
   FrameStats* stats = nullptr;  // what the frame did (compositors add theirs)
   float world_from_clip[16] = {};  // inverse of the frame's clip_from_world (column-major)
+  bool layers_drawn = false;  // every drawn scan is in its layer (draw-list index), the front made from them
 };
 
 // The scan geometry program (vertex + fragment; the discontinuity test ran at upload) for a pass.
@@ -74,5 +87,8 @@ const gpu::Program& scan_program(Shaders& shaders, const std::string& pass_defin
                                  const std::vector<std::string>& extra = {});
 // One multi-draw of a group's scans' surviving triangles with `program` (its textures bound).
 void draw_group(const Frame& f, const gpu::Program& program, const GroupDraw& d);
+// The same for the commands [first, first + count) of the frame's indirect buffer (one scan's:
+// GroupDraw::scan_commands), with the group's textures and `program` already bound.
+void draw_commands(const Frame& f, const GroupDraw& d, int first, int count);
 
 }  // namespace texel::render

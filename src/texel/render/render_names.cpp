@@ -51,6 +51,8 @@ void check_options(const RenderOptions& o) {
   // At most 1 TiB (2^20 MiB): the byte count must stay exact in the size checks it feeds.
   if (!(o.list_budget_mib >= 1 && o.list_budget_mib <= 1048576))
     throw Error(fmt::format("--list-budget must be in 1..1048576 MiB, got {}", o.list_budget_mib));
+  if (!(o.layer_budget_mib >= 1 && o.layer_budget_mib <= 1048576))
+    throw Error(fmt::format("--layer-budget must be in 1..1048576 MiB, got {}", o.layer_budget_mib));
   if (o.samples != 1 && o.samples != 4 && o.samples != 9 && o.samples != 16)
     throw Error(fmt::format("--samples must be 1, 4, 9 or 16 (a square supersampling grid), got {}", o.samples));
   const ReliabilityParams& p = o.reliability;

@@ -102,7 +102,9 @@ struct Renderer::Impl {
         stats.walk_cells += c.walk_cells;
         const ScanTriangles& t = g.triangles[layer][static_cast<size_t>(level)];
         const size_t before = stats.triangles;
+        const int first = static_cast<int>(cmds.size());
         add_tile_runs(t, c.tiles, cmds, stats.triangles);
+        d.scan_commands.emplace_back(first, static_cast<int>(cmds.size()) - first);
         spdlog::debug("scan {}: level {} of {}, {} of {} triangles in view", s, level, g.levels,
                       stats.triangles - before, t.index_count / 3);
       }
@@ -230,10 +232,35 @@ struct Renderer::Impl {
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_GREATER);
     glDepthMask(GL_TRUE);
-    const gpu::Program& geometry = composite
-        ? scan_program(shaders, "PASS_FRONT")
-        : scan_program(shaders, "PASS_DIRECT", {fmt::format("DIRECT_MODE {}", direct)});
-    for (const GroupDraw& d : f.draws) draw_group(f, geometry, d);
+    // best / blend with the passes compositor in one geometry pass: when every drawn scan has a
+    // layer, each is drawn into its own (its nearest front-facing fragment per supersample) and
+    // the front is the nearest of them; the compositor then ranks the same layers (compositor.cpp).
+    int drawn = 0;
+    for (const GroupDraw& d : f.draws) drawn += d.count;
+    stats.layers_fit =
+        composite && opts.mode != Mode::Xray && drawn > 0 && drawn <= targets.layers_that_fit(opts.layer_budget_mib);
+    f.layers_drawn = stats.layers_fit &&
+                     (opts.compositor == Compositor::Passes || opts.compositor == Compositor::Auto);
+    if (f.layers_drawn) {
+      targets.ensure_layers(drawn, opts.layer_budget_mib);
+      clear_layers(f, drawn);
+      for (const GroupDraw& d : f.draws) draw_layers(f, d, 0, d.count, d.offset);
+      glDisable(GL_DEPTH_TEST);
+      glBindFramebuffer(GL_DRAW_FRAMEBUFFER, targets.geometry.id());
+      const gpu::Program& p = shaders.get({"fullscreen.vert.glsl", "layers_front.frag.glsl"});
+      glBindTextureUnit(10, targets.layers.id());
+      p.use();
+      p.set("u_layer_count", drawn);
+      glUniformMatrix4fv(glGetUniformLocation(p.id(), "u_world_from_clip"), 1, GL_FALSE, f.world_from_clip);
+      glUniform2f(glGetUniformLocation(p.id(), "u_target_size"), static_cast<float>(w * ss), static_cast<float>(h * ss));
+      glBindVertexArray(vao.id());
+      glDrawArrays(GL_TRIANGLES, 0, 3);
+    } else {
+      const gpu::Program& geometry = composite
+          ? scan_program(shaders, "PASS_FRONT")
+          : scan_program(shaders, "PASS_DIRECT", {fmt::format("DIRECT_MODE {}", direct)});
+      for (const GroupDraw& d : f.draws) draw_group(f, geometry, d);
+    }
 
     if (color_pass && opts.mode != Mode::Xray) {
       glDisable(GL_DEPTH_TEST);
@@ -258,7 +285,7 @@ struct Renderer::Impl {
         covered_pending = true;
         // auto needs the count now (a wait for the colour pass); otherwise it is read only if
         // someone asks for the frame's stats, after the frame.
-        if (opts.compositor == Compositor::Auto) read_covered();
+        if (opts.compositor == Compositor::Auto && !f.layers_drawn) read_covered();
       }
       glDepthMask(GL_TRUE);
     }

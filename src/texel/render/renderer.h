@@ -47,6 +47,10 @@ struct RenderOptions {
   // The lists compositor's node memory may grow to this (MiB); beyond it a frame fails with an
   // error rather than dropping fragments.
   double list_budget_mib = 2048;
+  // The passes compositor's per-scan layers (20 bytes per supersample and scan) may take this
+  // (MiB): when every drawn scan fits, best / blend take one geometry pass; beyond it the scans
+  // are drawn a second time, a batch of layers at a time.
+  double layer_budget_mib = 1024;
 };
 
 // Throws texel::Error (one line) for values out of range. Renderer::render calls it too.
@@ -69,6 +73,7 @@ struct FrameStats {
   size_t triangles = 0;         // triangles submitted
   size_t covered_samples = 0;   // best / blend: supersamples with a front (counted by the colour pass)
   double walk_cells = 0;        // the drawn scans' ScanChoice::walk_cells, summed (choose_compositor)
+  bool layers_fit = false;      // best / blend: every drawn scan fits a passes layer (one geometry pass)
   std::vector<int> levels;      // per scan: LOD level drawn, -1 when not drawn
   size_t list_nodes = 0;        // lists: fragments stored (0 for the other compositors)
   size_t list_capacity = 0;     // lists: nodes the buffer holds
