@@ -57,15 +57,6 @@ void accumulation_state(Mode mode) {
   }
 }
 
-void clear_layers(const Frame& f, int n) {
-  FrameTargets& t = f.targets;
-  const GLuint zero[4] = {0, 0, 0, 0};
-  const float depth_far = 0;
-  const int sw = t.w * t.ss, sh = t.h * t.ss;
-  glClearTexSubImage(t.layers.id(), 0, 0, 0, 0, sw, sh, n, GL_RGBA_INTEGER, GL_UNSIGNED_INT, zero);
-  glClearTexSubImage(t.layers_depth.id(), 0, 0, 0, 0, sw, sh, n, GL_DEPTH_COMPONENT, GL_FLOAT, &depth_far);
-}
-
 void draw_layers(const Frame& f, const GroupDraw& d, int first, int n, int layer_base) {
   if (n <= 0 || d.commands == 0) return;
   FrameTargets& t = f.targets;
@@ -76,9 +67,15 @@ void draw_layers(const Frame& f, const GroupDraw& d, int first, int n, int layer
   glDepthMask(GL_TRUE);
   f.scans.bind(*d.group);
   scan_program(f.shaders, "PASS_LAYER").use();
+  const GLuint none[4] = {0, 0, 0, 0};  // t = 0: no fragment
+  const float depth_far = 0;
   for (int k = 0; k < n; ++k) {
     glNamedFramebufferTextureLayer(t.layer_fbo.id(), GL_COLOR_ATTACHMENT0, t.layers.id(), 0, layer_base + k);
     glNamedFramebufferTextureLayer(t.layer_fbo.id(), GL_DEPTH_ATTACHMENT, t.layers_depth.id(), 0, layer_base + k);
+    // A framebuffer clear, not glClearTexSubImage: llvmpipe clears a bound target tile by tile
+    // as it draws (the texture clear cost ~10 % of a room frame).
+    glClearNamedFramebufferuiv(t.layer_fbo.id(), GL_COLOR, 0, none);
+    glClearNamedFramebufferfv(t.layer_fbo.id(), GL_DEPTH, 0, &depth_far);
     const auto [cmd, count] = d.scan_commands[static_cast<size_t>(first + k)];
     draw_commands(f, d, cmd, count);
   }
@@ -114,7 +111,6 @@ void accumulate_by_geometry(const Frame& f, const GroupDraw& d) {
   const int batch = f.targets.ensure_layers(d.count, f.opts.layer_budget_mib);
   for (int b = 0; b < d.count; b += batch) {
     const int n = std::min(batch, d.count - b);
-    clear_layers(f, n);
     draw_layers(f, d, b, n, 0);
     composite_layers(f, d, b, n, 0);
   }

@@ -40,10 +40,9 @@ Compositor choose_compositor(const FrameStats& frame);
 // a full-screen pass ranks each batch's layers against the front (layers.frag.glsl).
 void accumulate_by_geometry(const Frame& f, const GroupDraw& d);
 
-// The per-scan layers (FrameTargets::ensure_layers): the first n cleared; group d's drawn scans
-// [first, first + n) drawn, scan first + k into layer layer_base + k (its nearest front-facing
-// fragment per supersample: back faces discarded, the layer's own depth test).
-void clear_layers(const Frame& f, int n);
+// The per-scan layers (FrameTargets::ensure_layers): group d's drawn scans [first, first + n),
+// scan first + k cleared and drawn into layer layer_base + k (its nearest front-facing fragment
+// per supersample: back faces discarded, the layer's own depth test).
 void draw_layers(const Frame& f, const GroupDraw& d, int first, int n, int layer_base);
 
 }  // namespace texel::render

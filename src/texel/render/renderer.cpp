@@ -243,7 +243,6 @@ struct Renderer::Impl {
                      (opts.compositor == Compositor::Passes || opts.compositor == Compositor::Auto);
     if (f.layers_drawn) {
       targets.ensure_layers(drawn, opts.layer_budget_mib);
-      clear_layers(f, drawn);
       for (const GroupDraw& d : f.draws) draw_layers(f, d, 0, d.count, d.offset);
       glDisable(GL_DEPTH_TEST);
       glBindFramebuffer(GL_DRAW_FRAMEBUFFER, targets.geometry.id());
