@@ -4,11 +4,16 @@
 #include "scan_common.glsl"
 #include "scan_textures.glsl"
 #include "composite.glsl"
+#include "octahedral.glsl"
 
 uniform int u_list_offset;  // the batch: draw-list entries [offset, offset + count)
 uniform int u_list_count;
 uniform int u_layer_base;  // the layer of entry u_list_offset
-layout(binding = 10) uniform usampler2DArray u_layers;  // t (0 = none), normal x, y | z, a_t (half floats)
+layout(binding = 10) uniform usampler2DArray u_layers;  // octahedral normal (snorm16 x 2), triangle
+layout(binding = 11) uniform sampler2DArray u_layer_depth;  // reverse z: near / t, 0 = no fragment
+uniform float u_near;
+
+layout(binding = 9) uniform samplerBuffer u_triangle_a_t;  // a_t per surviving triangle (scan.frag.glsl)
 
 #include "accumulation_out.glsl"
 
@@ -21,23 +26,35 @@ void main() {
   float z_per_m = -(mat3(u_frame.view_from_world) * dir).z;  // z-depth per metre along the ray
   float best_w = 0.0, sum_w = 0.0;
   vec3 best_c = vec3(0.0), sum_c = vec3(0.0);
+  int best_id = -1;
+  vec3 best_q = vec3(0.0);
+  float best_t = 0.0;
   for (int k = 0; k < u_list_count; ++k) {
-    uvec4 d = texelFetch(u_layers, ivec3(px, u_layer_base + k), 0);
-    float t = uintBitsToFloat(d.x);
-    if (!(t > 0.0)) continue;
+    float depth = texelFetch(u_layer_depth, ivec3(px, u_layer_base + k), 0).r;
+    if (!(depth > 0.0)) continue;
+    float t = u_near / depth;
     int id = u_draw_list[u_list_offset + k];
     vec3 q = eye + dir * (t / z_per_m);
     if (!range_compliant(front, id, q, t)) continue;  // before the normal's unpacking
-    vec2 zt = unpackHalf2x16(d.z);
-    float w = compliant_weight(id, q, normalize(vec3(unpackHalf2x16(d.y), zt.x)), zt.y);
+    uvec2 d = texelFetch(u_layers, ivec3(px, u_layer_base + k), 0).xy;
+    float a_t = texelFetch(u_triangle_a_t, int(d.y)).r;
+    float w = compliant_weight(id, q, oct_decode(unpackSnorm2x16(d.x)), a_t);
     if (!(w > 0.0)) continue;
-    vec3 col = scan_color(id, q, t);
+#ifdef BEST
     if (w > best_w) {  // ties keep the earlier scan, as the depth test on w across batches
       best_w = w;
-      best_c = col;
+      best_id = id;
+      best_q = q;
+      best_t = t;
     }
+#else
+    vec3 col = scan_color(id, q, t);
     sum_w += w;
     sum_c += w * col;
+#endif
   }
+#ifdef BEST
+  if (best_id >= 0) best_c = scan_color(best_id, best_q, best_t);  // the winner's colour alone
+#endif
   write_accumulation(best_c, best_w, sum_c, sum_w);
 }

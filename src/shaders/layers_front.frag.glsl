@@ -3,27 +3,27 @@
 // fragments, written as the front pass writes it (scan.frag.glsl PASS_FRONT). Ties keep the
 // earlier scan, as the front pass's depth test does.
 #include "scan_common.glsl"
+#include "octahedral.glsl"
 
 uniform int u_layer_count;       // layer k holds draw-list entry k
 uniform mat4 u_world_from_clip;  // inverse of the frame's clip_from_world
 uniform vec2 u_target_size;      // supersampled target size
-layout(binding = 10) uniform usampler2DArray u_layers;  // t (0 = none), normal x, y | z, a_t (half floats)
+layout(binding = 10) uniform usampler2DArray u_layers;  // octahedral normal (snorm16 x 2), triangle
+layout(binding = 11) uniform sampler2DArray u_layer_depth;  // reverse z: near / t, 0 = no fragment
+uniform float u_near;
 
 layout(location = 0) out vec4 f_g0;  // world point, z-depth
 layout(location = 1) out vec4 f_g1;  // unit normal, scan index
 
 void main() {
   ivec2 px = ivec2(gl_FragCoord.xy);
-  float best_t = 3.0e38;
+  float best_depth = 0.0;  // the nearest: the largest reverse-z depth
   int best_k = -1;
-  uvec4 best_d = uvec4(0u);
   for (int k = 0; k < u_layer_count; ++k) {
-    uvec4 d = texelFetch(u_layers, ivec3(px, k), 0);
-    float t = uintBitsToFloat(d.x);
-    if (t > 0.0 && t < best_t) {
-      best_t = t;
+    float depth = texelFetch(u_layer_depth, ivec3(px, k), 0).r;
+    if (depth > best_depth) {
+      best_depth = depth;
       best_k = k;
-      best_d = d;
     }
   }
   if (best_k < 0) discard;
@@ -33,6 +33,7 @@ void main() {
   vec3 eye = u_frame.eye.xyz;
   vec3 dir = normalize(far.xyz / far.w - eye);
   float z_per_m = -(mat3(u_frame.view_from_world) * dir).z;
-  f_g0 = vec4(eye + dir * (best_t / z_per_m), best_t);
-  f_g1 = vec4(normalize(vec3(unpackHalf2x16(best_d.y), unpackHalf2x16(best_d.z).x)), float(u_draw_list[best_k]));
+  float t = u_near / best_depth;
+  f_g0 = vec4(eye + dir * (t / z_per_m), t);
+  f_g1 = vec4(oct_decode(unpackSnorm2x16(texelFetch(u_layers, ivec3(px, best_k), 0).x)), float(u_draw_list[best_k]));
 }

@@ -12,6 +12,9 @@
 #ifdef PASS_LIST
 #include "fragment_list.glsl"
 #endif
+#ifdef PASS_LAYER
+#include "octahedral.glsl"
+#endif
 
 in Fragment {
   vec3 world;
@@ -31,7 +34,7 @@ float triangle_a_t() { return texelFetch(u_triangle_a_t, f_in.triangle_base + gl
 #if defined(PASS_LIST)
 // No colour output: the fragment goes into its pixel's list.
 #elif defined(PASS_LAYER)
-layout(location = 0) out uvec4 f_layer;  // t, normal (x, y | z, a_t as half floats), 0
+layout(location = 0) out uvec2 f_layer;  // octahedral normal (snorm16 x 2), triangle (a_t's index)
 #else
 layout(location = 0) out vec4 f_g0;  // world point, z-depth
 layout(location = 1) out vec4 f_g1;  // unit normal, scan index
@@ -54,8 +57,11 @@ void main() {
 #if defined(PASS_LIST)
   list_append(ivec2(gl_FragCoord.xy), t, n, scan_color(id, q, t), triangle_a_t(), id);
 #elif defined(PASS_LAYER)
+  // Every scan's fragments are shaded here (each layer has its own depth test), so a fragment
+  // writes 12 bytes: the depth (t = near / depth) and this; a_t is fetched by the ranking, for
+  // the fragments that comply.
   if (dot(n, u_frame.eye.xyz - q) <= 0.0) discard;  // back-facing, as in the front pass
-  f_layer = uvec4(floatBitsToUint(t), packHalf2x16(n.xy), packHalf2x16(vec2(n.z, triangle_a_t())), 0u);
+  f_layer = uvec2(packSnorm2x16(oct_encode(n)), uint(f_in.triangle_base + gl_PrimitiveID));
 #else
 #ifdef PASS_FRONT
   if (dot(n, u_frame.eye.xyz - q) <= 0.0) discard;  // back-facing: n.v <= 0

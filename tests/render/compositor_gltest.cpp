@@ -233,7 +233,17 @@ TEST(Compositors, PassesInBatchesGivesTheOnePassImage) {
     size_t alpha_diff = 0;  // the same front: the same coverage
     for (size_t i = 3; i < one.rgba.data.size(); i += 4) alpha_diff += one.rgba.data[i] != batched.rgba.data[i];
     EXPECT_EQ(alpha_diff, 0u) << render::to_string(mode);
+    // A GPU with little memory free: batches (the budget is three quarters of what is free, the
+    // layers held counting as free), not an out-of-memory error.
+    o.layer_budget_mib = 1024;
+    r.render(v, o);  // three layers held
+    setenv("TEXEL_GPU_MEMORY_MIB", "0.5", 1);
+    const auto small = r.render(v, o);
+    unsetenv("TEXEL_GPU_MEMORY_MIB");
+    EXPECT_FALSE(r.last_frame().layers_fit);
+    EXPECT_GE(psnr_rgb(one.rgba, small.rgba), 60.0) << render::to_string(mode);
     o.compositor = Compositor::Auto;  // beyond the layers: the cost model's pick
+    o.layer_budget_mib = 1;
     r.render(v, o);
     EXPECT_EQ(r.last_frame().compositor, render::choose_compositor(r.last_frame().triangles, r.last_frame().covered_samples,
                                                                    r.last_frame().scans_drawn, r.last_frame().walk_cells));

@@ -18,6 +18,7 @@ set(TEXEL_SHADERS
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/layers_front.frag.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/color.frag.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/resolve.frag.glsl
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/octahedral.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/fragment_list.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/lists.frag.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/false_color.glsl

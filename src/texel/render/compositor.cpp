@@ -4,6 +4,7 @@
 
 #include "texel/core/error.h"
 #include "texel/render/fragment_lists.h"
+#include "texel/render/view_math.h"
 
 namespace texel::render {
 
@@ -91,8 +92,10 @@ void composite_layers(const Frame& f, const GroupDraw& d, int first, int n, int 
   glBindFramebuffer(GL_DRAW_FRAMEBUFFER, f.targets.accumulation.id());
   accumulation_state(f.opts.mode);
   f.scans.bind(*d.group);
-  glBindTextureUnit(10, f.targets.layers.id());
+  const GLuint layers[2] = {f.targets.layers.id(), f.targets.layers_depth.id()};
+  glBindTextures(10, 2, layers);
   composite.use();
+  composite.set("u_near", static_cast<float>(kNearPlane));
   composite.set("u_list_offset", d.offset + first);
   composite.set("u_list_count", n);
   composite.set("u_layer_base", layer_base);

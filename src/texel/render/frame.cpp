@@ -86,27 +86,32 @@ void FrameTargets::ensure(int width, int height, int samples_per_axis) {
 }
 
 int FrameTargets::layers_that_fit(double budget_mib) const {
-  // 16 bytes (RGBA32UI) + 4 (depth) per supersample and layer. The budget bounds a batch: more
+  // 8 bytes (RG32UI) + 4 (depth) per supersample and layer. The budget bounds a batch: more
   // scans than fit are composited a batch at a time (the front pass gives every batch its front).
-  const auto budget = static_cast<int64_t>(budget_mib * 1048576.0);
-  const int64_t per_layer = int64_t{w} * ss * h * ss * 20;
-  GLint max_layers = 256;
-  glGetIntegerv(GL_MAX_ARRAY_TEXTURE_LAYERS, &max_layers);
-  // llvmpipe creates no texture over 2 GiB: the RGBA32UI array stays below it.
-  const int64_t by_texture = ((int64_t{1} << 31) - 1) / std::max<int64_t>(1, per_layer / 20 * 16);
-  return static_cast<int>(std::clamp<int64_t>(std::min(budget / std::max<int64_t>(1, per_layer), by_texture), 1, max_layers));
+  const int64_t per_layer = std::max<int64_t>(1, int64_t{w} * ss * h * ss * 12);
+  auto budget = static_cast<int64_t>(budget_mib * 1048576.0);
+  const gpu::Limits l = gpu::query_limits();
+  // Within three quarters of the memory free (the layers held now count as free): a small GPU
+  // gets batches, not an out-of-memory error.
+  if (l.free_bytes) budget = std::min(budget, (*l.free_bytes + per_layer * layer_count) / 4 * 3);
+  // llvmpipe creates no texture over 2 GiB: the RG32UI array stays below it.
+  const int64_t by_texture = ((int64_t{1} << 31) - 1) / std::max<int64_t>(1, per_layer / 12 * 8);
+  const int64_t most = std::max(1, l.max_array_layers);
+  return static_cast<int>(std::clamp<int64_t>(std::min(budget / per_layer, by_texture), 1, most));
 }
 
 int FrameTargets::ensure_layers(int wanted, double budget_mib) {
   const int sw = w * ss, sh = h * ss;
-  const int64_t per_layer = int64_t{sw} * sh * 20;
   const int fit = layers_that_fit(budget_mib);
   const int n = std::clamp(wanted, 1, fit);
   if (n <= layer_count && layer_count <= fit) return layer_count;
-  gpu::check_fits(per_layer * n, fmt::format("the passes compositor's {} scan layers", n).c_str());
+  // layers_that_fit kept n within the memory free; an allocation that fails anyway leaves the
+  // framebuffer incomplete (check_complete).
   layer_count = 0;  // not valid until made
+  layers = {};
+  layers_depth = {};
   layers = gpu::make_texture(GL_TEXTURE_2D_ARRAY);
-  glTextureStorage3D(layers.id(), 1, GL_RGBA32UI, sw, sh, n);
+  glTextureStorage3D(layers.id(), 1, GL_RG32UI, sw, sh, n);
   layers_depth = gpu::make_texture(GL_TEXTURE_2D_ARRAY);
   glTextureStorage3D(layers_depth.id(), 1, GL_DEPTH_COMPONENT32F, sw, sh, n);
   for (GLuint t : {layers.id(), layers_depth.id()}) {

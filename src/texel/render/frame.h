@@ -23,7 +23,8 @@ struct FrameTargets {
   gpu::Texture out_color, out_depth;
   gpu::Framebuffer geometry, color, accumulation, output;  // color: g2 alone (the colour pass)
   // The passes compositor's per-scan layers (compositor.cpp): each drawn scan's nearest
-  // front-facing fragment per supersample, (t, normal, a_t) packed, with its own depth buffer.
+  // front-facing fragment per supersample: normal and triangle packed (RG32UI), and its own depth
+  // buffer, which gives t (reverse z: depth = near / t).
   gpu::Texture layers, layers_depth;
   gpu::Framebuffer layer_fbo;
   int layer_count = 0;

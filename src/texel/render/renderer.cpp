@@ -247,9 +247,11 @@ struct Renderer::Impl {
       glDisable(GL_DEPTH_TEST);
       glBindFramebuffer(GL_DRAW_FRAMEBUFFER, targets.geometry.id());
       const gpu::Program& p = shaders.get({"fullscreen.vert.glsl", "layers_front.frag.glsl"});
-      glBindTextureUnit(10, targets.layers.id());
+      const GLuint layers[2] = {targets.layers.id(), targets.layers_depth.id()};
+      glBindTextures(10, 2, layers);
       p.use();
       p.set("u_layer_count", drawn);
+      p.set("u_near", static_cast<float>(kNearPlane));
       glUniformMatrix4fv(glGetUniformLocation(p.id(), "u_world_from_clip"), 1, GL_FALSE, f.world_from_clip);
       glUniform2f(glGetUniformLocation(p.id(), "u_target_size"), static_cast<float>(w * ss), static_cast<float>(h * ss));
       glBindVertexArray(vao.id());

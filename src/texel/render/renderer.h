@@ -47,7 +47,7 @@ struct RenderOptions {
   // The lists compositor's node memory may grow to this (MiB); beyond it a frame fails with an
   // error rather than dropping fragments.
   double list_budget_mib = 2048;
-  // The passes compositor's per-scan layers (20 bytes per supersample and scan) may take this
+  // The passes compositor's per-scan layers (12 bytes per supersample and scan) may take this
   // (MiB): when every drawn scan fits, best / blend take one geometry pass; beyond it the scans
   // are drawn a second time, a batch of layers at a time.
   double layer_budget_mib = 1024;
