@@ -31,6 +31,15 @@ bool read_front(ivec2 px, out Front f) {
   return true;
 }
 
+// The front of (super)pixel px and the eye ray through it: unit direction, z-depth per metre
+// along it (to turn a ray parameter into t). False where nothing is in front.
+bool read_front_ray(ivec2 px, out Front f, out vec3 dir, out float z_per_m) {
+  if (!read_front(px, f)) return false;
+  dir = normalize(f.p - u_frame.eye.xyz);
+  z_per_m = -(mat3(u_frame.view_from_world) * dir).z;
+  return true;
+}
+
 // The terms of scan `id`'s fragment at world point q with unit normal n: (a_n, a_p, a_r, n.v).
 vec4 fragment_terms(int id, vec3 q, vec3 n) {
   vec3 v = normalize(u_frame.eye.xyz - q);

@@ -20,10 +20,10 @@ layout(binding = 9) uniform samplerBuffer u_triangle_a_t;  // a_t per surviving 
 void main() {
   ivec2 px = ivec2(gl_FragCoord.xy);
   Front front;
-  if (!read_front(px, front)) discard;
+  vec3 dir;
+  float z_per_m;
+  if (!read_front_ray(px, front, dir, z_per_m)) discard;
   vec3 eye = u_frame.eye.xyz;
-  vec3 dir = normalize(front.p - eye);
-  float z_per_m = -(mat3(u_frame.view_from_world) * dir).z;  // z-depth per metre along the ray
   float best_w = 0.0, sum_w = 0.0;
   vec3 best_c = vec3(0.0), sum_c = vec3(0.0);
   int best_id = -1;

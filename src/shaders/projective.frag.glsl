@@ -237,11 +237,10 @@ void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_l
 void main() {
   ivec2 px = ivec2(gl_FragCoord.xy);
   Front front;
-  if (!read_front(px, front)) discard;
+  vec3 dir;
+  float z_per_m;
+  if (!read_front_ray(px, front, dir, z_per_m)) discard;
   vec3 eye = u_frame.eye.xyz;
-  vec3 dir = normalize(front.p - eye);
-  // z-depth per metre along the eye ray, to turn a ray parameter into t.
-  float z_per_m = -(mat3(u_frame.view_from_world) * dir).z;
   float s_front = front.t / z_per_m;
   for (int k = 0; k < u_list_count; ++k) {
     int id = u_draw_list[u_list_offset + k];

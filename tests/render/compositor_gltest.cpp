@@ -222,7 +222,7 @@ TEST(Compositors, PassesInBatchesGivesTheOnePassImage) {
     o.compositor = Compositor::Passes;
     const auto one = r.render(v, o);
     EXPECT_TRUE(r.last_frame().layers_fit);
-    o.layer_budget_mib = 1;  // 128x96 at 4 samples: 0.94 MiB per layer
+    o.layer_budget_mib = 1;  // 128x96 at 4 samples: 0.56 MiB per layer
     const auto batched = r.render(v, o);
     EXPECT_FALSE(r.last_frame().layers_fit);
     EXPECT_EQ(r.last_frame().compositor, Compositor::Passes);
