@@ -69,6 +69,7 @@ void main() {
   int front_k = -1;
   vec3 normals[LIST_MAX];
   int scans[LIST_MAX];
+  uvec2 met = uvec2(0u);  // scans 0..63 met so far, as bits; later scans by a search of scans[]
   for (int k = 0; k < n; ++k) {
     normals[k] = oct_decode(unpackSnorm2x16(imageLoad(u_nodes, int(ids[k])).y));
     vec3 q = eye + dir * (ts[k] / z_per_m);
@@ -76,7 +77,13 @@ void main() {
     if (!(dot(normals[k], eye - q) > 0.0)) continue;
     int id = int(imageLoad(u_links, int(ids[k])).y);
     bool nearer = false;
-    for (int j = 0; j < k; ++j) nearer = nearer || scans[j] == id;
+    if (id < 64) {
+      uint bit = 1u << uint(id & 31);
+      nearer = (met[id >> 5] & bit) != 0u;
+      met[id >> 5] |= bit;
+    } else {
+      for (int j = 0; j < k; ++j) nearer = nearer || scans[j] == id;
+    }
     if (!nearer) scans[k] = id;
     if (front_k < 0) front_k = k;
   }

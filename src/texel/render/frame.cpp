@@ -51,6 +51,8 @@ void FrameTargets::ensure(int width, int height, int samples_per_axis) {
                             size, sw, sh, int64_t{sw} * sh * 16 / 1048576.0));
   w = h = ss = 0;  // not valid until every target is made
   layer_count = 0;  // the layers follow the size (ensure_layers)
+  layers = {};
+  layers_depth = {};
   g0 = target(GL_RGBA32F, sw, sh);
   g1 = target(GL_RGBA16F, sw, sh);
   g2 = target(GL_RGBA16F, sw, sh);
