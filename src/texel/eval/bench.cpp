@@ -165,7 +165,7 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
   json modes = json::object();
   Progress progress("bench", opts.modes.size() * 2);
   for (Mode m : opts.modes) {
-    json comps = json::object(), lists;
+    json comps = json::object(), lists, layers;
     size_t triangles = 0, covered = 0;
     int scans_drawn = 0;
     double walk_cells = 0;
@@ -202,6 +202,10 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
                  {"bytes_per_pixel", st.list_bytes / px},
                  {"max_fragments", st.list_max_fragments}};
       }
+      if (c == Compositor::Passes && uses_compositor(m)) {
+        const double px = double(view.intrinsics.w) * view.intrinsics.h;
+        layers = {{"one_geometry_pass", st.layers_fit}, {"bytes", st.layer_bytes}, {"bytes_per_pixel", st.layer_bytes / px}};
+      }
       triangles = st.triangles;
       covered = st.covered_samples;
       scans_drawn = st.scans_drawn;
@@ -218,6 +222,7 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
       modes[render::to_string(m)]["walk_cells"] = nullptr;
     }
     if (!lists.is_null()) modes[render::to_string(m)]["lists"] = lists;
+    if (!layers.is_null()) modes[render::to_string(m)]["passes_layers"] = layers;
     if (uses_compositor(m))  // what --compositor auto (the default) runs for this frame
       modes[render::to_string(m)]["auto"] = render::to_string(
           render::choose_compositor(renderer.last_frame()));
@@ -261,6 +266,11 @@ std::string format_bench(const json& j) {
       picks = fmt::format(", auto runs {}", m["auto"].get<std::string>());
     s += fmt::format("{:<12} {:8.2f} ms  x{:.2f} default  ({} ms), {} triangles{}\n", name, m["frame_ms"].get<double>(),
                      m["ratio_to_default"].get<double>(), comps.substr(1), m.value("triangles", size_t{0}), picks);
+    if (m.contains("passes_layers"))
+      s += fmt::format("{:<12} passes: {}, layers {:.1f} bytes / pixel\n", "",
+                       m["passes_layers"]["one_geometry_pass"].get<bool>() ? "one geometry pass"
+                                                                           : "front pass, then layers in batches",
+                       m["passes_layers"]["bytes_per_pixel"].get<double>());
     if (m.contains("lists"))
       s += fmt::format("{:<12} lists: {:.2f} fragments / pixel, {:.1f} bytes / pixel, at most {} in one supersample\n", "",
                        m["lists"]["nodes_per_pixel"].get<double>(), m["lists"]["bytes_per_pixel"].get<double>(),

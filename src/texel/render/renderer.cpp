@@ -303,6 +303,8 @@ struct Renderer::Impl {
       stats.compositor = c;
       if (c == Compositor::Lists) lists->accumulate(f);
       else make_compositor(c)->accumulate(f);
+      if (c == Compositor::Passes)
+        stats.layer_bytes = size_t(targets.layer_count) * size_t(w * ss) * size_t(h * ss) * 12;
       glDisable(GL_BLEND);
     }
 

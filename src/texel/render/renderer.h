@@ -74,6 +74,7 @@ struct FrameStats {
   size_t covered_samples = 0;   // best / blend: supersamples with a front (counted by the colour pass)
   double walk_cells = 0;        // the drawn scans' ScanChoice::walk_cells, summed (choose_compositor)
   bool layers_fit = false;      // best / blend: every drawn scan fits a passes layer (one geometry pass)
+  size_t layer_bytes = 0;       // passes: the per-scan layers held (0 for the other compositors)
   std::vector<int> levels;      // per scan: LOD level drawn, -1 when not drawn
   size_t list_nodes = 0;        // lists: fragments stored (0 for the other compositors)
   size_t list_capacity = 0;     // lists: nodes the buffer holds
