@@ -15,7 +15,7 @@ class PassesCompositor final : public CompositorPass {
   void accumulate(const Frame& f) override {
     int most = 0;
     for (const GroupDraw& d : f.draws) most = std::max(most, d.count);
-    f.targets.ensure_layers(most, f.opts.layer_budget_mib);  // once, for the largest group
+    f.targets.ensure_layers(most, f.layers_fit);  // once, for the largest group
     for (const GroupDraw& d : f.draws) accumulate_by_geometry(f, d);
   }
 };
@@ -111,7 +111,7 @@ void accumulate_by_geometry(const Frame& f, const GroupDraw& d) {
     composite_layers(f, d, 0, d.count, d.offset);
     return;
   }
-  const int batch = f.targets.ensure_layers(d.count, f.opts.layer_budget_mib);
+  const int batch = f.targets.ensure_layers(d.count, f.layers_fit);
   for (int b = 0; b < d.count; b += batch) {
     const int n = std::min(batch, d.count - b);
     draw_layers(f, d, b, n, 0);

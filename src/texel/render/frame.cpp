@@ -102,9 +102,8 @@ int FrameTargets::layers_that_fit(double budget_mib) const {
   return static_cast<int>(std::clamp<int64_t>(std::min(budget / per_layer, by_texture), 1, most));
 }
 
-int FrameTargets::ensure_layers(int wanted, double budget_mib) {
+int FrameTargets::ensure_layers(int wanted, int fit) {
   const int sw = w * ss, sh = h * ss;
-  const int fit = layers_that_fit(budget_mib);
   const int n = std::clamp(wanted, 1, fit);
   if (n <= layer_count && layer_count <= fit) return layer_count;
   // layers_that_fit kept n within the memory free; an allocation that fails anyway leaves the

@@ -29,9 +29,9 @@ struct FrameTargets {
   gpu::Framebuffer layer_fbo;
   int layer_count = 0;
   void ensure(int width, int height, int samples_per_axis);
-  // Layers for up to `wanted` scans at once within budget_mib; returns how many there are (at
-  // least 1).
-  int ensure_layers(int wanted, double budget_mib);
+  // Layers for up to `wanted` scans at once, at most `fit` (layers_that_fit, once per frame);
+  // returns how many there are (at least 1).
+  int ensure_layers(int wanted, int fit);
   // How many layers budget_mib allows at the current size (at least 1).
   int layers_that_fit(double budget_mib) const;
 };
@@ -81,6 +81,7 @@ struct Frame {
   FrameStats* stats = nullptr;  // what the frame did (compositors add theirs)
   float world_from_clip[16] = {};  // inverse of the frame's clip_from_world (column-major)
   bool layers_drawn = false;  // every drawn scan is in its layer (draw-list index), the front made from them
+  int layers_fit = 1;  // best / blend: FrameTargets::layers_that_fit for this frame (queried once)
 };
 
 // The scan geometry program (vertex + fragment; the discontinuity test ran at upload) for a pass.

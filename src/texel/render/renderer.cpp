@@ -235,14 +235,14 @@ struct Renderer::Impl {
     // best / blend with the passes compositor in one geometry pass: when every drawn scan has a
     // layer, each is drawn into its own (its nearest front-facing fragment per supersample) and
     // the front is the nearest of them; the compositor then ranks the same layers (compositor.cpp).
-    int drawn = 0;
-    for (const GroupDraw& d : f.draws) drawn += d.count;
-    stats.layers_fit =
-        composite && opts.mode != Mode::Xray && drawn > 0 && drawn <= targets.layers_that_fit(opts.layer_budget_mib);
+    const int drawn = stats.scans_drawn;
+    // One memory query per frame (layers_that_fit reads the free memory).
+    if (composite && opts.mode != Mode::Xray) f.layers_fit = targets.layers_that_fit(opts.layer_budget_mib);
+    stats.layers_fit = composite && opts.mode != Mode::Xray && drawn > 0 && drawn <= f.layers_fit;
     f.layers_drawn = stats.layers_fit &&
                      (opts.compositor == Compositor::Passes || opts.compositor == Compositor::Auto);
     if (f.layers_drawn) {
-      targets.ensure_layers(drawn, opts.layer_budget_mib);
+      targets.ensure_layers(drawn, f.layers_fit);
       for (const GroupDraw& d : f.draws) draw_layers(f, d, 0, d.count, d.offset);
       glDisable(GL_DEPTH_TEST);
       glBindFramebuffer(GL_DRAW_FRAMEBUFFER, targets.geometry.id());
