@@ -23,18 +23,25 @@ in Fragment {
   flat int triangle_base;
 } f_in;
 
-// a_t of every surviving triangle (DESIGN.md §4), computed at upload; gl_PrimitiveID counts the
-// triangles of this scan's draw (it restarts with each draw of a multi-draw).
-// A buffer texture rather than an SSBO: storage blocks may be capped small (128 MiB on llvmpipe),
-// texture buffers hold far more texels, so many scans fit.
+// a_t of the triangle (DESIGN.md §4), computed at upload. A_T_ONE: the draw holds triangles with
+// a_t = 1 only (gpu_scans.h TileSlice), nearly all of them, and reads no gl_PrimitiveID, which
+// llvmpipe makes costly (frame.h draw_group_a_t). Else the a_t buffer holds the triangle's:
+// gl_PrimitiveID counts the triangles of this scan's draw (it restarts with each draw of a
+// multi-draw). A buffer texture rather than an SSBO: storage blocks may be capped small (128 MiB
+// on llvmpipe), texture buffers hold far more texels, so many scans fit.
+#ifdef A_T_ONE
+float triangle_a_t() { return 1.0; }
+uint triangle_a_t_index() { return kAtOne; }
+#else
 layout(binding = 9) uniform samplerBuffer u_triangle_a_t;
-
 float triangle_a_t() { return texelFetch(u_triangle_a_t, f_in.triangle_base + gl_PrimitiveID).r; }
+uint triangle_a_t_index() { return uint(f_in.triangle_base + gl_PrimitiveID); }
+#endif
 
 #if defined(PASS_LIST)
 // No colour output: the fragment goes into its pixel's list.
 #elif defined(PASS_LAYER)
-layout(location = 0) out uvec2 f_layer;  // octahedral normal (snorm16 x 2), triangle (a_t's index)
+layout(location = 0) out uvec2 f_layer;  // octahedral normal (snorm16 x 2), a_t's index (kAtOne: 1)
 #else
 layout(location = 0) out vec4 f_g0;  // world point, z-depth
 layout(location = 1) out vec4 f_g1;  // unit normal, scan index
@@ -61,7 +68,7 @@ void main() {
   // writes 12 bytes: the depth (t = near / depth) and this; a_t is fetched by the ranking, for
   // the fragments that comply.
   if (dot(n, u_frame.eye.xyz - q) <= 0.0) discard;  // back-facing, as in the front pass
-  f_layer = uvec2(packSnorm2x16(oct_encode(n)), uint(f_in.triangle_base + gl_PrimitiveID));
+  f_layer = uvec2(packSnorm2x16(oct_encode(n)), triangle_a_t_index());
 #else
 #ifdef PASS_FRONT
   if (dot(n, u_frame.eye.xyz - q) <= 0.0) discard;  // back-facing: n.v <= 0

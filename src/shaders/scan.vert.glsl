@@ -1,11 +1,11 @@
 // A scan's vertices from its range texture: gl_VertexID is the grid sample (the element buffer
 // holds each level of detail's triangles as grid sample indices, gpu_scans.cpp), a_scan the
-// scan, the base of its triangles in the a_t buffer and the level (one value per draw:
+// scan, the a_t base of its triangles with a_t < 1 and the level (one value per draw:
 // baseInstance = the first tile's row, gpu_scans.h TileSlice). Back-projection as camera.h.
 #include "scan_common.glsl"
 #include "scan_textures.glsl"
 
-layout(location = 0) in ivec4 a_scan;  // scan index, first triangle in u_triangle_a_t, level
+layout(location = 0) in ivec4 a_scan;  // scan index, a_t base of the tile's triangles with a_t < 1, level
 
 out Fragment {
   vec3 world;

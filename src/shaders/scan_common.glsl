@@ -6,6 +6,9 @@ const int kPinhole = 0;
 const int kSpherical = 1;
 const int kXyz = 2;
 
+// In a passes layer, the a_t index of a triangle with a_t = 1 (scan.frag.glsl A_T_ONE).
+const uint kAtOne = 0xffffffffu;
+
 struct ScanGpu {
   mat4 world_from_sensor;
   mat4 sensor_from_world;

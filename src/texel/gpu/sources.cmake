@@ -16,6 +16,9 @@ set(TEXEL_SHADERS
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/projective.frag.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/layers.frag.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/layers_front.frag.glsl
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/layers_composite.frag.glsl
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/layer_targets.glsl
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/layer_rank.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/color.frag.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/resolve.frag.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/octahedral.glsl

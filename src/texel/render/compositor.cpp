@@ -67,7 +67,8 @@ void draw_layers(const Frame& f, const GroupDraw& d, int first, int n, int layer
   glDepthFunc(GL_GREATER);
   glDepthMask(GL_TRUE);
   f.scans.bind(*d.group);
-  scan_program(f.shaders, "PASS_LAYER").use();
+  const gpu::Program& ones = scan_program(f.shaders, "PASS_LAYER", {"A_T_ONE 1"});  // frame.h says why
+  const gpu::Program& rest = scan_program(f.shaders, "PASS_LAYER");
   const GLuint none[4] = {0, 0, 0, 0};  // t = 0: no fragment
   const float depth_far = 0;
   for (int k = 0; k < n; ++k) {
@@ -77,9 +78,39 @@ void draw_layers(const Frame& f, const GroupDraw& d, int first, int n, int layer
     // as it draws (the texture clear cost ~10 % of a room frame).
     glClearNamedFramebufferuiv(t.layer_fbo.id(), GL_COLOR, 0, none);
     glClearNamedFramebufferfv(t.layer_fbo.id(), GL_DEPTH, 0, &depth_far);
-    const auto [cmd, count] = d.scan_commands[static_cast<size_t>(first + k)];
-    draw_commands(f, d, cmd, count);
+    const ScanCommands& sc = d.scan_commands[static_cast<size_t>(first + k)];
+    ones.use();
+    draw_commands(f, d, sc.first[0], sc.count[0]);
+    rest.use();
+    draw_commands(f, d, sc.first[1], sc.count[1]);
   }
+}
+
+namespace {
+
+// A full-screen pass over the layers of every drawn scan (layer k = draw-list entry k).
+void layer_pass(const Frame& f, const gpu::Program& p, int drawn) {
+  const GLuint layers[2] = {f.targets.layers.id(), f.targets.layers_depth.id()};
+  glBindTextures(10, 2, layers);
+  p.use();
+  p.set("u_layer_count", drawn);
+  p.set("u_near", static_cast<float>(kNearPlane));
+  glProgramUniformMatrix4fv(p.id(), p.location("u_world_from_clip"), 1, GL_FALSE, f.world_from_clip);
+  p.set("u_target_size", Eigen::Vector2f(float(f.targets.w * f.targets.ss), float(f.targets.h * f.targets.ss)));
+  glBindVertexArray(f.vao);
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+}
+
+}  // namespace
+
+void front_from_layers(const Frame& f, int drawn) {
+  layer_pass(f, f.shaders.get({"fullscreen.vert.glsl", "layers_front.frag.glsl"}), drawn);
+}
+
+void composite_from_layers(const Frame& f, const GroupDraw& d) {
+  f.scans.bind(*d.group);
+  layer_pass(f, f.shaders.get({"fullscreen.vert.glsl", "layers_composite.frag.glsl"},
+                              {f.opts.mode == Mode::Best ? "BEST" : "BLEND"}), d.count);
 }
 
 namespace {

@@ -45,4 +45,12 @@ void accumulate_by_geometry(const Frame& f, const GroupDraw& d);
 // per supersample: back faces discarded, the layer's own depth test).
 void draw_layers(const Frame& f, const GroupDraw& d, int first, int n, int layer_base);
 
+// After every drawn scan went into its layer (Frame::layers_drawn), into the bound framebuffer:
+// the front surface, g0 and g1, as the front pass would write it (layers_front.frag.glsl)...
+void front_from_layers(const Frame& f, int drawn);
+// ...or, when those scans are all of group d, the whole of best / blend per supersample: g0 and
+// the final colour in g2 (layers_composite.frag.glsl), so the colour pass, the compositor's
+// ranking pass and the accumulation target are not needed.
+void composite_from_layers(const Frame& f, const GroupDraw& d);
+
 }  // namespace texel::render

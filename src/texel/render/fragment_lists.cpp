@@ -111,14 +111,14 @@ class ListsCompositor final : public CompositorPass {
     glNamedBufferSubData(counter_.id(), 0, sizeof zero, &zero);
     const uint32_t stats[2] = {0, 0};
     glNamedBufferSubData(list_stats_.id(), 0, sizeof stats, stats);
-    const gpu::Program& p = scan_program(f.shaders, "PASS_LIST");
-    bind(p.id());
+    bind(scan_program(f.shaders, "PASS_LIST", {"A_T_ONE 1"}).id());  // both variants (draw_group_a_t)
+    bind(scan_program(f.shaders, "PASS_LIST").id());
     GLboolean mask[4];
     glGetBooleanv(GL_COLOR_WRITEMASK, mask);
     glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
     GLboolean depth_test = glIsEnabled(GL_DEPTH_TEST);
     glDisable(GL_DEPTH_TEST);
-    for (const GroupDraw& d : f.draws) draw_group(f, p, d);
+    for (const GroupDraw& d : f.draws) draw_group_a_t(f, "PASS_LIST", {}, d);
     glColorMask(mask[0], mask[1], mask[2], mask[3]);
     if (depth_test) glEnable(GL_DEPTH_TEST);
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_SHADER_IMAGE_ACCESS_BARRIER_BIT | GL_ATOMIC_COUNTER_BARRIER_BIT |

@@ -150,6 +150,18 @@ void draw_group(const Frame& f, const gpu::Program& program, const GroupDraw& d)
   draw_commands(f, d, d.first_command, d.commands);
 }
 
+void draw_group_a_t(const Frame& f, const std::string& pass_define, const std::vector<std::string>& extra,
+                    const GroupDraw& d) {
+  if (d.commands == 0) return;
+  f.scans.bind(*d.group);
+  std::vector<std::string> one = extra;
+  one.push_back("A_T_ONE 1");
+  scan_program(f.shaders, pass_define, one).use();
+  draw_commands(f, d, d.first_command, d.ones_commands);
+  scan_program(f.shaders, pass_define, extra).use();
+  draw_commands(f, d, d.first_command + d.ones_commands, d.commands - d.ones_commands);
+}
+
 void draw_commands(const Frame& f, const GroupDraw& d, int first, int count) {
   if (count == 0) return;
   glVertexArrayElementBuffer(f.scans.vao(), d.group->elements.id());

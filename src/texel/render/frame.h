@@ -42,11 +42,18 @@ struct FrameUniforms {
   float eye[4], view[4], rel_exp[4], rel_tau[4], background[4];
 };
 
+// A drawn scan's commands in the frame's indirect buffer: its triangles with a_t = 1 (part 0) and
+// the rest (part 1; TileSlice).
+struct ScanCommands {
+  int first[2] = {0, 0}, count[2] = {0, 0};
+};
+
 struct GroupDraw {
   const ScanGroup* group = nullptr;
   int offset = 0, count = 0;  // slice of the draw list
   int first_command = 0, commands = 0;  // its scans' commands in the frame's indirect buffer
-  std::vector<std::pair<int, int>> scan_commands;  // per drawn scan (draw-list order): first, count
+  int ones_commands = 0;  // of them the first, every scan's a_t = 1 part; then every scan's rest
+  std::vector<ScanCommands> scan_commands;  // per drawn scan (draw-list order)
 };
 
 // glMultiDrawElementsIndirect's command: one per run of neighbouring tiles in view of a drawn
@@ -87,8 +94,15 @@ struct Frame {
 // The scan geometry program (vertex + fragment; the discontinuity test ran at upload) for a pass.
 const gpu::Program& scan_program(Shaders& shaders, const std::string& pass_define,
                                  const std::vector<std::string>& extra = {});
-// One multi-draw of a group's scans' surviving triangles with `program` (its textures bound).
+// One multi-draw of a group's scans' surviving triangles with `program` (its textures bound), a
+// program that does not read a_t.
 void draw_group(const Frame& f, const gpu::Program& program, const GroupDraw& d);
+// The same with the scan program of pass_define and extra defines, which reads a_t: the triangles
+// with a_t = 1 with its A_T_ONE variant (no gl_PrimitiveID: on llvmpipe a fragment shader that
+// reads it cost the passes layer draw about 280 ms of a 10-scan room frame, 6 M triangles), then
+// the rest with the a_t buffer.
+void draw_group_a_t(const Frame& f, const std::string& pass_define, const std::vector<std::string>& extra,
+                    const GroupDraw& d);
 // The same for the commands [first, first + count) of the frame's indirect buffer (one scan's:
 // GroupDraw::scan_commands), with the group's textures and `program` already bound.
 void draw_commands(const Frame& f, const GroupDraw& d, int first, int count);

@@ -56,31 +56,33 @@ TexelImage untessellable_placeholder(const TexelImage& s) {
   return p;  // theta kept: the scan's own angular pitch
 }
 
-// Sorts one level's triangles (and their a_t) tile after tile, so that each tile, and each run
-// of neighbouring tiles, is one contiguous slice that a draw command with its own a_t base can
-// draw. Returns where each tile's triangles start (tiles + 1 entries).
+// Sorts one level's triangles (and their a_t) into two parts, those with a_t = 1 and the rest
+// (TileSlice), each tile after tile, so that each tile's part, and each run of neighbouring
+// tiles', is one contiguous slice that a draw command with its own a_t base can draw. Returns
+// where each part's tile starts: start[part * tiles + tile], 2 tiles + 1 entries.
 std::vector<size_t> sort_by_tile(LodLevel& lv, int grid_w, const ScanBounds& b) {
   const size_t tiles = b.tile_lo.size(), count = lv.a_t.size();
   const auto w = static_cast<uint32_t>(grid_w);
-  std::vector<int> tile(count);
-  std::vector<size_t> start(tiles + 1, 0);
+  std::vector<size_t> slot(count);  // part * tiles + tile
+  std::vector<size_t> start(2 * tiles + 1, 0);
   for (size_t t = 0; t < count; ++t) {
     const uint32_t* v = &lv.indices[3 * t];
     const uint32_t u0 = std::min({v[0] % w, v[1] % w, v[2] % w}), v0 = std::min({v[0] / w, v[1] / w, v[2] / w});
-    tile[t] = tile_of(b, static_cast<int>(u0), static_cast<int>(v0));
     // The tile's box holds the samples up to its far border: a triangle must not reach beyond
     // (one that wrapped around a grid would).
     const uint32_t u1 = std::max({v[0] % w, v[1] % w, v[2] % w}), v1 = std::max({v[0] / w, v[1] / w, v[2] / w});
     TEXEL_CHECK(u1 <= (u0 / kTileCells + 1) * kTileCells && v1 <= (v0 / kTileCells + 1) * kTileCells,
                 "a triangle spans more than one tile");
-    ++start[static_cast<size_t>(tile[t]) + 1];
+    const size_t part = lv.a_t[t] < 1.0f ? 1 : 0;
+    slot[t] = part * tiles + static_cast<size_t>(tile_of(b, static_cast<int>(u0), static_cast<int>(v0)));
+    ++start[slot[t] + 1];
   }
-  for (size_t k = 0; k < tiles; ++k) start[k + 1] += start[k];
+  for (size_t k = 0; k < 2 * tiles; ++k) start[k + 1] += start[k];
   std::vector<uint32_t> indices(3 * count);
   std::vector<float> a_t(count);
   std::vector<size_t> next(start.begin(), start.end() - 1);
   for (size_t t = 0; t < count; ++t) {
-    const size_t to = next[static_cast<size_t>(tile[t])]++;
+    const size_t to = next[slot[t]]++;
     std::copy_n(&lv.indices[3 * t], 3, &indices[3 * to]);
     a_t[to] = lv.a_t[t];
   }
@@ -142,26 +144,29 @@ void upload_scan(ScanGroup& g, GLsizei layer, int index, const PreparedScan& p, 
     glTextureSubImage3D(g.cells.id(), L, 0, 0, layer, lv.w, lv.h, 1, GL_RED_INTEGER, GL_UNSIGNED_SHORT, lv.cells.data());
     mem.textures += static_cast<size_t>((g.grid_w + pad) >> L) * ((g.grid_h + pad) >> L) * 2;
     ScanTriangles& tri = g.triangles[static_cast<size_t>(layer)][static_cast<size_t>(L)];
+    const size_t tiles = (start.size() - 1) / 2, ones = start[tiles];
     const size_t index_base = indices.size(), a_t_base = a_t.size();
     tri.first_index = static_cast<GLuint>(index_base);
-    tri.triangle_base = static_cast<GLuint>(a_t_base);
     tri.index_count = static_cast<GLuint>(lv.indices.size());
+    tri.a_t_count = static_cast<GLuint>(lv.a_t.size() - ones);
     indices.insert(indices.end(), lv.indices.begin(), lv.indices.end());
-    a_t.insert(a_t.end(), lv.a_t.begin(), lv.a_t.end());
+    a_t.insert(a_t.end(), lv.a_t.begin() + static_cast<std::ptrdiff_t>(ones), lv.a_t.end());  // the rest's only
     TEXEL_CHECK(a_t.size() < (size_t{1} << 31) && indices.size() < (size_t{1} << 32), "too many triangles for 32-bit indices");
-    const size_t tiles = start.size() - 1;
     tri.tiles.assign(tiles, TileSlice{});
     for (size_t k = 0; k < tiles; ++k) {
       TileSlice& ts = tri.tiles[k];
-      ts.first_index = static_cast<GLuint>(index_base + 3 * start[k]);
-      ts.index_count = static_cast<GLuint>(3 * (start[k + 1] - start[k]));
-      if (ts.index_count == 0) continue;
+      for (size_t part = 0; part < 2; ++part) {
+        const size_t from = start[part * tiles + k], to = start[part * tiles + k + 1];
+        ts.first_index[part] = static_cast<GLuint>(index_base + 3 * from);
+        ts.index_count[part] = static_cast<GLuint>(3 * (to - from));
+      }
+      if (ts.indices() == 0) continue;
       ts.instance = static_cast<GLuint>(attribs.size() / 4);
-      attribs.insert(attribs.end(), {index, static_cast<int32_t>(a_t_base + start[k]), L, 0});
+      attribs.insert(attribs.end(), {index, static_cast<int32_t>(a_t_base + start[tiles + k] - ones), L, 0});
       mem.params += 4 * sizeof(int32_t);
     }
-    mem.triangles += lv.indices.size() * sizeof(uint32_t) + lv.a_t.size() * sizeof(float);
-    if (L == 0) mem.triangle_count = lv.a_t.size();
+    mem.triangles += lv.indices.size() * sizeof(uint32_t) + (lv.a_t.size() - ones) * sizeof(float);
+    if (L == 0) mem.triangle_count = lv.a_t.size();  // every triangle, whatever its a_t
   }
 }
 
@@ -302,7 +307,7 @@ GpuScans::GpuScans(const TexelModel& model, const std::vector<int>& no_evidence)
   std::vector<ScanGpu> params(n);
   memory_.assign(n, ScanMemory{});
   bounds_.assign(n, ScanBounds{});
-  std::vector<float> a_t;  // every scan's surviving triangles, group by group, level by level
+  std::vector<float> a_t;  // every scan's surviving triangles with a_t < 1, group by group, level by level
   // Per tile of each scan and level (TileSlice::instance): scan index, triangle base, level, unused.
   std::vector<int32_t> attribs;
   double sigma_ref = std::numeric_limits<double>::infinity();
@@ -392,7 +397,7 @@ GpuScans::GpuScans(const TexelModel& model, const std::vector<int>& no_evidence)
   if (a_t.empty()) a_t.push_back(0);  // an SSBO may not be empty
   const gpu::Limits limits = gpu::query_limits();
   if (static_cast<int64_t>(a_t.size()) > limits.max_texture_buffer_texels)
-    throw Error(fmt::format("the model's {} triangles (all levels of detail) exceed the GPU's buffer texture limit of {} "
+    throw Error(fmt::format("the model's {} triangles with a_t < 1 (all levels of detail) exceed the GPU's buffer texture limit of {} "
                             "texels (drop scans or use smaller grids)",
                             a_t.size(), limits.max_texture_buffer_texels));
   if (static_cast<int64_t>(n * sizeof(ScanGpu)) > limits.max_ssbo_bytes)

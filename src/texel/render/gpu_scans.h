@@ -25,19 +25,23 @@ struct ScanGpu {
 };
 static_assert(sizeof(ScanGpu) == 3 * 64 + 8 * 16, "ScanGpu must match the std430 layout");
 
-// One tile's slice (ScanBounds::tile_*) of a scan level's triangles. The level's triangles are
-// stored tile after tile, so a run of neighbouring tiles is one contiguous slice too.
+// One tile's slices (ScanBounds::tile_*) of a scan level's triangles. A level stores its
+// triangles in two parts, each tile after tile: first those with a_t = 1 (nearly all of them),
+// then the rest, so a run of neighbouring tiles is one contiguous slice of each part. Only the
+// rest have an entry in the a_t buffer: passes that need a_t draw the first part with a_t = 1
+// fixed and the rest with gl_PrimitiveID, which llvmpipe makes expensive (frame.h A_T_ONE).
 struct TileSlice {
-  GLuint first_index = 0;  // into the group's element buffer
-  GLuint index_count = 0;  // 0: no triangle of this level lies in the tile
-  GLuint instance = 0;     // its row of the vertex attributes (the tile's first triangle's a_t base)
+  GLuint first_index[2] = {0, 0};  // into the group's element buffer, per part (a_t = 1, the rest)
+  GLuint index_count[2] = {0, 0};  // per part; 0: none of this level's triangles in the tile
+  GLuint instance = 0;  // its row of the vertex attributes (the a_t base of the tile's rest)
+  GLuint indices() const { return index_count[0] + index_count[1]; }
 };
 
 // One scan's slice, at one level, of its group's element buffer and of the a_t buffer.
 struct ScanTriangles {
   GLuint first_index = 0;    // into the group's element buffer (indices, not bytes)
   GLuint index_count = 0;    // 3 per surviving triangle
-  GLuint triangle_base = 0;  // its first triangle's place in the a_t buffer
+  GLuint a_t_count = 0;      // its triangles with a_t < 1 (the second part; TileSlice)
   std::vector<TileSlice> tiles;  // the same triangles by tile (frustum culling per tile)
 };
 
@@ -68,7 +72,7 @@ class GpuScans {
   explicit GpuScans(const TexelModel& model, const std::vector<int>& no_evidence = {});
   const std::vector<ScanGroup>& groups() const { return groups_; }
   GLuint params() const { return params_.id(); }
-  // Buffer texture (R32F) of a_t per surviving triangle, all scans and levels (ScanTriangles::triangle_base).
+  // Buffer texture (R32F) of a_t per surviving triangle with a_t < 1, all scans and levels (TileSlice::instance).
   GLuint triangle_reliability() const { return triangle_a_t_texture_.id(); }
   // Vertex array of the scan draws: attribute 0 (ivec4 scan index, triangle base, level) per
   // instance, indexed by baseInstance = a TileSlice's instance; draw_group sets the elements.

@@ -87,6 +87,7 @@ struct Renderer::Impl {
     std::vector<GroupDraw> draws;
     for (const ScanGroup& g : scans->groups()) {
       GroupDraw d{&g, static_cast<int>(list.size()), 0, static_cast<int>(cmds.size()), 0};
+      std::vector<DrawElementsCommand> part[2];  // the group's commands for a_t = 1, then the rest's
       for (size_t layer = 0; layer < g.scans.size(); ++layer) {
         const int s = g.scans[layer];
         const ScanChoice& c = choice[static_cast<size_t>(s)];
@@ -102,12 +103,22 @@ struct Renderer::Impl {
         stats.walk_cells += c.walk_cells;
         const ScanTriangles& t = g.triangles[layer][static_cast<size_t>(level)];
         const size_t before = stats.triangles;
-        const int first = static_cast<int>(cmds.size());
-        add_tile_runs(t, c.tiles, cmds, stats.triangles);
-        d.scan_commands.emplace_back(first, static_cast<int>(cmds.size()) - first);
-        spdlog::debug("scan {}: level {} of {}, {} of {} triangles in view", s, level, g.levels,
-                      stats.triangles - before, t.index_count / 3);
+        ScanCommands sc;
+        for (int k = 0; k < 2; ++k) {
+          sc.first[k] = static_cast<int>(part[k].size());
+          add_tile_runs(t, c.tiles, k, part[k], stats.triangles);
+          sc.count[k] = static_cast<int>(part[k].size()) - sc.first[k];
+        }
+        d.scan_commands.push_back(sc);
+        spdlog::debug("scan {}: level {} of {}, {} of {} triangles in view ({} with a_t < 1 in all)", s, level,
+                      g.levels, stats.triangles - before, t.index_count / 3, t.a_t_count);
       }
+      for (ScanCommands& sc : d.scan_commands) {
+        sc.first[0] += d.first_command;
+        sc.first[1] += d.first_command + static_cast<int>(part[0].size());
+      }
+      d.ones_commands = static_cast<int>(part[0].size());
+      for (const auto& p : part) cmds.insert(cmds.end(), p.begin(), p.end());
       d.count = static_cast<int>(list.size()) - d.offset;
       d.commands = static_cast<int>(cmds.size()) - d.first_command;
       draws.push_back(d);
@@ -120,21 +131,22 @@ struct Renderer::Impl {
     return draws;
   }
 
-  // One command per run of neighbouring tiles in view (empty tiles neither start nor break a run:
-  // their slices are empty, so the run stays contiguous).
-  static void add_tile_runs(const ScanTriangles& t, const std::vector<uint8_t>& visible,
+  // One command per run of neighbouring tiles in view, for the tiles' part `part` (TileSlice;
+  // empty tiles neither start nor break a run: their slices are empty, so the run stays contiguous).
+  static void add_tile_runs(const ScanTriangles& t, const std::vector<uint8_t>& visible, int part,
                             std::vector<DrawElementsCommand>& cmds, size_t& triangles) {
     bool open = false;
     for (size_t k = 0; k < t.tiles.size(); ++k) {
       const TileSlice& ts = t.tiles[k];
+      const GLuint n = ts.index_count[part];
       if (!visible[k]) {
-        open = open && ts.index_count == 0;
+        open = open && n == 0;
         continue;
       }
-      if (ts.index_count == 0) continue;
-      triangles += ts.index_count / 3;
-      if (open) cmds.back().count += ts.index_count;
-      else cmds.push_back({ts.index_count, 1, ts.first_index, 0, ts.instance});
+      if (n == 0) continue;
+      triangles += n / 3;
+      if (open) cmds.back().count += n;
+      else cmds.push_back({n, 1, ts.first_index[part], 0, ts.instance});
       open = true;
     }
   }
@@ -241,29 +253,42 @@ struct Renderer::Impl {
     stats.layers_fit = composite && opts.mode != Mode::Xray && drawn > 0 && drawn <= f.layers_fit;
     f.layers_drawn = stats.layers_fit &&
                      (opts.compositor == Compositor::Passes || opts.compositor == Compositor::Auto);
+    // The frame's only group with drawn scans, if there is one: then its one full-screen pass does
+    // the front, the colour and the ranking (compositor.h composite_from_layers).
+    const GroupDraw* only = nullptr;
+    for (const GroupDraw& d : f.draws)
+      if (d.count > 0) only = only ? nullptr : &d;
+    const bool one_pass_composite = f.layers_drawn && only != nullptr && only->offset == 0;
     if (f.layers_drawn) {
       targets.ensure_layers(drawn, f.layers_fit);
       for (const GroupDraw& d : f.draws) draw_layers(f, d, 0, d.count, d.offset);
       glDisable(GL_DEPTH_TEST);
       glBindFramebuffer(GL_DRAW_FRAMEBUFFER, targets.geometry.id());
-      const gpu::Program& p = shaders.get({"fullscreen.vert.glsl", "layers_front.frag.glsl"});
-      const GLuint layers[2] = {targets.layers.id(), targets.layers_depth.id()};
-      glBindTextures(10, 2, layers);
-      p.use();
-      p.set("u_layer_count", drawn);
-      p.set("u_near", static_cast<float>(kNearPlane));
-      glUniformMatrix4fv(glGetUniformLocation(p.id(), "u_world_from_clip"), 1, GL_FALSE, f.world_from_clip);
-      glUniform2f(glGetUniformLocation(p.id(), "u_target_size"), static_cast<float>(w * ss), static_cast<float>(h * ss));
-      glBindVertexArray(vao.id());
-      glDrawArrays(GL_TRIANGLES, 0, 3);
+      if (one_pass_composite) {
+        const GLenum g0_g2[3] = {GL_COLOR_ATTACHMENT0, GL_NONE, GL_COLOR_ATTACHMENT2};
+        glNamedFramebufferDrawBuffers(targets.geometry.id(), 3, g0_g2);
+        // It keeps the covered supersamples, as the colour pass does (FrameStats::covered_samples).
+        glBeginQuery(GL_SAMPLES_PASSED, covered_query.id());
+        composite_from_layers(f, *only);
+        glEndQuery(GL_SAMPLES_PASSED);
+        covered_pending = true;
+        stats.compositor = Compositor::Passes;
+        stats.layer_bytes = size_t(targets.layer_count) * size_t(w * ss) * size_t(h * ss) * 12;
+      } else {
+        front_from_layers(f, drawn);
+      }
     } else {
-      const gpu::Program& geometry = composite
-          ? scan_program(shaders, "PASS_FRONT")
-          : scan_program(shaders, "PASS_DIRECT", {fmt::format("DIRECT_MODE {}", direct)});
-      for (const GroupDraw& d : f.draws) draw_group(f, geometry, d);
+      if (direct == 2) {  // reliability reads a_t
+        for (const GroupDraw& d : f.draws) draw_group_a_t(f, "PASS_DIRECT", {"DIRECT_MODE 2"}, d);
+      } else {
+        const gpu::Program& geometry = composite
+            ? scan_program(shaders, "PASS_FRONT")
+            : scan_program(shaders, "PASS_DIRECT", {fmt::format("DIRECT_MODE {}", direct)});
+        for (const GroupDraw& d : f.draws) draw_group(f, geometry, d);
+      }
     }
 
-    if (color_pass && opts.mode != Mode::Xray) {
+    if (color_pass && opts.mode != Mode::Xray && !one_pass_composite) {
       glDisable(GL_DEPTH_TEST);
       glDepthMask(GL_FALSE);
       glBindFramebuffer(GL_DRAW_FRAMEBUFFER, targets.color.id());
@@ -291,7 +316,7 @@ struct Renderer::Impl {
       glDepthMask(GL_TRUE);
     }
 
-    if (composite) {
+    if (composite && !one_pass_composite) {
       glClearNamedFramebufferfv(targets.accumulation.id(), GL_COLOR, 0, zero);
       glClearNamedFramebufferfv(targets.accumulation.id(), GL_DEPTH, 0, &depth_far);
       glBindFramebuffer(GL_DRAW_FRAMEBUFFER, targets.accumulation.id());
@@ -314,7 +339,7 @@ struct Renderer::Impl {
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, target_fbo ? target_fbo : targets.output.id());
     glViewport(0, 0, w, h);
     std::vector<std::string> defines;
-    if (composite) defines.push_back("COMPOSITE");
+    if (composite && !one_pass_composite) defines.push_back("COMPOSITE");  // else g2 holds the result
     if (opts.mode == Mode::Blend) defines.push_back("BLEND");
     if (opts.mode == Mode::Xray) defines.push_back("XRAY");
     const gpu::Program& resolve = shaders.get({"fullscreen.vert.glsl", "resolve.frag.glsl"}, defines);

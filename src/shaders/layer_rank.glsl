@@ -1,0 +1,43 @@
+// The ranking of a pixel's layers (layer_targets.glsl) against its front with the weights every
+// compositor uses (composite.glsl): the most reliable complying fragment (BEST) or the weighted sum
+// of their colours (BLEND). Needs scan_textures.glsl, composite.glsl, layer_targets.glsl and the
+// a_t buffer (u_triangle_a_t, scan.frag.glsl).
+struct LayerRank {
+  float best_w;
+  int best_id;
+  vec3 best_q;
+  float best_t;
+  float sum_w;
+  vec3 sum_c;
+};
+
+// Ranks the layers [layer_base, layer_base + count), draw-list entries list_offset.., at px, whose
+// eye ray is dir (unit; z_per_m: z-depth per metre along it).
+LayerRank rank_layers(ivec2 px, Front front, vec3 dir, float z_per_m, int list_offset, int layer_base, int count) {
+  vec3 eye = u_frame.eye.xyz;
+  LayerRank r = LayerRank(0.0, -1, vec3(0.0), 0.0, 0.0, vec3(0.0));
+  for (int k = 0; k < count; ++k) {
+    float depth = texelFetch(u_layer_depth, ivec3(px, layer_base + k), 0).r;
+    if (!(depth > 0.0)) continue;
+    float t = u_near / depth;
+    int id = u_draw_list[list_offset + k];
+    vec3 q = eye + dir * (t / z_per_m);
+    if (!range_compliant(front, id, q, t)) continue;  // before the normal's unpacking
+    uvec2 d = texelFetch(u_layers, ivec3(px, layer_base + k), 0).xy;
+    float a_t = d.y == kAtOne ? 1.0 : texelFetch(u_triangle_a_t, int(d.y)).r;
+    float w = compliant_weight(id, q, oct_decode(unpackSnorm2x16(d.x)), a_t);
+    if (!(w > 0.0)) continue;
+#ifdef BLEND
+    r.sum_w += w;
+    r.sum_c += w * scan_color(id, q, t);
+#else
+    if (w > r.best_w) {  // ties keep the earlier scan, as the depth test on w across batches
+      r.best_w = w;
+      r.best_id = id;
+      r.best_q = q;
+      r.best_t = t;
+    }
+#endif
+  }
+  return r;
+}

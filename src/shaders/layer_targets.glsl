@@ -1,0 +1,36 @@
+// The passes compositor's per-scan layers as its full-screen passes read them (scan.frag.glsl
+// PASS_LAYER writes them: each drawn scan's nearest front-facing fragment per supersample,
+// reverse-z depth = near / t), and the eye ray of a supersample. Needs scan_common.glsl and
+// octahedral.glsl.
+layout(binding = 10) uniform usampler2DArray u_layers;  // octahedral normal (snorm16 x 2), triangle
+layout(binding = 11) uniform sampler2DArray u_layer_depth;  // reverse z: near / t, 0 = no fragment
+uniform float u_near;
+uniform mat4 u_world_from_clip;  // inverse of the frame's clip_from_world
+uniform vec2 u_target_size;      // supersampled target size
+
+// The layer in [base, base + count) nearest the eye at px (the largest reverse-z depth; ties keep
+// the earlier layer, as a depth test would), -1 where none has a fragment.
+int nearest_layer(ivec2 px, int base, int count, out float best_depth) {
+  best_depth = 0.0;
+  int best_k = -1;
+  for (int k = 0; k < count; ++k) {
+    float depth = texelFetch(u_layer_depth, ivec3(px, base + k), 0).r;
+    if (depth > best_depth) {
+      best_depth = depth;
+      best_k = base + k;
+    }
+  }
+  return best_k;
+}
+
+vec3 layer_normal(ivec2 px, int layer) {
+  return oct_decode(unpackSnorm2x16(texelFetch(u_layers, ivec3(px, layer), 0).x));
+}
+
+// This supersample's eye ray: unit direction and z-depth per metre along it (to turn t into a point).
+void eye_ray(out vec3 dir, out float z_per_m) {
+  vec2 ndc = gl_FragCoord.xy / u_target_size * 2.0 - 1.0;
+  vec4 far = u_world_from_clip * vec4(ndc, 1e-4, 1.0);  // reverse z: about 10 m ahead, for a precise direction
+  dir = normalize(far.xyz / far.w - u_frame.eye.xyz);
+  z_per_m = -(mat3(u_frame.view_from_world) * dir).z;
+}

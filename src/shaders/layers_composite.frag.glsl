@@ -1,0 +1,40 @@
+// best / blend of a frame whose drawn scans are all in one group and all in their layers
+// (renderer.cpp): the front, its colour and the ranking in one full-screen pass per supersample,
+// instead of the front pass from the layers, the colour pass and the ranking pass with the
+// g-buffer and accumulation between them. Writes what the resolve reads: g0 (front point, t) and
+// g2 (the supersample's final colour). Defines: BEST or BLEND.
+#include "scan_common.glsl"
+#include "scan_textures.glsl"
+#include "composite.glsl"
+#include "octahedral.glsl"
+#include "layer_targets.glsl"
+layout(binding = 9) uniform samplerBuffer u_triangle_a_t;  // a_t per surviving triangle (scan.frag.glsl)
+#include "layer_rank.glsl"
+
+uniform int u_layer_count;  // layer k holds draw-list entry k
+
+layout(location = 0) out vec4 f_g0;     // front point (world), z-depth
+layout(location = 2) out vec4 f_color;  // linear colour of this supersample
+
+void main() {
+  ivec2 px = ivec2(gl_FragCoord.xy);
+  float depth;
+  int k = nearest_layer(px, 0, u_layer_count, depth);
+  if (k < 0) discard;
+  vec3 dir;
+  float z_per_m;
+  eye_ray(dir, z_per_m);
+  float t = u_near / depth;
+  vec3 p = u_frame.eye.xyz + dir * (t / z_per_m);
+  int id = u_draw_list[k];
+  Front front = make_front(p, t, layer_normal(px, k), id);
+  LayerRank r = rank_layers(px, front, dir, z_per_m, 0, 0, u_layer_count);
+  // Where no fragment competes, the front fragment's colour (DESIGN.md §4), as the resolve does.
+#ifdef BLEND
+  vec3 c = r.sum_w >= 1e-6 ? r.sum_c / r.sum_w : scan_color(id, p, t);
+#else
+  vec3 c = r.best_id >= 0 ? scan_color(r.best_id, r.best_q, r.best_t) : scan_color(id, p, t);
+#endif
+  f_g0 = vec4(p, t);
+  f_color = vec4(c, 1.0);
+}
