@@ -1,12 +1,17 @@
 // Issue 7 on the GPU: the lists compositor agrees with the others and reports overflow; xray
 // composites every fragment; LOD keeps what is visible (PSNR >= 38 dB against full resolution)
 // while drawing fewer triangles; --max-scans draws only the chosen scans.
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
+#include <map>
 
 #include "render/render_support.h"
 #include "texel/core/error.h"
 #include "texel/io/dataset.h"
+#include "texel/model/lod.h"
+#include "texel/render/gpu_scans.h"
 #include "texel/render/fragment_lists.h"
 #include "texel/render/view_select.h"
 
@@ -327,4 +332,70 @@ TEST(Tiles, CullingDropsOnlyWhatIsOutOfView) {
     EXPECT_LT(zs.triangles * 2, ws.triangles);
     EXPECT_GE(db, 45.0);
   }
+}
+
+// Every level's triangles are uploaded in two parts per tile (gpu_scans.h TileSlice): those with
+// a_t = 1, drawn without gl_PrimitiveID, then the rest, whose a_t the buffer holds at the tile's
+// base. Checked against build_lod on KITTI's one lidar scan (13 % of its triangles have a_t < 1;
+// a single scan, so no free-space evidence): each triangle in one part of one tile, with its a_t.
+TEST(Tiles, TrianglesAreSplitByTheirTriangleReliability) {
+  const TexelModel m = load_dataset(data_dir() / "kitti-object-000000");
+  ASSERT_EQ(m.scans.size(), 1u);
+  gl().make_current();
+  const render::GpuScans scans(m);
+  const render::ScanGroup& g = scans.groups().at(0);
+  auto read = [](GLuint buffer, auto& out) {
+    GLint64 bytes = 0;
+    glGetNamedBufferParameteri64v(buffer, GL_BUFFER_SIZE, &bytes);
+    out.resize(static_cast<size_t>(bytes) / sizeof(out[0]));
+    glGetNamedBufferSubData(buffer, 0, bytes, out.data());
+  };
+  std::vector<uint32_t> elements;
+  std::vector<float> a_t;
+  std::vector<int32_t> rows;
+  read(g.elements.id(), elements);
+  read(scans.triangle_a_t_buffer(), a_t);
+  read(scans.tile_attribs(), rows);
+  const std::vector<LodLevel> lod = build_lod(m.scans[0], g.levels);
+  size_t rest_total = 0;
+  for (int L = 0; L < g.levels; ++L) {
+    std::map<std::array<uint32_t, 3>, float> expected;  // a triangle's sorted corners -> a_t
+    const LodLevel& lv = lod[static_cast<size_t>(L)];
+    for (size_t t = 0; t < lv.a_t.size(); ++t) {
+      std::array<uint32_t, 3> k{lv.indices[3 * t], lv.indices[3 * t + 1], lv.indices[3 * t + 2]};
+      std::sort(k.begin(), k.end());
+      expected[k] = lv.a_t[t];
+    }
+    const render::ScanTriangles& tri = g.triangles[0][static_cast<size_t>(L)];
+    size_t seen = 0, rest = 0, wrong = 0;
+    for (const render::TileSlice& ts : tri.tiles) {
+      if (ts.indices() == 0) continue;
+      const int32_t* row = &rows.at(4 * size_t{ts.instance});
+      EXPECT_EQ(row[0], 0);
+      EXPECT_EQ(row[2], L);
+      for (int part = 0; part < 2; ++part)
+        for (GLuint i = 0; i < ts.index_count[part]; i += 3) {
+          std::array<uint32_t, 3> k;
+          std::copy_n(&elements.at(ts.first_index[part] + i), 3, k.begin());
+          std::sort(k.begin(), k.end());
+          const auto it = expected.find(k);
+          ASSERT_NE(it, expected.end()) << "level " << L << ": a triangle build_lod does not draw";
+          const float got = part == 0 ? 1.0f : a_t.at(static_cast<size_t>(row[1]) + i / 3);
+          wrong += got != it->second || (part == 1) != (it->second < 1.0f);
+          expected.erase(it);
+          ++seen;
+          rest += part;
+        }
+    }
+    std::printf("level %d: %zu triangles, %zu with a_t < 1\n", L, seen, rest);
+    EXPECT_EQ(wrong, 0u) << "level " << L;
+    EXPECT_TRUE(expected.empty()) << "level " << L << ": " << expected.size() << " triangles in no tile";
+    EXPECT_EQ(tri.a_t_count, rest);
+    EXPECT_EQ(tri.index_count, 3 * seen);
+    if (L == 0) {
+      EXPECT_GT(rest * 20, seen);  // the test has rests to check: over 5 % at full resolution
+    }
+    rest_total += rest;
+  }
+  EXPECT_LE(rest_total, a_t.size());  // only the rest have a_t entries
 }

@@ -74,6 +74,10 @@ class GpuScans {
   GLuint params() const { return params_.id(); }
   // Buffer texture (R32F) of a_t per surviving triangle with a_t < 1, all scans and levels (TileSlice::instance).
   GLuint triangle_reliability() const { return triangle_a_t_texture_.id(); }
+  // The buffers behind it and behind the tiles' attribute rows (4 ints per TileSlice::instance:
+  // scan, a_t base, level, 0), for tests that check the upload.
+  GLuint triangle_a_t_buffer() const { return triangle_a_t_.id(); }
+  GLuint tile_attribs() const { return scan_attribs_.id(); }
   // Vertex array of the scan draws: attribute 0 (ivec4 scan index, triangle base, level) per
   // instance, indexed by baseInstance = a TileSlice's instance; draw_group sets the elements.
   GLuint vao() const { return vao_.id(); }
