@@ -16,16 +16,31 @@ struct LayerRank {
 LayerRank rank_layers(ivec2 px, Front front, vec3 dir, float z_per_m, int list_offset, int layer_base, int count) {
   vec3 eye = u_frame.eye.xyz;
   LayerRank r = LayerRank(0.0, -1, vec3(0.0), 0.0, 0.0, vec3(0.0));
+  // composite.glsl's competing_weight with what is the same for every layer computed once (llvmpipe
+  // runs each layer's body for a whole block of supersamples when one of them needs it): the view
+  // direction of every point on the eye ray is -dir, tau's footprint term is the front's.
+  ReliabilityParams params = frame_params();
+  vec3 v = -dir;
+  float footprint = range_tolerance_footprint(front.t, u_frame.view.x, front.n_dot_v, params);
   for (int k = 0; k < count; ++k) {
     float depth = texelFetch(u_layer_depth, ivec3(px, layer_base + k), 0).r;
     if (!(depth > 0.0)) continue;
     float t = u_near / depth;
     int id = u_draw_list[list_offset + k];
     vec3 q = eye + dir * (t / z_per_m);
-    if (!range_compliant(front, id, q, t)) continue;  // before the normal's unpacking
+    vec3 to_scan = u_scans[id].origin.xyz - q;
+    float range = length(to_scan);
+    float sigma = scan_sigma(id, range);
+    if (abs(t - front.t) > range_tolerance_of(footprint, front.sigma, sigma, params)) continue;  // not range compliant
     uvec2 d = texelFetch(u_layers, ivec3(px, layer_base + k), 0).xy;
-    float a_t = d.y == kAtOne ? 1.0 : texelFetch(u_triangle_a_t, int(d.y)).r;
-    float w = compliant_weight(id, q, oct_decode(unpackSnorm2x16(d.x)), a_t);
+    vec3 n = oct_decode(unpackSnorm2x16(d.x));
+    float n_dot_v = dot(n, v);
+    if (n_dot_v <= 0.0) continue;  // back-facing (the layer draw discarded these by its own v)
+    float a_t = 1.0;
+    if (d.y != kAtOne) a_t = texelFetch(u_triangle_a_t, int(d.y)).r;
+    vec3 s = to_scan / range;
+    float w = reliability(normal_accuracy(dot(n, s)), pov_confidence(dot(s, v)),
+                          range_confidence(u_frame.view.z, sigma), a_t, params);
     if (!(w > 0.0)) continue;
 #ifdef BLEND
     r.sum_w += w;

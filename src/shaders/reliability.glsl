@@ -64,9 +64,15 @@ float reliability(float a_n, float a_p, float a_r, float a_t, ReliabilityParams 
   return powe(a_n, p.alpha) * powe(a_p, p.beta) * powe(a_r, p.gamma) * powe(a_t, p.delta);
 }
 
-// tau = k_tau sqrt(sf^2 + sg^2) + c_tau t_front / (f_eye max(|n.v|, cos 80 deg)).
+// tau = k_tau sqrt(sf^2 + sg^2) + c_tau t_front / (f_eye max(|n.v|, cos 80 deg)), in two parts:
+// the second is the front's alone, the same for every fragment that competes with it.
+float range_tolerance_footprint(float t_front, float f_eye, float n_dot_v, ReliabilityParams p) {
+  return p.c_tau * (t_front / (f_eye * max(abs(n_dot_v), cos(80.0 * kDeg))));
+}
+float range_tolerance_of(float footprint, float sigma_front, float sigma_frag, ReliabilityParams p) {
+  return p.k_tau * sqrt(sigma_front * sigma_front + sigma_frag * sigma_frag) + footprint;
+}
 float range_tolerance(float sigma_front, float sigma_frag, float t_front, float f_eye, float n_dot_v,
                       ReliabilityParams p) {
-  float footprint = t_front / (f_eye * max(abs(n_dot_v), cos(80.0 * kDeg)));
-  return p.k_tau * sqrt(sigma_front * sigma_front + sigma_frag * sigma_frag) + p.c_tau * footprint;
+  return range_tolerance_of(range_tolerance_footprint(t_front, f_eye, n_dot_v, p), sigma_front, sigma_frag, p);
 }
