@@ -34,3 +34,15 @@ void eye_ray(out vec3 dir, out float z_per_m) {
   dir = normalize(far.xyz / far.w - u_frame.eye.xyz);
   z_per_m = -(mat3(u_frame.view_from_world) * dir).z;
 }
+
+// The front of supersample px among the layers [0, count) (layer k = draw-list entry k): its
+// layer, point and z-depth, and the eye ray. False where no layer has a fragment.
+bool front_layer(ivec2 px, int count, out int k, out vec3 p, out float t, out vec3 dir, out float z_per_m) {
+  float depth;
+  k = nearest_layer(px, 0, count, depth);
+  if (k < 0) return false;
+  eye_ray(dir, z_per_m);
+  t = u_near / depth;
+  p = u_frame.eye.xyz + dir * (t / z_per_m);
+  return true;
+}

@@ -18,14 +18,10 @@ layout(location = 2) out vec4 f_color;  // linear colour of this supersample
 
 void main() {
   ivec2 px = ivec2(gl_FragCoord.xy);
-  float depth;
-  int k = nearest_layer(px, 0, u_layer_count, depth);
-  if (k < 0) discard;
-  vec3 dir;
-  float z_per_m;
-  eye_ray(dir, z_per_m);
-  float t = u_near / depth;
-  vec3 p = u_frame.eye.xyz + dir * (t / z_per_m);
+  int k;
+  vec3 p, dir;
+  float t, z_per_m;
+  if (!front_layer(px, u_layer_count, k, p, t, dir, z_per_m)) discard;
   int id = u_draw_list[k];
   Front front = make_front(p, t, layer_normal(px, k), id);
   LayerRank r = rank_layers(px, front, dir, z_per_m, 0, 0, u_layer_count);

@@ -13,13 +13,10 @@ layout(location = 1) out vec4 f_g1;  // unit normal, scan index
 
 void main() {
   ivec2 px = ivec2(gl_FragCoord.xy);
-  float depth;
-  int k = nearest_layer(px, 0, u_layer_count, depth);
-  if (k < 0) discard;
-  vec3 dir;
-  float z_per_m;
-  eye_ray(dir, z_per_m);
-  float t = u_near / depth;
-  f_g0 = vec4(u_frame.eye.xyz + dir * (t / z_per_m), t);
+  int k;
+  vec3 p, dir;
+  float t, z_per_m;
+  if (!front_layer(px, u_layer_count, k, p, t, dir, z_per_m)) discard;
+  f_g0 = vec4(p, t);
   f_g1 = vec4(layer_normal(px, k), float(u_draw_list[k]));
 }

@@ -188,6 +188,18 @@ TEST_F(BadInput, MaskSizeDisagrees) {
   expect_refused(info(), "m.png", {"5x7"});
 }
 
+// A mask naming the frame's own colour or depth image is a slip, refused rather than read as a
+// mask that keeps (nearly) every sample.
+TEST_F(BadInput, MaskThatIsTheFramesOwnImage) {
+  frame(0)["mask_path"] = frame(0)["file_path"];
+  write_json();
+  expect_refused(info(), "a.png", {"colour image (file_path)"});
+  SetUp();
+  frame(0)["mask_path"] = "./" + frame(0)["depth_file_path"].get<std::string>();  // another spelling of it
+  write_json();
+  expect_refused(info(), "a.exr", {"depth image (depth_file_path)"});
+}
+
 TEST_F(BadInput, AbsurdHeaderDimensionsEveryFormat) {
   std::string png = read("images/a.png");
   for (int off : {16, 20}) put_le32(png, off, 0x60EA0000u);  // big-endian 60000

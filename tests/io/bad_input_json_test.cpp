@@ -332,6 +332,9 @@ TEST_F(BadTestViews, MaskSizeIsCheckedAndScanOnlyKeysAreWarnedAbout) {
   t_["frames"][0]["mask_path"] = "images/small.png";
   write_test_json();
   expect_refused(info(), "small.png", {"mask is 2x2 but a.png is"});
+  t_["frames"][0]["mask_path"] = t_["frames"][0]["file_path"];  // the view's own ground truth
+  write_test_json();
+  expect_refused(info(), "a.png", {"colour image (file_path)"});
 }
 
 TEST_F(BadTestViews, Malformed) {

@@ -139,6 +139,14 @@ std::string same_file_key(const fs::path& p) {
   return (ec ? p.lexically_normal() : c).string();
 }
 
+// A mask that names the frame's own colour or depth image is a slip (every pixel of a photo would
+// count as valid), not a mask.
+void check_mask_file(const fs::path& mask, const fs::path& color, const fs::path& depth) {
+  const std::string m = same_file_key(mask);
+  if (!color.empty() && m == same_file_key(color)) fail(mask, "mask_path names the frame's colour image (file_path)");
+  if (!depth.empty() && m == same_file_key(depth)) fail(mask, "mask_path names the frame's depth image (depth_file_path)");
+}
+
 // An OpenCV distortion coefficient (0 when not given), within importer::kMaxDistortion.
 double distortion_coefficient(const Keys& k, const char* key) {
   constexpr double kMaxDistortion = importer::kMaxDistortion;
@@ -298,6 +306,7 @@ void load_depth_into(TexelImage& s, const Keys& k, const fs::path& base) {
     const auto mrel = k.string("mask_path");
     const fs::path mp = resolve(base, *mrel, k, "mask_path");
     s.mask_path = mp;
+    check_mask_file(mp, s.color_path, s.depth_path);
     const ImageU8 mask = load_mask(mp);
     const bool depth_size = mask.w == s.grid.w && mask.h == s.grid.h;
     const bool color_size = mask.w == s.color.w && mask.h == s.color.h;
@@ -504,6 +513,7 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
       if (own.find("mask_path")) {  // per view, or one for every view at this file's top level
         const auto mrel = own.string("mask_path");
         v.mask_path = resolve(base, *mrel, k, "mask_path");
+        check_mask_file(v.mask_path, v.color_path, v.depth_path);
         const ImageHeader mh = probe_image_file(v.mask_path);
         if (mh.w != hd.w || mh.h != hd.h)
           fail(v.mask_path, fmt::format("mask is {}x{} but {} is {}x{}", mh.w, mh.h, v.color_path.filename().string(), hd.w, hd.h));
