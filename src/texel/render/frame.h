@@ -34,6 +34,8 @@ struct FrameTargets {
   int ensure_layers(int wanted, int fit);
   // How many layers budget_mib allows at the current size (at least 1).
   int layers_that_fit(double budget_mib) const;
+  // What the layers held take: 12 bytes per supersample and layer (RG32UI + DEPTH32F).
+  size_t layer_bytes() const { return size_t(layer_count) * size_t(w * ss) * size_t(h * ss) * 12; }
 };
 
 // std140 mirror of the Frame block in scan_common.glsl.

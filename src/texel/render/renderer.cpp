@@ -273,7 +273,7 @@ struct Renderer::Impl {
         glEndQuery(GL_SAMPLES_PASSED);
         covered_pending = true;
         stats.compositor = Compositor::Passes;
-        stats.layer_bytes = size_t(targets.layer_count) * size_t(w * ss) * size_t(h * ss) * 12;
+        stats.layer_bytes = targets.layer_bytes();
       } else {
         front_from_layers(f, drawn);
       }
@@ -329,7 +329,7 @@ struct Renderer::Impl {
       if (c == Compositor::Lists) lists->accumulate(f);
       else make_compositor(c)->accumulate(f);
       if (c == Compositor::Passes)
-        stats.layer_bytes = size_t(targets.layer_count) * size_t(w * ss) * size_t(h * ss) * 12;
+        stats.layer_bytes = targets.layer_bytes();
       glDisable(GL_BLEND);
     }
 
