@@ -10,6 +10,7 @@ struct Front {
   int scan;
   float sigma;     // sigma_i(r) of the front fragment's scan
   float n_dot_v;
+  float footprint; // tau's term of the front alone (range_tolerance_footprint), once per pixel
 };
 
 Front make_front(vec3 p, float t, vec3 n, int scan) {
@@ -20,6 +21,7 @@ Front make_front(vec3 p, float t, vec3 n, int scan) {
   f.scan = scan;
   f.sigma = scan_sigma(scan, distance(u_scans[scan].origin.xyz, p));
   f.n_dot_v = dot(normalize(n), normalize(u_frame.eye.xyz - p));
+  f.footprint = range_tolerance_footprint(t, u_frame.view.x, f.n_dot_v, frame_params());
   return f;
 }
 
@@ -40,22 +42,30 @@ bool read_front_ray(ivec2 px, out Front f, out vec3 dir, out float z_per_m) {
   return true;
 }
 
-// The terms of scan `id`'s fragment at world point q with unit normal n: (a_n, a_p, a_r, n.v).
-vec4 fragment_terms(int id, vec3 q, vec3 n) {
-  vec3 v = normalize(u_frame.eye.xyz - q);
-  vec3 o = u_scans[id].origin.xyz;
-  float r = distance(o, q);
-  vec3 s = (o - q) / r;
-  return vec4(normal_accuracy(dot(n, s)), pov_confidence(dot(s, v)),
-              range_confidence(u_frame.view.z, scan_sigma(id, r)), dot(n, v));
+// The terms (a_n, a_p, a_r, n.v) of a fragment with unit normal n, seen along unit v (towards the
+// eye), whose scan's origin lies at to_scan from it (range = |to_scan|, sigma = sigma_i(range)):
+// the form for callers that have these already (layer_rank.glsl).
+vec4 fragment_terms_at(vec3 n, vec3 v, vec3 to_scan, float range, float sigma) {
+  vec3 s = to_scan / range;
+  return vec4(normal_accuracy(dot(n, s)), pov_confidence(dot(s, v)), range_confidence(u_frame.view.z, sigma), dot(n, v));
 }
 
-// Range compliance of scan `id`'s fragment at q (eye z-depth t_q) with the front surface: within
-// tau of it (DESIGN.md §4). Needs no normal, so callers can test it before fetching one.
+// The terms of scan `id`'s fragment at world point q with unit normal n: (a_n, a_p, a_r, n.v).
+vec4 fragment_terms(int id, vec3 q, vec3 n) {
+  vec3 to_scan = u_scans[id].origin.xyz - q;
+  float r = length(to_scan);
+  return fragment_terms_at(n, normalize(u_frame.eye.xyz - q), to_scan, r, scan_sigma(id, r));
+}
+
+// Range compliance with the front surface of a fragment at eye z-depth t_q whose scan's range
+// noise there is sigma: within tau of the front (DESIGN.md §4).
+bool range_compliant_sigma(Front f, float sigma, float t_q) {
+  return !(abs(t_q - f.t) > range_tolerance_of(f.footprint, f.sigma, sigma, frame_params()));
+}
+
+// The same for scan `id`'s fragment at q. Needs no normal, so callers can test it before fetching one.
 bool range_compliant(Front f, int id, vec3 q, float t_q) {
-  float sigma = scan_sigma(id, distance(u_scans[id].origin.xyz, q));
-  float tau = range_tolerance(f.sigma, sigma, f.t, u_frame.view.x, f.n_dot_v, frame_params());
-  return !(abs(t_q - f.t) > tau);
+  return range_compliant_sigma(f, scan_sigma(id, distance(u_scans[id].origin.xyz, q)), t_q);
 }
 
 // w of a range-compliant fragment (unit normal n, triangle reliability a_t); -1 when back-facing.

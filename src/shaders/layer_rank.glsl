@@ -16,12 +16,10 @@ struct LayerRank {
 LayerRank rank_layers(ivec2 px, Front front, vec3 dir, float z_per_m, int list_offset, int layer_base, int count) {
   vec3 eye = u_frame.eye.xyz;
   LayerRank r = LayerRank(0.0, -1, vec3(0.0), 0.0, 0.0, vec3(0.0));
-  // composite.glsl's competing_weight with what is the same for every layer computed once (llvmpipe
-  // runs each layer's body for a whole block of supersamples when one of them needs it): the view
-  // direction of every point on the eye ray is -dir, tau's footprint term is the front's.
-  ReliabilityParams params = frame_params();
+  // composite.glsl's competing_weight in the form that reuses what a layer has: every point on the
+  // eye ray sees the eye along -dir, and each layer's range and sigma serve both its compliance and
+  // its terms (llvmpipe runs a layer's body for a whole block of supersamples if one needs it).
   vec3 v = -dir;
-  float footprint = range_tolerance_footprint(front.t, u_frame.view.x, front.n_dot_v, params);
   for (int k = 0; k < count; ++k) {
     float depth = texelFetch(u_layer_depth, ivec3(px, layer_base + k), 0).r;
     if (!(depth > 0.0)) continue;
@@ -31,16 +29,13 @@ LayerRank rank_layers(ivec2 px, Front front, vec3 dir, float z_per_m, int list_o
     vec3 to_scan = u_scans[id].origin.xyz - q;
     float range = length(to_scan);
     float sigma = scan_sigma(id, range);
-    if (abs(t - front.t) > range_tolerance_of(footprint, front.sigma, sigma, params)) continue;  // not range compliant
+    if (!range_compliant_sigma(front, sigma, t)) continue;  // before the normal's unpacking
     uvec2 d = texelFetch(u_layers, ivec3(px, layer_base + k), 0).xy;
-    vec3 n = oct_decode(unpackSnorm2x16(d.x));
-    float n_dot_v = dot(n, v);
-    if (n_dot_v <= 0.0) continue;  // back-facing (the layer draw discarded these by its own v)
+    vec4 terms = fragment_terms_at(oct_decode(unpackSnorm2x16(d.x)), v, to_scan, range, sigma);
+    if (terms.w <= 0.0) continue;  // back-facing (the layer draw discarded these by its own v)
     float a_t = 1.0;
     if (d.y != kAtOne) a_t = texelFetch(u_triangle_a_t, int(d.y)).r;
-    vec3 s = to_scan / range;
-    float w = reliability(normal_accuracy(dot(n, s)), pov_confidence(dot(s, v)),
-                          range_confidence(u_frame.view.z, sigma), a_t, params);
+    float w = reliability(terms.x, terms.y, terms.z, a_t, frame_params());
     if (!(w > 0.0)) continue;
 #ifdef BLEND
     r.sum_w += w;

@@ -36,13 +36,21 @@ void eye_ray(out vec3 dir, out float z_per_m) {
 }
 
 // The front of supersample px among the layers [0, count) (layer k = draw-list entry k): its
-// layer, point and z-depth, and the eye ray. False where no layer has a fragment.
-bool front_layer(ivec2 px, int count, out int k, out vec3 p, out float t, out vec3 dir, out float z_per_m) {
+// layer (-1 where no layer has a fragment), point and z-depth, and the eye ray.
+struct LayerFront {
+  int k;
+  vec3 p;
+  float t;
+  vec3 dir;
+  float z_per_m;
+};
+
+LayerFront front_layer(ivec2 px, int count) {
+  LayerFront f;
   float depth;
-  k = nearest_layer(px, 0, count, depth);
-  if (k < 0) return false;
-  eye_ray(dir, z_per_m);
-  t = u_near / depth;
-  p = u_frame.eye.xyz + dir * (t / z_per_m);
-  return true;
+  f.k = nearest_layer(px, 0, count, depth);
+  eye_ray(f.dir, f.z_per_m);
+  f.t = u_near / max(depth, 1e-30);
+  f.p = u_frame.eye.xyz + f.dir * (f.t / f.z_per_m);
+  return f;
 }

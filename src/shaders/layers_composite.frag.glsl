@@ -18,13 +18,13 @@ layout(location = 2) out vec4 f_color;  // linear colour of this supersample
 
 void main() {
   ivec2 px = ivec2(gl_FragCoord.xy);
-  int k;
-  vec3 p, dir;
-  float t, z_per_m;
-  if (!front_layer(px, u_layer_count, k, p, t, dir, z_per_m)) discard;
-  int id = u_draw_list[k];
-  Front front = make_front(p, t, layer_normal(px, k), id);
-  LayerRank r = rank_layers(px, front, dir, z_per_m, 0, 0, u_layer_count);
+  LayerFront l = front_layer(px, u_layer_count);
+  if (l.k < 0) discard;
+  int id = u_draw_list[l.k];
+  vec3 p = l.p;
+  float t = l.t;
+  Front front = make_front(p, t, layer_normal(px, l.k), id);
+  LayerRank r = rank_layers(px, front, l.dir, l.z_per_m, 0, 0, u_layer_count);
   // Where no fragment competes, the front fragment's colour (DESIGN.md §4), as the resolve does.
 #ifdef BLEND
   vec3 c = r.sum_w >= 1e-6 ? r.sum_c / r.sum_w : scan_color(id, p, t);

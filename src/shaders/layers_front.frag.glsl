@@ -13,10 +13,8 @@ layout(location = 1) out vec4 f_g1;  // unit normal, scan index
 
 void main() {
   ivec2 px = ivec2(gl_FragCoord.xy);
-  int k;
-  vec3 p, dir;
-  float t, z_per_m;
-  if (!front_layer(px, u_layer_count, k, p, t, dir, z_per_m)) discard;
-  f_g0 = vec4(p, t);
-  f_g1 = vec4(layer_normal(px, k), float(u_draw_list[k]));
+  LayerFront l = front_layer(px, u_layer_count);
+  if (l.k < 0) discard;
+  f_g0 = vec4(l.p, l.t);
+  f_g1 = vec4(layer_normal(px, l.k), float(u_draw_list[l.k]));
 }

@@ -248,9 +248,8 @@ void main() {
     // window's far end (noise grows with range); range_compliant decides each crossing exactly.
     // Nothing front-facing lies nearer than the front, so the window opens just before it.
     float r_p = distance(u_scans[id].origin.xyz, front.p);
-    float tau = range_tolerance(front.sigma, scan_sigma(id, r_p), front.t, u_frame.view.x, front.n_dot_v, frame_params());
-    tau = range_tolerance(front.sigma, scan_sigma(id, r_p + tau / z_per_m), front.t, u_frame.view.x, front.n_dot_v,
-                          frame_params());
+    float tau = range_tolerance_of(front.footprint, front.sigma, scan_sigma(id, r_p), frame_params());
+    tau = range_tolerance_of(front.footprint, front.sigma, scan_sigma(id, r_p + tau / z_per_m), frame_params());
     float margin = 1e-3 * tau + 1e-6 * s_front;
     walk_scan(id, front, eye, dir, z_per_m, s_front - 0.05 * tau / z_per_m - margin, s_front + (tau * 1.01) / z_per_m + margin);
   }

@@ -90,14 +90,14 @@ void FrameTargets::ensure(int width, int height, int samples_per_axis) {
 int FrameTargets::layers_that_fit(double budget_mib) const {
   // 8 bytes (RG32UI) + 4 (depth) per supersample and layer. The budget bounds a batch: more
   // scans than fit are composited a batch at a time (the front pass gives every batch its front).
-  const int64_t per_layer = std::max<int64_t>(1, int64_t{w} * ss * h * ss * 12);
+  const int64_t per_layer = std::max<int64_t>(1, int64_t{w} * ss * h * ss * kLayerBytes);
   auto budget = static_cast<int64_t>(budget_mib * 1048576.0);
   const gpu::Limits l = gpu::query_limits();
   // Within three quarters of the memory free (the layers held now count as free): a small GPU
   // gets batches, not an out-of-memory error.
   if (l.free_bytes) budget = std::min(budget, (*l.free_bytes + per_layer * layer_count) / 4 * 3);
   // llvmpipe creates no texture over 2 GiB: the RG32UI array stays below it.
-  const int64_t by_texture = ((int64_t{1} << 31) - 1) / std::max<int64_t>(1, per_layer / 12 * 8);
+  const int64_t by_texture = ((int64_t{1} << 31) - 1) / std::max<int64_t>(1, per_layer / kLayerBytes * kLayerColorBytes);
   const int64_t most = std::max(1, l.max_array_layers);
   return static_cast<int>(std::clamp<int64_t>(std::min(budget / per_layer, by_texture), 1, most));
 }

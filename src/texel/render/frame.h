@@ -34,8 +34,10 @@ struct FrameTargets {
   int ensure_layers(int wanted, int fit);
   // How many layers budget_mib allows at the current size (at least 1).
   int layers_that_fit(double budget_mib) const;
-  // What the layers held take: 12 bytes per supersample and layer (RG32UI + DEPTH32F).
-  size_t layer_bytes() const { return size_t(layer_count) * size_t(w * ss) * size_t(h * ss) * 12; }
+  // Bytes per supersample and layer: the RG32UI colour and the DEPTH32F depth.
+  static constexpr int kLayerColorBytes = 8, kLayerBytes = kLayerColorBytes + 4;
+  // What the layers held take.
+  size_t layer_bytes() const { return size_t(layer_count) * size_t(w * ss) * size_t(h * ss) * kLayerBytes; }
 };
 
 // std140 mirror of the Frame block in scan_common.glsl.

@@ -29,7 +29,7 @@ static_assert(sizeof(ScanGpu) == 3 * 64 + 8 * 16, "ScanGpu must match the std430
 // triangles in two parts, each tile after tile: first those with a_t = 1 (nearly all of them),
 // then the rest, so a run of neighbouring tiles is one contiguous slice of each part. Only the
 // rest have an entry in the a_t buffer: passes that need a_t draw the first part with a_t = 1
-// fixed and the rest with gl_PrimitiveID, which llvmpipe makes expensive (frame.h A_T_ONE).
+// fixed and the rest with gl_PrimitiveID, which llvmpipe makes expensive (frame.h draw_group_a_t).
 struct TileSlice {
   GLuint first_index[2] = {0, 0};  // into the group's element buffer, per part (a_t = 1, the rest)
   GLuint index_count[2] = {0, 0};  // per part; 0: none of this level's triangles in the tile
@@ -78,7 +78,7 @@ class GpuScans {
   // scan, a_t base, level, 0), for tests that check the upload.
   GLuint triangle_a_t_buffer() const { return triangle_a_t_.id(); }
   GLuint tile_attribs() const { return scan_attribs_.id(); }
-  // Vertex array of the scan draws: attribute 0 (ivec4 scan index, triangle base, level) per
+  // Vertex array of the scan draws: attribute 0 (ivec4 scan index, a_t base of the rest, level) per
   // instance, indexed by baseInstance = a TileSlice's instance; draw_group sets the elements.
   GLuint vao() const { return vao_.id(); }
   // sigma_ref of the range confidence: min over scans of sigma_i(r_1) (DESIGN.md §4).

@@ -253,12 +253,14 @@ struct Renderer::Impl {
     stats.layers_fit = composite && opts.mode != Mode::Xray && drawn > 0 && drawn <= f.layers_fit;
     f.layers_drawn = stats.layers_fit &&
                      (opts.compositor == Compositor::Passes || opts.compositor == Compositor::Auto);
-    // The frame's only group with drawn scans, if there is one: then its one full-screen pass does
-    // the front, the colour and the ranking (compositor.h composite_from_layers).
+    // The frame's only group with drawn scans, if there is one (its draw-list slice then starts at
+    // 0, as composite_from_layers's layer k = entry k needs): its one full-screen pass does the
+    // front, the colour and the ranking.
     const GroupDraw* only = nullptr;
+    int groups_drawn = 0;
     for (const GroupDraw& d : f.draws)
-      if (d.count > 0) only = only ? nullptr : &d;
-    const bool one_pass_composite = f.layers_drawn && only != nullptr && only->offset == 0;
+      if (d.count > 0) only = (++groups_drawn, &d);
+    const bool one_pass_composite = f.layers_drawn && groups_drawn == 1;
     if (f.layers_drawn) {
       targets.ensure_layers(drawn, f.layers_fit);
       for (const GroupDraw& d : f.draws) draw_layers(f, d, 0, d.count, d.offset);
