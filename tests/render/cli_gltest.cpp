@@ -200,6 +200,20 @@ TEST(RenderCli, ScaleOptionsAndGpuReport) {
   }
   EXPECT_EQ(j["total_bytes"].get<size_t>(), sum);
   EXPECT_GT(j["limits"]["max_texture_size"].get<int>(), 1000);
+  // The frame at the default view (scan:0 here), size and samples: 2 x 2 supersamples.
+  const auto& fr = j["frame"];
+  const size_t sw = fr["width"].get<size_t>() * 2, sh = fr["height"].get<size_t>() * 2;
+  EXPECT_EQ(fr["samples"].get<int>(), 4);
+  EXPECT_EQ(fr["layer_bytes_per_scan"].get<size_t>(), sw * sh * 12);
+  EXPECT_EQ(fr["target_bytes"].get<size_t>(), sw * sh * 56 + sw * sh / 4 * 8);
+  EXPECT_TRUE(fr["one_geometry_pass"].get<bool>());
+  const auto text = run_cli("info " + shell_quote(ds.string()) + " --gpu --view scan:1 --width 32 --samples 1");
+  ASSERT_EQ(text.code, 0) << text.err;
+  EXPECT_NE(text.out.find("at 32x24, 1 sample: "), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("all 2 scans in one geometry pass"), std::string::npos) << text.out;
+  const auto bad = run_cli("info " + shell_quote(ds.string()) + " --gpu --samples 3");
+  EXPECT_EQ(bad.code, 1);
+  EXPECT_NE(bad.err.find("--samples must be 1, 4, 9 or 16"), std::string::npos) << bad.err;
   // Every key of plain --json is there too, per scan as well.
   const auto plain = nlohmann::json::parse(run_cli("info " + shell_quote(ds.string()) + " --json").out);
   for (auto it = plain.begin(); it != plain.end(); ++it) EXPECT_TRUE(j.contains(it.key())) << it.key();

@@ -11,6 +11,7 @@
 #include "texel/core/error.h"
 #include "texel/io/dataset.h"
 #include "texel/model/lod.h"
+#include "texel/render/gpu_report.h"
 #include "texel/render/gpu_scans.h"
 #include "texel/render/fragment_lists.h"
 #include "texel/render/view_select.h"
@@ -298,6 +299,40 @@ TEST(Groups, ManyGroupsOfOneSizeRenderAsOne) {
   ::setenv("TEXEL_GROUP_LAYERS", "0", 1);
   EXPECT_NE(error_of([&] { render::Renderer r(gl(), m); }).find("TEXEL_GROUP_LAYERS"), std::string::npos);
   ::unsetenv("TEXEL_GROUP_LAYERS");
+}
+
+// `texel info --gpu`'s frame figures are what the renderer holds for that frame: the layers per
+// drawn scan, and whether every scan fits the layer budget (one geometry pass) or not.
+TEST(GpuReport, FrameFiguresAreWhatTheRendererHolds) {
+  const TexelModel m = first_scans(load_dataset(data_dir() / "7scenes-redkitchen-20"), 4);
+  render::GpuFrame f;
+  f.view = "scan:1";
+  f.width = 160;
+  f.height = 120;
+  const CameraView v = render::resize_view(render::select_view(m, f.view), f.width, f.height);
+  render::Renderer r(gl(), m);
+  for (const double budget : {1024.0, 1.0}) {  // 1 MiB: one 160x120 layer at 4 samples (0.9 MiB)
+    f.layer_budget_mib = budget;
+    const auto j = render::describe_gpu(m, f);
+    const auto& fr = j["frame"];
+    EXPECT_EQ(fr["width"].get<int>(), 160);
+    EXPECT_EQ(fr["height"].get<int>(), 120);
+    EXPECT_EQ(fr["layer_bytes_per_scan"].get<size_t>(), size_t{160 * 2} * 120 * 2 * 12);
+    render::RenderOptions o;
+    o.mode = Mode::Best;
+    o.compositor = Compositor::Passes;
+    o.layer_budget_mib = budget;
+    r.render(v, o);
+    const render::FrameStats& st = r.last_frame();
+    ASSERT_EQ(st.scans_drawn, 4);
+    std::printf("budget %.0f MiB: the report fits %d layers, the renderer %s\n", budget, fr["layers_fit"].get<int>(),
+                st.layers_fit ? "drew every scan into its layer" : "drew batches");
+    EXPECT_EQ(fr["one_geometry_pass"].get<bool>(), st.layers_fit);
+    EXPECT_EQ(st.layers_fit, budget > 1);
+    // The layers held: every drawn scan's when they fit, one batch's otherwise.
+    const size_t held = st.layers_fit ? 4 : size_t(fr["layers_fit"].get<int>());
+    EXPECT_EQ(st.layer_bytes, held * fr["layer_bytes_per_scan"].get<size_t>());
+  }
 }
 
 // Frustum culling per tile draws only the tiles in view, and what it drops is never seen: a

@@ -31,6 +31,13 @@ void check_complete(GLuint fbo, const char* what, const std::string& size) {
 
 }  // namespace
 
+int64_t FrameTargets::target_bytes(int width, int height, int samples_per_axis) {
+  // Bytes per supersample: g0 RGBA32F, g1 and g2 RGBA16F, depth, accum RGBA32F, accum depth; per
+  // output pixel: colour, depth.
+  const int64_t sw = int64_t{width} * samples_per_axis, sh = int64_t{height} * samples_per_axis;
+  return sw * sh * (16 + 8 + 8 + 4 + 16 + 4) + int64_t{width} * height * (4 + 4);
+}
+
 void FrameTargets::ensure(int width, int height, int samples_per_axis) {
   if (width == w && height == h && samples_per_axis == ss) return;
   GLint max_size = 0;
@@ -39,9 +46,7 @@ void FrameTargets::ensure(int width, int height, int samples_per_axis) {
   if (width <= 0 || height <= 0 || sw > max_size || sh > max_size)
     throw Error(fmt::format("render size {}x{} with {}x{} samples exceeds the GPU limit {}", width, height,
                             samples_per_axis, samples_per_axis, max_size));
-  // Bytes per supersample: g0 RGBA32F, g1 and g2 RGBA16F, depth, accum RGBA32F, accum depth; per
-  // output pixel: colour, depth.
-  const int64_t bytes = int64_t{sw} * sh * (16 + 8 + 8 + 4 + 16 + 4) + int64_t{width} * height * (4 + 4);
+  const int64_t bytes = target_bytes(width, height, samples_per_axis);
   const std::string size = fmt::format("{}x{} with {}x{} samples", width, height, samples_per_axis, samples_per_axis);
   gpu::check_fits(bytes, fmt::format("render targets for {}", size).c_str());
   // The largest target per texel (RGBA32F) at the supersampled size: the rest are no bigger.
@@ -90,7 +95,7 @@ void FrameTargets::ensure(int width, int height, int samples_per_axis) {
 int FrameTargets::layers_that_fit(double budget_mib) const {
   // 8 bytes (RG32UI) + 4 (depth) per supersample and layer. The budget bounds a batch: more
   // scans than fit are composited a batch at a time (the front pass gives every batch its front).
-  const int64_t per_layer = std::max<int64_t>(1, int64_t{w} * ss * h * ss * kLayerBytes);
+  const int64_t per_layer = std::max<int64_t>(1, bytes_per_layer(w, h, ss));
   auto budget = static_cast<int64_t>(budget_mib * 1048576.0);
   const gpu::Limits l = gpu::query_limits();
   // Within three quarters of the memory free (the layers held now count as free): a small GPU

@@ -1,6 +1,7 @@
 #pragma once
 // What the passes of one frame share: render targets, the frame's uniform block, the scans
 // drawn per group, and the shader variants (compiled on first use).
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <string>
@@ -36,8 +37,13 @@ struct FrameTargets {
   int layers_that_fit(double budget_mib) const;
   // Bytes per supersample and layer: the RG32UI colour and the DEPTH32F depth.
   static constexpr int kLayerColorBytes = 8, kLayerBytes = kLayerColorBytes + 4;
+  // What the targets (ensure) and one layer take at width x height with S x S samples.
+  static int64_t target_bytes(int width, int height, int samples_per_axis);
+  static int64_t bytes_per_layer(int width, int height, int samples_per_axis) {
+    return int64_t{width} * samples_per_axis * height * samples_per_axis * kLayerBytes;
+  }
   // What the layers held take.
-  size_t layer_bytes() const { return size_t(layer_count) * size_t(w * ss) * size_t(h * ss) * kLayerBytes; }
+  size_t layer_bytes() const { return size_t(layer_count) * size_t(bytes_per_layer(w, h, ss)); }
 };
 
 // std140 mirror of the Frame block in scan_common.glsl.

@@ -1,14 +1,27 @@
 #include "texel/render/gpu_report.h"
 
+#include <cmath>
+
 #include <fmt/format.h>
 
+#include "texel/core/plural.h"
 #include "texel/gpu/context.h"
 #include "texel/gpu/limits.h"
+#include "texel/render/frame.h"
 #include "texel/render/gpu_scans.h"
+#include "texel/render/view_select.h"
 
 namespace texel::render {
 
-nlohmann::json describe_gpu(const TexelModel& model) {
+nlohmann::json describe_gpu(const TexelModel& model, const GpuFrame& frame) {
+  RenderOptions o;
+  o.samples = frame.samples;
+  o.layer_budget_mib = frame.layer_budget_mib;
+  check_options(o);
+  check_render_size(frame.width, frame.height);
+  const CameraView view = resize_view(
+      select_view(model, !frame.view.empty() ? frame.view : model.test_views.empty() ? "scan:0" : "test:0"),
+      frame.width, frame.height);
   auto ctx = gpu::create_headless_context();
   ctx->make_current();
   const gpu::Limits before = gpu::query_limits();
@@ -29,6 +42,22 @@ nlohmann::json describe_gpu(const TexelModel& model) {
     total += m.total();
   }
   j["total_bytes"] = total;
+  // The frame: its targets, and one layer per drawn scan for best / blend (passes, auto) when
+  // every scan fits the budget (and three quarters of the memory free now); else batches.
+  FrameTargets t;
+  t.w = view.intrinsics.w;
+  t.h = view.intrinsics.h;
+  t.ss = static_cast<int>(std::lround(std::sqrt(frame.samples)));
+  const int fit = t.layers_that_fit(frame.layer_budget_mib);
+  j["frame"] = {{"view", view.name},
+                {"width", t.w},
+                {"height", t.h},
+                {"samples", frame.samples},
+                {"target_bytes", FrameTargets::target_bytes(t.w, t.h, t.ss)},
+                {"layer_bytes_per_scan", FrameTargets::bytes_per_layer(t.w, t.h, t.ss)},
+                {"layer_budget_mib", frame.layer_budget_mib},
+                {"layers_fit", fit},
+                {"one_geometry_pass", scans.scan_count() <= static_cast<size_t>(fit)}};
   return j;
 }
 
@@ -50,6 +79,20 @@ std::string format_gpu_description(const nlohmann::json& j) {
                      e["textures"].get<double>() / kMiB, e["triangle_count"].get<size_t>(),
                      e["triangles"].get<double>() / kMiB);
   s += fmt::format("total {:.1f} MiB for {} scans\n", j["total_bytes"].get<double>() / kMiB, j["scans"].size());
+  const auto& f = j["frame"];
+  const size_t n = j["scans"].size();
+  const int fit = f["layers_fit"].get<int>();
+  s += fmt::format("frame {} at {}x{}, {}: targets {:.1f} MiB; best / blend: {:.1f} MiB of layers per drawn "
+                   "scan, {} within --layer-budget {:g} MiB: ",
+                   f["view"].get<std::string>(), f["width"].get<int>(), f["height"].get<int>(),
+                   counted(f["samples"].get<size_t>(), "sample"),
+                   f["target_bytes"].get<double>() / kMiB, f["layer_bytes_per_scan"].get<double>() / kMiB, fit,
+                   f["layer_budget_mib"].get<double>());
+  s += f["one_geometry_pass"].get<bool>()
+           ? fmt::format("{} in one geometry pass ({:.1f} MiB)\n", n == 1 ? "the scan" : fmt::format("all {} scans", n),
+                         double(n) * f["layer_bytes_per_scan"].get<double>() / kMiB)
+           : fmt::format("the {} scans in batches of {} (a front pass, then a geometry pass per batch; auto may "
+                         "choose projective)\n", n, fit);
   return s;
 }
 
