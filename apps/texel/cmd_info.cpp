@@ -17,15 +17,18 @@ Runner add_info(CLI::App& app, Global&) {
   app.add_option("DATASET", o->dataset, "Dataset folder or transforms.json")->required();
   app.add_flag("--json", o->json, "Print a JSON object on stdout (scans, test_views, bounds)");
   app.add_option("--trajectory", o->trajectory, "Redwood: the trajectory .log to use");
-  app.add_flag("--gpu", o->gpu,
-               "Upload the scans and report GPU memory per scan, the device's limits and a frame's targets and layers");
+  CLI::Option* gpu = app.add_flag(
+      "--gpu", o->gpu, "Upload the scans and report GPU memory per scan, the device's limits and a frame's targets and layers");
+  // The frame's options mean nothing without --gpu: CLI11 refuses them alone ("... requires --gpu").
   app.add_option("--view", o->frame.view, "--gpu: the frame's view, scan:K or test:K (default: test:0 when there are "
-                                          "test views, else scan:0)");
-  app.add_option("--width", o->frame.width, "--gpu: frame width (keeps the vertical field of view; 0 = the view's)");
-  app.add_option("--height", o->frame.height, "--gpu: frame height (0 = the view's)");
-  app.add_option("--samples", o->frame.samples, "--gpu: anti-aliasing samples per pixel: 1, 4, 9 or 16")->capture_default_str();
+                                          "test views, else scan:0)")->needs(gpu);
+  app.add_option("--width", o->frame.width, "--gpu: frame width (keeps the vertical field of view; 0 = the view's)")
+      ->needs(gpu);
+  app.add_option("--height", o->frame.height, "--gpu: frame height (0 = the view's)")->needs(gpu);
+  app.add_option("--samples", o->frame.samples, "--gpu: anti-aliasing samples per pixel: 1, 4, 9 or 16")
+      ->capture_default_str()->needs(gpu);
   app.add_option("--layer-budget", o->frame.layer_budget_mib, "--gpu: passes' per-scan layer memory limit, MiB")
-      ->capture_default_str();
+      ->capture_default_str()->needs(gpu);
   return [o] {
     LoadOptions lo;
     if (!o->trajectory.empty()) lo.trajectory = o->trajectory;

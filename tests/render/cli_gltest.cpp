@@ -214,6 +214,9 @@ TEST(RenderCli, ScaleOptionsAndGpuReport) {
   const auto bad = run_cli("info " + shell_quote(ds.string()) + " --gpu --samples 3");
   EXPECT_EQ(bad.code, 1);
   EXPECT_NE(bad.err.find("--samples must be 1, 4, 9 or 16"), std::string::npos) << bad.err;
+  const auto alone = run_cli("info " + shell_quote(ds.string()) + " --samples 16");  // the frame's options need --gpu
+  EXPECT_EQ(alone.code, 1);
+  EXPECT_NE(alone.err.find("--gpu"), std::string::npos) << alone.err;
   // Every key of plain --json is there too, per scan as well.
   const auto plain = nlohmann::json::parse(run_cli("info " + shell_quote(ds.string()) + " --json").out);
   for (auto it = plain.begin(); it != plain.end(); ++it) EXPECT_TRUE(j.contains(it.key())) << it.key();

@@ -129,7 +129,7 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
   j["tessellate_ms"] = ms_since(t0);
   j["triangles"] = tessellated;
 
-  const std::string spec = !opts.view.empty() ? opts.view : model.test_views.empty() ? "scan:0" : "test:0";
+  const std::string spec = !opts.view.empty() ? opts.view : render::default_view_spec(model);
   CameraView view = render::resize_view(render::select_view(model, spec), opts.width, opts.height);
   if (opts.dolly > 1) {
     // Back along the view axis, so the scene's centre is `dolly` times as far (scans seen from afar).

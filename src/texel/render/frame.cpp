@@ -92,15 +92,15 @@ void FrameTargets::ensure(int width, int height, int samples_per_axis) {
   ss = samples_per_axis;
 }
 
-int FrameTargets::layers_that_fit(double budget_mib) const {
+int FrameTargets::layers_that_fit(int width, int height, int samples_per_axis, double budget_mib, int held) {
   // 8 bytes (RG32UI) + 4 (depth) per supersample and layer. The budget bounds a batch: more
   // scans than fit are composited a batch at a time (the front pass gives every batch its front).
-  const int64_t per_layer = std::max<int64_t>(1, bytes_per_layer(w, h, ss));
+  const int64_t per_layer = std::max<int64_t>(1, bytes_per_layer(width, height, samples_per_axis));
   auto budget = static_cast<int64_t>(budget_mib * 1048576.0);
   const gpu::Limits l = gpu::query_limits();
   // Within three quarters of the memory free (the layers held now count as free): a small GPU
   // gets batches, not an out-of-memory error.
-  if (l.free_bytes) budget = std::min(budget, (*l.free_bytes + per_layer * layer_count) / 4 * 3);
+  if (l.free_bytes) budget = std::min(budget, (*l.free_bytes + per_layer * held) / 4 * 3);
   // llvmpipe creates no texture over 2 GiB: the RG32UI array stays below it.
   const int64_t by_texture = ((int64_t{1} << 31) - 1) / std::max<int64_t>(1, per_layer / kLayerBytes * kLayerColorBytes);
   const int64_t most = std::max(1, l.max_array_layers);

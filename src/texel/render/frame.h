@@ -33,8 +33,10 @@ struct FrameTargets {
   // Layers for up to `wanted` scans at once, at most `fit` (layers_that_fit, once per frame);
   // returns how many there are (at least 1).
   int ensure_layers(int wanted, int fit);
-  // How many layers budget_mib allows at the current size (at least 1).
-  int layers_that_fit(double budget_mib) const;
+  // How many layers budget_mib allows at the current size (at least 1)...
+  int layers_that_fit(double budget_mib) const { return layers_that_fit(w, h, ss, budget_mib, layer_count); }
+  // ...or at width x height with S x S samples, while `held` layers of that size are allocated.
+  static int layers_that_fit(int width, int height, int samples_per_axis, double budget_mib, int held = 0);
   // Bytes per supersample and layer: the RG32UI colour and the DEPTH32F depth.
   static constexpr int kLayerColorBytes = 8, kLayerBytes = kLayerColorBytes + 4;
   // What the targets (ensure) and one layer take at width x height with S x S samples.

@@ -1,7 +1,5 @@
 #include "texel/render/gpu_report.h"
 
-#include <cmath>
-
 #include <fmt/format.h>
 
 #include "texel/core/plural.h"
@@ -19,9 +17,8 @@ nlohmann::json describe_gpu(const TexelModel& model, const GpuFrame& frame) {
   o.layer_budget_mib = frame.layer_budget_mib;
   check_options(o);
   check_render_size(frame.width, frame.height);
-  const CameraView view = resize_view(
-      select_view(model, !frame.view.empty() ? frame.view : model.test_views.empty() ? "scan:0" : "test:0"),
-      frame.width, frame.height);
+  const CameraView view = resize_view(select_view(model, !frame.view.empty() ? frame.view : default_view_spec(model)),
+                                      frame.width, frame.height);
   auto ctx = gpu::create_headless_context();
   ctx->make_current();
   const gpu::Limits before = gpu::query_limits();
@@ -44,17 +41,14 @@ nlohmann::json describe_gpu(const TexelModel& model, const GpuFrame& frame) {
   j["total_bytes"] = total;
   // The frame: its targets, and one layer per drawn scan for best / blend (passes, auto) when
   // every scan fits the budget (and three quarters of the memory free now); else batches.
-  FrameTargets t;
-  t.w = view.intrinsics.w;
-  t.h = view.intrinsics.h;
-  t.ss = static_cast<int>(std::lround(std::sqrt(frame.samples)));
-  const int fit = t.layers_that_fit(frame.layer_budget_mib);
+  const int w = view.intrinsics.w, h = view.intrinsics.h, ss = samples_per_axis(frame.samples);
+  const int fit = FrameTargets::layers_that_fit(w, h, ss, frame.layer_budget_mib);
   j["frame"] = {{"view", view.name},
-                {"width", t.w},
-                {"height", t.h},
+                {"width", w},
+                {"height", h},
                 {"samples", frame.samples},
-                {"target_bytes", FrameTargets::target_bytes(t.w, t.h, t.ss)},
-                {"layer_bytes_per_scan", FrameTargets::bytes_per_layer(t.w, t.h, t.ss)},
+                {"target_bytes", FrameTargets::target_bytes(w, h, ss)},
+                {"layer_bytes_per_scan", FrameTargets::bytes_per_layer(w, h, ss)},
                 {"layer_budget_mib", frame.layer_budget_mib},
                 {"layers_fit", fit},
                 {"one_geometry_pass", scans.scan_count() <= static_cast<size_t>(fit)}};

@@ -44,6 +44,8 @@ std::optional<Mode> parse_mode(const std::string& s) { return parse(kModes, s); 
 std::optional<Compositor> parse_compositor(const std::string& s) { return parse(kCompositors, s); }
 std::optional<ReliabilityTerm> parse_reliability_term(const std::string& s) { return parse(kTerms, s); }
 
+int samples_per_axis(int samples) { return static_cast<int>(std::lround(std::sqrt(samples))); }
+
 void check_options(const RenderOptions& o) {
   if (o.max_scans < 0) throw Error(fmt::format("--max-scans must be >= 0, got {}", o.max_scans));
   if (!(o.lod_pixels >= 0.25 && o.lod_pixels <= 64))

@@ -209,7 +209,7 @@ struct Renderer::Impl {
   void frame(const CameraView& view, const RenderOptions& opts, GLuint target_fbo, bool opaque) {
     const int w = view.intrinsics.w, h = view.intrinsics.h;
     if (w <= 0 || h <= 0) throw Error(fmt::format("view '{}' has no image size", view.name));
-    const int ss = static_cast<int>(std::lround(std::sqrt(opts.samples)));
+    const int ss = samples_per_axis(opts.samples);
     ctx.make_current();
     targets.ensure(w, h, ss);
     const bool composite = opts.mode == Mode::Best || opts.mode == Mode::Blend || opts.mode == Mode::Xray;
@@ -419,7 +419,7 @@ RenderResult Renderer::render(const CameraView& view, const RenderOptions& opts)
   // supersamples become the warp's sub-samples (S x S per pixel, each bilinear on a canvas S times
   // as dense, drawn with one sample): the same count, box-filtered as the resolve's, where one
   // bilinear sample of an anti-aliased canvas would blur the image by about half a pixel.
-  const int ss = static_cast<int>(std::lround(std::sqrt(opts.samples)));
+  const int ss = samples_per_axis(opts.samples);
   const Intrinsics& k = view.intrinsics;
   if (k.w < 1 || k.h < 1 || int64_t{k.w} * ss > 16384 || int64_t{k.h} * ss > 16384)
     throw Error(fmt::format("render size {}x{} with {}x{} samples exceeds the largest lens canvas, 16384 per axis",

@@ -56,6 +56,9 @@ struct RenderOptions {
 // Throws texel::Error (one line) for values out of range. Renderer::render calls it too.
 void check_options(const RenderOptions& opts);
 
+// Supersamples per axis of `samples` per pixel (1, 4, 9, 16: check_options).
+int samples_per_axis(int samples);
+
 // The commands' check of --exclude-scan against the model, before any work: an index outside it,
 // or a set that leaves no scan to draw (every image would be the background), is an error.
 void check_exclusions(const TexelModel& model, const std::vector<int>& exclude_scans);

@@ -14,6 +14,8 @@ std::optional<size_t> parse_view_index(const std::string& digits) {
   return static_cast<size_t>(std::stoul(digits));
 }
 
+std::string default_view_spec(const TexelModel& model) { return model.test_views.empty() ? "scan:0" : "test:0"; }
+
 CameraView select_view(const TexelModel& model, const std::string& spec) {
   const auto colon = spec.find(':');
   const std::string kind = spec.substr(0, colon);

@@ -12,6 +12,9 @@ namespace texel::render {
 // "scan:K" or "test:K" (0-based); throws texel::Error naming the dataset when K is out of range.
 CameraView select_view(const TexelModel& model, const std::string& spec);
 
+// The view a command takes when none is named: test:0 when there are test views, else scan:0.
+std::string default_view_spec(const TexelModel& model);
+
 // K of "scan:K" / "test:K": plain digits only ("+1", " 1", "-0" are slips); nullopt otherwise.
 std::optional<size_t> parse_view_index(const std::string& digits);
 

@@ -278,7 +278,7 @@ void draw_panel(ViewerState& st, double render_ms, double frame_ms, const render
     if (ImGui::SliderFloat("k_tau", &kt, 0.0f, 10.0f)) { p.k_tau = kt; st.dirty = true; }
     if (ImGui::SliderFloat("c_tau", &ct, 0.0f, 10.0f)) { p.c_tau = ct; st.dirty = true; }
     // Supersampling takes a square count (1, 4, 9, 16), as --samples does.
-    int per_axis = std::clamp(static_cast<int>(std::lround(std::sqrt(st.ro.samples))), 1, 4) - 1;
+    int per_axis = std::clamp(render::samples_per_axis(st.ro.samples), 1, 4) - 1;
     if (ImGui::Combo("samples", &per_axis, "1\0" "4\0" "9\0" "16\0")) {
       st.ro.samples = (per_axis + 1) * (per_axis + 1);
       st.dirty = true;
