@@ -302,16 +302,20 @@ TEST(Groups, ManyGroupsOfOneSizeRenderAsOne) {
 }
 
 // `texel info --gpu`'s frame figures are what the renderer holds for that frame: the layers per
-// drawn scan, and whether every scan fits the layer budget (one geometry pass) or not.
+// drawn scan, and whether every scan the view draws fits the layer budget (one geometry pass) or
+// not. Scan 4 is moved 100 m behind the others, out of the view: the renderer culls it, and the
+// report counts only the 4 scans drawn.
 TEST(GpuReport, FrameFiguresAreWhatTheRendererHolds) {
-  const TexelModel m = first_scans(load_dataset(data_dir() / "7scenes-redkitchen-20"), 4);
+  TexelModel m = first_scans(load_dataset(data_dir() / "7scenes-redkitchen-20"), 5);
+  m.scans[4].world_from_color.block<3, 1>(0, 3) += 100.0 * m.scans[1].world_from_color.block<3, 1>(0, 2);
   render::GpuFrame f;
   f.view = "scan:1";
   f.width = 160;
   f.height = 120;
   const CameraView v = render::resize_view(render::select_view(m, f.view), f.width, f.height);
   render::Renderer r(gl(), m);
-  for (const double budget : {1024.0, 1.0}) {  // 1 MiB: one 160x120 layer at 4 samples (0.9 MiB)
+  // 4 MiB: the 4 drawn scans' layers at 160x120 and 4 samples (0.9 MiB each), not 5; 1 MiB: one.
+  for (const double budget : {1024.0, 4.0, 1.0}) {
     f.layer_budget_mib = budget;
     const auto j = render::describe_gpu(m, f);
     const auto& fr = j["frame"];
@@ -325,6 +329,8 @@ TEST(GpuReport, FrameFiguresAreWhatTheRendererHolds) {
     r.render(v, o);
     const render::FrameStats& st = r.last_frame();
     ASSERT_EQ(st.scans_drawn, 4);
+    EXPECT_EQ(st.scans_culled, 1);
+    EXPECT_EQ(fr["scans_drawn"].get<int>(), st.scans_drawn);
     std::printf("budget %.0f MiB: the report fits %d layers, the renderer %s\n", budget, fr["layers_fit"].get<int>(),
                 st.layers_fit ? "drew every scan into its layer" : "drew batches");
     EXPECT_EQ(fr["one_geometry_pass"].get<bool>(), st.layers_fit);

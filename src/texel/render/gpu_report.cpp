@@ -1,5 +1,7 @@
 #include "texel/render/gpu_report.h"
 
+#include <algorithm>
+
 #include <fmt/format.h>
 
 #include "texel/core/plural.h"
@@ -7,6 +9,7 @@
 #include "texel/gpu/limits.h"
 #include "texel/render/frame.h"
 #include "texel/render/gpu_scans.h"
+#include "texel/render/scan_select.h"
 #include "texel/render/view_select.h"
 
 namespace texel::render {
@@ -40,9 +43,13 @@ nlohmann::json describe_gpu(const TexelModel& model, const GpuFrame& frame) {
   }
   j["total_bytes"] = total;
   // The frame: its targets, and one layer per drawn scan for best / blend (passes, auto) when
-  // every scan fits the budget (and three quarters of the memory free now); else batches.
+  // every scan the view draws (after the renderer's own culling: scan_select.h) fits the budget
+  // (and three quarters of the memory free now); else batches.
   const int w = view.intrinsics.w, h = view.intrinsics.h, ss = samples_per_axis(frame.samples);
   const int fit = FrameTargets::layers_that_fit(w, h, ss, frame.layer_budget_mib);
+  o.mode = Mode::Blend;
+  const std::vector<ScanChoice> choice = select_scans(scans.bounds(), view, o, true);
+  const auto drawn = static_cast<int>(std::count_if(choice.begin(), choice.end(), [](const ScanChoice& c) { return c.drawn; }));
   j["frame"] = {{"view", view.name},
                 {"width", w},
                 {"height", h},
@@ -51,7 +58,8 @@ nlohmann::json describe_gpu(const TexelModel& model, const GpuFrame& frame) {
                 {"layer_bytes_per_scan", FrameTargets::bytes_per_layer(w, h, ss)},
                 {"layer_budget_mib", frame.layer_budget_mib},
                 {"layers_fit", fit},
-                {"one_geometry_pass", scans.scan_count() <= static_cast<size_t>(fit)}};
+                {"scans_drawn", drawn},
+                {"one_geometry_pass", drawn > 0 && drawn <= fit}};
   return j;
 }
 
@@ -75,6 +83,9 @@ std::string format_gpu_description(const nlohmann::json& j) {
   s += fmt::format("total {:.1f} MiB for {} scans\n", j["total_bytes"].get<double>() / kMiB, j["scans"].size());
   const auto& f = j["frame"];
   const size_t n = j["scans"].size();
+  const int drawn = f["scans_drawn"].get<int>();
+  const std::string which = drawn == static_cast<int>(n) ? (n == 1 ? "the scan" : fmt::format("all {} scans", n))
+                                                         : fmt::format("the {} of {} scans the view draws", drawn, n);
   const int fit = f["layers_fit"].get<int>();
   s += fmt::format("frame {} at {}x{}, {}: targets {:.1f} MiB; best / blend: {:.1f} MiB of layers per drawn "
                    "scan, {} within --layer-budget {:g} MiB: ",
@@ -83,10 +94,11 @@ std::string format_gpu_description(const nlohmann::json& j) {
                    f["target_bytes"].get<double>() / kMiB, f["layer_bytes_per_scan"].get<double>() / kMiB, fit,
                    f["layer_budget_mib"].get<double>());
   s += f["one_geometry_pass"].get<bool>()
-           ? fmt::format("{} in one geometry pass ({:.1f} MiB)\n", n == 1 ? "the scan" : fmt::format("all {} scans", n),
-                         double(n) * f["layer_bytes_per_scan"].get<double>() / kMiB)
-           : fmt::format("the {} scans in batches of {} (a front pass, then a geometry pass per batch; auto may "
-                         "choose projective)\n", n, fit);
+           ? fmt::format("{} in one geometry pass ({:.1f} MiB)\n", which,
+                         double(drawn) * f["layer_bytes_per_scan"].get<double>() / kMiB)
+       : drawn == 0 ? std::string("the view draws no scan\n")
+                    : fmt::format("{} in batches of {} (a front pass, then a geometry pass per batch; auto may "
+                                  "choose projective)\n", which, fit);
   return s;
 }
 
