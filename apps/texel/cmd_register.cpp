@@ -11,7 +11,7 @@ Runner add_register(CLI::App& app, Global&) {
   struct Opts {
     std::string dataset, out, method = "point-to-plane";
     size_t fix_scan = 0;
-    int max_iterations = 20, stride = 0;
+    int max_iterations = 20, stride = 0, max_neighbours = reg::RegisterOptions{}.max_neighbours;
     double max_distance = 0.1;
     bool json = false;
   };
@@ -28,6 +28,10 @@ Runner add_register(CLI::App& app, Global&) {
       ->capture_default_str();
   app.add_option("--stride", o->stride, "Use every N-th range sample (0 = automatic: about 80k points per scan, at most 4)")
       ->capture_default_str();
+  app.add_option("--max-neighbours", o->max_neighbours,
+                 "Pairs per scan: its K of largest overlap (a pair is kept when either scan keeps it; 0 = every "
+                 "overlapping pair)")
+      ->capture_default_str();
   app.add_flag("--json", o->json, "Print the report as JSON on stdout");
   return [o] {
     reg::RegisterOptions ro;
@@ -36,6 +40,7 @@ Runner add_register(CLI::App& app, Global&) {
     ro.max_iterations = o->max_iterations;
     ro.max_correspondence_distance = o->max_distance;
     ro.stride = o->stride;
+    ro.max_neighbours = o->max_neighbours;
     ro.check(0);
     check_output_folder(o->out, {.marker = "transforms.json", .input = o->dataset});  // before the load
     // The report goes out before the dataset is put in place: if stdout cannot take it (a full

@@ -182,6 +182,48 @@ TEST(RegisterSynth, AScanFarFromTheRestDoesNotSkewTheOthers) {
   EXPECT_FALSE(r.scans[2].refined);
 }
 
+// 16 scans of a ring, every pair overlapping (120 pairs): with --max-neighbours 6 each scan keeps
+// its 3 pairs of largest overlap and 3 spread over the rest, about half the pairs, and the poses
+// are about as good as with every pair (40 scans of 160x120: 302 of 780 pairs, RMS error 1.38
+// mm against 1.35, a third of the time; docs/REGISTER.md "Many scans").
+TEST(RegisterSynth, ManyScansRegisterWithAFewNeighboursEach) {
+  const fs::path dir = temp_dir();
+  synth::SynthOptions o;
+  o.seed = 3;
+  o.scans = 16;
+  o.test_views = 0;
+  o.depth_w = o.color_w = 80;
+  o.depth_h = o.color_h = 60;
+  o.pose_error_deg = 1;
+  o.pose_error_m = 0.02;
+  synth::synthesize(o, dir / "in");
+  auto rms_error = [](const reg::RegisterReport& r) {
+    double sum = 0;
+    for (size_t k = 1; k < r.scans.size(); ++k) sum += r.scans[k].truth_after_m * r.scans[k].truth_after_m;
+    return std::sqrt(sum / double(r.scans.size() - 1));
+  };
+  reg::RegisterOptions ro;
+  ro.max_neighbours = 0;
+  const reg::RegisterReport all = reg::register_dataset(dir / "in", dir / "all", ro);
+  ro.max_neighbours = 6;
+  const reg::RegisterReport few = reg::register_dataset(dir / "in", dir / "few", ro);
+  std::fputs(reg::format_report(few).c_str(), stdout);
+  ASSERT_TRUE(all.refined) << all.message;
+  ASSERT_TRUE(few.refined) << few.message;
+  ASSERT_TRUE(few.has_truth);
+  EXPECT_EQ(all.pairs.size(), 120u);
+  EXPECT_EQ(few.overlapping_pairs, 120u);
+  EXPECT_LT(few.pairs.size(), 80u);
+  EXPECT_GE(few.pairs.size(), 16u * 6 / 2);
+  std::printf("16 scans: every pair (%zu) %.2f mm RMS error, %.1f s; 6 neighbours (%zu pairs) %.2f mm, %.1f s\n",
+              all.pairs.size(), 1e3 * rms_error(all), all.seconds, few.pairs.size(), 1e3 * rms_error(few), few.seconds);
+  EXPECT_LT(rms_error(few), 1.25 * rms_error(all));
+  for (size_t k = 1; k < few.scans.size(); ++k) {
+    EXPECT_TRUE(few.scans[k].refined) << "scan " << k;
+    EXPECT_LT(few.scans[k].truth_after_deg, 0.3) << "scan " << k;  // 1 degree before; 80x60 is coarse
+  }
+}
+
 TEST(RegisterReal, SevenScenesIsNotMadeWorse) {
   TexelModel m = load_dataset(data_dir() / "7scenes-redkitchen-20");
   if (sanitize_run()) {  // the first 10 frames (42 pairs, not 153): one held-out view, still refined

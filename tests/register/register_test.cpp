@@ -1,6 +1,9 @@
 // `texel register` on CPU-made scans (analytic ray casting, no GL): accuracy of the refined poses,
 // the degenerate cases (one scan, no overlap, a plane), the CLI's output dataset and report.
+#include <algorithm>
 #include <cstdio>
+#include <functional>
+#include <numeric>
 #include <fstream>
 
 #include <gtest/gtest.h>
@@ -268,4 +271,53 @@ TEST(Register, APairThatLosesItsOverlapMarksADivergence) {
   const auto i = reg::diverged_pair({pair(0.74, 0.72), pair(0.68, 0.0), pair(0.4, 0.1)}, 0.5);
   ASSERT_TRUE(i);
   EXPECT_EQ(*i, 1u);
+}
+
+// Many overlapping scans: each keeps K of its pairs, its ceil(K/2) of largest overlap and the
+// rest spread over its other pairs by overlap rank, so a ring of 40 (overlap falling with the
+// distance along the ring, every pair overlapping) keeps O(n K) pairs, its near neighbours and
+// some far ones (loop closures), connected; K = 0 or a scan with at most K pairs keeps all.
+TEST(Register, ManyScansKeepTheirNearestAndSomeFarPairs) {
+  const size_t n = 40;
+  auto ring = [&](size_t a, size_t b) { return std::min(b - a, n - (b - a)); };
+  std::vector<reg::PairOverlap> pairs;
+  for (size_t a = 0; a < n; ++a)
+    for (size_t b = a + 1; b < n; ++b) pairs.push_back({a, b, 0.9 - 0.04 * double(ring(a, b))});
+  const std::vector<bool> all = reg::select_pairs(n, pairs, 0);
+  EXPECT_EQ(std::count(all.begin(), all.end(), true), std::ptrdiff_t(pairs.size()));
+  const std::vector<bool> keep = reg::select_pairs(n, pairs, 10);
+  ASSERT_EQ(keep.size(), pairs.size());
+  std::vector<int> degree(n, 0);
+  size_t kept = 0, far = 0;
+  std::vector<size_t> parent(n);
+  std::iota(parent.begin(), parent.end(), size_t(0));
+  std::function<size_t(size_t)> root = [&](size_t k) { return parent[k] == k ? k : parent[k] = root(parent[k]); };
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    const size_t d = ring(pairs[i].a, pairs[i].b);
+    if (d <= 2) {
+      EXPECT_TRUE(keep[i]) << pairs[i].a << "-" << pairs[i].b;  // the nearest 4 of every scan
+    }
+    if (!keep[i]) continue;
+    ++kept, ++degree[pairs[i].a], ++degree[pairs[i].b];
+    if (d >= 10) ++far;
+    parent[root(pairs[i].a)] = root(pairs[i].b);
+  }
+  std::printf("40 scans, K = 10: %zu of %zu pairs kept, %zu of them 10 or more scans apart\n", kept, pairs.size(), far);
+  EXPECT_LE(kept, n * 10);
+  EXPECT_GE(kept, n * 10 / 2);
+  EXPECT_LT(kept, pairs.size() / 2);
+  EXPECT_GE(far, n);  // every scan reaches across the ring
+  for (size_t k = 0; k < n; ++k) {
+    EXPECT_GE(degree[k], 10) << "scan " << k;
+    EXPECT_EQ(root(k), root(0)) << "scan " << k;
+  }
+  // A scan with at most K pairs keeps them all (here: 3 scans, K = 2 keeps the 3 pairs since
+  // each scan has 2).
+  const std::vector<reg::PairOverlap> three{{0, 1, 0.5}, {0, 2, 0.2}, {1, 2, 0.3}};
+  const std::vector<bool> all3 = reg::select_pairs(3, three, 2);
+  EXPECT_EQ(std::count(all3.begin(), all3.end(), true), 3);
+  // A pair stays when either scan keeps it. K = 1: scan 0 keeps 0-3 (0.9) though scan 3 keeps 1-3
+  // (0.95); scan 2 has one pair, 0-2; 0-1 is neither scan's choice (1 keeps 1-3).
+  const std::vector<reg::PairOverlap> star{{0, 1, 0.3}, {0, 2, 0.2}, {0, 3, 0.9}, {1, 3, 0.95}};
+  EXPECT_EQ(reg::select_pairs(4, star, 1), (std::vector<bool>{false, true, true, true}));
 }

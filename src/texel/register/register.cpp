@@ -112,6 +112,8 @@ void RegisterOptions::check(size_t scans) const {
                             max_correspondence_distance));
   if (stride < 0 || stride > 64) throw Error(fmt::format("--stride must be in 0..64, got {}", stride));
   if (!(min_overlap >= 0 && min_overlap <= 1)) throw Error(fmt::format("min_overlap must be in [0, 1], got {}", min_overlap));
+  if (max_neighbours < 0 || max_neighbours > 100000)
+    throw Error(fmt::format("--max-neighbours must be in 0..100000 (0 = every overlapping pair), got {}", max_neighbours));
 }
 
 std::optional<size_t> diverged_pair(const std::vector<PairReport>& pairs, double fraction) {
@@ -120,8 +122,35 @@ std::optional<size_t> diverged_pair(const std::vector<PairReport>& pairs, double
   return std::nullopt;
 }
 
+std::vector<bool> select_pairs(size_t scans, const std::vector<PairOverlap>& pairs, int max_neighbours) {
+  std::vector<bool> keep(pairs.size(), max_neighbours <= 0);
+  if (max_neighbours <= 0) return keep;
+  std::vector<std::vector<size_t>> of(scans);
+  for (size_t i = 0; i < pairs.size(); ++i) of.at(pairs[i].a).push_back(i), of.at(pairs[i].b).push_back(i);
+  const auto K = static_cast<size_t>(max_neighbours);
+  for (auto& list : of) {
+    if (list.size() <= K) {
+      for (size_t j : list) keep[j] = true;
+      continue;
+    }
+    std::sort(list.begin(), list.end(), [&](size_t x, size_t y) {
+      return pairs[x].overlap != pairs[y].overlap ? pairs[x].overlap > pairs[y].overlap : x < y;
+    });
+    const size_t near = (K + 1) / 2, far = K - near, rest = list.size() - near;
+    for (size_t j = 0; j < near; ++j) keep[list[j]] = true;
+    for (size_t j = 0; j < far; ++j) keep[list[near + (j + 1) * rest / (far + 1)]] = true;
+  }
+  return keep;
+}
+
 RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
   const auto t0 = std::chrono::steady_clock::now();
+  auto phase_start = t0;
+  const auto phase = [&](const char* what) {  // -vv: where the time goes
+    const auto now = std::chrono::steady_clock::now();
+    spdlog::debug("register: {} took {:.2f} s", what, std::chrono::duration<double>(now - phase_start).count());
+    phase_start = now;
+  };
   const size_t n = model.scans.size();
   opts.check(n);
   RegisterReport rep;
@@ -229,21 +258,47 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     size_t a, b;
     std::vector<double> schedule;
   };
-  std::vector<Edge> edges;
-  std::vector<Mat6> shape_sum(n, Mat6::Zero());
-  std::vector<GapHistogram> gaps(n);  // per scan: |n_a - n_b|^2 over its shape correspondences
+  struct Overlapping {
+    size_t a, b;
+    double overlap;
+    Mat6 shape_a, shape_b;
+    GapHistogram gaps;
+  };
+  std::vector<Overlapping> overlapping;
   for (const auto& [a, b] : candidates) {
     const PairTerms ab = accumulate(clouds[a], pose[a], clouds[b], pose[b], M, prm, &shape[a], &shape[b]);
     const PairTerms ba = accumulate(clouds[b], pose[b], clouds[a], pose[a], M, prm, &shape[b], &shape[a]);
     progress.step();
     const PairMetrics m = metrics_of(ab, ba);
     if (m.overlap < opts.min_overlap || m.overlap == 0) continue;
-    const double floor_d = 2 * std::hypot(clouds[a].median_sigma, clouds[b].median_sigma);
-    edges.push_back({a, b, distance_schedule(prm, floor_d)});
-    shape_sum[a] += ab.shape_src + ba.shape_dst;
-    shape_sum[b] += ab.shape_dst + ba.shape_src;
-    for (size_t k : {a, b}) gaps[k].add(ab.gaps), gaps[k].add(ba.gaps);
+    Overlapping o{a, b, m.overlap, ab.shape_src + ba.shape_dst, ab.shape_dst + ba.shape_src, ab.gaps};
+    o.gaps.add(ba.gaps);
+    overlapping.push_back(std::move(o));
   }
+  phase("the overlap test");
+  // Many scans of one place overlap nearly all pairwise (a ring of 40 around a room: 780 pairs),
+  // and the work grows with the pairs. Each scan keeps K = max_neighbours of its pairs, a pair
+  // staying when either scan keeps it, so the work grows with the scans: its ceil(K/2) of largest
+  // overlap and floor(K/2) spread evenly over the rest by overlap rank. The spread ones tie
+  // distant parts of the model together; the K of largest overlap alone are all near neighbours,
+  // and errors then add up along the chain (docs/REGISTER.md "Many scans").
+  std::vector<PairOverlap> ov;
+  for (const Overlapping& o : overlapping) ov.push_back({o.a, o.b, o.overlap});
+  const std::vector<bool> keep = select_pairs(n, ov, opts.max_neighbours);
+  std::vector<Edge> edges;
+  std::vector<Mat6> shape_sum(n, Mat6::Zero());
+  std::vector<GapHistogram> gaps(n);  // per scan: |n_a - n_b|^2 over its shape correspondences
+  for (size_t i = 0; i < overlapping.size(); ++i) {
+    if (!keep[i]) continue;
+    const Overlapping& o = overlapping[i];
+    const double floor_d = 2 * std::hypot(clouds[o.a].median_sigma, clouds[o.b].median_sigma);
+    edges.push_back({o.a, o.b, distance_schedule(prm, floor_d)});
+    shape_sum[o.a] += o.shape_a;
+    shape_sum[o.b] += o.shape_b;
+    for (size_t k : {o.a, o.b}) gaps[k].add(o.gaps);
+  }
+  rep.overlapping_pairs = overlapping.size();
+  rep.max_neighbours = opts.max_neighbours;
   if (edges.empty())
     return finish(fmt::format("nothing to refine: no two scans overlap (less than {:.0f} % of points within {} m)",
                               100 * opts.min_overlap, M));
@@ -319,6 +374,7 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     progress.step();
   }
   for (size_t i = edges.size(); i < candidates.size(); ++i) progress.step();
+  phase("pairwise ICP");
   const std::vector<Vec6> xi = solve_pose_graph(n, graph, fixed);
   for (size_t k = 0; k < n; ++k)
     if (!fixed[k]) pose[k] = twist_to_matrix(xi[k]) * pose[k];
@@ -350,6 +406,7 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
       break;
     }
   }
+  phase("the joint step");
   // How far the joint step moved each scan from the pose graph's solution, as the largest
   // displacement of its points: a refinement stays well inside the correspondence gate (rooms and
   // captures 0.02-0.2 of it, a slide along one face 0.3-0.45); a scan that left it was not held by
@@ -406,6 +463,7 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     }
   }
 
+  phase("the covariance");
   // Before / after, at each pair's finest distance.
   double loss_b = 0, loss_a = 0;
   size_t src_b = 0, src_a = 0;
@@ -422,6 +480,7 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     loss_b += mb.loss, src_b += mb.sources;
     loss_a += ma.loss, src_a += ma.sources;
   }
+  phase("the before / after metrics");
   rep.pairs = pairs;
   rep.loss_before = src_b ? loss_b / src_b : 0;
   rep.loss_after = src_a ? loss_a / src_a : 0;
@@ -548,6 +607,7 @@ json report_json(const RegisterReport& r) {
   j["fix_scan"] = r.fix_scan;
   j["stride"] = r.stride;
   j["points"] = r.points;
+  j["overlapping_pairs"] = r.overlapping_pairs;
   j["loss_before"] = r.loss_before;
   j["loss_after"] = r.loss_after;
   j["joint_iterations"] = r.joint_iterations;
@@ -586,8 +646,12 @@ json report_json(const RegisterReport& r) {
 }
 
 std::string format_report(const RegisterReport& r) {
+  const std::string pairs = !r.pairs.empty() && r.overlapping_pairs > r.pairs.size()
+                                ? fmt::format("{} (of {} overlapping: --max-neighbours {} per scan)", counted(r.pairs.size(), "pair"),
+                                              r.overlapping_pairs, r.max_neighbours)
+                                : counted(r.pairs.size(), "pair");
   std::string s = fmt::format("register: {}, {}, method {}, fixed scan {}, stride {} ({} points), {:.2f} s\n",
-                              counted(r.scans.size(), "scan"), counted(r.pairs.size(), "pair"), r.method, r.fix_scan, r.stride, r.points, r.seconds);
+                              counted(r.scans.size(), "scan"), pairs, r.method, r.fix_scan, r.stride, r.points, r.seconds);
   if (!r.message.empty()) s += r.message + "\n";
   // Rejected refinements still show what they would have done, marked as not applied.
   const char* mark = r.refined ? "" : "*";
