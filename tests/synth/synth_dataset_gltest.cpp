@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -266,4 +267,37 @@ TEST(SynthCli, Png16DepthUnitMustRepresentTheRanges) {
   EXPECT_EQ(fine.err.find("warning"), std::string::npos) << fine.err;
   const auto help = test::run_cli("synth --help");
   EXPECT_NE(help.out.find("rounding"), std::string::npos);
+}
+
+// The --depth-unit a 16-bit PNG error suggests works as printed: one check over every scan (the
+// farthest depth and the nearest return of all six, not of the first scan that fails), the bound
+// rounded the safe way (up for >=, down for <=). Before: "use --depth-unit <= 0.0253" refused
+// 0.0253 itself, and ">= 0.00109" then failed on scan_003 with ">= 0.00112".
+TEST(SynthCli, Png16SuggestedDepthUnitIsAccepted) {
+  const auto dir = test::temp_dir();
+  const std::string base = " --test-views 0 --color-size 32x24 --depth-size 80x60 --depth-format png16";
+  const std::pair<const char*, const char*> cases[] = {
+      {" --radius 60", "use --depth-unit >= "},        // far away: the default 1 mm unit is too fine
+      {" --depth-unit 0.0253", "use --depth-unit <= "},  // too coarse for the nearest return
+  };
+  for (const auto& [args, prefix] : cases) {
+    const auto r = test::run_cli("synth --out " + test::shell_quote((dir / "x").string()) + base + args);
+    ASSERT_EQ(r.code, 1) << args << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    const size_t at = r.err.find(prefix);
+    ASSERT_NE(at, std::string::npos) << args << ": " << r.err;
+    const std::string rest = r.err.substr(at + std::string(prefix).size());
+    const std::string unit = rest.substr(0, rest.find_first_of(" )\n"));
+    ASSERT_FALSE(unit.empty()) << r.err;
+    EXPECT_GT(std::strtod(unit.c_str(), nullptr), 0) << unit;
+    EXPECT_EQ(r.err.find("--depth-unit " + unit + " m"), std::string::npos) << "suggests the value it refused: " << r.err;
+    EXPECT_FALSE(fs::exists(dir / "x")) << args;
+    // The suggestion as printed, in place of --depth-unit (the radius kept).
+    const std::string again = std::string(args).find("--radius") != std::string::npos ? std::string(args) : std::string();
+    const auto ok = test::run_cli("synth --out " + test::shell_quote((dir / "x").string()) + base + again +
+                                  " --depth-unit " + unit);
+    EXPECT_EQ(ok.code, 0) << args << " --depth-unit " << unit << " (suggested by: " << r.err << "): " << ok.err;
+    EXPECT_TRUE(fs::exists(dir / "x" / "transforms.json")) << unit;
+    fs::remove_all(dir / "x");
+  }
 }

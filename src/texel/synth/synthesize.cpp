@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <optional>
 #include <tuple>
@@ -34,35 +35,74 @@ constexpr uint64_t kLadarStream = 1, kPoseErrorStream = 2;
 
 [[noreturn]] void bad_option(const std::string& msg) { throw Error(msg); }  // the CLI names the command
 
-// 16-bit PNG depth: refuses a --depth-unit that cannot hold this scan's values (`d`, metres, 0 =
-// no return) faithfully (SynthOptions::depth_unit): a value beyond 65534 units, or a rounding
-// error (uniform, sigma unit / sqrt(12)) above both the range noise at the nearest return and
-// 0.1 % of its distance.
-void check_png16_unit(const SynthOptions& o, const std::string& name, const ImageF& d) {
+// The depths a dataset's 16-bit PNG depth images must hold: the nearest and the farthest return
+// over every scan, and which scan has each (for the message).
+struct DepthExtent {
   double near = std::numeric_limits<double>::infinity(), far = 0;
-  for (const float v : d.data)
-    if (v > 0) {
-      near = std::min(near, static_cast<double>(v));
-      far = std::max(far, static_cast<double>(v));
-    }
-  if (far == 0) return;  // no return at all: nothing to represent
-  const double u = o.depth_unit;
-  if (std::round(far / u) > 65534)
+  std::string near_scan, far_scan;
+  void add(const std::string& name, const ImageF& d) {
+    for (const float v : d.data)
+      if (v > 0) {
+        if (v < near) near = v, near_scan = name;
+        if (v > far) far = v, far_scan = name;
+      }
+  }
+};
+
+// `x` rounded at `digits` significant digits, up or down, such that the number as printed
+// ({:.<digits>g}) and read back passes `ok`: a printed bound that the option then refuses would be
+// no suggestion at all.
+template <class Ok>
+std::string rounded_bound(double x, bool up, int digits, const Ok& ok) {
+  const double step = std::pow(10.0, std::floor(std::log10(x)) - digits + 1);
+  double v = (up ? std::ceil(x / step) : std::floor(x / step)) * step;
+  std::string s = fmt::format("{:.{}g}", v, digits);
+  for (int i = 0; i < 4 && !ok(std::strtod(s.c_str(), nullptr)); ++i)  // x / step just off an integer
+    s = fmt::format("{:.{}g}", v += up ? step : -step, digits);
+  return s;
+}
+
+// 16-bit PNG depth: refuses a --depth-unit that cannot hold the dataset's values faithfully
+// (SynthOptions::depth_unit), checked once over every scan: the farthest depth beyond 65534 units,
+// or a rounding error (uniform, sigma unit / sqrt(12)) above both the range noise at the nearest
+// return and 0.1 % of its distance. The bounds it suggests pass as printed.
+void check_png16_unit(const SynthOptions& o, const DepthExtent& e) {
+  if (e.far == 0) return;  // no return at all: nothing to represent
+  const double u = o.depth_unit, sqrt12 = std::sqrt(12.0);
+  const double allowed = std::max(o.ladar.sigma0 + o.ladar.sigma1 * e.near * e.near, 0.001 * e.near);
+  const auto holds_far = [&](double v) { return std::round(e.far / v) <= 65534; };
+  const auto fine_enough = [&](double v) { return v / sqrt12 <= allowed; };
+  const bool far_bad = !holds_far(u);
+  if (!far_bad && fine_enough(u)) return;
+  // The lower bound rounded up, the upper one down; more digits only where 3 leave no unit between.
+  const double lo_x = e.far / 65534, hi_x = allowed * sqrt12;
+  std::string lo, hi;
+  const auto value = [](const std::string& t) { return std::strtod(t.c_str(), nullptr); };
+  for (int digits = 3;; ++digits) {
+    lo = rounded_bound(lo_x, true, digits, holds_far);
+    hi = rounded_bound(hi_x, false, digits, fine_enough);
+    if (value(lo) <= value(hi) || lo_x > hi_x || digits == 9) break;
+  }
+  if (value(lo) > value(hi))
+    bad_option(fmt::format("--depth-unit {} m: no 16-bit PNG unit holds these scans: the farthest depth ({:.4g} m, in {}) "
+                           "needs --depth-unit >= {}, the nearest return ({:.4g} m, in {}) <= {} (rounding within the "
+                           "range noise); use --max-range, --depth-format exr or more --noise",
+                           u, e.far, e.far_scan, lo, e.near, e.near_scan, hi));
+  if (far_bad)
     bad_option(fmt::format("--depth-unit {} m: {} has depth up to {:.4g} m, beyond the 16-bit PNG's 65534 units ({:.4g} m); "
-                           "use --depth-unit >= {:.3g} (or --max-range)",
-                           u, name, far, 65534 * u, far / 65534));
-  const double sigma_q = u / std::sqrt(12.0);
-  const double allowed = std::max(o.ladar.sigma0 + o.ladar.sigma1 * near * near, 0.001 * near);
-  if (sigma_q > allowed)
-    bad_option(fmt::format("--depth-unit {} m is too coarse for {}: its rounding error ({:.3g} m) exceeds the range noise "
-                           "and 0.1% of the nearest depth ({:.4g} m); use --depth-unit <= {:.3g}",
-                           u, name, sigma_q, near, allowed * std::sqrt(12.0)));
+                           "use --depth-unit >= {} (at most {} for the nearest return, {:.4g} m in {}) or --max-range",
+                           u, e.far_scan, e.far, 65534 * u, lo, hi, e.near, e.near_scan));
+  bad_option(fmt::format("--depth-unit {} m is too coarse for {}: its rounding error ({:.3g} m) exceeds the range noise "
+                         "and 0.1% of the nearest depth ({:.4g} m); use --depth-unit <= {} (at least {} for the farthest "
+                         "depth, {:.4g} m in {})",
+                         u, e.near_scan, u / sqrt12, e.near, hi, lo, e.far, e.far_scan));
 }
 
 // Writes a scan's range image as the configured depth type and file format; returns the file
 // name relative to the dataset.
+// A 16-bit PNG's depth is added to `extent`, checked once every scan is written (check_png16_unit).
 std::string write_depth(const fs::path& root, const std::string& name, const ImageF& range, const Intrinsics& k,
-                        const SynthOptions& o) {
+                        const SynthOptions& o, DepthExtent& extent) {
   ImageF d(range.w, range.h, 1, 0.0f);
   for (int v = 0; v < range.h; ++v)
     for (int u = 0; u < range.w; ++u) {
@@ -74,11 +114,12 @@ std::string write_depth(const fs::path& root, const std::string& name, const Ima
     save_exr(root / rel, d);
     return rel;
   }
-  check_png16_unit(o, name, d);
+  extent.add(name, d);
   ImageU16 png(d.w, d.h, 1, 0);
   for (size_t i = 0; i < d.data.size(); ++i) {
     if (!(d.data[i] > 0)) continue;
-    const double units = std::round(d.data[i] / o.depth_unit);  // < 65535 (checked): 65535 is "no return"
+    // Clamped below 65535 ("no return"): a unit too fine for the farthest depth is refused later.
+    const double units = std::round(d.data[i] / o.depth_unit);
     png.data[i] = static_cast<uint16_t>(std::clamp(units, 1.0, 65534.0));
   }
   const std::string rel = "depth/" + name + ".png";
@@ -310,6 +351,7 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
                              flag, k.w, k.h, opts.supersample, side, cam.has_lens() ? " (the lens's canvas)" : "",
                              renderer.max_size()));
   Progress progress("synth", poses.scans.size() + poses.tests.size());
+  DepthExtent extent;  // 16-bit PNG depth: over every scan
   for (size_t i = 0; i < poses.scans.size(); ++i) {
     const std::string name = fmt::format("scan_{:03d}", i);
     const Mat4d& pose = poses.scans[i];
@@ -317,7 +359,7 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
     save_png(root / image, encode_scan_color(scan_camera.color(pose, opts.supersample)));
     // Co-axial ladar: the depth sensor's pose is the colour camera's.
     const ImageF range = simulate_ladar(renderer, kd, pose, opts.ladar, derive_seed(opts.seed, kLadarStream, i));
-    const std::string depth = write_depth(root, name, range, kd, opts);
+    const std::string depth = write_depth(root, name, range, kd, opts, extent);
     const Mat4d written =
         perturb[i] ? perturb_pose(pose, opts.pose_error_deg, opts.pose_error_m, derive_seed(opts.seed, kPoseErrorStream, i)) : pose;
     top["frames"].push_back({{"file_path", image}, {"depth_file_path", depth}, {"transform_matrix", matrix_to_json(written)}});
@@ -325,6 +367,7 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
         {{"file_path", image}, {"transform_matrix_true", matrix_to_json(pose)}, {"transform_matrix_written", matrix_to_json(written)}});
     progress.step();
   }
+  if (opts.depth_format == DepthFormat::Png16) check_png16_unit(opts, extent);  // before the test views
 
   json tests;
   tests["camera_model"] = "PINHOLE";
