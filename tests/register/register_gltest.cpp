@@ -224,6 +224,40 @@ TEST(RegisterSynth, ManyScansRegisterWithAFewNeighboursEach) {
   }
 }
 
+// Random dropout (20 % of the returns lost) leaves holes next to most points; a hole the surface
+// continues past is not an edge, so the scans still register (it used to end "no scan overlaps
+// the fixed scan": 83 % of the points had a hole among their neighbours and were dropped as
+// boundaries). Seed 3: 0.065 degrees / 2.3 mm (1.9 mm without dropout). At 90 % the points are
+// too sparse to match, and the message says why rather than only that nothing overlaps.
+TEST(RegisterSynth, DropoutHolesAreNotEdges) {
+  for (const double dropout : {0.2, 0.9}) {
+    const fs::path dir = temp_dir();
+    synth::SynthOptions o;
+    o.seed = 3;
+    o.test_views = 0;
+    o.ladar.dropout = dropout;
+    o.pose_error_deg = 1;
+    o.pose_error_m = 0.02;
+    synth::synthesize(o, dir / "in");
+    const reg::RegisterReport r = reg::register_dataset(dir / "in", dir / "out", reg::RegisterOptions{});
+    std::printf("dropout %.1f: %s\n", dropout, r.refined ? "refined" : r.message.c_str());
+    if (dropout > 0.5) {
+      EXPECT_FALSE(r.refined);
+      EXPECT_NE(r.message.find("on a boundary, crease or second surface"), std::string::npos) << r.message;
+      continue;
+    }
+    ASSERT_TRUE(r.refined) << r.message;
+    ASSERT_TRUE(r.has_truth);
+    EXPECT_EQ(r.pairs.size(), 15u);
+    for (size_t k = 1; k < r.scans.size(); ++k) {
+      std::printf("  scan %zu: %.4f deg %.2f mm (1-sigma %.2f mm)\n", k, r.scans[k].truth_after_deg,
+                  1e3 * r.scans[k].truth_after_m, 1e3 * r.scans[k].sigma_m);
+      EXPECT_LT(r.scans[k].truth_after_deg, 0.1) << "scan " << k;
+      EXPECT_LT(r.scans[k].truth_after_m, 0.003) << "scan " << k;
+    }
+  }
+}
+
 TEST(RegisterReal, SevenScenesIsNotMadeWorse) {
   TexelModel m = load_dataset(data_dir() / "7scenes-redkitchen-20");
   if (sanitize_run()) {  // the first 10 frames (42 pairs, not 153): one held-out view, still refined

@@ -299,9 +299,18 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
   }
   rep.overlapping_pairs = overlapping.size();
   rep.max_neighbours = opts.max_neighbours;
-  if (edges.empty())
-    return finish(fmt::format("nothing to refine: no two scans overlap (less than {:.0f} % of points within {} m)",
-                              100 * opts.min_overlap, M));
+  if (edges.empty()) {
+    // Say when the points were there but unusable (holes everywhere: heavy dropout), not absent.
+    size_t on_edge = 0;
+    for (const ScanCloud& c : clouds) on_edge += size_t(std::count(c.boundary.begin(), c.boundary.end(), uint8_t{1}));
+    const double edge_share = rep.points ? double(on_edge) / double(rep.points) : 0;
+    return finish(fmt::format("nothing to refine: no two scans overlap (less than {:.0f} % of points within {} m){}",
+                              100 * opts.min_overlap, M,
+                              edge_share > 0.5 ? fmt::format("; {:.0f} % of the points lie on a boundary, crease or second "
+                                                             "surface (next to holes: dropout?) and are not matched",
+                                                             100 * edge_share)
+                                               : ""));
+  }
 
   // The anchor's connected component is refined; other scans keep their pose.
   std::vector<bool> fixed(n, true);
