@@ -59,11 +59,7 @@ Runner add_eval(CLI::App& app, Global&) {
     const eval::EvalReport r = eval::evaluate_to_dir(model, e, o->out, [&](const eval::EvalReport& rep) {
       if (o->json) print_to_stdout_checked(eval::report_json(rep).dump(2) + "\n");
     });
-    for (const eval::ModeSummary& s : r.summary)
-      std::fprintf(stderr, "%-8s PSNR %6.2f dB  SSIM %.4f  coverage %.4f  (%s)%s\n", s.mode.c_str(), s.psnr, s.ssim,
-                   s.coverage, counted(s.views, "view").c_str(),
-                   s.depth_views ? fmt::format("  depth error {:.2f} mm, {:.4f} within 1 %", 1e3 * s.depth_mae, s.depth_inliers).c_str()
-                                 : "");
+    for (const eval::ModeSummary& s : r.summary) std::fprintf(stderr, "%s\n", eval::summary_line(s).c_str());
     std::fprintf(stderr, "wrote %s/report.md\n", o->out.c_str());
     return 0;
   };

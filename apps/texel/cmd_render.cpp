@@ -57,7 +57,9 @@ Runner add_render(CLI::App& app, Global&) {
     check_output_not_input(model, o->out, "--out");
     if (!o->depth_out.empty()) check_output_not_input(model, o->depth_out, "--depth-out");
     render::check_exclusions(model, opts.exclude_scans);
-    CameraView view = o->camera.empty() ? render::select_view(model, o->view) : load_camera_json(o->camera);
+    // A camera file without a size of its own takes the render's (--width x --height).
+    CameraView view = o->camera.empty() ? render::select_view(model, o->view)
+                                        : load_camera_json(o->camera, o->width, o->height);
     if (!o->camera.empty() && o->width == 0 && o->height == 0 &&
         (view.intrinsics.w > 16384 || view.intrinsics.h > 16384))
       failf(o->camera, "the camera is {}x{}, beyond the render limit of 16384: give --width or --height",

@@ -4,9 +4,11 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <random>
 
 #include "support/test_support.h"
+#include "texel/eval/evaluate.h"
 #include "texel/eval/metrics.h"
 #include "texel/io/image_io.h"
 
@@ -180,4 +182,45 @@ TEST(Metrics, CoverageIsFractionOfMask) {
   EXPECT_NEAR(coverage(r, &mask), 0.6, 1e-12);
   EXPECT_NEAR(coverage(r), 0.3, 1e-12);
   EXPECT_EQ(mask_count(&mask, 10, 10), 50u);
+}
+
+// Nothing to measure (an empty mask, no covered pixel with a true depth) is NaN in memory, null in
+// report.json and "n/a" on the console and in report.md: never "nan".
+TEST(Metrics, EmptyMeasuresPrintAsNotAvailable) {
+  const double nan = std::nan("");
+  EXPECT_EQ(format_measure(nan, 2), "n/a");
+  EXPECT_EQ(format_measure(nan, 2, "mm"), "n/a");
+  EXPECT_EQ(format_measure(std::numeric_limits<double>::infinity(), 2, "dB"), "inf dB");
+  EXPECT_EQ(format_measure(12.3456, 2, "mm"), "12.35 mm");
+  EXPECT_EQ(format_measure(0.5, 4), "0.5000");
+
+  ModeSummary s;
+  s.mode = "default";
+  s.psnr = 4.55;
+  s.ssim = 0.0002;
+  s.coverage = 0;
+  s.views = 1;
+  s.depth_views = 1;  // a view with a true depth, none of it covered: no error, 0 within 1 %
+  s.depth_inliers = 0;
+  const std::string line = summary_line(s);
+  EXPECT_NE(line.find("default  PSNR   4.55 dB  SSIM 0.0002  coverage 0.0000  (1 view)"), std::string::npos) << line;
+  EXPECT_EQ(line.find("nan"), std::string::npos) << line;
+  EXPECT_NE(line.find("depth error n/a, 0.0000 within 1 %"), std::string::npos) << line;
+  s.depth_mae = 0.0042;
+  EXPECT_NE(summary_line(s).find("depth error 4.20 mm"), std::string::npos) << summary_line(s);
+  // An empty summary (no view measured) says n/a for every mean.
+  ModeSummary empty;
+  empty.mode = "best";
+  empty.psnr = empty.ssim = empty.coverage = nan;
+  const std::string e = summary_line(empty);
+  EXPECT_EQ(e.find("nan"), std::string::npos) << e;
+  EXPECT_NE(e.find("PSNR       n/a  SSIM n/a  coverage n/a  (0 views)"), std::string::npos) << e;
+
+  // report.md likewise, summary and depth table.
+  EvalReport r;
+  r.summary = {s, empty};
+  r.summary[0].depth_mae = nan;
+  const std::string md = report_markdown(r);
+  EXPECT_EQ(md.find("nan"), std::string::npos) << md;
+  EXPECT_NE(md.find("| default | n/a | n/a | 0.0000 | 1 |"), std::string::npos) << md;
 }

@@ -9,6 +9,8 @@
 #include <fstream>
 #include <thread>
 
+#include <fmt/format.h>
+
 #include "render/render_support.h"
 #include "support/test_support.h"
 #include "texel/io/dataset.h"
@@ -115,6 +117,71 @@ TEST(RenderCli, CameraFileAndBackground) {
   const auto resized = run_cli(big + " --width 40");
   ASSERT_EQ(resized.code, 0) << resized.err;
   EXPECT_EQ(load_color(dir / "big.png", true).h, 30);
+}
+
+// A --camera file's size comes from 'w' and 'h', else from the image its file_path names, else
+// from --width x --height (camera_angle_x then spans that width, FORMAT.md's rule). The image is
+// opened only when the size must come from it: a frame copied out of transforms_test.json names
+// its image relative to that file, not to where the camera file now is.
+TEST(RenderCli, CameraFileSizeFromItsKeysItsImageOrTheRenderSize) {
+  const fs::path dir = temp_dir();
+  const fs::path ds = small_dataset(dir);
+  const fs::path views = dir / "views";
+  fs::create_directories(views);
+  auto render = [&](const std::string& name, const std::string& keys, const std::string& extra) {
+    std::ofstream(views / (name + ".json"))
+        << R"({"transform_matrix": [[1,0,0,0],[0,1,0,0],[0,0,1,1.0],[0,0,0,1]], )" << keys << "}";
+    return run_cli("render " + shell_quote(ds.string()) + " --mode default --samples 1 --camera " +
+                   shell_quote((views / (name + ".json")).string()) + extra + " --out " +
+                   shell_quote((dir / (name + ".png")).string()));
+  };
+  const auto one_line = [](const CmdResult& r) { return std::count(r.err.begin(), r.err.end(), '\n') == 1; };
+
+  // A frame copied out of transforms_test.json: its image is not there, and is not needed.
+  const auto copied = render("copied", R"("file_path": "images_test/test_000.png", "fl_x": 8, "w": 40, "h": 30)", "");
+  ASSERT_EQ(copied.code, 0) << copied.err;
+  const ImageU8 c = load_color(dir / "copied.png", true);
+  EXPECT_EQ(c.w, 40);
+  EXPECT_EQ(c.h, 30);
+
+  // Without 'w' and 'h' the size must come from the image: its absence names the camera file and
+  // the path tried (relative to the camera file), even where --width and --height are given.
+  const fs::path image = views / "images_test" / "test_000.png";
+  for (const std::string extra : {"", " --width 40 --height 30"}) {
+    const auto missing = render("missing", R"("file_path": "images_test/test_000.png", "camera_angle_x": 1.0)", extra);
+    EXPECT_EQ(missing.code, 1) << extra;
+    EXPECT_NE(missing.err.find("missing.json: no 'w' and 'h', so the size comes from file_path's image, " + image.string() +
+                               ": file not found"),
+              std::string::npos)
+        << missing.err;
+    EXPECT_TRUE(one_line(missing)) << missing.err;
+    EXPECT_FALSE(fs::exists(dir / "missing.png"));
+  }
+  // With the image there, its size is the camera's.
+  fs::create_directories(image.parent_path());
+  save_png(image, ImageU8(20, 16, 3));
+  const auto from_image = render("from_image", R"("file_path": "images_test/test_000.png", "camera_angle_x": 1.0)", "");
+  ASSERT_EQ(from_image.code, 0) << from_image.err;
+  EXPECT_EQ(load_color(dir / "from_image.png", true).w, 20);
+  EXPECT_EQ(load_color(dir / "from_image.png", true).h, 16);
+
+  // Only camera_angle_x: --width x --height is the size, the focal length w / (2 tan(angle / 2))
+  // over that width, as the dataset loader reads camera_angle_x: the same picture as that fl_x.
+  const auto angle = render("angle", R"("camera_angle_x": 1.0)", " --width 40 --height 30");
+  ASSERT_EQ(angle.code, 0) << angle.err;
+  const auto focal = render("focal", fmt::format(R"("fl_x": {:.17g}, "w": 40, "h": 30)", 40 / (2 * std::tan(0.5))), "");
+  ASSERT_EQ(focal.code, 0) << focal.err;
+  const ImageU8 a = load_color(dir / "angle.png", true), f = load_color(dir / "focal.png", true);
+  EXPECT_EQ(a.w, 40);
+  EXPECT_EQ(a.h, 30);
+  EXPECT_TRUE(a.data == f.data);
+  EXPECT_EQ(a.at(20, 15, 3), 255);  // the plane fills the middle
+  // One of the two does not make a size.
+  const auto half = render("half", R"("camera_angle_x": 1.0)", " --width 40");
+  EXPECT_EQ(half.code, 1);
+  EXPECT_NE(half.err.find("half.json: image size unknown"), std::string::npos) << half.err;
+  EXPECT_NE(half.err.find("both --width and --height"), std::string::npos) << half.err;
+  EXPECT_TRUE(one_line(half)) << half.err;
 }
 
 TEST(RenderCli, ClearOneLineErrors) {

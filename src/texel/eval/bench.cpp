@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <optional>
 
 #include <epoxy/gl.h>
@@ -25,6 +26,9 @@ namespace {
 using nlohmann::json;
 using render::Compositor;
 using render::Mode;
+
+// A measure from the bench JSON: NaN where it holds null (nothing to measure, as report.json).
+double measure_of(const json& v) { return v.is_number() ? v.get<double>() : std::nan(""); }
 
 double ms_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -284,8 +288,8 @@ std::string format_bench(const json& j) {
                        e.value("identical_to_full", false) ? std::string("identical")
                                                             : fmt::format("{:.2f} dB", e["psnr_vs_full"].get<double>()));
       if (e.contains("cost_db"))
-        s += fmt::format("; vs truth {:.2f} dB (full {:.2f}, cost {:.2f} dB)", e["psnr_gt"].get<double>(),
-                         e["psnr_gt_full"].get<double>(), e["cost_db"].get<double>());
+        s += fmt::format("; vs truth {} (full {}, cost {})", format_measure(measure_of(e["psnr_gt"]), 2, "dB"),
+                         format_measure(measure_of(e["psnr_gt_full"]), 2), format_measure(measure_of(e["cost_db"]), 2, "dB"));
       s += "\n";
     }
   return s;

@@ -44,7 +44,9 @@ DemoResult run_demo(const fs::path& dir, uint64_t seed) {
 
 std::string demo_table(const EvalReport& r) {
   std::string t = fmt::format("{:<12} {:>9} {:>7} {:>9}\n", "mode", "PSNR (dB)", "SSIM", "coverage");
-  for (const auto& m : r.summary) t += fmt::format("{:<12} {:>9.2f} {:>7.4f} {:>9.4f}\n", m.mode, m.psnr, m.ssim, m.coverage);
+  for (const auto& m : r.summary)
+    t += fmt::format("{:<12} {:>9} {:>7} {:>9}\n", m.mode, format_measure(m.psnr, 2), format_measure(m.ssim, 4),
+                     format_measure(m.coverage, 4));
   return t;
 }
 

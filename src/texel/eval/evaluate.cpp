@@ -197,7 +197,7 @@ EvalReport evaluate(const TexelModel& model, const EvalOptions& opts, const fs::
         save_png(image_dir / vm.image, r.rgba);
         save_png(image_dir / fmt::format("views/{}_{}_error.png", slug, render::to_string(m)),
                  error_heatmap(rgb, gt.rgb, gt.mask));
-        panels.emplace_back(fmt::format("{}  {:.2f} dB", render::to_string(m), me.psnr), rgb);
+        panels.emplace_back(fmt::format("{}  {}", render::to_string(m), format_measure(me.psnr, 2, "dB")), rgb);
       }
       rep.views.push_back(std::move(vm));
       progress.step();
@@ -264,8 +264,9 @@ EvalReport evaluate(const TexelModel& model, const EvalOptions& opts, const fs::
     failf(model.root, "eval: none of the {} views could be measured: each one's ground-truth mask is empty (no "
           "foreground / no valid depth)", cases.size());
   for (const ModeSummary& s : rep.summary)
-    spdlog::info("eval: {:<8} PSNR {:.2f} dB  SSIM {:.4f}  coverage {:.4f}  {:.1f} ms/frame ({})", s.mode, s.psnr,
-                 s.ssim, s.coverage, s.render_ms, counted(s.views, "view"));
+    spdlog::info("eval: {:<8} PSNR {}  SSIM {}  coverage {}  {} ms/frame ({})", s.mode, format_measure(s.psnr, 2, "dB"),
+                 format_measure(s.ssim, 4), format_measure(s.coverage, 4), format_measure(s.render_ms, 1),
+                 counted(s.views, "view"));
   return rep;
 }
 

@@ -82,6 +82,14 @@ EvalReport evaluate_to_dir(const TexelModel& model, const EvalOptions& opts, con
 // A mean over finite-or-infinite values: infinity counted as kPsnrCapDb, NaN skipped.
 double mean_psnr(const std::vector<double>& v);
 
+// A measure as text, for the console and report.md: "n/a" where there was nothing to measure
+// (NaN: an empty mask, no covered pixel with a true depth; report.json's null), "inf" for an
+// infinite PSNR (identical images), else `digits` decimals followed by " " + `unit` when given.
+std::string format_measure(double v, int digits, const std::string& unit = "");
+
+// One mode's summary as `texel eval` prints it on the console (no newline).
+std::string summary_line(const ModeSummary& s);
+
 nlohmann::json report_json(const EvalReport& r);
 std::string report_markdown(const EvalReport& r);
 nlohmann::json render_options_json(const render::RenderOptions& o);

@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include "texel/core/plural.h"
 #include "texel/eval/evaluate.h"
 
 namespace texel::eval {
@@ -13,12 +14,8 @@ using nlohmann::json;
 // JSON has no infinity or NaN: both become null (see kPsnrCapDb for means).
 json num(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
-std::string fmt_psnr(double v) {
-  if (std::isnan(v)) return "n/a";
-  if (std::isinf(v)) return "inf";
-  return fmt::format("{:.2f}", v);
-}
-std::string fmt_num(double v, int digits) { return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : "n/a"; }
+std::string fmt_psnr(double v) { return format_measure(v, 2); }
+std::string fmt_num(double v, int digits) { return std::isfinite(v) ? format_measure(v, digits) : "n/a"; }
 
 const char* kSsimDefinition =
     "SSIM (Wang et al. 2004): 11x11 Gaussian window, sigma 1.5, K1 = 0.01, K2 = 0.03, L = 255, population "
@@ -34,6 +31,23 @@ const char* kDepthDefinition =
     "(depth_inliers, holes count as misses).";
 
 }  // namespace
+
+std::string format_measure(double v, int digits, const std::string& unit) {
+  if (std::isnan(v)) return "n/a";
+  const std::string n = std::isinf(v) ? (v > 0 ? "inf" : "-inf") : fmt::format("{:.{}f}", v, digits);
+  return unit.empty() ? n : n + " " + unit;
+}
+
+std::string summary_line(const ModeSummary& s) {
+  std::string line = fmt::format("{:<8} PSNR {:>9}  SSIM {}  coverage {}  ({})", s.mode, format_measure(s.psnr, 2, "dB"),
+                                 format_measure(s.ssim, 4), format_measure(s.coverage, 4), counted(s.views, "view"));
+  // The error is over the pixels the render covers: none covered leaves it n/a (and the fraction
+  // within 1 % at 0).
+  if (s.depth_views)
+    line += fmt::format("  depth error {}, {} within 1 %", format_measure(1e3 * s.depth_mae, 2, "mm"),
+                        format_measure(s.depth_inliers, 4));
+  return line;
+}
 
 json render_options_json(const render::RenderOptions& o) {
   const ReliabilityParams& p = o.reliability;
@@ -131,7 +145,9 @@ std::string report_markdown(const EvalReport& r) {
           "| mode | term | PSNR (dB) | change (dB) | SSIM | coverage |\n|---|---|---:|---:|---:|---:|\n";
     for (const AblationRow& a : r.ablation)
       md += fmt::format("| {} | {} | {} | {} | {} | {} |\n", a.mode, a.term, fmt_psnr(a.psnr),
-                        a.term.starts_with("none") ? std::string("") : fmt::format("{:+.2f}", a.delta_psnr),
+                        a.term.starts_with("none")        ? std::string("")
+                        : std::isfinite(a.delta_psnr) ? fmt::format("{:+.2f}", a.delta_psnr)
+                                                      : format_measure(a.delta_psnr, 2),
                         fmt_num(a.ssim, 4), fmt_num(a.coverage, 4));
     md += "\nA negative change means the term earns its place: switching it off costs PSNR.\n";
   }

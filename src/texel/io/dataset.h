@@ -60,8 +60,10 @@ TexelModel load_native(const std::filesystem::path& path, const LoadOptions& opt
 void fill_pinhole_scan(TexelImage& scan, const ImageF& depth_m, DepthType type, const Intrinsics& depth_k);
 
 // A camera view from a JSON file holding one frame object of the dataset format
-// (`transform_matrix` plus the intrinsics keys: fl_x / camera_angle_x, w, h, cx, cy, ...);
-// `file_path`, when present, names a ground-truth image (it then also fixes w x h).
-CameraView load_camera_json(const std::filesystem::path& file);
+// (`transform_matrix` plus the intrinsics keys: fl_x / camera_angle_x, w, h, cx, cy, ...).
+// Its size w x h comes from 'w' and 'h'; else from the image `file_path` names (relative to the
+// camera file; opened only then); else, when the file gives neither 'w' nor 'h', from
+// `width` x `height` (the render size, 0 = not given), camera_angle_x then spanning that width.
+CameraView load_camera_json(const std::filesystem::path& file, int width = 0, int height = 0);
 
 }  // namespace texel

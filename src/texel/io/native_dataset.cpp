@@ -671,7 +671,7 @@ void write_native_dataset(const TexelModel& model, const fs::path& out, const st
   dir.commit();
 }
 
-CameraView load_camera_json(const fs::path& file) {
+CameraView load_camera_json(const fs::path& file, int width, int height) {
   const json f = parse_json_file(file);
   const json empty = json::object();
   Keys k{f, empty, nullptr, file, ""};
@@ -679,14 +679,42 @@ CameraView load_camera_json(const fs::path& file) {
   CameraView v;
   v.name = file.stem().string();
   v.world_from_camera = parse_matrix(f.at("transform_matrix"), k, "transform_matrix");
-  int w = 0, h = 0;
-  if (const auto rel = k.string("file_path")) {
-    v.color_path = resolve(file.parent_path(), *rel, k, "file_path");
-    const ImageHeader hd = probe_image_file(v.color_path);
-    w = static_cast<int>(hd.w);
-    h = static_cast<int>(hd.h);
+  // The camera's size, in this order: 'w' and 'h'; else the image 'file_path' names (as for a
+  // dataset frame, FORMAT.md); else the render size. The image is opened only when the size must
+  // come from it: a frame copied out of transforms_test.json keeps its relative file_path, which
+  // names no file where the camera file now is.
+  const auto w = k.size("w"), h = k.size("h");
+  const auto rel = k.string("file_path");
+  if (rel) v.color_path = resolve(file.parent_path(), *rel, k, "file_path");
+  int img_w = 0, img_h = 0;
+  if (w && h) {
+    // The keys give the size (and color_intrinsics takes it from them).
+  } else if (rel) {
+    const std::string why = fmt::format("no 'w' and 'h', so the size comes from file_path's image, {}: ",
+                                        v.color_path.string());
+    std::error_code ec;
+    if (!fs::exists(v.color_path, ec)) k.bad(why + "file not found");
+    ImageHeader hd;
+    try {
+      hd = probe_image_file(v.color_path);
+    } catch (const Error& e) {
+      std::string problem = e.what();  // "IMAGE: problem"
+      if (const std::string prefix = v.color_path.string() + ": "; problem.starts_with(prefix))
+        problem.erase(0, prefix.size());
+      k.bad(why + problem);
+    }
+    img_w = static_cast<int>(hd.w);
+    img_h = static_cast<int>(hd.h);
+  } else if (!w && !h && width > 0 && height > 0) {
+    // Nothing in the file fixes the size: the render's is the camera's, and camera_angle_x spans
+    // its width (FORMAT.md's rule, with the render size for the image's).
+    img_w = width;
+    img_h = height;
+  } else {
+    k.bad(fmt::format("image size unknown: {}give 'w' and 'h', a 'file_path' image, or the render size (both --width "
+                      "and --height)", w ? "'w' without 'h'; " : h ? "'h' without 'w'; " : ""));
   }
-  v.intrinsics = color_intrinsics(k, w, h);
+  v.intrinsics = color_intrinsics(k, img_w, img_h, v.color_path);
   return v;
 }
 
