@@ -409,3 +409,33 @@ TEST(RenderCli, TooSmallScanRendersWithTheOthers) {
   EXPECT_EQ(j["scans"][0]["triangle_count"].get<size_t>(), 0u);
   EXPECT_GT(j["scans"][1]["triangle_count"].get<size_t>(), 1000u);
 }
+
+// bench under auto (the default) times projective, passes and lists: a lists candidate over
+// --list-budget is not run, and said so (text and JSON), while auto, projective and passes are
+// still reported; an explicit --compositor lists that overflows is an error, as in render.
+TEST(BenchCli, AutoSkipsAListsCandidateOverItsBudget) {
+  const fs::path dir = temp_dir();
+  const fs::path ds = small_dataset(dir);
+  const std::string base = "bench " + shell_quote(ds.string()) +
+                           " --width 160 --height 120 --frames 1 --warmup 0 --modes best --no-lod-compare --list-budget 1";
+  const auto r = run_cli(base + " --json -");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  const auto& best = j.at("modes").at("best");
+  EXPECT_TRUE(best.at("compositors").contains("projective")) << best.dump();
+  EXPECT_TRUE(best.at("compositors").contains("passes")) << best.dump();
+  EXPECT_FALSE(best.at("compositors").contains("lists")) << best.dump();
+  EXPECT_FALSE(best.contains("lists")) << best.dump();
+  const std::string why = best.at("not_run").at("lists").get<std::string>();
+  EXPECT_NE(why.find("over the list budget of 1 MiB"), std::string::npos) << why;
+  EXPECT_NE(best.at("auto").get<std::string>(), "lists");
+  EXPECT_GT(best.at("auto_ratio_to_default").get<double>(), 0);
+  EXPECT_GT(best.at("frame_ms").get<double>(), 0);
+  EXPECT_NE(r.err.find("lists: not run: fragment lists need"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("error"), std::string::npos) << r.err;
+  // Asked for by name, the lists must fit.
+  const auto lists = run_cli(base + " --compositor lists");
+  EXPECT_EQ(lists.code, 1) << lists.err;
+  EXPECT_NE(lists.err.find("over the list budget of 1 MiB"), std::string::npos) << lists.err;
+  EXPECT_EQ(std::count(lists.err.begin(), lists.err.end(), '\n'), 1) << lists.err;
+}

@@ -169,7 +169,8 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
   json modes = json::object();
   Progress progress("bench", opts.modes.size() * 2);
   for (Mode m : opts.modes) {
-    json comps = json::object(), lists, layers;
+    json comps = json::object(), lists, layers, skipped = json::object();
+    std::optional<render::FrameStats> timed;  // the last frame timed (auto's choice is made from it)
     size_t triangles = 0, covered = 0;
     int scans_drawn = 0;
     double walk_cells = 0;
@@ -193,10 +194,22 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
         spdlog::info("bench: {} / {} skipped: {}", render::to_string(m), render::to_string(c), e.what());
         continue;
       }
-      const double med = time_frames(renderer, view, ro, opts);
+      double med = 0;
+      try {
+        med = time_frames(renderer, view, ro, opts);
+      } catch (const Error& e) {
+        // auto times the lists as one candidate: one that does not fit (--list-budget, the GPU's
+        // memory or buffer limits) is not run, and said so; auto never picks it (render's frame
+        // goes on with projective or passes). An explicit --compositor lists is an error, as in render.
+        if (!(all && c == Compositor::Lists && uses_compositor(m))) throw;
+        skipped[render::to_string(c)] = e.what();
+        spdlog::info("bench: {} / {} not run: {}", render::to_string(m), render::to_string(c), e.what());
+        continue;
+      }
       const std::string name = uses_compositor(m) ? render::to_string(c) : "none";
       comps[name] = med;
       const render::FrameStats& st = renderer.last_frame();
+      timed = st;
       if (c == Compositor::Lists && uses_compositor(m)) {
         const double px = double(view.intrinsics.w) * view.intrinsics.h;
         lists = {{"frame_ms", med},
@@ -227,9 +240,9 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
     }
     if (!lists.is_null()) modes[render::to_string(m)]["lists"] = lists;
     if (!layers.is_null()) modes[render::to_string(m)]["passes_layers"] = layers;
-    if (uses_compositor(m))  // what --compositor auto (the default) runs for this frame
-      modes[render::to_string(m)]["auto"] = render::to_string(
-          render::choose_compositor(renderer.last_frame()));
+    if (!skipped.empty()) modes[render::to_string(m)]["not_run"] = skipped;  // compositor: why
+    if (uses_compositor(m) && timed)  // what --compositor auto (the default) runs for this frame
+      modes[render::to_string(m)]["auto"] = render::to_string(render::choose_compositor(*timed));
   }
   // Ratios to default from this run; default is measured even when not asked for.
   double default_ms = 0;
@@ -279,6 +292,9 @@ std::string format_bench(const json& j) {
       s += fmt::format("{:<12} lists: {:.2f} fragments / pixel, {:.1f} bytes / pixel, at most {} in one supersample\n", "",
                        m["lists"]["nodes_per_pixel"].get<double>(), m["lists"]["bytes_per_pixel"].get<double>(),
                        m["lists"]["max_fragments"].get<size_t>());
+    if (m.contains("not_run"))
+      for (const auto& [c, why] : m["not_run"].items())
+        s += fmt::format("{:<12} {}: not run: {}\n", "", c, why.get<std::string>());
   }
   if (j.contains("lod"))
     for (const auto& [name, e] : j["lod"].items()) {

@@ -34,7 +34,9 @@ double median(std::vector<double> v);
 //    load_ms, tessellate_ms, upload_ms, gpu_bytes: {total, per_scan: [..]},
 //    modes: {name: {frame_ms (the faster compositor), compositor (which), ratio_to_default,
 //                   compositors: {name: frame_ms}, triangles, scans_drawn,
-//                   lists: {frame_ms, nodes, nodes_per_pixel, bytes, bytes_per_pixel, max_fragments}}},
+//                   lists: {frame_ms, nodes, nodes_per_pixel, bytes, bytes_per_pixel, max_fragments},
+//                   not_run: {compositor: why}}},   (auto: a lists candidate over --list-budget or the GPU's
+//                                                     memory is not timed; an explicit --compositor lists throws)
 //    lod: {mode: {frame_ms, frame_ms_full, speedup, triangles, triangles_full, psnr_vs_full,
 //                 psnr_gt, psnr_gt_full, cost_db}}}   (psnr_gt*: test views with ground truth at their size)
 // Modes other than best and blend draw without a compositor: their one figure is under "none".
