@@ -13,6 +13,7 @@
 
 #include "render/render_support.h"
 #include "support/test_support.h"
+#include "texel/io/atomic_file.h"
 #include "texel/io/dataset.h"
 #include "texel/io/image_io.h"
 
@@ -438,4 +439,27 @@ TEST(BenchCli, AutoSkipsAListsCandidateOverItsBudget) {
   EXPECT_EQ(lists.code, 1) << lists.err;
   EXPECT_NE(lists.err.find("over the list budget of 1 MiB"), std::string::npos) << lists.err;
   EXPECT_EQ(std::count(lists.err.begin(), lists.err.end(), '\n'), 1) << lists.err;
+}
+
+// A file output never replaces synth's true_poses.json (register reads it), as it never replaces
+// transforms.json: bench --json once wrote over it and exited 0.
+TEST(BenchCli, JsonNeverReplacesTheTruePoses) {
+  const fs::path dir = temp_dir();
+  const fs::path ds = dir / "ring";
+  const auto synth = run_cli("synth --out " + shell_quote(ds.string()) +
+                             " --scans 2 --test-views 0 --color-size 32x24 --depth-size 16x12");
+  ASSERT_EQ(synth.code, 0) << synth.err;
+  const std::string before = read_file(ds / "true_poses.json");
+  const std::string base = "bench " + shell_quote(ds.string()) +
+                           " --width 32 --height 24 --frames 1 --warmup 0 --modes default --no-lod-compare --json ";
+  for (const char* name : {"true_poses.json", "transforms.json"}) {
+    const auto r = run_cli(base + shell_quote((ds / name).string()));
+    EXPECT_EQ(r.code, 1) << name << ": " << r.err;
+    EXPECT_NE(r.err.find(std::string(name) + ": --json names a file of the dataset it reads"), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+  EXPECT_EQ(read_file(ds / "true_poses.json"), before);
+  // Beside them, a file of its own is fine.
+  EXPECT_EQ(run_cli(base + shell_quote((ds / "bench.json").string())).code, 0);
+  EXPECT_TRUE(fs::exists(ds / "bench.json"));
 }

@@ -112,12 +112,15 @@ void check_output_not_input(const TexelModel& model, const fs::path& out, const 
 
 // The metadata files each layout reads at the top of its folder (the scans' own files are on the
 // model): only these, so that a file texel wrote there earlier (an exported PLY, bench's JSON) is
-// not mistaken for an input.
+// not mistaken for an input. A native dataset's true_poses.json (synth writes it, register reads
+// it, convert and register carry it along) is one of its files too.
 bool is_metadata_of(const std::string& format, const fs::path& file) {
   std::string ext = file.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   const std::string name = file.filename().string();
-  if (format == "native") return name == "transforms.json" || name == "transforms_train.json" || name == "transforms_test.json";
+  if (format == "native")
+    return name == "transforms.json" || name == "transforms_train.json" || name == "transforms_test.json" ||
+           name == "true_poses.json";
   if (format == "redwood") return ext == ".log" || ext == ".json" || ext == ".match" || ext == ".txt";
   if (format == "7scenes" || format == "tum") return ext == ".txt";
   if (format == "stanford") return ext == ".conf";
