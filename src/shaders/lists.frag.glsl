@@ -2,7 +2,7 @@
 // depth (the nearest LIST_MAX kept), the front surface is its first front-facing fragment, and
 // range compliance and best / blend run over the sorted list with the same weights as the other
 // compositors, each scan's nearest front-facing fragment only. XRAY: every fragment front to back at u_xray_opacity, or (XRAY_COMPLEXITY) the
-// number of fragments in false colour. Defines: BEST, BLEND or XRAY [XRAY_COMPLEXITY]; LIST_MAX.
+// number of fragments in false colour; the depth is the nearest fragment's. Defines: BEST, BLEND or XRAY [XRAY_COMPLEXITY]; LIST_MAX.
 #include "scan_common.glsl"
 #include "scan_textures.glsl"
 #include "composite.glsl"
@@ -15,9 +15,22 @@ uniform float u_xray_opacity;
 
 #include "accumulation_out.glsl"  // f_accum; xray writes premultiplied colour and opacity
 
+#if defined(XRAY)
+// Xray composites back-facing fragments too, which the geometry pass's front (g0) culls: xray's
+// front is the nearest fragment composited (any facing), written over g0 for the resolve's depth,
+// and g0 is 0 exactly where nothing is composited (alpha 0) (fragment_lists.cpp binds it).
+layout(binding = 3, rgba32f) uniform writeonly image2D u_xray_front;
+#endif
+
 void main() {
   ivec2 px = ivec2(gl_FragCoord.xy);
   uint node = imageLoad(u_heads, px).r;
+#ifdef XRAY
+  if (node == kEnd || !(node < u_capacity)) {
+    imageStore(u_xray_front, px, vec4(0.0));
+    discard;
+  }
+#endif
   if (node == kEnd) discard;
   // Insertion sort of the nearest LIST_MAX fragments by t.
   float ts[LIST_MAX];
@@ -47,6 +60,7 @@ void main() {
   float z_per_m = -(mat3(u_frame.view_from_world) * dir).z;
 
 #ifdef XRAY
+  imageStore(u_xray_front, px, vec4(eye + dir * (ts[0] / z_per_m), ts[0]));
 #ifdef XRAY_COMPLEXITY
   f_accum = vec4(false_color(log2(1.0 + float(total)) / log2(1.0 + float(LIST_MAX))), 1.0);
 #else
@@ -66,7 +80,7 @@ void main() {
   // back faces).
   // Each scan competes with its nearest front-facing fragment only (DESIGN.md §4): scans[k] is -1
   // for a back-facing fragment or one of a scan met nearer.
-  int front_k = -1;
+  int front_k = -1, front_id = -1;
   vec3 normals[LIST_MAX];
   int scans[LIST_MAX];
   uvec2 met = uvec2(0u);  // scans 0..63 met so far, as bits; later scans by a search of scans[]
@@ -85,12 +99,17 @@ void main() {
       for (int j = 0; j < k; ++j) nearer = nearer || scans[j] == id;
     }
     if (!nearer) scans[k] = id;
-    if (front_k < 0) front_k = k;
+    // At equal depth the lower scan index is the front, as the geometry pass's depth test and
+    // layers_front.frag.glsl keep the earlier scan (the list's order is the atomics').
+    if (front_k < 0 || (ts[k] == ts[front_k] && id < front_id)) {
+      front_k = k;
+      front_id = id;
+    }
   }
   if (front_k < 0) discard;
-  Front front = make_front(eye + dir * (ts[front_k] / z_per_m), ts[front_k], normals[front_k],
-                           int(imageLoad(u_links, int(ids[front_k])).y));
+  Front front = make_front(eye + dir * (ts[front_k] / z_per_m), ts[front_k], normals[front_k], front_id);
   float best_w = 0.0, sum_w = 0.0;
+  int best_id = -1;
   vec3 best_c = vec3(0.0), sum_c = vec3(0.0);
   for (int k = 0; k < n; ++k) {
     int id = scans[k];
@@ -102,8 +121,11 @@ void main() {
     float w = competing_weight(front, id, q, normals[k], t, b_at.y);
     if (!(w > 0.0)) continue;
     vec3 col = vec3(unpackHalf2x16(d.z), b_at.x);
-    if (w > best_w) {
+    // Ties go to the lower scan index (DESIGN.md §4), as projective and passes, which rank scans
+    // in index order: the list runs in depth order, so the index decides, not the nearer fragment.
+    if (w > best_w || (w == best_w && id < best_id)) {
       best_w = w;
+      best_id = id;
       best_c = col;
     }
     sum_w += w;

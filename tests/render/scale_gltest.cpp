@@ -153,6 +153,66 @@ TEST(Lists, GrowWhenAFrameNeedsMoreNodesAndFailClearlyOverBudget) {
   EXPECT_LE(st1.list_capacity * render::kListNodeBytes, size_t(1) << 20);
 }
 
+// Best ties go to the lower scan index (DESIGN.md §4) in every compositor. Three scans, each of
+// its own flat plane 1 cm nearer the view than the last (all within tau), scan 0 the smallest and
+// farthest, scan 2 the largest and nearest; every exponent 0, so every competing w is exactly 1.
+// Each pixel shows the lowest-index scan there: scan 0 in the centre, scan 1 around it, scan 2
+// outside. Lists once gave ties to the nearest fragment (scan 2 everywhere).
+TEST(Lists, BestTiesGoToTheLowerScanIndexAsProjectiveAndPasses) {
+  const std::array<Eigen::Vector3i, 3> colors{Eigen::Vector3i(220, 30, 30), Eigen::Vector3i(30, 200, 30),
+                                              Eigen::Vector3i(30, 30, 220)};
+  const double half[3] = {0.3, 0.6, 0.9};
+  std::vector<TexelImage> scans;
+  for (int i = 0; i < 3; ++i) {
+    Scene s;
+    s.rects.push_back(Rect{2, 0.01 * i, {-half[i], -half[i]}, {half[i], half[i]}, colors[i], colors[i]});
+    scans.push_back(scan_scene(s, look_at({0.04 * (i - 1), 0.03 * (1 - i), 2.5}, {0, 0, 0}, Vec3d(0, 1, 0)),
+                               {96, 72, 60, 0, uint32_t(i + 1)}));
+  }
+  const TexelModel m = make_model(std::move(scans));
+  const CameraView v = make_view(look_at({0, 0, 2.4}, {0, 0, 0}, Vec3d(0, 1, 0)), 96, 72, 70);
+  render::RenderOptions o;
+  o.mode = Mode::Best;
+  o.samples = 1;
+  o.reliability.alpha = o.reliability.beta = o.reliability.gamma = o.reliability.delta = 0;
+  // The winning scan per pixel: -1 uncovered, 3 none of the scans' colours.
+  auto winners = [&](const ImageU8& img) {
+    std::vector<int> w(static_cast<size_t>(img.w) * img.h, -1);
+    for (int y = 0; y < img.h; ++y)
+      for (int x = 0; x < img.w; ++x) {
+        if (img.at(x, y, 3) == 0) continue;
+        int k = 3;
+        for (int i = 0; i < 3; ++i)
+          if (near_color(img, x, y, colors[static_cast<size_t>(i)], 4)) k = i;
+        w[static_cast<size_t>(y) * img.w + x] = k;
+      }
+    return w;
+  };
+  std::map<Compositor, std::vector<int>> won;
+  for (Compositor c : {Compositor::Projective, Compositor::Passes, Compositor::Lists}) {
+    o.compositor = c;
+    const auto r = render_opts(m, v, o);
+    const std::vector<int> w = winners(r.rgba);
+    std::array<size_t, 5> count{};  // uncovered, scan 0, 1, 2, other
+    for (int k : w) ++count[static_cast<size_t>(k + 1)];
+    std::printf("%s: per scan %zu / %zu / %zu px, %zu other, %zu uncovered\n", render::to_string(c), count[1],
+                count[2], count[3], count[4], count[0]);
+    // Known pixels: the centre (x = 0), x = 0.45 m (scan 1's ring), x = 0.75 m (scan 2's).
+    EXPECT_TRUE(near_color(r.rgba, 48, 36, colors[0], 4)) << render::to_string(c);
+    EXPECT_TRUE(near_color(r.rgba, 61, 36, colors[1], 4)) << render::to_string(c);
+    EXPECT_TRUE(near_color(r.rgba, 70, 36, colors[2], 4)) << render::to_string(c);
+    EXPECT_EQ(count[4], 0u) << render::to_string(c);
+    EXPECT_GT(count[1], 100u) << render::to_string(c);
+    EXPECT_GT(count[2], 100u) << render::to_string(c);
+    won[c] = w;
+  }
+  for (Compositor c : {Compositor::Passes, Compositor::Lists}) {
+    size_t differ = 0;
+    for (size_t i = 0; i < won[c].size(); ++i) differ += won[c][i] != won[Compositor::Projective][i];
+    EXPECT_EQ(differ, 0u) << render::to_string(c) << " vs projective: pixels whose winning scan differs";
+  }
+}
+
 TEST(Xray, CompositesEveryFragmentFrontToBack) {
   const TexelModel m = two_layers();
   const CameraView v = make_view(look_at({0, 0, 3}, {0, 0, 0}, Vec3d(0, 1, 0)), 96, 72, 60);
@@ -185,6 +245,41 @@ TEST(Xray, CompositesEveryFragmentFrontToBack) {
   const auto cx = render_opts(m, v, o);
   EXPECT_EQ(cx.rgba.at(48, 36, 3), 255);
   EXPECT_FALSE(near_color(cx.rgba, 48, 36, Eigen::Vector3i(cx.rgba.at(22, 36, 0), cx.rgba.at(22, 36, 1), cx.rgba.at(22, 36, 2)), 10));
+
+  // Xray composites back-facing fragments too, and its depth is the nearest composited fragment's
+  // (any facing): 0 exactly where alpha is 0. A third scan sees two small planes at z = 1 from
+  // behind (-z): one beside the blue plane (x = 1.1..1.5 m, nothing else on those pixels), one in
+  // front of red and blue (y = 0.3..0.5 m). Their depth from the eye at z = 3 is 2 m (red: 2.5 m).
+  // It also sees a wall at x = 1.8 m that faces the eye, or scan selection would drop the whole
+  // scan as back-facing.
+  Scene behind;
+  behind.rects.push_back(Rect{2, 1.0, {1.1, -0.2}, {1.5, 0.2}, {30, 200, 30}, {30, 200, 30}});
+  behind.rects.push_back(Rect{2, 1.0, {-0.2, 0.3}, {0.2, 0.5}, {30, 200, 30}, {30, 200, 30}});
+  behind.rects.push_back(Rect{0, 1.8, {0.8, 0.3}, {1.2, 1.5}, {200, 200, 30}, {200, 200, 30}});
+  std::vector<TexelImage> three = m.scans;
+  three.push_back(scan_scene(behind, look_at({0.03, 0.02, -1.5}, {0, 0, 1}, Vec3d(0, 1, 0)), {192, 144, 80, 0, 3}));
+  const TexelModel m3 = make_model(std::move(three));
+  o.xray_complexity = false;
+  for (int samples : {1, 4}) {
+    o.samples = samples;
+    const auto x3 = render_opts(m3, v, o);
+    size_t covered = 0, mismatched = 0;
+    for (int y = 0; y < x3.rgba.h; ++y)
+      for (int x = 0; x < x3.rgba.w; ++x) {
+        covered += x3.rgba.at(x, y, 3) > 0;
+        mismatched += (x3.rgba.at(x, y, 3) > 0) != (x3.depth.at(x, y) > 0);
+      }
+    EXPECT_GT(covered, size_t(96 * 72 / 2)) << samples;
+    EXPECT_EQ(mismatched, 0u) << samples << " samples: pixels where depth 0 and alpha 0 disagree";
+    // Beside blue: only the back-facing plane, at opacity a and 2 m.
+    EXPECT_TRUE(near_color(x3.rgba, 87, 36, Eigen::Vector3i(30, 200, 30), 4)) << samples;
+    EXPECT_NEAR(x3.rgba.at(87, 36, 3), 128, 2) << samples;
+    EXPECT_NEAR(x3.depth.at(87, 36), 2.0, 0.01) << samples;
+    // In front of red: the back-facing plane is the nearest fragment composited.
+    EXPECT_NEAR(x3.depth.at(48, 24), 2.0, 0.01) << samples;
+    EXPECT_NEAR(x3.depth.at(48, 36), 2.5, 0.01) << samples;  // red, unchanged
+    EXPECT_NEAR(x3.depth.at(22, 36), 3.0, 0.01) << samples;  // blue
+  }
 }
 
 TEST(Lod, KeepsWhatIsVisibleOnSampleDatasets) {

@@ -143,11 +143,16 @@ class ListsCompositor final : public CompositorPass {
     glUniformMatrix4fv(glGetUniformLocation(p.id(), "u_world_from_clip"), 1, GL_FALSE, f.world_from_clip);
     glUniform2f(glGetUniformLocation(p.id(), "u_target_size"), static_cast<float>(sw), static_cast<float>(sh));
     glUniform1f(glGetUniformLocation(p.id(), "u_xray_opacity"), f.opts.xray_opacity);
+    // Xray's depth is its nearest fragment's, back-facing ones included (the front pass culls
+    // them): the pass writes it into g0, which the resolve reads, so depth 0 is exactly alpha 0.
+    const bool xray = f.opts.mode == Mode::Xray;
+    if (xray) glBindImageTexture(3, f.targets.g0.id(), 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
     // Every group's textures are needed by one pass: bind each group's in turn is impossible, so
     // the sort reads only what the nodes hold plus per-scan parameters (no scan textures).
     glBindVertexArray(f.vao);
     glDrawArrays(GL_TRIANGLES, 0, 3);
-    glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+    glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT | (xray ? GL_TEXTURE_FETCH_BARRIER_BIT : 0));
+    if (xray) glBindImageTexture(3, 0, 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
     uint32_t stats[2] = {0, 0};
     glGetNamedBufferSubData(list_stats_.id(), 0, sizeof stats, stats);
     f.stats->pixels_truncated = stats[0];
