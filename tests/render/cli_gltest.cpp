@@ -279,6 +279,39 @@ TEST(RenderCli, ScaleOptionsAndGpuReport) {
   ASSERT_EQ(text.code, 0) << text.err;
   EXPECT_NE(text.out.find("at 32x24, 1 sample: "), std::string::npos) << text.out;
   EXPECT_NE(text.out.find("all 2 scans in one geometry pass"), std::string::npos) << text.out;
+  // Not even one layer within --layer-budget (FrameTargets::layers_that_fit still gives the
+  // renderer 1): said so, and what the renderer then does, not "1 within --layer-budget 1 MiB".
+  const std::string huge = "info " + shell_quote(ds.string()) + " --gpu --width 4000 --height 3000 --samples 16";
+  const auto over = run_cli(huge + " --layer-budget 1");
+  ASSERT_EQ(over.code, 0) << over.err;
+  EXPECT_NE(over.out.find("2197.3 MiB of layers per drawn scan, not even one within --layer-budget 1 MiB: passes still "
+                          "draws all 2 scans in batches of one, the one layer over the budget"),
+            std::string::npos)
+      << over.out;
+  EXPECT_NE(over.out.find("auto chooses those batches or projective"), std::string::npos) << over.out;
+  EXPECT_EQ(over.out.find("1 within --layer-budget"), std::string::npos) << over.out;
+  const auto over_json = nlohmann::json::parse(run_cli(huge + " --layer-budget 1 --json").out)["frame"];
+  EXPECT_FALSE(over_json["one_layer_fits"].get<bool>());
+  EXPECT_EQ(over_json["one_layer_over"], "layer_budget");
+  EXPECT_EQ(over_json["layers_fit"].get<int>(), 1);
+  EXPECT_TRUE(fr["one_layer_fits"].get<bool>());
+  EXPECT_TRUE(fr["one_layer_over"].is_null());
+  // The frame's targets alone beyond the free memory (TEXEL_GPU_MEMORY_MIB: a driver that reports
+  // 64 MiB free; the scans fit): said so. Where the driver reports none, nothing to compare with.
+  EXPECT_TRUE(fr["targets_fit_free"].is_null() || fr["targets_fit_free"].get<bool>()) << fr.dump();
+  setenv("TEXEL_GPU_MEMORY_MIB", "64", 1);
+  const std::string big = "info " + shell_quote(ds.string()) + " --gpu --width 1000 --height 750 --samples 16";
+  const auto tight = run_cli(big);
+  const auto tight_json = nlohmann::json::parse(run_cli(big + " --json").out)["frame"];
+  unsetenv("TEXEL_GPU_MEMORY_MIB");
+  ASSERT_EQ(tight.code, 0) << tight.err;
+  EXPECT_NE(tight.out.find("the frame's targets alone (646.6 MiB) exceed the 64.0 MiB free: render and bench refuse this frame"),
+            std::string::npos)
+      << tight.out;
+  EXPECT_NE(tight.out.find("not even one within three quarters of the 64 MiB free"), std::string::npos) << tight.out;
+  EXPECT_FALSE(tight_json["targets_fit_free"].get<bool>());
+  EXPECT_EQ(tight_json["free_bytes"].get<int64_t>(), int64_t{64} << 20);
+  EXPECT_EQ(tight_json["one_layer_over"], "free_memory");
   const auto bad = run_cli("info " + shell_quote(ds.string()) + " --gpu --samples 3");
   EXPECT_EQ(bad.code, 1);
   EXPECT_NE(bad.err.find("--samples must be 1, 4, 9 or 16"), std::string::npos) << bad.err;

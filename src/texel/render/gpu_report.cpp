@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include <epoxy/gl.h>
 #include <fmt/format.h>
 
 #include "texel/core/plural.h"
@@ -50,13 +51,29 @@ nlohmann::json describe_gpu(const TexelModel& model, const GpuFrame& frame) {
   o.mode = Mode::Blend;
   const std::vector<ScanChoice> choice = select_scans(scans.bounds(), view, o, true);
   const auto drawn = static_cast<int>(std::count_if(choice.begin(), choice.end(), [](const ScanChoice& c) { return c.drawn; }));
+  // layers_that_fit is at least 1 (the renderer needs a layer to batch with), so whether one layer
+  // really fits the budget (and three quarters of the memory free, as it counts) is told apart.
+  // The free memory is the driver's after the scans' upload, as the renderer finds it.
+  const gpu::Limits now = gpu::query_limits();
+  const int64_t per_layer = FrameTargets::bytes_per_layer(w, h, ss), targets = FrameTargets::target_bytes(w, h, ss);
+  const bool layer_in_budget = per_layer <= static_cast<int64_t>(frame.layer_budget_mib * 1048576.0);
+  const bool layer_in_free = !now.free_bytes || per_layer <= *now.free_bytes / 4 * 3;
+  // The frame's own targets: the renderer refuses them beyond the memory free (gpu::check_fits) or
+  // where the driver creates no RGBA32F texture that large (FrameTargets::ensure).
+  const nlohmann::json targets_fit_free = now.free_bytes ? nlohmann::json(targets <= *now.free_bytes) : nlohmann::json(nullptr);
   j["frame"] = {{"view", view.name},
                 {"width", w},
                 {"height", h},
                 {"samples", frame.samples},
-                {"target_bytes", FrameTargets::target_bytes(w, h, ss)},
-                {"layer_bytes_per_scan", FrameTargets::bytes_per_layer(w, h, ss)},
+                {"target_bytes", targets},
+                {"free_bytes", now.free_bytes ? nlohmann::json(*now.free_bytes) : nlohmann::json(nullptr)},
+                {"targets_fit_free", targets_fit_free},
+                {"targets_texture_fits", gpu::texture_fits(GL_RGBA32F, w * ss, h * ss)},
+                {"layer_bytes_per_scan", per_layer},
                 {"layer_budget_mib", frame.layer_budget_mib},
+                {"one_layer_fits", layer_in_budget && layer_in_free},
+                {"one_layer_over", layer_in_budget && layer_in_free ? nlohmann::json(nullptr)  // what one layer exceeds
+                                   : nlohmann::json(!layer_in_budget ? "layer_budget" : "free_memory")},
                 {"layers_fit", fit},
                 {"scans_drawn", drawn},
                 {"one_geometry_pass", drawn > 0 && drawn <= fit}};
@@ -87,18 +104,43 @@ std::string format_gpu_description(const nlohmann::json& j) {
   const std::string which = drawn == static_cast<int>(n) ? (n == 1 ? "the scan" : fmt::format("all {} scans", n))
                                                          : fmt::format("the {} of {} scans the view draws", drawn, n);
   const int fit = f["layers_fit"].get<int>();
+  const double per_layer_mib = f["layer_bytes_per_scan"].get<double>() / kMiB;
+  const bool one_fits = f.value("one_layer_fits", true);
+  const bool over_budget = f.value("one_layer_over", nlohmann::json()) == "layer_budget";
+  const std::string within =
+      one_fits       ? fmt::format("{} within --layer-budget {:g} MiB", fit, f["layer_budget_mib"].get<double>())
+      : over_budget ? fmt::format("not even one within --layer-budget {:g} MiB", f["layer_budget_mib"].get<double>())
+                    : fmt::format("not even one within three quarters of the {:.0f} MiB free", f["free_bytes"].get<double>() / kMiB);
+  const std::string over = over_budget ? "over the budget" : "beyond that share of the free memory";
   s += fmt::format("frame {} at {}x{}, {}: targets {:.1f} MiB; best / blend: {:.1f} MiB of layers per drawn "
-                   "scan, {} within --layer-budget {:g} MiB: ",
+                   "scan, {}: ",
                    f["view"].get<std::string>(), f["width"].get<int>(), f["height"].get<int>(),
-                   counted(f["samples"].get<size_t>(), "sample"),
-                   f["target_bytes"].get<double>() / kMiB, f["layer_bytes_per_scan"].get<double>() / kMiB, fit,
-                   f["layer_budget_mib"].get<double>());
-  s += f["one_geometry_pass"].get<bool>()
-           ? fmt::format("{} in one geometry pass ({:.1f} MiB)\n", which,
-                         double(drawn) * f["layer_bytes_per_scan"].get<double>() / kMiB)
-       : drawn == 0 ? std::string("the view draws no scan\n")
-                    : fmt::format("{} in batches of {} (a front pass, then a geometry pass per batch; auto may "
-                                  "choose projective)\n", which, fit);
+                   counted(f["samples"].get<size_t>(), "sample"), f["target_bytes"].get<double>() / kMiB, per_layer_mib,
+                   within);
+  // Not even one layer fits: the renderer still takes one (FrameTargets::layers_that_fit is at
+  // least 1). A lone drawn scan goes into it in one geometry pass (passes, auto); more are drawn
+  // in batches of one by passes, while auto picks projective or those batches by its cost model.
+  if (drawn == 0) s += "the view draws no scan\n";
+  else if (!one_fits && drawn == 1)
+    s += fmt::format("passes and auto still draw the scan into one layer, {}, in one geometry pass\n", over);
+  else if (!one_fits)
+    s += fmt::format("passes still draws {} in batches of one, the one layer {} (a front pass, then a geometry pass per "
+                     "scan); auto chooses those batches or projective by its cost model\n",
+                     which, over);
+  else if (f["one_geometry_pass"].get<bool>())
+    s += fmt::format("{} in one geometry pass ({:.1f} MiB)\n", which, double(drawn) * per_layer_mib);
+  else
+    s += fmt::format("{} in batches of {} (a front pass, then a geometry pass per batch; auto may choose projective)\n",
+                     which, fit);
+  if (f.contains("targets_fit_free") && f["targets_fit_free"] == false)
+    s += fmt::format("the frame's targets alone ({:.1f} MiB) exceed the {:.1f} MiB free: render and "
+                     "bench refuse this frame (lower --width/--height or --samples)\n",
+                     f["target_bytes"].get<double>() / kMiB, f["free_bytes"].get<double>() / kMiB);
+  if (!f.value("targets_texture_fits", true))
+    s += fmt::format("this GPU creates no {}x{} RGBA32F target (llvmpipe none over 2 GiB): render and bench refuse this "
+                     "frame (lower --width/--height or --samples)\n",
+                     f["width"].get<int>() * samples_per_axis(f["samples"].get<int>()),
+                     f["height"].get<int>() * samples_per_axis(f["samples"].get<int>()));
   return s;
 }
 
