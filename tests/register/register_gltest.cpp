@@ -142,14 +142,18 @@ TEST(RegisterSynth, ASlideAlongAOneFaceAnchorIsFlagged) {
 // divergence check, a pair that loses its overlap, caught that one), 7.5 degrees / 61 mm with scan
 // 0 exact (every pair kept half its overlap). The joint step then moves scans by 4-10 finest
 // correspondence gates from the pose graph's solution (rooms and captures: 0.02-0.2), which now
-// stops it, poses unchanged.
+// stops it, poses unchanged. (Since session 20 such a move gets one more round from the joint
+// solution, which from a large input error brings a room home; the bottle moves again, and with
+// scan 0 perturbed its round ends in the divergence check instead.)
 TEST(RegisterSynth, ASurfaceOfRevolutionIsNotRefinedIntoAWrongMinimum) {
   for (const bool all : {false, true}) {
     const fs::path dir = synth_with_pose_error(data_dir() / "gltf-waterbottle-geometry", 1, all);
     const reg::RegisterReport r = reg::register_dataset(dir / "in", dir / "out", reg::RegisterOptions{});
     std::fputs(reg::format_report(r).c_str(), stdout);
     EXPECT_FALSE(r.refined) << "scan 0 perturbed: " << all;
-    EXPECT_NE(r.message.find("correspondence gate"), std::string::npos) << r.message;
+    EXPECT_TRUE(r.message.find("correspondence gate") != std::string::npos ||
+                (all && r.message.find("the refinement diverged") != std::string::npos))
+        << r.message;
     const TexelModel in = load_dataset(dir / "in"), out = load_dataset(dir / "out");
     ASSERT_EQ(in.scans.size(), out.scans.size());
     for (size_t k = 0; k < in.scans.size(); ++k)
@@ -221,6 +225,31 @@ TEST(RegisterSynth, ManyScansRegisterWithAFewNeighboursEach) {
   for (size_t k = 1; k < few.scans.size(); ++k) {
     EXPECT_TRUE(few.scans[k].refined) << "scan " << k;
     EXPECT_LT(few.scans[k].truth_after_deg, 0.3) << "scan " << k;  // 1 degree before; 80x60 is coarse
+  }
+}
+
+// From a rough alignment, 7 degrees / 15 cm on every scan but the anchor, some pairwise ICPs stop
+// short and the pose graph leaves a scan 170 mm off, which the joint step brings home: a move
+// beyond the correspondence gate, once refused as a scan the overlap does not hold. One more round
+// from the joint solution refines it (seed 1: 0.042 degrees / 2.7 mm, as from 1 degree / 2 cm;
+// seeds 2 and 4 likewise; at seed 3 scan 4 overlaps no other scan at these input poses and is
+// kept unchanged, with a warning).
+TEST(RegisterSynth, ARoughAlignmentIsRefinedInASecondRound) {
+  const fs::path dir = temp_dir();
+  synth::SynthOptions o;
+  o.seed = 1;
+  o.test_views = 0;
+  o.pose_error_deg = 7;
+  o.pose_error_m = 0.15;
+  synth::synthesize(o, dir / "in");
+  const reg::RegisterReport r = reg::register_dataset(dir / "in", dir / "out", reg::RegisterOptions{});
+  std::fputs(reg::format_report(r).c_str(), stdout);
+  ASSERT_TRUE(r.refined) << r.message;
+  ASSERT_TRUE(r.has_truth);
+  for (size_t k = 1; k < r.scans.size(); ++k) {
+    EXPECT_GT(r.scans[k].truth_before_deg, 6.9) << "scan " << k;
+    EXPECT_LT(r.scans[k].truth_after_deg, 0.1) << "scan " << k;
+    EXPECT_LT(r.scans[k].truth_after_m, 0.003) << "scan " << k;
   }
 }
 

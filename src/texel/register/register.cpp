@@ -366,69 +366,84 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
                                 k, model.scans[k].name, rep.scans[k].noise_ratio, opts.degenerate_noise_ratio));
   }
 
-  // Pairwise ICP (a moves onto b), then the pose graph over the results.
-  std::vector<GraphEdge> graph(edges.size());
+  // Pairwise ICP (a moves onto b), then the pose graph over the results, then the joint step.
+  // When the joint step moves a scan beyond the correspondence gate from the pose graph's
+  // solution, the pairwise results were not where the joint minimum is: from a large input error
+  // (7 degrees / 15 cm on the synth room) some pairs stop short, the pose graph leaves a scan
+  // 170 mm off and the joint step brings it home. One more round from the joint solution tells
+  // that apart from a scan the overlap does not hold (a surface of revolution, which moves again).
   std::vector<PairReport> pairs(edges.size());
-  for (size_t i = 0; i < edges.size(); ++i) {
-    const Edge& e = edges[i];
-    const PairIcpResult r = pair_icp(clouds[e.a], pose[e.a], clouds[e.b], pose[e.b], e.schedule, prm);
-    graph[i].a = e.a;
-    graph[i].b = e.b;
-    graph[i].delta = matrix_to_twist(r.T_a * pose[e.a].inverse());
-    graph[i].information = r.information;
-    pairs[i].a = e.a;
-    pairs[i].b = e.b;
-    pairs[i].iterations = r.iterations;
-    pairs[i].distance = e.schedule.back();
-    progress.step();
-  }
-  for (size_t i = edges.size(); i < candidates.size(); ++i) progress.step();
-  phase("pairwise ICP");
-  const std::vector<Vec6> xi = solve_pose_graph(n, graph, fixed);
-  for (size_t k = 0; k < n; ++k)
-    if (!fixed[k]) pose[k] = twist_to_matrix(xi[k]) * pose[k];
-
-  // Joint refinement over all pairs at the finest distance.
-  const std::vector<Mat4d> graph_pose = pose;
+  std::vector<Mat4d> graph_pose;
   int joint = 0;
   double last_step = 0, finest = 0;
   for (const Edge& e : edges) finest = std::max(finest, e.schedule.back());
-  for (; joint < opts.max_iterations; ++joint) {
-    JointSystem sys(n);
-    for (const Edge& e : edges) {
-      const double d = e.schedule.back();
-      sys.add(e.a, e.b, accumulate(clouds[e.a], pose[e.a], clouds[e.b], pose[e.b], d, prm));
-      sys.add(e.b, e.a, accumulate(clouds[e.b], pose[e.b], clouds[e.a], pose[e.a], d, prm));
-    }
-    const std::vector<Vec6> step = sys.solve(fixed, prm);
-    double biggest = 0;
-    for (size_t k = 0; k < n; ++k) {
-      if (fixed[k] || !step[k].allFinite()) continue;
-      pose[k] = twist_to_matrix(step[k]) * pose[k];
-      biggest = std::max({biggest, step[k].head<3>().norm(), step[k].tail<3>().norm()});
-    }
-    progress.step();
-    spdlog::debug("joint iteration {}: largest step {:.3g} (rad or m)", joint + 1, biggest);
-    last_step = biggest;
-    if (biggest < prm.convergence) {
-      ++joint;
-      break;
-    }
-  }
-  phase("the joint step");
-  // How far the joint step moved each scan from the pose graph's solution, as the largest
-  // displacement of its points: a refinement stays well inside the correspondence gate (rooms and
-  // captures 0.02-0.2 of it, a slide along one face 0.3-0.45); a scan that left it was not held by
-  // the overlap and wandered (a surface of revolution turning about its axis: 3.8).
   size_t wandered = n;
-  for (size_t k = 0; k < n; ++k) {
-    if (fixed[k]) continue;
-    const Vec6 d = matrix_to_twist(pose[k] * graph_pose[k].inverse());
-    const double moved = d.head<3>().norm() * prm.rotation_scale + d.tail<3>().norm();
-    if (moved > rep.joint_moved_m) rep.joint_moved_m = moved, wandered = k;
+  for (int round = 0; round < 2; ++round) {
+    if (round > 0)
+      spdlog::debug("the joint step moved scan {} by {:.4g} m from the pose graph's solution: again from its solution",
+                    wandered, rep.joint_moved_m);
+    std::vector<GraphEdge> graph(edges.size());
+    for (size_t i = 0; i < edges.size(); ++i) {
+      const Edge& e = edges[i];
+      const PairIcpResult r = pair_icp(clouds[e.a], pose[e.a], clouds[e.b], pose[e.b], e.schedule, prm);
+      graph[i].a = e.a;
+      graph[i].b = e.b;
+      graph[i].delta = matrix_to_twist(r.T_a * pose[e.a].inverse());
+      graph[i].information = r.information;
+      pairs[i].a = e.a;
+      pairs[i].b = e.b;
+      pairs[i].iterations = r.iterations;
+      pairs[i].distance = e.schedule.back();
+      progress.step();
+    }
+    for (size_t i = edges.size(); i < candidates.size(); ++i) progress.step();
+    phase("pairwise ICP");
+    const std::vector<Vec6> xi = solve_pose_graph(n, graph, fixed);
+    for (size_t k = 0; k < n; ++k)
+      if (!fixed[k]) pose[k] = twist_to_matrix(xi[k]) * pose[k];
+
+    // Joint refinement over all pairs at the finest distance.
+    graph_pose = pose;
+    joint = 0;
+    for (; joint < opts.max_iterations; ++joint) {
+      JointSystem sys(n);
+      for (const Edge& e : edges) {
+        const double d = e.schedule.back();
+        sys.add(e.a, e.b, accumulate(clouds[e.a], pose[e.a], clouds[e.b], pose[e.b], d, prm));
+        sys.add(e.b, e.a, accumulate(clouds[e.b], pose[e.b], clouds[e.a], pose[e.a], d, prm));
+      }
+      const std::vector<Vec6> step = sys.solve(fixed, prm);
+      double biggest = 0;
+      for (size_t k = 0; k < n; ++k) {
+        if (fixed[k] || !step[k].allFinite()) continue;
+        pose[k] = twist_to_matrix(step[k]) * pose[k];
+        biggest = std::max({biggest, step[k].head<3>().norm(), step[k].tail<3>().norm()});
+      }
+      progress.step();
+      spdlog::debug("joint iteration {}: largest step {:.3g} (rad or m)", joint + 1, biggest);
+      last_step = biggest;
+      if (biggest < prm.convergence) {
+        ++joint;
+        break;
+      }
+    }
+    phase("the joint step");
+    // How far the joint step moved each scan from the pose graph's solution, as the largest
+    // displacement of its points: a refinement stays well inside the correspondence gate (rooms and
+    // captures 0.02-0.2 of it, a slide along one face 0.3-0.45); a scan that left it was not held by
+    // the overlap and wandered (a surface of revolution turning about its axis: 3.8).
+    wandered = n;
+    rep.joint_moved_m = 0;
+    for (size_t k = 0; k < n; ++k) {
+      if (fixed[k]) continue;
+      const Vec6 d = matrix_to_twist(pose[k] * graph_pose[k].inverse());
+      const double moved = d.head<3>().norm() * prm.rotation_scale + d.tail<3>().norm();
+      if (moved > rep.joint_moved_m) rep.joint_moved_m = moved, wandered = k;
+    }
+    spdlog::debug("joint step moved points up to {:.4g} m from the pose graph's solution (finest gate {:.4g} m)",
+                  rep.joint_moved_m, finest);
+    if (!(wandered < n && rep.joint_moved_m > opts.wandered_gate * finest)) break;
   }
-  spdlog::debug("joint step moved points up to {:.4g} m from the pose graph's solution (finest gate {:.4g} m)",
-                rep.joint_moved_m, finest);
   rep.joint_iterations = joint;
   rep.joint_converged = last_step < prm.convergence;
   rep.joint_last_step = last_step;
