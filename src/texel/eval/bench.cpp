@@ -112,6 +112,12 @@ double median(std::vector<double> v) {
 
 json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
   opts.Check();
+  // Each mode's (and compositor's) first frame compiles its shaders and allocates its targets: at
+  // --warmup 0 it is timed, and with few frames it decides the median (and the ratios).
+  if (opts.warmup == 0 && opts.frames < 3)
+    spdlog::warn("bench: --warmup 0 with {}: the first frame of each mode (shader compilation, allocation) is timed "
+                 "and sets the median; use --warmup 1 or more for ratios",
+                 opts.frames == 1 ? std::string("1 frame") : fmt::format("{} frames", opts.frames));
   json j;
   j["dataset"] = dataset.string();
   j["texel_version"] = TEXEL_VERSION;
