@@ -337,6 +337,22 @@ TEST_F(BadTestViews, MaskSizeIsCheckedAndScanOnlyKeysAreWarnedAbout) {
   expect_refused(info(), "a.png", {"colour image (file_path)"});
 }
 
+// transforms_test.json given as the dataset would make the ground truth the scans (and eval
+// score them against themselves): refused, saying what to pass instead.
+TEST_F(BadTestViews, TestViewsFileAsTheDatasetIsRefused) {
+  const fs::path t = dir_ / "transforms_test.json";
+  const auto r = test::run_cli("info " + test::shell_quote(t.string()));
+  expect_refused(r, "transforms_test.json", {"holds the test views"});
+  EXPECT_NE(r.err.find("pass the dataset's folder or its transforms.json"), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  const std::string e = test::error_of([&] { load_dataset(t); });
+  EXPECT_NE(e.find("holds the test views"), std::string::npos) << e;
+  // transforms.json itself still names the dataset.
+  const auto ok = test::run_cli("info --json " + test::shell_quote((dir_ / "transforms.json").string()));
+  ASSERT_EQ(ok.code, 0) << ok.err;
+  EXPECT_EQ(json::parse(ok.out)["test_views"].size(), 1u);
+}
+
 TEST_F(BadTestViews, Malformed) {
   write_text("transforms_test.json", "{\"frames\": [");
   expect_refused(info(), "transforms_test.json", {"truncated", "malformed"});

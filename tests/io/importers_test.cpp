@@ -138,6 +138,35 @@ TEST(Importers, RedwoodUnusableIntrinsicsJsonIsRefusedNotDefaulted) {
   EXPECT_DOUBLE_EQ(m.scans[0].color_intrinsics.fx, 525.0);
 }
 
+// Only a JSON whose top level is a PinholeCameraIntrinsic is the camera: an Open3D
+// PinholeCameraTrajectory holds 'intrinsic_matrix' nested (parameters[].intrinsic), and sorting
+// first it was chosen and refused.
+TEST(Importers, RedwoodIntrinsicsJsonIsChosenByItsTopLevel) {
+  const fs::path dir = test::temp_dir() / "redwood";
+  test::copy_sample(test::redwood_dir(), dir);
+  write_text(dir / "a_trajectory.json",
+             R"({"class_name":"PinholeCameraTrajectory","parameters":[{"class_name":"PinholeCameraParameters",)"
+             R"("extrinsic":[1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1],)"
+             R"("intrinsic":{"height":480,"intrinsic_matrix":[600,0,0,0,600,0,319.5,239.5,1],"width":640}}]})");
+  TexelModel m = load_dataset(dir);
+  EXPECT_DOUBLE_EQ(m.scans[0].color_intrinsics.fx, 525.0);  // camera_primesense.json's, not the trajectory's 600
+  // A second copy of the same camera is no ambiguity.
+  fs::copy_file(dir / "camera_primesense.json", dir / "camera_intrinsic.json");
+  m = load_dataset(dir);
+  EXPECT_DOUBLE_EQ(m.scans[0].color_intrinsics.fx, 525.0);
+  // Two that differ: refused, naming both, rather than one picked by name.
+  write_text(dir / "camera_intrinsic.json", R"({"width": 640, "height": 480, "intrinsic_matrix": [600,0,0,0,600,0,319.5,239.5,1]})");
+  std::string e = error_of([&] { load_dataset(dir); });
+  EXPECT_NE(e.find("several PinholeCameraIntrinsic JSONs that differ (camera_intrinsic.json, camera_primesense.json)"),
+            std::string::npos)
+      << e;
+  // None at the top level: the trajectory is refused as before, not read as the camera nor defaulted.
+  fs::remove(dir / "camera_intrinsic.json");
+  fs::remove(dir / "camera_primesense.json");
+  e = error_of([&] { load_dataset(dir); });
+  EXPECT_NE(e.find("a_trajectory.json: expected a JSON object with 'intrinsic_matrix'"), std::string::npos) << e;
+}
+
 TEST(Importers, SevenScenesConventions) {
   const fs::path dir = test::sevenscenes_subset(test::temp_dir() / "7s", {"frame-000200", "frame-000390"});
   const TexelModel m = load_dataset(dir);
@@ -360,6 +389,30 @@ TEST(Importers, StanfordBrokenInputNamesTheFile) {
   fs::create_directory(dir / "bun.conf");
   e = error_of([&] { load_dataset(dir); });
   EXPECT_NE(e.find("bun.conf: not a readable Stanford .conf"), std::string::npos) << e;
+}
+
+// Detection reads the .conf as read_conf does: `mesh` entries (not only `bmesh`), and any
+// whitespace after the keyword, are a Stanford layout, not "no dataset found".
+TEST(Importers, StanfordConfWithMeshOrTabIsDetected) {
+  const fs::path dir = test::temp_dir() / "bunny";
+  fs::create_directories(dir);
+  fs::copy_file(test::stanford_dir() / "bun000.ply", dir / "bun000.ply");
+  const std::string entries = "camera -0.0172 -0.0936 -0.734  -0.0461723 0.970603 -0.235889 0.0124573\n"
+                              "KW bun000.ply 0 0 0 0 0 0 1\n";
+  for (const char* kw : {"mesh ", "bmesh\t", "mesh\t", "\tbmesh  "}) {
+    std::string conf = entries;
+    conf.replace(conf.find("KW "), 3, kw);
+    write_text(dir / "bun.conf", conf);
+    EXPECT_EQ(detect_format(dir), "stanford") << kw;
+  }
+  const TexelModel m = load_dataset(dir);  // the last: "\tbmesh  bun000.ply ..."
+  ASSERT_EQ(m.scans.size(), 1u);
+  EXPECT_EQ(m.scans[0].valid_count(), 40256u);
+  // A scan keyword only in a comment is no entry: the .conf is named, as any non-Stanford one.
+  write_text(dir / "bun.conf", "# bmesh bun000.ply 0 0 0 0 0 0 1\n");
+  const std::string e = error_of([&] { load_dataset(dir); });
+  EXPECT_NE(e.find("bun.conf: "), std::string::npos) << e;
+  EXPECT_EQ(e.find("no dataset found"), std::string::npos) << e;
 }
 
 // A transforms.json that is a link loop or a dangling link is named as such, not "no dataset found".

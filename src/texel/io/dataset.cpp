@@ -33,6 +33,9 @@ std::string detect_format(const fs::path& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) fail(path, "no such file or folder");
   if (fs::is_regular_file(path, ec)) {
+    // The ground-truth views: read as the scans, eval would score them against themselves.
+    if (path.filename() == "transforms_test.json")
+      fail(path, "holds the test views (ground truth for eval), not the scans: pass the dataset's folder or its transforms.json");
     if (path.extension() == ".json") return "native";
     fail(path, "expected a dataset folder or a transforms.json file");
   }

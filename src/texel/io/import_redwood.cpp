@@ -123,19 +123,51 @@ bool named_like_intrinsics(const fs::path& p) {
   return n.find("camera") != std::string::npos || n.find("intrinsic") != std::string::npos;
 }
 
-// The first *.json in the folder that holds an "intrinsic_matrix" (Open3D PinholeCameraIntrinsic).
-// Without one, a JSON named like an intrinsics file is a broken one (empty, not an object, no
-// 'intrinsic_matrix'): refused, naming it, rather than replaced by the default camera.
+// An Open3D PinholeCameraIntrinsic: a JSON object with 'intrinsic_matrix' at its top level (parsed,
+// not searched for: a PinholeCameraTrajectory or PinholeCameraParameters file holds the key nested,
+// under parameters[].intrinsic, and is not one). Returns the object, or null.
+nlohmann::json pinhole_intrinsic(const std::string& text, const fs::path& p) {
+  try {
+    nlohmann::json j = parse_json_text(text, p);
+    if (j.is_object() && j.contains("intrinsic_matrix")) return j;
+  } catch (const Error&) {
+  }
+  return nullptr;
+}
+
+// The folder's PinholeCameraIntrinsic JSON. Several that agree (matrix and size): the first by name;
+// several that differ: refused, naming them, as several trajectories are. Without one, a JSON
+// named like an intrinsics file or mentioning 'intrinsic_matrix' is a broken one (empty, not an
+// object, the key only nested): refused, naming it, rather than replaced by the default camera.
 std::optional<fs::path> find_intrinsics_json(const fs::path& dir) {
-  std::optional<fs::path> named;
+  std::vector<std::pair<fs::path, nlohmann::json>> found;
+  std::optional<fs::path> broken;
   for (const auto& p : importer::list_files(dir, {".json"})) {
     const std::string text = read_file(p, 1 << 20);
-    if (text.find("\"intrinsic_matrix\"") != std::string::npos) return p;
-    if (!named && named_like_intrinsics(p)) named = p;
+    if (nlohmann::json j = pinhole_intrinsic(text, p); !j.is_null()) {
+      found.emplace_back(p, std::move(j));
+    } else if (!broken && (named_like_intrinsics(p) || text.find("\"intrinsic_matrix\"") != std::string::npos)) {
+      broken = p;
+    }
   }
-  if (named) {
-    (void)read_intrinsics_json(*named, 0, 0);  // throws, saying what is wrong with the file
-    fail(*named, "not an Open3D PinholeCameraIntrinsic JSON (no 'intrinsic_matrix')");
+  if (found.size() > 1) {
+    const auto camera = [](const nlohmann::json& j) {
+      return nlohmann::json{j.at("intrinsic_matrix"), j.value("width", nlohmann::json()), j.value("height", nlohmann::json())};
+    };
+    std::string names;
+    bool differ = false;
+    for (const auto& [p, j] : found) {
+      names += (names.empty() ? "" : ", ") + p.filename().string();
+      differ = differ || camera(j) != camera(found.front().second);
+    }
+    if (differ) fail(dir, "several PinholeCameraIntrinsic JSONs that differ (" + names + "): keep only the right one");
+    spdlog::info("{}: several PinholeCameraIntrinsic JSONs, all the same camera ({}); using {}", dir.string(), names,
+                 found.front().first.filename().string());
+  }
+  if (!found.empty()) return found.front().first;
+  if (broken) {
+    (void)read_intrinsics_json(*broken, 0, 0);  // throws, saying what is wrong with the file
+    fail(*broken, "not an Open3D PinholeCameraIntrinsic JSON (no 'intrinsic_matrix')");
   }
   return std::nullopt;
 }

@@ -39,13 +39,19 @@ struct ConfEntry {
 
 std::vector<fs::path> conf_files(const fs::path& dir) { return importer::list_files(dir, {".conf"}); }
 
+// A .conf's lines, tokenised as read_conf and detect_stanford both see them.
+std::vector<importer::TextRow> conf_rows(const fs::path& p) { return importer::read_text_rows(p, 1 << 20); }
+
+// The keywords of a scan entry (`bmesh` in the repository's files, `mesh` in older ones).
+bool is_scan_keyword(const std::string& kw) { return kw == "bmesh" || kw == "mesh"; }
+
 std::vector<ConfEntry> read_conf(const fs::path& p) {
   std::vector<ConfEntry> out;
-  for (const auto& r : importer::read_text_rows(p, 1 << 20)) {
+  for (const auto& r : conf_rows(p)) {
     const std::string& kw = r.tokens[0];
     if (kw == "camera") continue;  // the viewer's camera, not a scan
     const fs::path where = p.string() + ":" + std::to_string(r.line);
-    if (kw != "bmesh" && kw != "mesh") failf(where, "unknown keyword '{}' (expected bmesh, mesh or camera)", kw);
+    if (!is_scan_keyword(kw)) failf(where, "unknown keyword '{}' (expected bmesh, mesh or camera)", kw);
     if (r.tokens.size() != 9) failf(where, "expected '{} FILE tx ty tz qx qy qz qw', found {} fields", kw, r.tokens.size());
     const auto v = importer::row_numbers(r, 2, 7, p, "pose");
     const Eigen::Quaterniond q(v[6], v[3], v[4], v[5]);
@@ -243,11 +249,12 @@ TexelImage make_scan(const std::string& name, const fs::path& path, const RangeS
 
 }  // namespace
 
+// A .conf with a line that read_conf takes for a scan entry (its keyword, whatever whitespace
+// follows): the entry itself is checked by the loader, which names the line.
 bool detect_stanford(const fs::path& dir) {
-  for (const auto& c : conf_files(dir)) {
-    const std::string text = read_file(c, 1 << 20);
-    if (text.find("bmesh ") != std::string::npos || text.rfind("mesh ", 0) == 0) return true;
-  }
+  for (const auto& c : conf_files(dir))
+    for (const auto& r : conf_rows(c))
+      if (is_scan_keyword(r.tokens[0])) return true;
   return false;
 }
 
