@@ -29,8 +29,8 @@ Runner add_register(CLI::App& app, Global&) {
   app.add_option("--stride", o->stride, "Use every N-th range sample (0 = automatic: about 80k points per scan, at most 4)")
       ->capture_default_str();
   app.add_option("--max-neighbours", o->max_neighbours,
-                 "Pairs per scan: its K of largest overlap (a pair is kept when either scan keeps it; 0 = every "
-                 "overlapping pair)")
+                 "Pairs per scan: half of largest overlap, half spread over its others, plus what keeps the scans "
+                 "connected (a pair is kept when either scan keeps it; 0 = every overlapping pair)")
       ->capture_default_str();
   app.add_flag("--json", o->json, "Print the report as JSON on stdout");
   return [o] {

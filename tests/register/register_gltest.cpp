@@ -216,7 +216,8 @@ TEST(RegisterSynth, ManyScansRegisterWithAFewNeighboursEach) {
   ASSERT_TRUE(few.refined) << few.message;
   ASSERT_TRUE(few.has_truth);
   EXPECT_EQ(all.pairs.size(), 120u);
-  EXPECT_EQ(few.overlapping_pairs, 120u);
+  EXPECT_EQ(few.pairs.size() + few.pairs_left_out, 120u);
+  EXPECT_EQ(all.pairs_left_out, 0u);
   EXPECT_LT(few.pairs.size(), 80u);
   EXPECT_GE(few.pairs.size(), 16u * 6 / 2);
   std::printf("16 scans: every pair (%zu) %.2f mm RMS error, %.1f s; 6 neighbours (%zu pairs) %.2f mm, %.1f s\n",

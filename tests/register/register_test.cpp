@@ -311,6 +311,17 @@ TEST(Register, ManyScansKeepTheirNearestAndSomeFarPairs) {
     EXPECT_GE(degree[k], 10) << "scan " << k;
     EXPECT_EQ(root(k), root(0)) << "scan " << k;
   }
+  // Two rooms of 12 scans each, every pair within a room overlapping, joined by one weak doorway
+  // pair (11-12) that neither scan ranks among its K = 10: the spanning forest keeps it, so the
+  // second room stays connected to the first (without it, it was left out and never refined).
+  std::vector<reg::PairOverlap> rooms;
+  for (size_t room = 0; room < 2; ++room)
+    for (size_t a = 0; a < 12; ++a)
+      for (size_t b = a + 1; b < 12; ++b) rooms.push_back({12 * room + a, 12 * room + b, 0.5 + 0.01 * double(a + b)});
+  rooms.push_back({11, 12, 0.15});
+  const std::vector<bool> kr = reg::select_pairs(24, rooms, 10);
+  EXPECT_TRUE(kr.back()) << "the doorway pair";
+  EXPECT_LT(std::count(kr.begin(), kr.end(), true), std::ptrdiff_t(rooms.size()));
   // A scan with at most K pairs keeps them all (here: 3 scans, K = 2 keeps the 3 pairs since
   // each scan has 2).
   const std::vector<reg::PairOverlap> three{{0, 1, 0.5}, {0, 2, 0.2}, {1, 2, 0.3}};

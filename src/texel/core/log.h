@@ -34,6 +34,7 @@ class Progress {
   Progress(std::string label, size_t total);
   ~Progress();
   void step(size_t n = 1);
+  void add_to_total(size_t n) { total_ += n; }  // more work than planned (a second round)
   Progress(const Progress&) = delete;
   Progress& operator=(const Progress&) = delete;
 

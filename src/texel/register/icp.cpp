@@ -94,11 +94,10 @@ ScanCloud make_cloud(const TexelImage& s, int stride, bool with_intensity) {
   // inside a surface (the surface resumes one or two samples further on, without a jump) is not
   // an edge: with 20 % random dropout 83 % of the points have a hole among their 8 neighbours, and
   // counting every hole as an edge left no pair overlapping (docs/REGISTER.md "Dropout").
-  auto edge = [&](int u, int v, int du, int dv, double r, double sigma) {
-    const int uj = u + du, vj = v + dv;
-    if (uj < 0 || vj < 0 || uj >= w || vj >= h) return true;
-    if (s.valid(uj, vj)) return jump(u, v, uj, vj, r, sigma);
-    for (int m = 2; m <= 3; ++m) {
+  // (du, dv): a unit grid direction; step: how far along it the neighbour lies (1, or the stride).
+  // Holes are bridged by two samples whatever the stride.
+  auto edge = [&](int u, int v, int du, int dv, int step, double r, double sigma) {
+    for (int m = step; m <= step + 2; ++m) {
       const int um = u + m * du, vm = v + m * dv;
       if (um < 0 || vm < 0 || um >= w || vm >= h) return true;
       if (s.valid(um, vm)) return jump(u, v, um, vm, r, sigma);
@@ -162,7 +161,7 @@ ScanCloud make_cloud(const TexelImage& s, int stride, bool with_intensity) {
       for (int step : {1, stride})
         for (int dv = -1; dv <= 1 && !boundary; ++dv)
           for (int du = -1; du <= 1 && !boundary; ++du)
-            if ((du || dv) && edge(u, v, du * step, dv * step, r, sigma)) boundary = true;
+            if ((du || dv) && edge(u, v, du, dv, step, r, sigma)) boundary = true;
       const Vec3d ray = s.unit_ray(u, v);
       const double along = n.dot(ray);
       // The centre ray's intersection with the local plane (mean, n); the raw sample at grazing angles.

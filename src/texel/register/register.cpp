@@ -126,7 +126,10 @@ std::vector<bool> select_pairs(size_t scans, const std::vector<PairOverlap>& pai
   std::vector<bool> keep(pairs.size(), max_neighbours <= 0);
   if (max_neighbours <= 0) return keep;
   std::vector<std::vector<size_t>> of(scans);
-  for (size_t i = 0; i < pairs.size(); ++i) of.at(pairs[i].a).push_back(i), of.at(pairs[i].b).push_back(i);
+  for (size_t i = 0; i < pairs.size(); ++i) {
+    TEXEL_CHECK(pairs[i].a < scans && pairs[i].b < scans && pairs[i].a != pairs[i].b, "select_pairs: a bad pair");
+    of[pairs[i].a].push_back(i), of[pairs[i].b].push_back(i);
+  }
   const auto K = static_cast<size_t>(max_neighbours);
   for (auto& list : of) {
     if (list.size() <= K) {
@@ -139,6 +142,22 @@ std::vector<bool> select_pairs(size_t scans, const std::vector<PairOverlap>& pai
     const size_t near = (K + 1) / 2, far = K - near, rest = list.size() - near;
     for (size_t j = 0; j < near; ++j) keep[list[j]] = true;
     for (size_t j = 0; j < far; ++j) keep[list[near + (j + 1) * rest / (far + 1)]] = true;
+  }
+  // A maximum spanning forest (Kruskal, largest overlap first): a bridge that neither scan ranks
+  // among its own (a doorway between two rooms of many scans) must not split the model.
+  std::vector<size_t> order(pairs.size()), parent(scans);
+  std::iota(order.begin(), order.end(), size_t(0));
+  std::iota(parent.begin(), parent.end(), size_t(0));
+  std::stable_sort(order.begin(), order.end(), [&](size_t x, size_t y) { return pairs[x].overlap > pairs[y].overlap; });
+  const auto root = [&](size_t k) {
+    while (parent[k] != k) k = parent[k] = parent[parent[k]];
+    return k;
+  };
+  for (size_t i : order) {
+    const size_t ra = root(pairs[i].a), rb = root(pairs[i].b);
+    if (ra == rb) continue;
+    parent[ra] = rb;
+    keep[i] = true;
   }
   return keep;
 }
@@ -297,7 +316,7 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     shape_sum[o.b] += o.shape_b;
     for (size_t k : {o.a, o.b}) gaps[k].add(o.gaps);
   }
-  rep.overlapping_pairs = overlapping.size();
+  rep.pairs_left_out = size_t(std::count(keep.begin(), keep.end(), false));
   rep.max_neighbours = opts.max_neighbours;
   if (edges.empty()) {
     // Say when the points were there but unusable (holes everywhere: heavy dropout), not absent.
@@ -379,9 +398,14 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
   for (const Edge& e : edges) finest = std::max(finest, e.schedule.back());
   size_t wandered = n;
   for (int round = 0; round < 2; ++round) {
-    if (round > 0)
+    if (round > 0) {
       spdlog::debug("the joint step moved scan {} by {:.4g} m from the pose graph's solution: again from its solution",
                     wandered, rep.joint_moved_m);
+      rep.rounds = round + 1;
+      rep.first_round_scan = wandered;
+      rep.first_round_moved_m = rep.joint_moved_m;
+      progress.add_to_total(edges.size() + static_cast<size_t>(opts.max_iterations));
+    }
     std::vector<GraphEdge> graph(edges.size());
     for (size_t i = 0; i < edges.size(); ++i) {
       const Edge& e = edges[i];
@@ -396,7 +420,8 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
       pairs[i].distance = e.schedule.back();
       progress.step();
     }
-    for (size_t i = edges.size(); i < candidates.size(); ++i) progress.step();
+    if (round == 0)
+      for (size_t i = edges.size(); i < candidates.size(); ++i) progress.step();
     phase("pairwise ICP");
     const std::vector<Vec6> xi = solve_pose_graph(n, graph, fixed);
     for (size_t k = 0; k < n; ++k)
@@ -631,7 +656,11 @@ json report_json(const RegisterReport& r) {
   j["fix_scan"] = r.fix_scan;
   j["stride"] = r.stride;
   j["points"] = r.points;
-  j["overlapping_pairs"] = r.overlapping_pairs;
+  j["max_neighbours"] = r.max_neighbours;
+  j["pairs_left_out"] = r.pairs_left_out;
+  j["rounds"] = r.rounds;
+  j["first_round_moved"] =
+      r.rounds > 1 ? json{{"scan", r.first_round_scan}, {"moved_m", r.first_round_moved_m}} : json(nullptr);
   j["loss_before"] = r.loss_before;
   j["loss_after"] = r.loss_after;
   j["joint_iterations"] = r.joint_iterations;
@@ -670,9 +699,9 @@ json report_json(const RegisterReport& r) {
 }
 
 std::string format_report(const RegisterReport& r) {
-  const std::string pairs = !r.pairs.empty() && r.overlapping_pairs > r.pairs.size()
-                                ? fmt::format("{} (of {} overlapping: --max-neighbours {} per scan)", counted(r.pairs.size(), "pair"),
-                                              r.overlapping_pairs, r.max_neighbours)
+  const std::string pairs = !r.pairs.empty() && r.pairs_left_out > 0
+                                ? fmt::format("{} ({} more overlapping left out by --max-neighbours {})",
+                                              counted(r.pairs.size(), "pair"), r.pairs_left_out, r.max_neighbours)
                                 : counted(r.pairs.size(), "pair");
   std::string s = fmt::format("register: {}, {}, method {}, fixed scan {}, stride {} ({} points), {:.2f} s\n",
                               counted(r.scans.size(), "scan"), pairs, r.method, r.fix_scan, r.stride, r.points, r.seconds);
@@ -697,8 +726,12 @@ std::string format_report(const RegisterReport& r) {
     s += c.fixed ? "  (fixed)\n" : (c.refined ? "\n" : "  (unchanged)\n");
   }
   if (!r.pairs.empty())
-    s += fmt::format("mean loss {:.4f} -> {:.4f}{}, {} joint iterations\n", r.loss_before, r.loss_after, mark,
-                     r.joint_iterations);
+    s += fmt::format("mean loss {:.4f} -> {:.4f}{}, {} joint iterations{}\n", r.loss_before, r.loss_after, mark,
+                     r.joint_iterations,
+                     r.rounds > 1 ? fmt::format(" in the second of 2 rounds (the first round's joint step moved scan {} by "
+                                                "{:.1f} mm from the pose graph's solution, beyond the correspondence gate)",
+                                                r.first_round_scan, 1e3 * r.first_round_moved_m)
+                                  : "");
   if (r.has_truth) {
     double bd = 0, bm = 0, ad = 0, am = 0;
     for (const auto& c : r.scans) {

@@ -24,8 +24,8 @@ struct RegisterOptions {
   double max_correspondence_distance = 0.1;  // metres: the coarsest stage and the overlap test
   int stride = 0;                            // subsampling of the range grid; 0 = automatic: about 80k points per scan, 1..4
   double min_overlap = 0.1;                  // a pair is used when this fraction of its points correspond
-  int max_neighbours = 10;                   // per scan, its pairs of largest overlap kept (a pair stays
-                                             // when it is among either scan's); 0 = every overlapping pair
+  int max_neighbours = 10;                   // pairs kept per scan, half of largest overlap, half spread
+                                             // over the rest (select_pairs); 0 = every overlapping pair
   double degenerate_ratio = 1e-4;            // a scan whose point-to-plane shape matrix has a smaller
                                              // min / max eigenvalue ratio leaves a direction unconstrained
   double degenerate_noise_ratio = 0.9;       // ... or whose weakest direction is constrained less than
@@ -52,17 +52,19 @@ struct PairReport {
 
 // The first pair that overlapped at least 10 % at the input poses and kept less than `fraction`
 // of that overlap after refinement (a refinement that diverged into a wrong minimum), if any.
+std::optional<size_t> diverged_pair(const std::vector<PairReport>& pairs, double fraction);
+
 // The pairs registered among those that overlap (a, b < scans): each scan keeps K =
 // max_neighbours of its pairs, a pair staying when either scan keeps it: its ceil(K/2) of largest
 // overlap and floor(K/2) spread evenly over the rest by overlap rank (loop closures that tie
-// distant parts of the model together). K <= 0 keeps every pair.
+// distant parts of the model together); then the pairs of a maximum spanning forest by overlap,
+// so the kept pairs connect every scan that all the pairs connect (two rooms joined by one weak
+// doorway pair stay joined). K <= 0 keeps every pair.
 struct PairOverlap {
   size_t a, b;
   double overlap;
 };
 std::vector<bool> select_pairs(size_t scans, const std::vector<PairOverlap>& pairs, int max_neighbours);
-
-std::optional<size_t> diverged_pair(const std::vector<PairReport>& pairs, double fraction);
 
 struct ScanReport {
   size_t index = 0;
@@ -86,8 +88,11 @@ struct RegisterReport {
   size_t fix_scan = 0;
   int stride = 1;
   size_t points = 0;         // subsampled points over all scans
-  size_t overlapping_pairs = 0;  // pairs that overlap at the input; `pairs` holds those used (max_neighbours)
+  size_t pairs_left_out = 0;  // overlapping pairs that --max-neighbours left out (select_pairs)
   int max_neighbours = 0;
+  int rounds = 1;             // pairwise + pose graph + joint rounds (2: the joint step's move was beyond the gate)
+  size_t first_round_scan = 0;        // with 2 rounds: the scan the first round's joint step moved farthest
+  double first_round_moved_m = 0;     // ... and by how much from the pose graph's solution
   bool has_truth = false;    // register_dataset found a true_poses.json that matches the scans
   std::vector<PairReport> pairs;
   std::vector<ScanReport> scans;
