@@ -112,12 +112,6 @@ double median(std::vector<double> v) {
 
 json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
   opts.Check();
-  // Each mode's (and compositor's) first frame compiles its shaders and allocates its targets: at
-  // --warmup 0 it is timed, and with few frames it decides the median (and the ratios).
-  if (opts.warmup == 0 && opts.frames < 3)
-    spdlog::warn("bench: --warmup 0 with {}: the first frame of each mode (shader compilation, allocation) is timed "
-                 "and sets the median; use --warmup 1 or more for ratios",
-                 opts.frames == 1 ? std::string("1 frame") : fmt::format("{} frames", opts.frames));
   json j;
   j["dataset"] = dataset.string();
   j["texel_version"] = TEXEL_VERSION;
@@ -128,6 +122,13 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
   j["load_ms"] = ms_since(t0);
   j["scans"] = model.scans.size();
   render::check_exclusions(model, opts.render.exclude_scans);
+  // Each mode's (and compositor's) first frame compiles its shaders and allocates its targets: at
+  // --warmup 0 it is timed, and with few frames it decides the median (and the ratios). Said once
+  // the input is known good, so that a bad input still gets one error line.
+  if (opts.warmup == 0 && opts.frames < 3)
+    spdlog::warn("bench: --warmup 0 with {}: the first frame of each mode (shader compilation, allocation) is timed "
+                 "and sets the median; use --warmup 1 or more for ratios",
+                 opts.frames == 1 ? std::string("1 frame") : fmt::format("{} frames", opts.frames));
 
   // The CPU reference tessellation (normals, triangles, discontinuity and free-space tests) of
   // every scan; the GPU builds vertices from the range texture, so this is the cost of the CPU
