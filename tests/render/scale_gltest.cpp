@@ -265,9 +265,9 @@ TEST(Xray, CompositesEveryFragmentFrontToBack) {
     const auto x3 = render_opts(m3, v, o);
     size_t covered = 0, mismatched = 0;
     for (int y = 0; y < x3.rgba.h; ++y)
-      for (int x = 0; x < x3.rgba.w; ++x) {
-        covered += x3.rgba.at(x, y, 3) > 0;
-        mismatched += (x3.rgba.at(x, y, 3) > 0) != (x3.depth.at(x, y) > 0);
+      for (int px = 0; px < x3.rgba.w; ++px) {
+        covered += x3.rgba.at(px, y, 3) > 0;
+        mismatched += (x3.rgba.at(px, y, 3) > 0) != (x3.depth.at(px, y) > 0);
       }
     EXPECT_GT(covered, size_t(96 * 72 / 2)) << samples;
     EXPECT_EQ(mismatched, 0u) << samples << " samples: pixels where depth 0 and alpha 0 disagree";
