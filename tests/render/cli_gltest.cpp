@@ -13,6 +13,10 @@
 
 #include "render/render_support.h"
 #include "support/test_support.h"
+#include "texel/core/error.h"
+#include "texel/eval/bench.h"
+#include "texel/gpu/limits.h"
+#include "texel/gpu/shader.h"
 #include "texel/io/atomic_file.h"
 #include "texel/io/dataset.h"
 #include "texel/io/image_io.h"
@@ -471,7 +475,67 @@ TEST(BenchCli, AutoSkipsAListsCandidateOverItsBudget) {
   const auto lists = run_cli(base + " --compositor lists");
   EXPECT_EQ(lists.code, 1) << lists.err;
   EXPECT_NE(lists.err.find("over the list budget of 1 MiB"), std::string::npos) << lists.err;
-  EXPECT_EQ(std::count(lists.err.begin(), lists.err.end(), '\n'), 1) << lists.err;
+  // One line (after --warmup 0's warning).
+  const size_t error_at = std::min(lists.err.find("error:"), lists.err.size());
+  EXPECT_EQ(std::count(lists.err.begin() + error_at, lists.err.end(), '\n'), 1) << lists.err;
+}
+
+// bench's auto skips a lists candidate that does not fit (texel::DoesNotFit) and nothing else:
+// with lists.frag.glsl swapped (in this process) for one that does not compile, a lists candidate
+// over --list-budget is still not run (the budget is checked before the shader is built), while
+// one within it fails the bench with the compiler's error, as render fails, not "not run", exit 0.
+TEST(BenchCli, AutoFailsOnAListsErrorThatIsNotMemory) {
+  const fs::path dir = temp_dir();
+  const fs::path ds = small_dataset(dir);
+  struct Swap {  // the embedded source, restored for the tests after this one
+    const char*& text = const_cast<const char*&>(gpu::embedded_shaders().at("lists.frag.glsl"));
+    const char* saved = text;
+    Swap() { text = "void main() { this is not glsl; }\n"; }
+    ~Swap() { text = saved; }
+  } swap;
+  eval::BenchOptions o;
+  o.width = 160;
+  o.height = 120;
+  o.frames = 1;
+  o.warmup = 0;
+  o.modes = {render::Mode::Best};
+  o.lod_compare = false;
+  o.render.list_budget_mib = 1;
+  const auto j = eval::run_bench(ds, o);
+  const auto& best = j.at("modes").at("best");
+  EXPECT_NE(best.at("not_run").at("lists").get<std::string>().find("over the list budget of 1 MiB"), std::string::npos)
+      << best.dump();
+  EXPECT_TRUE(best.at("compositors").contains("projective")) << best.dump();
+  o.render.list_budget_mib = render::RenderOptions{}.list_budget_mib;
+  try {
+    const auto ran = eval::run_bench(ds, o);
+    ADD_FAILURE() << "bench reported the lists' shader failure as: " << ran.at("modes").at("best").dump();
+  } catch (const DoesNotFit& e) {
+    ADD_FAILURE() << "a shader failure thrown as DoesNotFit: " << e.what();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("shader lists.frag.glsl failed to compile"), std::string::npos) << e.what();
+  }
+}
+
+// What does not fit is a DoesNotFit (check_fits, GL_OUT_OF_MEMORY, the lists' limits); any other
+// GL error is a plain Error, which bench's auto does not take for a candidate that does not fit.
+TEST(BenchCli, OnlyWhatDoesNotFitIsDoesNotFit) {
+  gl().make_current();
+  setenv("TEXEL_GPU_MEMORY_MIB", "1", 1);  // a driver that reports 1 MiB free
+  EXPECT_THROW(gpu::check_fits(int64_t{2} << 20, "a test buffer"), DoesNotFit);
+  unsetenv("TEXEL_GPU_MEMORY_MIB");
+  GLuint buf = 0;
+  glCreateBuffers(1, &buf);
+  glNamedBufferStorage(buf, -1, nullptr, 0);  // GL_INVALID_VALUE
+  try {
+    gpu::check_gl("a negative buffer size");
+    ADD_FAILURE() << "no GL error";
+  } catch (const DoesNotFit& e) {
+    ADD_FAILURE() << "a GL error that is not GL_OUT_OF_MEMORY thrown as DoesNotFit: " << e.what();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("OpenGL error 0x501 while a negative buffer size"), std::string::npos) << e.what();
+  }
+  glDeleteBuffers(1, &buf);
 }
 
 // A file output never replaces synth's true_poses.json (register reads it), as it never replaces

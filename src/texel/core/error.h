@@ -14,6 +14,15 @@ class Error : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// What does not fit: a buffer or target over the GPU's memory or limits (gpu::check_fits, an
+// allocation's GL_OUT_OF_MEMORY, the fragment lists' buffer-texture limit) or over a budget the
+// user set (--list-budget). Still a user-facing Error; bench's auto catches this kind alone from
+// its lists candidate (not run), so a shader or GL failure there still fails the bench.
+class DoesNotFit : public Error {
+ public:
+  using Error::Error;
+};
+
 class InternalError : public std::logic_error {
  public:
   using std::logic_error::logic_error;

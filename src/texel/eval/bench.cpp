@@ -204,10 +204,11 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
       double med = 0;
       try {
         med = time_frames(renderer, view, ro, opts);
-      } catch (const Error& e) {
+      } catch (const DoesNotFit& e) {
         // auto times the lists as one candidate: one that does not fit (--list-budget, the GPU's
         // memory or buffer limits) is not run, and said so; auto never picks it (render's frame
         // goes on with projective or passes). An explicit --compositor lists is an error, as in render.
+        // Any other failure (a shader that does not compile or link, a GL error) fails the bench.
         if (!(all && c == Compositor::Lists && uses_compositor(m))) throw;
         skipped[render::to_string(c)] = e.what();
         spdlog::info("bench: {} / {} not run: {}", render::to_string(m), render::to_string(c), e.what());

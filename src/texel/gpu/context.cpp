@@ -180,7 +180,7 @@ void tune_allocator_for_rendering() {
 void check_gl(const char* what) {
   const GLenum e = glGetError();
   if (e == GL_NO_ERROR) return;
-  if (e == GL_OUT_OF_MEMORY) throw Error(fmt::format("GPU out of memory while {}", what));
+  if (e == GL_OUT_OF_MEMORY) throw DoesNotFit(fmt::format("GPU out of memory while {}", what));
   throw Error(fmt::format("OpenGL error 0x{:x} while {}", e, what));
 }
 

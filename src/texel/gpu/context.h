@@ -33,7 +33,8 @@ void init_gl_state(ContextInfo& info);
 // called at the start of every command that renders.
 void tune_allocator_for_rendering();
 
-// Throws texel::Error on a pending GL error (with what was being done).
+// Throws texel::Error on a pending GL error (with what was being done); GL_OUT_OF_MEMORY as
+// texel::DoesNotFit.
 void check_gl(const char* what);
 
 }  // namespace texel::gpu

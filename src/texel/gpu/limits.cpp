@@ -100,7 +100,7 @@ nlohmann::json to_json(const Limits& l) {
 void check_fits(int64_t bytes, const char* what) {
   const Limits l = query_limits();
   if (l.free_bytes && bytes > *l.free_bytes)
-    throw Error(fmt::format("{} needs {:.0f} MiB but the {} has {:.0f} MiB free", what, bytes / kMiB,
+    throw DoesNotFit(fmt::format("{} needs {:.0f} MiB but the {} has {:.0f} MiB free", what, bytes / kMiB,
                             l.host_memory ? "host (software renderer)" : "GPU", *l.free_bytes / kMiB));
 }
 

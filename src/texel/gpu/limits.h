@@ -28,7 +28,7 @@ Limits query_limits();
 
 nlohmann::json to_json(const Limits& l);
 
-// Throws texel::Error "<what> needs N MiB but the GPU has M MiB free" when the driver reports
+// Throws texel::DoesNotFit "<what> needs N MiB but the GPU has M MiB free" when the driver reports
 // free memory and `bytes` exceeds it.
 void check_fits(int64_t bytes, const char* what);
 

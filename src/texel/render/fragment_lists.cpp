@@ -35,7 +35,7 @@ class ListsCompositor final : public CompositorPass {
         break;
       }
       if (count > budget_nodes)
-        throw Error(fmt::format("fragment lists need {} nodes ({:.0f} MiB) for this view, over the list budget of {:.0f} "
+        throw DoesNotFit(fmt::format("fragment lists need {} nodes ({:.0f} MiB) for this view, over the list budget of {:.0f} "
                                 "MiB (raise --list-budget, lower --samples or the image size, or use --max-scans)",
                                 count, count * kListNodeBytes / kMiB, budget_mib));
       // Too small: grow to what the frame needed (plus room for a moving camera) and draw again.
@@ -74,11 +74,11 @@ class ListsCompositor final : public CompositorPass {
     if (wanted <= capacity_) return;
     const double need_mib = static_cast<double>(wanted) * kListNodeBytes / kMiB;
     if (need_mib > budget_mib)
-      throw Error(fmt::format("fragment lists need {} nodes ({:.0f} MiB) for this view, over the list budget of {:.0f} "
+      throw DoesNotFit(fmt::format("fragment lists need {} nodes ({:.0f} MiB) for this view, over the list budget of {:.0f} "
                               "MiB (raise --list-budget, lower --samples or the image size, or use --max-scans)",
                               wanted, need_mib, budget_mib));
     if (static_cast<int64_t>(wanted) > limits.max_texture_buffer_texels || wanted >= 0xffffffffu)
-      throw Error(fmt::format("fragment lists need {} nodes, over the GPU's buffer texture limit of {} texels (lower "
+      throw DoesNotFit(fmt::format("fragment lists need {} nodes, over the GPU's buffer texture limit of {} texels (lower "
                               "--samples or the image size, or use --max-scans)",
                               wanted, limits.max_texture_buffer_texels));
     gpu::check_fits(static_cast<int64_t>(wanted * kListNodeBytes), "the fragment lists");
