@@ -14,6 +14,7 @@
 #include "texel/render/gpu_report.h"
 #include "texel/render/gpu_scans.h"
 #include "texel/render/fragment_lists.h"
+#include "texel/render/frame.h"
 #include "texel/render/view_select.h"
 
 using namespace texel;
@@ -434,6 +435,66 @@ TEST(GpuReport, FrameFiguresAreWhatTheRendererHolds) {
     const size_t held = st.layers_fit ? 4 : size_t(fr["layers_fit"].get<int>());
     EXPECT_EQ(st.layer_bytes, held * fr["layer_bytes_per_scan"].get<size_t>());
   }
+}
+
+// One function decides how many layers fit and whether even one does (the renderer's
+// layers_that_fit and info --gpu): the budget, three quarters of the free memory (layers held
+// counting as free), and the 2 GiB texture cap, in that order.
+TEST(GpuReport, LayerFitIsOneDecision) {
+  using render::FrameTargets;
+  gpu::Limits l;
+  l.max_array_layers = 2048;
+  const int64_t per = FrameTargets::bytes_per_layer(160, 120, 2);  // 0.9 MiB
+  FrameTargets::LayerFit f = FrameTargets::fit_layers(160, 120, 2, 4.0, 0, l);
+  EXPECT_EQ(f.layers, 4);
+  EXPECT_TRUE(f.one_fits);
+  EXPECT_EQ(f.limited_by, nullptr);
+  f = FrameTargets::fit_layers(160, 120, 2, 0.5, 0, l);
+  EXPECT_EQ(f.layers, 1);  // the renderer still gets one
+  EXPECT_FALSE(f.one_fits);
+  EXPECT_STREQ(f.limited_by, "layer_budget");
+  l.free_bytes = per;  // three quarters of one layer free
+  f = FrameTargets::fit_layers(160, 120, 2, 1024.0, 0, l);
+  EXPECT_EQ(f.layers, 1);
+  EXPECT_STREQ(f.limited_by, "free_memory");
+  f = FrameTargets::fit_layers(160, 120, 2, 1024.0, 1, l);  // one layer held: it counts as free
+  EXPECT_EQ(f.layers, 1);
+  EXPECT_TRUE(f.one_fits);
+  l.free_bytes.reset();
+  // 16384 x 16384 supersamples: an RG32UI layer of 2 GiB, over llvmpipe's cap whatever the budget.
+  f = FrameTargets::fit_layers(8192, 8192, 2, 1e9, 0, l);
+  EXPECT_EQ(f.layers, 1);
+  EXPECT_FALSE(f.one_fits);
+  EXPECT_STREQ(f.limited_by, "texture_size");
+  gl().make_current();
+  EXPECT_EQ(FrameTargets::layers_that_fit(160, 120, 2, 4.0),
+            FrameTargets::fit_layers(160, 120, 2, 4.0, 0, gpu::query_limits()).layers);
+}
+
+// info --gpu counts the layers from the memory free less the frame's targets: the renderer asks
+// once it has allocated them (a driver that reports 64 MiB free: TEXEL_GPU_MEMORY_MIB).
+TEST(GpuReport, LayersAreCountedFromTheMemoryLeftByTheTargets) {
+  const TexelModel m = first_scans(load_dataset(data_dir() / "7scenes-redkitchen-20"), 2);
+  render::GpuFrame f;
+  f.view = "scan:1";
+  f.width = 160;
+  f.height = 120;
+  f.layer_budget_mib = 1024;
+  ::setenv("TEXEL_GPU_MEMORY_MIB", "64", 1);
+  const auto j = render::describe_gpu(m, f);
+  ::unsetenv("TEXEL_GPU_MEMORY_MIB");
+  const auto& fr = j["frame"];
+  const int64_t free = int64_t{64} << 20, targets = render::FrameTargets::target_bytes(160, 120, 2);
+  EXPECT_EQ(fr["free_bytes"].get<int64_t>(), free);
+  EXPECT_EQ(fr["free_bytes_after_targets"].get<int64_t>(), free - targets);
+  gpu::Limits l;
+  l.max_array_layers = j["limits"]["max_array_layers"].get<int>();
+  l.free_bytes = free - targets;
+  const int expected = render::FrameTargets::fit_layers(160, 120, 2, 1024, 0, l).layers;
+  l.free_bytes = free;
+  EXPECT_LT(expected, render::FrameTargets::fit_layers(160, 120, 2, 1024, 0, l).layers);  // 50, not 54
+  EXPECT_EQ(fr["layers_fit"].get<int>(), expected);
+  EXPECT_TRUE(fr["one_layer_fits"].get<bool>());
 }
 
 // Frustum culling per tile draws only the tiles in view, and what it drops is never seen: a

@@ -93,18 +93,29 @@ void FrameTargets::ensure(int width, int height, int samples_per_axis) {
 }
 
 int FrameTargets::layers_that_fit(int width, int height, int samples_per_axis, double budget_mib, int held) {
+  return fit_layers(width, height, samples_per_axis, budget_mib, held, gpu::query_limits()).layers;
+}
+
+FrameTargets::LayerFit FrameTargets::fit_layers(int width, int height, int samples_per_axis, double budget_mib, int held,
+                                                const gpu::Limits& l) {
   // 8 bytes (RG32UI) + 4 (depth) per supersample and layer. The budget bounds a batch: more
   // scans than fit are composited a batch at a time (the front pass gives every batch its front).
   const int64_t per_layer = std::max<int64_t>(1, bytes_per_layer(width, height, samples_per_axis));
-  auto budget = static_cast<int64_t>(budget_mib * 1048576.0);
-  const gpu::Limits l = gpu::query_limits();
+  const auto by_budget = static_cast<int64_t>(budget_mib * 1048576.0);
   // Within three quarters of the memory free (the layers held now count as free): a small GPU
   // gets batches, not an out-of-memory error.
-  if (l.free_bytes) budget = std::min(budget, (*l.free_bytes + per_layer * held) / 4 * 3);
+  const int64_t by_free = l.free_bytes ? (std::max<int64_t>(0, *l.free_bytes) + per_layer * held) / 4 * 3 : by_budget;
   // llvmpipe creates no texture over 2 GiB: the RG32UI array stays below it.
   const int64_t by_texture = ((int64_t{1} << 31) - 1) / std::max<int64_t>(1, per_layer / kLayerBytes * kLayerColorBytes);
   const int64_t most = std::max(1, l.max_array_layers);
-  return static_cast<int>(std::clamp<int64_t>(std::min(budget / per_layer, by_texture), 1, most));
+  LayerFit fit;
+  fit.layers = static_cast<int>(std::clamp<int64_t>(std::min(std::min(by_budget, by_free) / per_layer, by_texture), 1, most));
+  fit.limited_by = per_layer > by_budget ? "layer_budget"
+                   : per_layer > by_free ? "free_memory"
+                   : by_texture < 1      ? "texture_size"
+                                         : nullptr;
+  fit.one_fits = fit.limited_by == nullptr;
+  return fit;
 }
 
 int FrameTargets::ensure_layers(int wanted, int fit) {

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "texel/gpu/gl_objects.h"
+#include "texel/gpu/limits.h"
 #include "texel/gpu/shader.h"
 #include "texel/render/gpu_scans.h"
 #include "texel/render/renderer.h"
@@ -35,8 +36,18 @@ struct FrameTargets {
   int ensure_layers(int wanted, int fit);
   // How many layers budget_mib allows at the current size (at least 1)...
   int layers_that_fit(double budget_mib) const { return layers_that_fit(w, h, ss, budget_mib, layer_count); }
-  // ...or at width x height with S x S samples, while `held` layers of that size are allocated.
+  // ...or at width x height with S x S samples, while `held` layers of that size are allocated
+  // (fit_layers(..., gpu::query_limits()).layers).
   static int layers_that_fit(int width, int height, int samples_per_axis, double budget_mib, int held = 0);
+  // What layers_that_fit decides, and whether even one layer fits (info --gpu tells the two apart).
+  struct LayerFit {
+    int layers = 1;  // what the renderer takes: at least 1 (a batch of one), at most the array-layer limit
+    bool one_fits = true;  // one layer is within budget_mib, three quarters of the free memory and the texture cap
+    const char* limited_by = nullptr;  // when not: "layer_budget", "free_memory" or "texture_size" (the first met)
+  };
+  // The same from limits already queried (their free_bytes: the memory free now).
+  static LayerFit fit_layers(int width, int height, int samples_per_axis, double budget_mib, int held,
+                             const gpu::Limits& limits);
   // Bytes per supersample and layer: the RG32UI colour and the DEPTH32F depth.
   static constexpr int kLayerColorBytes = 8, kLayerBytes = kLayerColorBytes + 4;
   // What the targets (ensure) and one layer take at width x height with S x S samples.

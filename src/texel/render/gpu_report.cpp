@@ -45,38 +45,42 @@ nlohmann::json describe_gpu(const TexelModel& model, const GpuFrame& frame) {
   j["total_bytes"] = total;
   // The frame: its targets, and one layer per drawn scan for best / blend (passes, auto) when
   // every scan the view draws (after the renderer's own culling: scan_select.h) fits the budget
-  // (and three quarters of the memory free now); else batches.
+  // (and three quarters of the memory free once the targets are allocated); else batches.
   const int w = view.intrinsics.w, h = view.intrinsics.h, ss = samples_per_axis(frame.samples);
-  const int fit = FrameTargets::layers_that_fit(w, h, ss, frame.layer_budget_mib);
   o.mode = Mode::Blend;
   const std::vector<ScanChoice> choice = select_scans(scans.bounds(), view, o, true);
   const auto drawn = static_cast<int>(std::count_if(choice.begin(), choice.end(), [](const ScanChoice& c) { return c.drawn; }));
-  // layers_that_fit is at least 1 (the renderer needs a layer to batch with), so whether one layer
-  // really fits the budget (and three quarters of the memory free, as it counts) is told apart.
-  // The free memory is the driver's after the scans' upload, as the renderer finds it.
+  // The free memory, queried once: the driver's after the scans' upload.
   const gpu::Limits now = gpu::query_limits();
   const int64_t per_layer = FrameTargets::bytes_per_layer(w, h, ss), targets = FrameTargets::target_bytes(w, h, ss);
-  const bool layer_in_budget = per_layer <= static_cast<int64_t>(frame.layer_budget_mib * 1048576.0);
-  const bool layer_in_free = !now.free_bytes || per_layer <= *now.free_bytes / 4 * 3;
+  // The renderer asks for its layers (FrameTargets::layers_that_fit) after it has allocated the
+  // frame's targets, so the memory it finds free is this less the targets: the layers are counted
+  // from that, as the renderer will count them. (The targets themselves are compared with all of it.)
+  gpu::Limits after_targets = now;
+  if (now.free_bytes) after_targets.free_bytes = std::max<int64_t>(0, *now.free_bytes - targets);
+  // What the renderer gets (at least 1: it needs a layer to batch with), and whether one layer
+  // really fits the budget, three quarters of that free memory and the texture cap.
+  const FrameTargets::LayerFit fit = FrameTargets::fit_layers(w, h, ss, frame.layer_budget_mib, 0, after_targets);
   // The frame's own targets: the renderer refuses them beyond the memory free (gpu::check_fits) or
   // where the driver creates no RGBA32F texture that large (FrameTargets::ensure).
   const nlohmann::json targets_fit_free = now.free_bytes ? nlohmann::json(targets <= *now.free_bytes) : nlohmann::json(nullptr);
+  const auto or_null = [](const std::optional<int64_t>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
   j["frame"] = {{"view", view.name},
                 {"width", w},
                 {"height", h},
                 {"samples", frame.samples},
                 {"target_bytes", targets},
-                {"free_bytes", now.free_bytes ? nlohmann::json(*now.free_bytes) : nlohmann::json(nullptr)},
+                {"free_bytes", or_null(now.free_bytes)},
+                {"free_bytes_after_targets", or_null(after_targets.free_bytes)},  // what layers_fit counts
                 {"targets_fit_free", targets_fit_free},
                 {"targets_texture_fits", gpu::texture_fits(GL_RGBA32F, w * ss, h * ss)},
                 {"layer_bytes_per_scan", per_layer},
                 {"layer_budget_mib", frame.layer_budget_mib},
-                {"one_layer_fits", layer_in_budget && layer_in_free},
-                {"one_layer_over", layer_in_budget && layer_in_free ? nlohmann::json(nullptr)  // what one layer exceeds
-                                   : nlohmann::json(!layer_in_budget ? "layer_budget" : "free_memory")},
-                {"layers_fit", fit},
+                {"one_layer_fits", fit.one_fits},
+                {"one_layer_over", fit.limited_by ? nlohmann::json(fit.limited_by) : nlohmann::json(nullptr)},  // what it exceeds
+                {"layers_fit", fit.layers},
                 {"scans_drawn", drawn},
-                {"one_geometry_pass", drawn > 0 && drawn <= fit}};
+                {"one_geometry_pass", drawn > 0 && drawn <= fit.layers}};
   return j;
 }
 
@@ -106,12 +110,22 @@ std::string format_gpu_description(const nlohmann::json& j) {
   const int fit = f["layers_fit"].get<int>();
   const double per_layer_mib = f["layer_bytes_per_scan"].get<double>() / kMiB;
   const bool one_fits = f.value("one_layer_fits", true);
-  const bool over_budget = f.value("one_layer_over", nlohmann::json()) == "layer_budget";
+  const nlohmann::json over_what = f.value("one_layer_over", nlohmann::json());
+  const bool over_budget = over_what == "layer_budget", over_texture = over_what == "texture_size";
+  // The free memory the layers count is what is left once the targets are allocated.
+  const std::string less_targets =
+      f.contains("free_bytes_after_targets") && !f["free_bytes_after_targets"].is_null()
+          ? fmt::format(" less the targets' {:.1f} MiB", f["target_bytes"].get<double>() / kMiB)
+          : std::string();
   const std::string within =
       one_fits       ? fmt::format("{} within --layer-budget {:g} MiB", fit, f["layer_budget_mib"].get<double>())
-      : over_budget ? fmt::format("not even one within --layer-budget {:g} MiB", f["layer_budget_mib"].get<double>())
-                    : fmt::format("not even one within three quarters of the {:.0f} MiB free", f["free_bytes"].get<double>() / kMiB);
-  const std::string over = over_budget ? "over the budget" : "beyond that share of the free memory";
+      : over_budget  ? fmt::format("not even one within --layer-budget {:g} MiB", f["layer_budget_mib"].get<double>())
+      : over_texture ? std::string("not even one within a 2 GiB texture (llvmpipe creates none larger)")
+                     : fmt::format("not even one within three quarters of the {:.0f} MiB free{}",
+                                   f["free_bytes"].get<double>() / kMiB, less_targets);
+  const std::string over = over_budget    ? "over the budget"
+                           : over_texture ? "over 2 GiB"
+                                          : "beyond that share of the free memory";
   s += fmt::format("frame {} at {}x{}, {}: targets {:.1f} MiB; best / blend: {:.1f} MiB of layers per drawn "
                    "scan, {}: ",
                    f["view"].get<std::string>(), f["width"].get<int>(), f["height"].get<int>(),
