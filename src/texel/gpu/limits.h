@@ -1,7 +1,7 @@
 #pragma once
 // What the current GL context can hold: the limits texel's uploads and fragment lists must fit,
 // and the free device memory where the driver reports it (GL_NVX_gpu_memory_info on NVIDIA,
-// GL_ATI_meminfo on AMD; llvmpipe reports none: its memory is the host's).
+// GL_ATI_meminfo on AMD; on a software renderer such as llvmpipe, the host's MemAvailable).
 #include <cstdint>
 #include <optional>
 
