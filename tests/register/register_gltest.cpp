@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -96,18 +97,27 @@ void check_synth(DepthType type, int depth_w = 0, int depth_h = 0, int scans = 0
   }
 }
 
+// `texel synth --seed SEED --pose-error DEG,M --test-views 0` of the built-in room, with what
+// `edit` changes, into DIR/in; returns DIR.
+fs::path synth_room(uint64_t seed, double deg, double m, const std::function<void(synth::SynthOptions&)>& edit = {}) {
+  const fs::path dir = temp_dir();
+  synth::SynthOptions o;
+  o.seed = seed;
+  o.test_views = 0;
+  o.pose_error_deg = deg;
+  o.pose_error_m = m;
+  if (edit) edit(o);
+  synth::synthesize(o, dir / "in");
+  return dir;
+}
+
 // `texel synth --scene SCENE --seed SEED --pose-error 1,0.02` into DIR/in; returns DIR. `all`:
 // scan 0 (the fixed one) gets the error too.
 fs::path synth_with_pose_error(const fs::path& scene, uint64_t seed, bool all = false) {
-  const fs::path dir = temp_dir();
-  synth::SynthOptions o;
-  o.scene = scene;
-  o.seed = seed;
-  o.pose_error_deg = 1;
-  o.pose_error_m = 0.02;
-  o.pose_error_all = all;
-  synth::synthesize(o, dir / "in");
-  return dir;
+  return synth_room(seed, 1, 0.02, [&](synth::SynthOptions& o) {
+    o.scene = scene;
+    o.pose_error_all = all;
+  });
 }
 
 }  // namespace
@@ -166,14 +176,7 @@ TEST(RegisterSynth, ASurfaceOfRevolutionIsNotRefinedIntoAWrongMinimum) {
 // rotation scale away from the others, which refine as without it (before the fix: scan 1 left
 // at its 1 degree error, "refined" by 0.000004 degrees).
 TEST(RegisterSynth, AScanFarFromTheRestDoesNotSkewTheOthers) {
-  const fs::path dir = temp_dir();
-  synth::SynthOptions o;
-  o.seed = 3;
-  o.scans = 3;
-  o.test_views = 0;
-  o.pose_error_deg = 1;
-  o.pose_error_m = 0.02;
-  synth::synthesize(o, dir / "in");
+  const fs::path dir = synth_room(3, 1, 0.02, [](synth::SynthOptions& o) { o.scans = 3; });
   json j = json::parse(read_file(dir / "in" / "transforms.json"));
   j["frames"][2]["depth_unit_scale_factor"] = 1e7;
   write_file_atomic(dir / "in" / "transforms.json", j.dump());
@@ -191,16 +194,11 @@ TEST(RegisterSynth, AScanFarFromTheRestDoesNotSkewTheOthers) {
 // are about as good as with every pair (40 scans of 160x120: 302 of 780 pairs, RMS error 1.38
 // mm against 1.35, a third of the time; docs/REGISTER.md "Many scans").
 TEST(RegisterSynth, ManyScansRegisterWithAFewNeighboursEach) {
-  const fs::path dir = temp_dir();
-  synth::SynthOptions o;
-  o.seed = 3;
-  o.scans = 16;
-  o.test_views = 0;
-  o.depth_w = o.color_w = 80;
-  o.depth_h = o.color_h = 60;
-  o.pose_error_deg = 1;
-  o.pose_error_m = 0.02;
-  synth::synthesize(o, dir / "in");
+  const fs::path dir = synth_room(3, 1, 0.02, [](synth::SynthOptions& o) {
+    o.scans = 16;
+    o.depth_w = o.color_w = 80;
+    o.depth_h = o.color_h = 60;
+  });
   auto rms_error = [](const reg::RegisterReport& r) {
     double sum = 0;
     for (size_t k = 1; k < r.scans.size(); ++k) sum += r.scans[k].truth_after_m * r.scans[k].truth_after_m;
@@ -236,13 +234,7 @@ TEST(RegisterSynth, ManyScansRegisterWithAFewNeighboursEach) {
 // seeds 2 and 4 likewise; at seed 3 scan 4 overlaps no other scan at these input poses and is
 // kept unchanged, with a warning).
 TEST(RegisterSynth, ARoughAlignmentIsRefinedInASecondRound) {
-  const fs::path dir = temp_dir();
-  synth::SynthOptions o;
-  o.seed = 1;
-  o.test_views = 0;
-  o.pose_error_deg = 7;
-  o.pose_error_m = 0.15;
-  synth::synthesize(o, dir / "in");
+  const fs::path dir = synth_room(1, 7, 0.15);
   const reg::RegisterReport r = reg::register_dataset(dir / "in", dir / "out", reg::RegisterOptions{});
   std::fputs(reg::format_report(r).c_str(), stdout);
   ASSERT_TRUE(r.refined) << r.message;
@@ -261,14 +253,7 @@ TEST(RegisterSynth, ARoughAlignmentIsRefinedInASecondRound) {
 // too sparse to match, and the message says why rather than only that nothing overlaps.
 TEST(RegisterSynth, DropoutHolesAreNotEdges) {
   for (const double dropout : {0.2, 0.9}) {
-    const fs::path dir = temp_dir();
-    synth::SynthOptions o;
-    o.seed = 3;
-    o.test_views = 0;
-    o.ladar.dropout = dropout;
-    o.pose_error_deg = 1;
-    o.pose_error_m = 0.02;
-    synth::synthesize(o, dir / "in");
+    const fs::path dir = synth_room(3, 1, 0.02, [&](synth::SynthOptions& o) { o.ladar.dropout = dropout; });
     const reg::RegisterReport r = reg::register_dataset(dir / "in", dir / "out", reg::RegisterOptions{});
     std::printf("dropout %.1f: %s\n", dropout, r.refined ? "refined" : r.message.c_str());
     if (dropout > 0.5) {

@@ -277,22 +277,22 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     size_t a, b;
     std::vector<double> schedule;
   };
-  struct Overlapping {
-    size_t a, b;
-    double overlap;
+  struct Overlapping {  // a pair's shape terms and normal gaps, for the degeneracy check of the pairs kept
     Mat6 shape_a, shape_b;
     GapHistogram gaps;
   };
   std::vector<Overlapping> overlapping;
+  std::vector<PairOverlap> ov;  // the same pairs, for select_pairs
   for (const auto& [a, b] : candidates) {
     const PairTerms ab = accumulate(clouds[a], pose[a], clouds[b], pose[b], M, prm, &shape[a], &shape[b]);
     const PairTerms ba = accumulate(clouds[b], pose[b], clouds[a], pose[a], M, prm, &shape[b], &shape[a]);
     progress.step();
     const PairMetrics m = metrics_of(ab, ba);
     if (m.overlap < opts.min_overlap || m.overlap == 0) continue;
-    Overlapping o{a, b, m.overlap, ab.shape_src + ba.shape_dst, ab.shape_dst + ba.shape_src, ab.gaps};
+    Overlapping o{ab.shape_src + ba.shape_dst, ab.shape_dst + ba.shape_src, ab.gaps};
     o.gaps.add(ba.gaps);
     overlapping.push_back(std::move(o));
+    ov.push_back({a, b, m.overlap});
   }
   phase("the overlap test");
   // Many scans of one place overlap nearly all pairwise (a ring of 40 around a room: 780 pairs),
@@ -301,8 +301,6 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
   // overlap and floor(K/2) spread evenly over the rest by overlap rank. The spread ones tie
   // distant parts of the model together; the K of largest overlap alone are all near neighbours,
   // and errors then add up along the chain (docs/REGISTER.md "Many scans").
-  std::vector<PairOverlap> ov;
-  for (const Overlapping& o : overlapping) ov.push_back({o.a, o.b, o.overlap});
   const std::vector<bool> keep = select_pairs(n, ov, opts.max_neighbours);
   std::vector<Edge> edges;
   std::vector<Mat6> shape_sum(n, Mat6::Zero());
@@ -310,11 +308,12 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
   for (size_t i = 0; i < overlapping.size(); ++i) {
     if (!keep[i]) continue;
     const Overlapping& o = overlapping[i];
-    const double floor_d = 2 * std::hypot(clouds[o.a].median_sigma, clouds[o.b].median_sigma);
-    edges.push_back({o.a, o.b, distance_schedule(prm, floor_d)});
-    shape_sum[o.a] += o.shape_a;
-    shape_sum[o.b] += o.shape_b;
-    for (size_t k : {o.a, o.b}) gaps[k].add(o.gaps);
+    const size_t a = ov[i].a, b = ov[i].b;
+    const double floor_d = 2 * std::hypot(clouds[a].median_sigma, clouds[b].median_sigma);
+    edges.push_back({a, b, distance_schedule(prm, floor_d)});
+    shape_sum[a] += o.shape_a;
+    shape_sum[b] += o.shape_b;
+    for (size_t k : {a, b}) gaps[k].add(o.gaps);
   }
   rep.pairs_left_out = size_t(std::count(keep.begin(), keep.end(), false));
   rep.max_neighbours = opts.max_neighbours;
