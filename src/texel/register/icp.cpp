@@ -274,7 +274,8 @@ uint64_t score_cell_key(const Vec3d& p, double cell) {
 }
 
 PairTerms accumulate(const ScanCloud& src, const Mat4d& T_src, const ScanCloud& dst_in, const Mat4d& T_dst, double distance,
-                     const IcpParams& prm, const ShapeFrame* shape_src, const ShapeFrame* shape_dst, double score_cell) {
+                     const IcpParams& prm, const ShapeFrame* shape_src, const ShapeFrame* shape_dst, double score_cell,
+                     size_t source_step) {
   const ScanCloud& dst = dst_in.dense ? *dst_in.dense : dst_in;
   const Mat3d R_src = T_src.block<3, 3>(0, 0), R_dst = T_dst.block<3, 3>(0, 0);
   const Vec3d t_src = T_src.block<3, 1>(0, 3), t_dst = T_dst.block<3, 1>(0, 3);
@@ -284,10 +285,11 @@ PairTerms accumulate(const ScanCloud& src, const Mat4d& T_src, const ScanCloud& 
   const bool colored = prm.method == Method::Colored && !src.intensity.empty() && !dst.intensity.empty();
   const double lambda = std::clamp(prm.lambda_geometric, 1e-6, 1.0);
   const double photo_scale = (1 - lambda) / lambda;
+  const size_t step = std::max<size_t>(1, source_step);
   return tbb::parallel_reduce(
-      tbb::blocked_range<size_t>(0, src.size(), 512), PairTerms{},
+      tbb::blocked_range<size_t>(0, (src.size() + step - 1) / step, 512), PairTerms{},
       [&](const tbb::blocked_range<size_t>& range, PairTerms acc) {
-        for (size_t i = range.begin(); i != range.end(); ++i) {
+        for (size_t i = range.begin() * step; i < range.end() * step && i < src.size(); i += step) {
           if (src.boundary[i]) continue;
           ++acc.sources;
           const Vec3d pw = R_src * src.p[i] + t_src;

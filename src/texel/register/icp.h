@@ -67,7 +67,6 @@ struct ScanCloud {
 // Every `stride`-th sample of every `stride`-th row with a usable normal.
 ScanCloud make_cloud(const TexelImage& scan, int stride, bool with_intensity);
 
-// Sums of one directed pair (points of src matched into dst) at the given poses.
 // Log-binned histogram of squared normal gaps, 2^-24 .. 4 (|n_a - n_b|^2 <= 4).
 struct GapHistogram {
   static constexpr int kBins = 208;  // 8 bins per octave over 26 octaves
@@ -101,9 +100,11 @@ struct ShapeFrame {  // a scan's point centroid (internal world) and RMS radius,
   double L = 1;
 };
 
+// Sums of one directed pair (points of src matched into dst) at the given poses.
+// source_step > 1: every source_step-th point of src only (a quick estimate of the overlap).
 PairTerms accumulate(const ScanCloud& src, const Mat4d& T_src, const ScanCloud& dst, const Mat4d& T_dst,
                      double distance, const IcpParams& params, const ShapeFrame* shape_src = nullptr,
-                     const ShapeFrame* shape_dst = nullptr, double score_cell = 0);
+                     const ShapeFrame* shape_dst = nullptr, double score_cell = 0, size_t source_step = 1);
 
 // The cell key accumulate() files a world point under (21 bits per axis).
 uint64_t score_cell_key(const Vec3d& p, double cell);

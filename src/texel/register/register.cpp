@@ -283,15 +283,28 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
   };
   std::vector<Overlapping> overlapping;
   std::vector<PairOverlap> ov;  // the same pairs, for select_pairs
-  for (const auto& [a, b] : candidates) {
-    const PairTerms ab = accumulate(clouds[a], pose[a], clouds[b], pose[b], M, prm, &shape[a], &shape[b]);
-    const PairTerms ba = accumulate(clouds[b], pose[b], clouds[a], pose[a], M, prm, &shape[b], &shape[a]);
-    progress.step();
-    const PairMetrics m = metrics_of(ab, ba);
-    if (m.overlap < opts.min_overlap || m.overlap == 0) continue;
+  const auto overlapping_of = [&](size_t a, size_t b, size_t step, PairMetrics& m) {
+    const bool full = step == 1;  // the shape terms only over every point
+    const PairTerms ab = accumulate(clouds[a], pose[a], clouds[b], pose[b], M, prm, full ? &shape[a] : nullptr,
+                                    full ? &shape[b] : nullptr, 0, step);
+    const PairTerms ba = accumulate(clouds[b], pose[b], clouds[a], pose[a], M, prm, full ? &shape[b] : nullptr,
+                                    full ? &shape[a] : nullptr, 0, step);
+    m = metrics_of(ab, ba);
     Overlapping o{ab.shape_src + ba.shape_dst, ab.shape_dst + ba.shape_src, ab.gaps};
     o.gaps.add(ba.gaps);
-    overlapping.push_back(std::move(o));
+    return o;
+  };
+  // With more scans than --max-neighbours keeps per scan, most overlapping pairs are left out
+  // (780 of a ring of 40 scans, 302 kept), so the pairs are ranked on every 8th source point (the
+  // overlap is a share of the points: as good an estimate for the ranking) and only the kept
+  // pairs' shape terms are summed over every point. Fewer scans keep every pair: one full pass.
+  const bool quick = opts.max_neighbours > 0 && n > static_cast<size_t>(opts.max_neighbours) + 1;
+  for (const auto& [a, b] : candidates) {
+    PairMetrics m;
+    Overlapping o = overlapping_of(a, b, quick ? 8 : 1, m);
+    progress.step();
+    if (m.overlap < opts.min_overlap || m.overlap == 0) continue;
+    overlapping.push_back(quick ? Overlapping{} : std::move(o));
     ov.push_back({a, b, m.overlap});
   }
   phase("the overlap test");
@@ -302,6 +315,14 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
   // distant parts of the model together; the K of largest overlap alone are all near neighbours,
   // and errors then add up along the chain (docs/REGISTER.md "Many scans").
   const std::vector<bool> keep = select_pairs(n, ov, opts.max_neighbours);
+  if (quick) {
+    for (size_t i = 0; i < ov.size(); ++i) {
+      if (!keep[i]) continue;
+      PairMetrics m;
+      overlapping[i] = overlapping_of(ov[i].a, ov[i].b, 1, m);
+    }
+    phase("the kept pairs' shape terms");
+  }
   std::vector<Edge> edges;
   std::vector<Mat6> shape_sum(n, Mat6::Zero());
   std::vector<GapHistogram> gaps(n);  // per scan: |n_a - n_b|^2 over its shape correspondences
