@@ -1,11 +1,13 @@
 // Native dataset round trip: what is written is read back with the same poses and depths.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 
 #include "support/test_support.h"
 #include "texel/io/dataset.h"
 #include "texel/io/dataset_info.h"
+#include "texel/io/image_io.h"
 #include "texel/io/ply_export.h"
 #include "texel/core/error.h"
 
@@ -143,4 +145,109 @@ TEST(NativeDataset, ExportPerScanIsAllOrNothing) {
   for (const auto& e : fs::directory_iterator(dir))
     if (e.path().filename().string().rfind("n_", 0) == 0 || e.path().filename().string().rfind(".n_", 0) == 0) ++left;
   EXPECT_EQ(left, 1u);  // only the folder that was in the way
+}
+
+namespace {
+nlohmann::json read_json(const fs::path& p) {
+  std::ifstream in(p);
+  return nlohmann::json::parse(in);
+}
+void write_json(const fs::path& p, const nlohmann::json& j) { std::ofstream(p) << j.dump(); }
+}  // namespace
+
+// A camera's keys come as a set from the nearest level that gives any: a frame's camera_angle_x
+// is not overruled by a top-level fl_x (scans, and test views: frame, test top, transforms.json).
+TEST(NativeDataset, FrameCameraAngleBeatsInheritedFocal) {
+  const fs::path dir = test::temp_dir() / "ds";
+  write_native_dataset(two_scan_model(), dir);
+  nlohmann::json j = read_json(dir / "transforms.json");
+  for (auto& f : j["frames"])
+    for (const char* k : {"fl_x", "fl_y", "cx", "cy", "w", "h"}) f.erase(k);
+  j["fl_x"] = 40.0;
+  j["cx"] = 30.0;
+  const double angle = 2 * std::atan(32.0 / 20.0);  // fl_x 20 at w 64
+  j["frames"][1]["camera_angle_x"] = angle;
+  write_json(dir / "transforms.json", j);
+  const nlohmann::json pose = j["frames"][0]["transform_matrix"];
+  write_json(dir / "transforms_test.json",
+             {{"fl_x", 40.0},
+              {"frames",
+               {{{"file_path", "images/plane.png"}, {"transform_matrix", pose}, {"camera_angle_x", angle}},
+                {{"file_path", "images/second.png"}, {"transform_matrix", pose}}}}});
+  const TexelModel r = load_dataset(dir);
+  EXPECT_DOUBLE_EQ(r.scans[0].color_intrinsics.fx, 40.0);
+  EXPECT_DOUBLE_EQ(r.scans[0].color_intrinsics.cx, 30.0);
+  EXPECT_NEAR(r.scans[1].color_intrinsics.fx, 20.0, 1e-9);
+  EXPECT_NEAR(r.scans[1].color_intrinsics.cx, 32.0, 1e-9);  // not the top level's cx
+  ASSERT_EQ(r.test_views.size(), 2u);
+  EXPECT_NEAR(r.test_views[0].intrinsics.fx, 20.0, 1e-9);
+  EXPECT_DOUBLE_EQ(r.test_views[1].intrinsics.fx, 40.0);  // the test file's top level
+  EXPECT_DOUBLE_EQ(r.test_views[1].intrinsics.cx, 32.0);  // not transforms.json's cx: a set
+
+  // A level that gives part of a camera without a focal is refused, naming it.
+  j["frames"][1].erase("camera_angle_x");
+  j["frames"][1]["cy"] = 20.0;
+  write_json(dir / "transforms.json", j);
+  const std::string e = test::error_of([&] { load_dataset(dir); });
+  EXPECT_NE(e.find("frame 1 (images/second.png): the frame gives 'cy' but neither 'fl_x' nor 'camera_angle_x'"),
+            std::string::npos)
+      << e;
+}
+
+// A file_path without extension whose name holds a dot (a TUM timestamp) gets '.png' too, and
+// keeps its whole name; when neither exists the error names both.
+TEST(NativeDataset, DottedNameWithoutExtensionGetsPng) {
+  const fs::path dir = test::temp_dir() / "ds";
+  write_native_dataset(two_scan_model(), dir);
+  fs::rename(dir / "images" / "plane.png", dir / "images" / "1305031102.175304.png");
+  nlohmann::json j = read_json(dir / "transforms.json");
+  j["frames"][0]["file_path"] = "images/1305031102.175304";
+  write_json(dir / "transforms.json", j);
+  const TexelModel r = load_dataset(dir);
+  EXPECT_EQ(r.scans[0].name, "1305031102.175304");
+  EXPECT_EQ(r.scans[0].color_path.filename(), "1305031102.175304.png");
+  fs::remove(dir / "images" / "1305031102.175304.png");
+  const std::string e = test::error_of([&] { load_dataset(dir); });
+  EXPECT_NE(e.find("1305031102.175304: file not found (tried 1305031102.175304 and 1305031102.175304.png)"),
+            std::string::npos)
+      << e;
+}
+
+TEST(NativeDataset, FlatTransformMatrixIsNamedAsSuch) {
+  const fs::path dir = test::temp_dir() / "ds";
+  write_native_dataset(two_scan_model(), dir);
+  nlohmann::json j = read_json(dir / "transforms.json");
+  j["frames"][0]["transform_matrix"] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 2, 0, 0, 0, 1};
+  write_json(dir / "transforms.json", j);
+  const std::string e = test::error_of([&] { load_dataset(dir); });
+  EXPECT_NE(e.find("'transform_matrix' must be 4 rows of 4 numbers, got a flat list of 16 numbers"), std::string::npos)
+      << e;
+}
+
+// convert: a view's mask and a view named like it never share a file, and transforms_test.json's
+// unknown top-level keys are kept as transforms.json's are.
+TEST(NativeDataset, ConvertKeepsTestMasksApartAndTestTopLevelKeys) {
+  const fs::path tmp = test::temp_dir(), dir = tmp / "ds", out = tmp / "out";
+  write_native_dataset(two_scan_model(), dir);
+  fs::copy_file(dir / "images" / "second.png", dir / "images" / "plane_mask.png");
+  ImageU8 mask(64, 48, 1, 255);
+  save_png(dir / "m.png", mask);
+  const nlohmann::json pose = read_json(dir / "transforms.json")["frames"][0]["transform_matrix"];
+  write_json(dir / "transforms_test.json",
+             {{"scene_note", "test top"},
+              {"fl_x", 60.0},
+              {"frames",
+               {{{"file_path", "images/plane.png"}, {"mask_path", "m.png"}, {"transform_matrix", pose}},
+                {{"file_path", "images/plane_mask.png"}, {"transform_matrix", pose}}}}});
+  write_native_dataset(load_dataset(dir), out);
+  const nlohmann::json t = read_json(out / "transforms_test.json");
+  EXPECT_EQ(t["scene_note"], "test top");
+  EXPECT_FALSE(read_json(out / "transforms.json").contains("texel_test_metadata"));
+  ASSERT_EQ(t["frames"].size(), 2u);
+  const std::string m0 = t["frames"][0]["mask_path"], f1 = t["frames"][1]["file_path"];
+  EXPECT_NE(m0, f1);
+  EXPECT_EQ(load_color(out / m0).data, load_color(dir / "m.png").data);
+  EXPECT_EQ(load_color(out / f1).data, load_color(dir / "images" / "plane_mask.png").data);
+  const TexelModel r = load_dataset(out);
+  EXPECT_EQ(r.test_views.size(), 2u);
 }

@@ -1,4 +1,6 @@
 // The native format: nerfstudio transforms.json plus texel keys (FORMAT.md).
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <map>
 #include <mutex>
@@ -21,6 +23,10 @@ namespace texel {
 
 namespace {
 
+// model.metadata holds transforms_test.json's unknown top-level keys under this key (TexelModel
+// has one metadata object); the writer puts them back at that file's top level.
+constexpr const char* kTestMetadataKey = "texel_test_metadata";
+
 const std::set<std::string> kFrameKeys = {
     "file_path", "depth_file_path", "transform_matrix", "mask_path", "fl_x", "fl_y", "cx", "cy", "w", "h",
     "camera_angle_x", "camera_angle_y", "camera_model", "k1", "k2", "k3", "k4", "p1", "p2",
@@ -34,6 +40,20 @@ struct Keys {
   const fs::path& file;
   std::string where;  // "frame 3 (images/003.png)"
 
+  // The level whose camera the frame takes (frame, top, fallback; null when none gives one): a
+  // camera's focal and centre keys come as a set from the nearest level that gives any of them,
+  // so a frame's own camera_angle_x is not overruled by an inherited fl_x.
+  const json* camera_level() const {
+    for (const json* level : {&frame, &top, fallback})
+      if (level && gives_camera(*level)) return level;
+    return nullptr;
+  }
+  static bool gives_camera(const json& level) {
+    if (!level.is_object()) return false;
+    for (const char* key : {"fl_x", "fl_y", "cx", "cy", "camera_angle_x", "camera_angle_y"})
+      if (level.contains(key)) return true;
+    return false;
+  }
   const json* find(const char* key) const {
     if (frame.is_object() && frame.contains(key)) return &frame.at(key);
     if (top.is_object() && top.contains(key)) return &top.at(key);
@@ -77,6 +97,8 @@ json parse_json_file(const fs::path& p) {
 
 Mat4d parse_matrix(const json& j, const Keys& k, const char* key) {
   auto bad = [&](const std::string& m) { k.bad(fmt::format("'{}' {}", key, m)); };
+  if (j.is_array() && j.size() == 16 && std::all_of(j.begin(), j.end(), [](const json& v) { return v.is_number(); }))
+    bad("must be 4 rows of 4 numbers, got a flat list of 16 numbers");
   if (!j.is_array() || (j.size() != 4 && j.size() != 3))
     bad(fmt::format("must be a 4x4 array of rows, got {}", j.is_array() ? fmt::format("{} rows", j.size()) : j.type_name()));
   Mat4d m = Mat4d::Identity();
@@ -120,15 +142,35 @@ Mat4d parse_matrix(const json& j, const Keys& k, const char* key) {
   return m;
 }
 
-fs::path resolve(const fs::path& base, const std::string& rel, const Keys& k, const char* key) {
+// Whether a path's last dot starts an extension of a file texel reads (else the dot is part of
+// the name, as in TUM's timestamps "1305031102.175304").
+bool has_file_extension(const fs::path& p) {
+  std::string ext = p.extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  for (const char* known : {".png", ".jpg", ".jpeg", ".exr", ".pfm", ".tif", ".tiff", ".bmp", ".ppm", ".pgm"})
+    if (ext == known) return true;
+  return false;
+}
+
+// A frame's name: its file's stem, or the whole name when its dot starts no extension (a
+// timestamp), so 1305031102.175304 and 1305031102.211214 stay two names.
+std::string frame_name(const std::string& rel) {
+  const fs::path p(rel);
+  return (has_file_extension(p) ? p.stem() : p.filename()).string();
+}
+
+// A path that names no file and has no extension gets `.png` (FORMAT.md). When neither exists the
+// error names both, unless `may_be_absent` (the caller says what is missing).
+fs::path resolve(const fs::path& base, const std::string& rel, const Keys& k, const char* key, bool may_be_absent = false) {
   if (rel.empty()) k.bad(fmt::format("'{}' is empty", key));
   fs::path p = fs::path(rel).is_absolute() ? fs::path(rel) : base / fs::path(rel);
   std::error_code ec;
-  if (!fs::exists(p, ec) && !p.has_extension()) {
-    fs::path with_png = p;
-    with_png += ".png";
-    if (fs::exists(with_png, ec)) return with_png;
-  }
+  if (fs::exists(fs::symlink_status(p, ec)) || has_file_extension(p)) return p;  // the reader names what is wrong
+  fs::path with_png = p;
+  with_png += ".png";
+  if (fs::exists(fs::symlink_status(with_png, ec))) return with_png;
+  if (!may_be_absent)
+    fail(p, fmt::format("file not found (tried {} and {})", p.filename().string(), with_png.filename().string()));
   return p;
 }
 
@@ -168,22 +210,29 @@ Intrinsics color_intrinsics(const Keys& k, int img_w, int img_h, const fs::path&
   in.w = img_w > 0 ? img_w : w.value_or(0);
   in.h = img_h > 0 ? img_h : h.value_or(0);
   if (in.w <= 0 || in.h <= 0) k.bad("image size unknown (give 'w' and 'h')");
-  if (auto fx = k.number("fl_x")) {
+  const json* level = k.camera_level();
+  if (!level) k.bad("missing camera intrinsics (give 'fl_x' or 'camera_angle_x')");
+  const json none = json::object();
+  const Keys c{*level, none, nullptr, k.file, k.where};
+  if (auto fx = c.number("fl_x")) {
     in.fx = *fx;
-    in.fy = k.number("fl_y").value_or(*fx);
-    in.cx = k.number("cx").value_or(in.w / 2.0);
-    in.cy = k.number("cy").value_or(in.h / 2.0);
-  } else if (auto a = k.number("camera_angle_x")) {
+    in.fy = c.number("fl_y").value_or(*fx);
+    in.cx = c.number("cx").value_or(in.w / 2.0);
+    in.cy = c.number("cy").value_or(in.h / 2.0);
+  } else if (auto a = c.number("camera_angle_x")) {
     if (!(*a > 0 && *a < M_PI)) k.bad(fmt::format("'camera_angle_x' must be in (0, pi), got {}", *a));
     in.fx = in.fy = in.w / (2 * std::tan(*a / 2));
-    if (auto ay = k.number("camera_angle_y")) {
+    if (auto ay = c.number("camera_angle_y")) {
       if (!(*ay > 0 && *ay < M_PI)) k.bad(fmt::format("'camera_angle_y' must be in (0, pi), got {}", *ay));
       in.fy = in.h / (2 * std::tan(*ay / 2));
     }
     in.cx = in.w / 2.0;
     in.cy = in.h / 2.0;
   } else {
-    k.bad("missing camera intrinsics (give 'fl_x' or 'camera_angle_x')");
+    k.bad(fmt::format("{} gives {} but neither 'fl_x' nor 'camera_angle_x' (a camera's keys come as a set from one "
+                      "level, the frame's before the top level's)",
+                      level == &k.frame ? "the frame" : level == &k.top ? "the top level" : "transforms.json's top level",
+                      level->contains("fl_y") ? "'fl_y'" : level->contains("cx") ? "'cx'" : level->contains("cy") ? "'cy'" : "'camera_angle_y'"));
   }
   if (!(in.fx > 0) || !(in.fy > 0)) k.bad(fmt::format("focal length must be > 0 (fl_x {}, fl_y {})", in.fx, in.fy));
   if (const std::string why = implausible_intrinsics(in); !why.empty()) k.bad(why);
@@ -417,7 +466,7 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
         failf(file, "frame {} repeats frame {} ({}): the same colour and depth files", i, it->second, *rel);
     }
     TexelImage s;
-    s.name = fs::path(*rel).stem().string();
+    s.name = frame_name(*rel);
     s.world_from_color = parse_matrix(f.at("transform_matrix"), k, "transform_matrix");
     s.color_path = resolve(base, *rel, k, "file_path");
     s.color = load_color(s.color_path);
@@ -439,6 +488,10 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
     const json& tframes = frames_of(ttop, test_file);
     spdlog::info("{}: {} test views", test_file.string(), tframes.size());
     check_top_level(Keys{json::object(), ttop, nullptr, test_file, "top level"});
+    json test_metadata = json::object();
+    for (auto it = ttop.begin(); it != ttop.end(); ++it)
+      if (it.key() != "frames" && !kFrameKeys.count(it.key())) test_metadata[it.key()] = it.value();
+    if (!test_metadata.empty()) model.metadata[kTestMetadataKey] = std::move(test_metadata);
     // Keys a view does not give fall back on the test file's top level, then transforms.json's;
     // a view without any intrinsics takes the scans' camera when all scans share one.
     json scans_top = json::object();
@@ -476,7 +529,7 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
       }
       if (!f.contains("transform_matrix")) k.bad("missing 'transform_matrix'");
       CameraView v;
-      v.name = fs::path(*rel).stem().string();
+      v.name = frame_name(*rel);
       v.world_from_camera = parse_matrix(f.at("transform_matrix"), k, "transform_matrix");
       v.color_path = resolve(base, *rel, k, "file_path");
       // A view listed twice would count twice in every mean of the report.
@@ -489,7 +542,7 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
       // own camera_angle_x (w and h from its image) must not take transforms.json's w and h.
       Keys ik = k;
       for (const json* level : {&f, &ttop})
-        if (level->contains("fl_x") || level->contains("camera_angle_x")) ik.fallback = nullptr;
+        if (Keys::gives_camera(*level)) ik.fallback = nullptr;
       v.intrinsics = color_intrinsics(ik, static_cast<int>(hd.w), static_cast<int>(hd.h), v.color_path);
       // The ground truth's own files: their keys come from this file only, not from the scans'
       // transforms.json (whose depth unit is the scans' sensor's, not the truth's).
@@ -575,6 +628,8 @@ void write_native_dataset(const TexelModel& model, const fs::path& out, const st
   fs::create_directories(root / "images");
   fs::create_directories(root / "depth");
   json top = model.metadata;
+  const json test_top = top.contains(kTestMetadataKey) ? top.at(kTestMetadataKey) : json::object();
+  top.erase(kTestMetadataKey);
   top["texel_version"] = TEXEL_VERSION;
   top["frames"] = json::array();
   std::set<std::string> used;
@@ -637,13 +692,19 @@ void write_native_dataset(const TexelModel& model, const fs::path& out, const st
 
   if (!model.test_views.empty()) {
     fs::create_directories(root / "images_test");
-    json tt = json::object();
+    json tt = test_top.is_object() ? test_top : json::object();
     tt["frames"] = json::array();
+    // Images and masks share images_test/: one set of names, so a view's mask ("x_mask") and a
+    // view named x_mask never write the same file.
     std::set<std::string> tused;
+    auto tunique = [&](const std::string& n) {
+      std::string u = n;
+      for (int k = 1; tused.count(u); ++k) u = fmt::format("{}_{}", n, k);
+      tused.insert(u);
+      return u;
+    };
     for (const CameraView& v : model.test_views) {
-      std::string name = safe_name(v.name);
-      for (int k = 1; tused.count(name); ++k) name = fmt::format("{}_{}", safe_name(v.name), k);
-      tused.insert(name);
+      const std::string name = tunique(safe_name(v.name));
       json f = v.extra;
       const std::string cext = v.color_path.extension().string();
       f["file_path"] = "images_test/" + name + cext;
@@ -657,9 +718,9 @@ void write_native_dataset(const TexelModel& model, const fs::path& out, const st
         f["depth_type"] = to_string(v.depth_type);
       }
       if (!v.mask_path.empty()) {
-        const std::string mext = v.mask_path.extension().string();
-        f["mask_path"] = "images_test/" + name + "_mask" + mext;
-        copy_file_to(v.mask_path, root / "images_test" / (name + "_mask" + mext));
+        const std::string mext = v.mask_path.extension().string(), mname = tunique(name + "_mask");
+        f["mask_path"] = "images_test/" + mname + mext;
+        copy_file_to(v.mask_path, root / "images_test" / (mname + mext));
       }
       f["transform_matrix"] = matrix_to_json(v.world_from_camera);
       put_intrinsics(f, v.intrinsics);
@@ -685,7 +746,7 @@ CameraView load_camera_json(const fs::path& file, int width, int height) {
   // names no file where the camera file now is.
   const auto w = k.size("w"), h = k.size("h");
   const auto rel = k.string("file_path");
-  if (rel) v.color_path = resolve(file.parent_path(), *rel, k, "file_path");
+  if (rel) v.color_path = resolve(file.parent_path(), *rel, k, "file_path", /*may_be_absent=*/true);
   int img_w = 0, img_h = 0;
   if (w && h) {
     // The keys give the size (and color_intrinsics takes it from them).
