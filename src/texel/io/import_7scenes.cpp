@@ -2,6 +2,9 @@
 // 0 and 65535 = no return), frame-NNNNNN.pose.txt (4x4 camera-to-world, OpenCV axes) and, as
 // tsdf-fusion ships it, camera-intrinsics.txt (3x3 K). Conventions:
 // tests/data/7scenes-redkitchen-20/SOURCE.md.
+#include <cctype>
+#include <map>
+
 #include "texel/core/plural.h"
 #include "texel/core/error.h"
 #include "texel/core/log.h"
@@ -58,9 +61,15 @@ TexelModel load_7scenes(const fs::path& dir, const LoadOptions&) {
   K3 k{kDefaultF, kDefaultF, kDefaultCx, kDefaultCy};
   const bool have_kfile = fs::exists(kfile, ec);
   if (have_kfile) k = read_intrinsics(kfile);
-  else spdlog::warn("{}: no camera-intrinsics.txt; assuming the 7-Scenes Kinect values (f 585, c 320 240)", dir.string());
   spdlog::info("7scenes: {} frames", ids.size());
-  // A colour image without a pose file cannot be placed: say so rather than drop it unseen.
+  // Each frame's colour image, its extension in any case (.png before .jpg). A colour image
+  // without a pose file cannot be placed: say so rather than drop it unseen.
+  const auto is_png = [](const fs::path& p) {
+    std::string ext = p.extension().string();
+    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return ext == ".png";
+  };
+  std::map<std::string, fs::path> colors;
   size_t unposed = 0;
   std::string first;
   for (const fs::path& p : importer::list_files(dir, {".png", ".jpg"})) {
@@ -70,21 +79,28 @@ TexelModel load_7scenes(const fs::path& dir, const LoadOptions&) {
     const std::string id = n.substr(0, dot);
     if (!std::binary_search(ids.begin(), ids.end(), id)) {
       if (unposed++ == 0) first = n;
+    } else if (const auto [it, fresh] = colors.emplace(id, p); !fresh && is_png(p)) {
+      it->second = p;
     }
   }
   if (unposed > 0)
     spdlog::warn("{}: {} without a .pose.txt {} skipped ({}{})", dir.string(), counted(unposed, "colour frame"),
                  unposed == 1 ? "is" : "are", unposed == 1 ? "" : "the first: ", first);
 
+  // The file's camera matrix is for the images as stored; the Kinect defaults are for 640x480.
+  const auto intrinsics = [&](int w, int h) {
+    return have_kfile ? importer::from_opencv_intrinsics(k.fx, k.fy, k.cx, k.cy, w, h)
+                      : importer::default_intrinsics_640x480(k.fx, k.fy, k.cx, k.cy, w, h);
+  };
   TexelModel model;
   model.root = dir;
   Progress progress("load", ids.size());
   for (const std::string& id : ids) {
     TexelImage s;
     s.name = id;
-    s.color_path = dir / (id + ".color.png");
-    if (!fs::exists(s.color_path, ec)) s.color_path = dir / (id + ".color.jpg");
-    if (!fs::exists(s.color_path, ec)) fail(dir / (id + ".color.png"), "missing colour image (nor .color.jpg)");
+    const auto color = colors.find(id);
+    if (color == colors.end()) fail(dir / (id + ".color.png"), "missing colour image (nor .color.jpg)");
+    s.color_path = color->second;
     s.depth_path = dir / (id + ".depth.png");
     if (!fs::exists(s.depth_path, ec)) fail(s.depth_path, "missing depth image");
     const fs::path pose_path = dir / (id + ".pose.txt");
@@ -93,9 +109,10 @@ TexelModel load_7scenes(const fs::path& dir, const LoadOptions&) {
     // One camera matrix serves every frame: it is for the first frame's image size, and a frame
     // of another size would be read with a matrix that does not fit it.
     if (model.scans.empty()) {
-      if (const std::string why = implausible_intrinsics(
-              importer::from_opencv_intrinsics(k.fx, k.fy, k.cx, k.cy, s.color.w, s.color.h));
-          !why.empty())
+      if (!have_kfile)
+        spdlog::warn("{}: no camera-intrinsics.txt; assuming the 7-Scenes Kinect values (f 585, c 320 240, {})",
+                     dir.string(), importer::default_size_note(s.color.w, s.color.h));
+      if (const std::string why = implausible_intrinsics(intrinsics(s.color.w, s.color.h)); !why.empty())
         fail(have_kfile ? kfile : s.color_path,
              fmt::format("{}{} (for {}, {}x{})", have_kfile ? "" : "the 7-Scenes default intrinsics: ", why,
                          s.color_path.filename().string(), s.color.w, s.color.h));
@@ -104,7 +121,7 @@ TexelModel load_7scenes(const fs::path& dir, const LoadOptions&) {
       failf(s.color_path, "colour image is {}x{} but {} is {}x{} (one camera matrix serves every frame)", s.color.w,
             s.color.h, first_scan.color_path.filename().string(), first_scan.color.w, first_scan.color.h);
     }
-    s.color_intrinsics = importer::from_opencv_intrinsics(k.fx, k.fy, k.cx, k.cy, s.color.w, s.color.h);
+    s.color_intrinsics = intrinsics(s.color.w, s.color.h);
     const DepthImage d = load_depth(s.depth_path, 0.001);  // millimetres; 0 and 65535 = no return
     if (!d.integer) fail(s.depth_path, "7-Scenes depth must be a 16-bit PNG in millimetres");
     // The same K serves colour and depth (tsdf-fusion's convention; raw Kinect frames are not

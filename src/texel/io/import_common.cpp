@@ -107,6 +107,14 @@ Intrinsics from_opencv_intrinsics(double fx, double fy, double cx, double cy, in
   return k;
 }
 
+Intrinsics default_intrinsics_640x480(double fx, double fy, double cx, double cy, int w, int h) {
+  return from_opencv_intrinsics(fx, fy, cx, cy, 640, 480).scaled_to(w, h);
+}
+
+std::string default_size_note(int w, int h) {
+  return w == 640 && h == 480 ? "for 640x480 images" : fmt::format("scaled from 640x480 to the {}x{} images", w, h);
+}
+
 std::vector<fs::path> list_files(const fs::path& dir, const std::vector<std::string>& exts) {
   std::vector<fs::path> out;
   std::error_code ec;

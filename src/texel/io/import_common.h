@@ -44,6 +44,12 @@ Mat3d orthonormalized(const Mat3d& r);
 // OpenCV-convention intrinsics (pixel centres at integers) to texel's (centres at u + 0.5).
 Intrinsics from_opencv_intrinsics(double fx, double fy, double cx, double cy, int w, int h);
 
+// A published camera's intrinsics (OpenCV convention, for 640x480 images) for a w x h image: fx and
+// cx scaled by w / 640, fy and cy by h / 480 (a sequence stored at another size was resized).
+Intrinsics default_intrinsics_640x480(double fx, double fy, double cx, double cy, int w, int h);
+// The words a fallback's warning adds: "for 640x480 images" or "scaled from 640x480 to WxH".
+std::string default_size_note(int w, int h);
+
 // Files in `dir` with one of the given extensions (lower-case, with dot), sorted by name.
 std::vector<std::filesystem::path> list_files(const std::filesystem::path& dir, const std::vector<std::string>& exts);
 

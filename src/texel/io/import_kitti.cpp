@@ -1,6 +1,6 @@
 // KITTI object benchmark layout: velodyne/ID.bin (float32 x y z reflectance, lidar axes x forward,
 // y left, z up), image_2/ID.png (rectified left colour camera), calib/ID.txt (P2, R0_rect,
-// Tr_velo_to_cam). Conventions: tests/data/kitti-object-000000/SOURCE.md.
+// Tr_velo_to_cam; or the tracking benchmark's R_rect, Tr_velo_cam, written without a colon). Conventions: tests/data/kitti-object-000000/SOURCE.md.
 //
 // One texel image per frame. Its range grid is the lidar's own spherical grid, binned from the
 // points: rows are elevation bins (64, one per laser ring on average) over the elevations of the
@@ -41,22 +41,24 @@ struct Calib {
 };
 
 Calib read_calib(const fs::path& p) {
-  std::map<std::string, std::vector<double>> vals;
-  for (const auto& r : importer::read_text_rows(p, 1 << 20)) {
+  // "KEY: numbers" (object benchmark) or "KEY numbers" (tracking: R_rect, Tr_velo_cam); the
+  // numbers are parsed only for the keys used, so other lines (calib_time: a date) do not matter.
+  std::map<std::string, importer::TextRow> rows;
+  for (auto& r : importer::read_text_rows(p, 1 << 20)) {
     std::string key = r.tokens[0];
-    if (key.empty() || key.back() != ':') continue;
-    key.pop_back();
-    std::vector<double> v;
-    for (size_t i = 1; i < r.tokens.size(); ++i) v.push_back(importer::parse_number(r.tokens[i], p, r.line, key));
-    vals[key] = v;
+    if (key.back() == ':') key.pop_back();
+    if (!key.empty()) rows[key] = std::move(r);  // the last line of a key, as before
   }
   auto get = [&](std::initializer_list<const char*> names, size_t n) {
     for (const char* name : names)
-      if (auto it = vals.find(name); it != vals.end()) {
-        if (it->second.size() != n) failf(p, "'{}' must hold {} numbers, found {}", name, n, it->second.size());
-        return it->second;
+      if (auto it = rows.find(name); it != rows.end()) {
+        const importer::TextRow& r = it->second;
+        if (r.tokens.size() - 1 != n) failf(p, "'{}' must hold {} numbers, found {}", name, n, r.tokens.size() - 1);
+        return importer::row_numbers(r, 1, n, p, name);
       }
-    failf(p, "missing '{}:'", *names.begin());
+    std::string also;
+    for (auto it = names.begin() + 1; it != names.end(); ++it) also += fmt::format(" or '{}'", *it);
+    failf(p, "missing '{}:'{}", *names.begin(), also);
   };
   Calib c;
   const auto p2 = get({"P2"}, 12), r0 = get({"R0_rect", "R_rect"}, 9), tr = get({"Tr_velo_to_cam", "Tr_velo_cam"}, 12);

@@ -25,6 +25,7 @@ using importer::TextRow;
 
 struct Pair {
   fs::path color, depth;
+  int match_line = 0;  // of rgbd.match, when it paired them
 };
 
 // Open3D's PrimeSenseDefault, which Open3D's own examples assume for Redwood data.
@@ -203,7 +204,7 @@ std::vector<Pair> read_match(const fs::path& dir) {
   for (const TextRow& r : importer::read_text_rows(p)) {
     if (r.tokens.size() != 2)
       failf(p.string() + ":" + std::to_string(r.line), "expected 'depth/FILE color/FILE', found {} fields", r.tokens.size());
-    pairs.push_back({dir / r.tokens[1], dir / r.tokens[0]});
+    pairs.push_back({dir / r.tokens[1], dir / r.tokens[0], r.line});
   }
   return pairs;
 }
@@ -235,7 +236,6 @@ TexelModel load_redwood(const fs::path& dir, const LoadOptions& opts) {
     failf(traj, "holds {} poses but the dataset has {} frames", log.size(), pairs.size());
   const std::vector<Mat4d> poses = poses_by_frame_id(log, pairs.size(), traj);
   const std::optional<fs::path> kfile = find_intrinsics_json(dir);
-  if (!kfile) spdlog::warn("{}: no PinholeCameraIntrinsic JSON; assuming Open3D's PrimeSense default (f 525)", dir.string());
   spdlog::info("redwood: {} frames, trajectory {}", pairs.size(), traj.filename().string());
 
   TexelModel model;
@@ -246,12 +246,17 @@ TexelModel load_redwood(const fs::path& dir, const LoadOptions& opts) {
     s.name = pairs[i].color.stem().string();
     s.color_path = pairs[i].color;
     s.depth_path = pairs[i].depth;
-    if (!fs::is_regular_file(s.color_path, ec)) fail(s.color_path, "missing colour image");
-    if (!fs::is_regular_file(s.depth_path, ec)) fail(s.depth_path, "missing depth image");
+    const std::string listed =
+        pairs[i].match_line ? fmt::format(" (listed in rgbd.match line {})", pairs[i].match_line) : std::string();
+    if (!fs::is_regular_file(s.color_path, ec)) fail(s.color_path, "missing colour image" + listed);
+    if (!fs::is_regular_file(s.depth_path, ec)) fail(s.depth_path, "missing depth image" + listed);
     s.color = load_color(s.color_path);
+    if (!kfile && i == 0)
+      spdlog::warn("{}: no PinholeCameraIntrinsic JSON; assuming Open3D's PrimeSense default (f 525, {})", dir.string(),
+                   importer::default_size_note(s.color.w, s.color.h));
     s.color_intrinsics = kfile ? read_intrinsics_json(*kfile, s.color.w, s.color.h)
-                               : importer::from_opencv_intrinsics(kPrimeSenseF, kPrimeSenseF, kPrimeSenseCx,
-                                                                  kPrimeSenseCy, s.color.w, s.color.h);
+                               : importer::default_intrinsics_640x480(kPrimeSenseF, kPrimeSenseF, kPrimeSenseCx,
+                                                                      kPrimeSenseCy, s.color.w, s.color.h);
     s.world_from_color = importer::opengl_pose_from_opencv(poses[i], traj, fmt::format("frame {}", i));
     const DepthImage d = load_depth(s.depth_path, std::nullopt);  // 16-bit PNG: millimetres
     // Redwood depth is registered to the colour image (co-axial); scale if the sizes differ.

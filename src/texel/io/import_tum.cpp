@@ -5,13 +5,15 @@
 // associate.py does); each pair takes the ground-truth pose nearest the colour timestamp.
 // TUM folders carry no intrinsics: an optional camera.txt holds "fx fy cx cy [k1 k2 p1 p2 k3]"
 // (OpenCV convention, as TUM publishes them); otherwise TUM's published values for the
-// freiburg1/2/3 camera named in the folder (freiburg1 when none is named).
+// freiburg1/2/3 camera named in the folder (freiburg1 when none is named), for 640x480 and scaled
+// to the image size. A colour image left without depth or pose is named in one warning.
 #include <algorithm>
 #include <cmath>
 #include <map>
 #include <utility>
 
 #include "texel/core/error.h"
+#include "texel/core/plural.h"
 #include "texel/core/log.h"
 #include "texel/io/image_io.h"
 #include "texel/io/import_common.h"
@@ -137,10 +139,26 @@ Intrinsics default_intrinsics(const fs::path& dir, int w, int h) {
   const std::string name = fs::absolute(dir).lexically_normal().string();
   const bool fr2 = name.find("freiburg2") != std::string::npos, fr3 = name.find("freiburg3") != std::string::npos;
   const char* which = fr2 ? "freiburg2" : fr3 ? "freiburg3" : "freiburg1";
-  spdlog::warn("{}: no camera.txt; assuming TUM's published {} intrinsics", dir.string(), which);
-  if (fr2) return importer::from_opencv_intrinsics(520.9, 521.0, 325.1, 249.7, w, h);
-  if (fr3) return importer::from_opencv_intrinsics(535.4, 539.2, 320.1, 247.6, w, h);
-  return importer::from_opencv_intrinsics(517.3, 516.5, 318.6, 255.3, w, h);
+  spdlog::warn("{}: no camera.txt; assuming TUM's published {} intrinsics ({})", dir.string(), which,
+               importer::default_size_note(w, h));
+  if (fr2) return importer::default_intrinsics_640x480(520.9, 521.0, 325.1, 249.7, w, h);
+  if (fr3) return importer::default_intrinsics_640x480(535.4, 539.2, 320.1, 247.6, w, h);
+  return importer::default_intrinsics_640x480(517.3, 516.5, 318.6, 255.3, w, h);
+}
+
+// One warning for the colour images that are not scans, with the first few names.
+void warn_skipped(const fs::path& dir, const std::vector<Stamped>& rgb, std::vector<size_t> skipped, size_t no_depth,
+                  size_t no_pose) {
+  std::sort(skipped.begin(), skipped.end());
+  std::string why, names;
+  if (no_depth > 0) why = fmt::format("{} without a depth image", no_depth);
+  if (no_pose > 0) why += fmt::format("{}{} without a ground-truth pose", why.empty() ? "" : ", ", no_pose);
+  constexpr size_t kNamed = 3;
+  for (size_t n = 0; n < std::min(skipped.size(), kNamed); ++n)
+    names += (n ? ", " : "") + rgb[skipped[n]].file.filename().string();
+  if (skipped.size() > kNamed) names += ", ...";
+  spdlog::warn("{}: {} skipped ({} within {} s): {}", dir.string(), counted(skipped.size(), "colour image"), why, kMaxDt,
+               names);
 }
 
 }  // namespace
@@ -163,6 +181,13 @@ TexelModel load_tum(const fs::path& dir, const LoadOptions&) {
 
   TexelModel model;
   model.root = dir;
+  // Colour images left out (no depth, or no pose, within kMaxDt): said once, not dropped unseen.
+  std::vector<bool> paired(rgb.size());
+  for (const auto& [i, j] : pairs) paired[i] = true;
+  std::vector<size_t> skipped;
+  for (size_t i = 0; i < rgb.size(); ++i)
+    if (!paired[i]) skipped.push_back(i);
+  const size_t no_depth = skipped.size();
   size_t no_pose = 0;
   std::optional<Intrinsics> k;
   Progress progress("load", pairs.size());
@@ -171,6 +196,7 @@ TexelModel load_tum(const fs::path& dir, const LoadOptions&) {
     const Pose* pose = nearest_pose(gt, rgb[i].t);
     if (!pose) {
       ++no_pose;
+      skipped.push_back(i);
       continue;
     }
     TexelImage s;
@@ -199,6 +225,7 @@ TexelModel load_tum(const fs::path& dir, const LoadOptions&) {
   if (model.scans.empty())
     failf(dir, "no frames: {} colour/depth pairs within {} s, {} of them without a ground-truth pose in {}", pairs.size(),
           kMaxDt, no_pose, gt_path.filename().string());
+  if (!skipped.empty()) warn_skipped(dir, rgb, skipped, no_depth, no_pose);
   return model;
 }
 
