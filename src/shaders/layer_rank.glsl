@@ -23,7 +23,7 @@ LayerRank rank_layers(ivec2 px, Front front, vec3 dir, float z_per_m, int list_o
   for (int k = 0; k < count; ++k) {
     float depth = texelFetch(u_layer_depth, ivec3(px, layer_base + k), 0).r;
     if (!(depth > 0.0)) continue;
-    float t = u_near / depth;
+    float t = frame_near() / depth;
     int id = u_draw_list[list_offset + k];
     vec3 q = eye + dir * (t / z_per_m);
     vec3 to_scan = u_scans[id].origin.xyz - q;

@@ -4,8 +4,7 @@
 // octahedral.glsl.
 layout(binding = 10) uniform usampler2DArray u_layers;  // octahedral normal (snorm16 x 2), triangle
 layout(binding = 11) uniform sampler2DArray u_layer_depth;  // reverse z: near / t, 0 = no fragment
-uniform float u_near;
-uniform mat4 u_world_from_clip;  // inverse of the frame's clip_from_world
+#include "view_ray.glsl"
 uniform vec2 u_target_size;      // supersampled target size
 
 // The layer in [base, base + count) nearest the eye at px (the largest reverse-z depth; ties keep
@@ -30,9 +29,7 @@ vec3 layer_normal(ivec2 px, int layer) {
 // This supersample's eye ray: unit direction and z-depth per metre along it (to turn t into a point).
 void eye_ray(out vec3 dir, out float z_per_m) {
   vec2 ndc = gl_FragCoord.xy / u_target_size * 2.0 - 1.0;
-  vec4 far = u_world_from_clip * vec4(ndc, 1e-4, 1.0);  // reverse z: about 10 m ahead, for a precise direction
-  dir = normalize(far.xyz / far.w - u_frame.eye.xyz);
-  z_per_m = -(mat3(u_frame.view_from_world) * dir).z;
+  view_ray(ndc, dir, z_per_m);
 }
 
 // The front of supersample px among the layers [0, count) (layer k = draw-list entry k): its
@@ -50,7 +47,7 @@ LayerFront front_layer(ivec2 px, int count) {
   float depth;
   f.k = nearest_layer(px, 0, count, depth);
   eye_ray(f.dir, f.z_per_m);
-  f.t = u_near / max(depth, 1e-30);
+  f.t = frame_near() / max(depth, 1e-30);
   f.p = u_frame.eye.xyz + f.dir * (f.t / f.z_per_m);
   return f;
 }

@@ -9,7 +9,7 @@
 #include "false_color.glsl"
 #include "fragment_list.glsl"
 
-uniform mat4 u_world_from_clip;  // inverse of the frame's clip_from_world
+#include "view_ray.glsl"
 uniform vec2 u_target_size;      // supersampled target size
 uniform float u_xray_opacity;
 
@@ -54,10 +54,10 @@ void main() {
 
   // The eye ray through this supersample's centre: t along the view axis gives the point.
   vec2 ndc = gl_FragCoord.xy / u_target_size * 2.0 - 1.0;
-  vec4 far = u_world_from_clip * vec4(ndc, 1e-4, 1.0);  // reverse z: about 10 m ahead, for a precise direction
   vec3 eye = u_frame.eye.xyz;
-  vec3 dir = normalize(far.xyz / far.w - eye);
-  float z_per_m = -(mat3(u_frame.view_from_world) * dir).z;
+  vec3 dir;
+  float z_per_m;
+  view_ray(ndc, dir, z_per_m);
 
 #ifdef XRAY
   imageStore(u_xray_front, px, vec4(eye + dir * (ts[0] / z_per_m), ts[0]));

@@ -103,7 +103,7 @@ void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_l
   if (!spherical) {
     // Keep the part in front of the pinhole sensor.
     float za = -(eye_s.z + s_lo * dir_s.z), zb = -(eye_s.z + s_hi * dir_s.z);
-    const float kNear = 1e-4;
+    float kNear = 0.1 * frame_near();
     if (za < kNear && zb < kNear) return;
     if (za < kNear) s_lo += (kNear - za) / (zb - za) * (s_hi - s_lo);
     else if (zb < kNear) s_hi -= (kNear - zb) / (za - zb) * (s_hi - s_lo);

@@ -41,9 +41,12 @@ layout(std140, binding = 0) uniform Frame {
   vec4 eye;                // world position of the viewer
   vec4 view;               // f_eye (output pixels), f_eye (supersampled pixels), sigma_ref, samples per axis
   vec4 rel_exp;            // alpha beta gamma delta
-  vec4 rel_tau;            // k_tau c_tau, reliability term, unused
+  vec4 rel_tau;            // k_tau c_tau, reliability term, near plane (frame_near)
   vec4 background;         // linear rgb, 1 = composite over it (window), 0 = straight alpha
 } u_frame;
+
+// The frame's near plane (metres; depth = near / z-depth): scan_select.h near_plane.
+float frame_near() { return u_frame.rel_tau.w; }
 
 ReliabilityParams frame_params() {
   return ReliabilityParams(u_frame.rel_exp.x, u_frame.rel_exp.y, u_frame.rel_exp.z, u_frame.rel_exp.w,

@@ -72,3 +72,35 @@ TEST(RealCapture, FarFromTheWorldOriginRendersAsNearIt) {
       EXPECT_NEAR(a.depth.data[i], b.depth.data[i], 1e-3) << render::to_string(mode) << " depth " << i;
   }
 }
+
+// The same capture in units a thousand times smaller or 1e5 times larger (ranges, poses and the
+// noise model scaled alike) renders the same image: the near plane follows the model's extent (a
+// fixed 1 mm clipped a model 0.5 mm deep away), and the layers' eye rays are taken in camera axes
+// (the difference of two world points lost a pixel with the eye 300 km from the model).
+TEST(RealCapture, AModelInAnyUnitRendersAsInMetres) {
+  const TexelModel metres = load_dataset(data_dir() / "open3d-icl-livingroom-5");
+  const CameraView view = render::resize_view(metres.scan_view(2), 160, 120);
+  for (const double s : {1e-4, 1e5}) {
+    TexelModel m = metres;
+    for (TexelImage& scan : m.scans) {
+      for (float& r : scan.range) r = static_cast<float>(r * s);
+      scan.world_from_color.block<3, 1>(0, 3) *= s;
+      scan.color_from_depth.block<3, 1>(0, 3) *= s;
+      scan.noise.sigma0 *= s;
+      scan.noise.sigma1 /= s;
+    }
+    m.finalize();
+    CameraView v = view;
+    v.world_from_camera.block<3, 1>(0, 3) *= s;
+    for (const Mode mode : {Mode::Best, Mode::Blend})
+      for (const auto c : {render::Compositor::Passes, render::Compositor::Projective}) {
+        const auto a = render_with(metres, view, mode, c);
+        const auto b = render_with(m, v, mode, c);
+        const double p = psnr_rgb(a.rgba, b.rgba);
+        std::printf("scale %g, %s, %s: PSNR %.2f dB against metres, coverage %.3f / %.3f\n", s, render::to_string(mode),
+                    render::to_string(c), p, eval::coverage(a.rgba), eval::coverage(b.rgba));
+        EXPECT_GT(p, 50) << s << " " << render::to_string(mode) << " " << render::to_string(c);
+        EXPECT_NEAR(eval::coverage(a.rgba), eval::coverage(b.rgba), 1e-3);
+      }
+  }
+}

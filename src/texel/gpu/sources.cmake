@@ -8,6 +8,7 @@ set(TEXEL_SHADERS
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/common.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/reliability.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/scan_common.glsl
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/view_ray.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/scan_textures.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/composite.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/scan.vert.glsl

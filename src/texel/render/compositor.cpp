@@ -94,8 +94,7 @@ void layer_pass(const Frame& f, const gpu::Program& p, int drawn) {
   glBindTextures(10, 2, layers);
   p.use();
   p.set("u_layer_count", drawn);
-  p.set("u_near", static_cast<float>(kNearPlane));
-  glProgramUniformMatrix4fv(p.id(), p.location("u_world_from_clip"), 1, GL_FALSE, f.world_from_clip);
+  glProgramUniformMatrix4fv(p.id(), p.location("u_view_from_clip"), 1, GL_FALSE, f.view_from_clip);
   p.set("u_target_size", Eigen::Vector2f(float(f.targets.w * f.targets.ss), float(f.targets.h * f.targets.ss)));
   glBindVertexArray(f.vao);
   glDrawArrays(GL_TRIANGLES, 0, 3);
@@ -126,7 +125,6 @@ void composite_layers(const Frame& f, const GroupDraw& d, int first, int n, int 
   const GLuint layers[2] = {f.targets.layers.id(), f.targets.layers_depth.id()};
   glBindTextures(10, 2, layers);
   composite.use();
-  composite.set("u_near", static_cast<float>(kNearPlane));
   composite.set("u_list_offset", d.offset + first);
   composite.set("u_list_count", n);
   composite.set("u_layer_base", layer_base);

@@ -109,7 +109,7 @@ struct Frame {
   GLuint vao = 0;       // empty (full-screen passes)
   GLuint commands = 0;  // the draws' DrawElementsCommands (bound as GL_DRAW_INDIRECT_BUFFER)
   FrameStats* stats = nullptr;  // what the frame did (compositors add theirs)
-  float world_from_clip[16] = {};  // inverse of the frame's clip_from_world (column-major)
+  float view_from_clip[16] = {};  // inverse of the frame's clip_from_camera (column-major)
   bool layers_drawn = false;  // every drawn scan is in its layer (draw-list index), the front made from them
   int layers_fit = 1;  // best / blend: FrameTargets::layers_that_fit for this frame (queried once)
 };

@@ -166,7 +166,8 @@ struct Renderer::Impl {
     const Intrinsics k = view.intrinsics.scaled_to(view.intrinsics.w * ss, view.intrinsics.h * ss);
     // Relative to the render origin (GpuScans::render_origin), in double before the cast.
     const Mat4d view_from_world = view.world_from_camera.inverse() * scans->gpu_from_world().inverse();
-    const Mat4d clip = clip_from_camera(k) * view_from_world;
+    const double near = near_plane(scans->bounds());
+    const Mat4d clip = clip_from_camera(k, near) * view_from_world;
     FrameUniforms u{};
     for (int c = 0; c < 4; ++c)
       for (int r = 0; r < 4; ++r) {
@@ -185,6 +186,7 @@ struct Renderer::Impl {
     u.rel_tau[0] = static_cast<float>(p.k_tau);
     u.rel_tau[1] = static_cast<float>(p.c_tau);
     u.rel_tau[2] = static_cast<float>(opts.reliability_term);
+    u.rel_tau[3] = static_cast<float>(near);
     const Eigen::Vector3f bg = srgb_to_linear(opts.background);
     for (int i = 0; i < 3; ++i) u.background[i] = bg[i];
     glNamedBufferSubData(frame_ubo.id(), 0, sizeof u, &u);
@@ -218,9 +220,11 @@ struct Renderer::Impl {
     upload_frame(view, opts, ss);
     {
       const Intrinsics k = view.intrinsics.scaled_to(w * ss, h * ss);
-      const Mat4d inv = scans->gpu_from_world() * (clip_from_camera(k) * view.world_from_camera.inverse()).inverse();
+      // In camera axes, not the world's: a ray taken as the difference of two world points loses
+      // its precision when the eye is far from the render origin (a telephoto view from 2 km).
+      const Mat4d inv = clip_from_camera(k, near_plane(scans->bounds())).inverse();
       for (int c = 0; c < 4; ++c)
-        for (int r = 0; r < 4; ++r) f.world_from_clip[c * 4 + r] = static_cast<float>(inv(r, c));
+        for (int r = 0; r < 4; ++r) f.view_from_clip[c * 4 + r] = static_cast<float>(inv(r, c));
     }
 
     // Reverse z (depth 1 at the near plane, 0 at infinity) keeps float depth precise far away.

@@ -10,25 +10,25 @@
 #include "texel/model/lod.h"
 #include "texel/model/reliability.h"
 #include "texel/render/renderer.h"
+#include "texel/render/view_math.h"
 
 namespace texel::render {
 
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr double kNear = 1e-3;  // clip_from_camera's near plane
 
 // The view frustum as half-spaces a . p_cam + d >= 0 in camera axes (x right, y up, -z ahead),
 // widened by `margin` pixels on each side.
 struct Frustum {
   Eigen::Vector4d planes[5];
-  explicit Frustum(const Intrinsics& k, double margin) {
+  Frustum(const Intrinsics& k, double margin, double near) {
     const double l = -margin, r = k.w + margin, t = -margin, b = k.h + margin;
     planes[0] = {k.fx, 0, -(k.cx - l), 0};   // pixel x >= l
     planes[1] = {-k.fx, 0, (k.cx - r), 0};   // pixel x <= r
     planes[2] = {0, -k.fy, -(k.cy - t), 0};  // pixel y >= t
     planes[3] = {0, k.fy, (k.cy - b), 0};    // pixel y <= b
-    planes[4] = {0, 0, -1, -kNear};          // in front of the near plane
+    planes[4] = {0, 0, -1, -near};           // in front of the near plane
   }
   bool contains(const Vec3d& p) const {
     for (const auto& pl : planes)
@@ -140,6 +140,14 @@ ScanBounds scan_bounds(const TexelImage& s, const std::vector<Vec3f>& normals, i
   return b;
 }
 
+double near_plane(const std::vector<ScanBounds>& bounds) {
+  Vec3d lo = Vec3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (const ScanBounds& b : bounds)
+    if (!b.empty) lo = lo.cwiseMin(b.box_min), hi = hi.cwiseMax(b.box_max);
+  const double extent = (hi - lo).norm();
+  return std::isfinite(extent) && extent > 0 ? std::min(kNearPlane, 1e-3 * extent) : kNearPlane;
+}
+
 double expected_reliability(const ScanBounds& b, const Vec3d& eye, const Vec3d& target, double eye_cell) {
   const Vec3d to_sensor = b.origin - target, to_eye = eye - target;
   if (to_sensor.norm() < 1e-12 || to_eye.norm() < 1e-12) return 1.0;
@@ -158,7 +166,8 @@ std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, cons
   const Mat4d cam_from_world = view.world_from_camera.inverse();
   const Vec3d eye = view.world_from_camera.block<3, 1>(0, 3);
   const Intrinsics& k = view.intrinsics;
-  const Frustum frustum(k, 0.02 * std::max(k.w, k.h));
+  const double near = near_plane(bounds);
+  const Frustum frustum(k, 0.02 * std::max(k.w, k.h), near);
   const double f_eye = k.fy > 0 ? k.fy : 1.0;
   for (size_t i = 0; i < bounds.size(); ++i) {
     const ScanBounds& b = bounds[i];
@@ -203,7 +212,7 @@ std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, cons
     for (size_t j = 0; j < b.samples.size(); ++j) {
       const Vec3d pw = b.samples[j].cast<double>();
       const Vec3d pc = (cam_from_world * pw.homogeneous()).head<3>();
-      if (!(-pc.z() > kNear)) continue;
+      if (!(-pc.z() > near)) continue;
       const double px = b.cell[j] * f_eye / -pc.z();
       px_front.push_back(px);
       if (frustum.contains(pc)) {

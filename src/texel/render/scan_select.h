@@ -62,6 +62,12 @@ struct ScanChoice {
   enum class Why { Drawn, Excluded, OutsideFrustum, BackFacing, NotTopK } why = Why::Drawn;
 };
 
+// The near plane of a model's views: 1 mm (view_math.h kNearPlane), or 1e-3 of the extent of the
+// scans' boxes where that is less (a model under a metre across), so that one a few millimetres
+// across is not clipped away; 1 mm above keeps the depth values, and so the z-buffer's ties, as they were.
+// Reverse z keeps depth equally precise at any near plane.
+double near_plane(const std::vector<ScanBounds>& bounds);
+
 // Per scan. composite: best / blend / xray (only there are back-facing scans invisible; the
 // default mode's plain z-buffer shows back faces).
 std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, const CameraView& view,

@@ -9,6 +9,7 @@ namespace texel::render {
 // clip_from_camera of pinhole intrinsics (OpenGL camera axes; image row 0 at the top of NDC),
 // reverse z with an infinite far plane for glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE):
 // depth = near / z, so pixel (u, v) centres land on (u + 0.5, v + 0.5) of DESIGN.md §3.
+// The near plane: scan_select.h near_plane (1 mm, less for a model a few millimetres across).
 constexpr double kNearPlane = 1e-3;  // metres
 Mat4d clip_from_camera(const Intrinsics& k, double near = kNearPlane);
 
