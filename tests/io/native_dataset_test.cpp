@@ -155,8 +155,9 @@ nlohmann::json read_json(const fs::path& p) {
 void write_json(const fs::path& p, const nlohmann::json& j) { std::ofstream(p) << j.dump(); }
 }  // namespace
 
-// A camera's keys come as a set from the nearest level that gives any: a frame's camera_angle_x
-// is not overruled by a top-level fl_x (scans, and test views: frame, test top, transforms.json).
+// The focal length comes from the nearest level that gives fl_x or camera_angle_x: a frame's
+// camera_angle_x is not overruled by a top-level fl_x (scans, and test views: frame, test top,
+// transforms.json).
 TEST(NativeDataset, FrameCameraAngleBeatsInheritedFocal) {
   const fs::path dir = test::temp_dir() / "ds";
   write_native_dataset(two_scan_model(), dir);
@@ -184,14 +185,14 @@ TEST(NativeDataset, FrameCameraAngleBeatsInheritedFocal) {
   EXPECT_DOUBLE_EQ(r.test_views[1].intrinsics.fx, 40.0);  // the test file's top level
   EXPECT_DOUBLE_EQ(r.test_views[1].intrinsics.cx, 32.0);  // not transforms.json's cx: a set
 
-  // A level that gives part of a camera without a focal is refused, naming it.
+  // With fl_x the centre comes key by key: a frame's own cy with the top level's fl_x and cx.
   j["frames"][1].erase("camera_angle_x");
   j["frames"][1]["cy"] = 20.0;
   write_json(dir / "transforms.json", j);
-  const std::string e = test::error_of([&] { load_dataset(dir); });
-  EXPECT_NE(e.find("frame 1 (images/second.png): the frame gives 'cy' but neither 'fl_x' nor 'camera_angle_x'"),
-            std::string::npos)
-      << e;
+  const TexelModel m = load_dataset(dir);
+  EXPECT_DOUBLE_EQ(m.scans[1].color_intrinsics.fx, 40.0);
+  EXPECT_DOUBLE_EQ(m.scans[1].color_intrinsics.cx, 30.0);
+  EXPECT_DOUBLE_EQ(m.scans[1].color_intrinsics.cy, 20.0);
 }
 
 // A file_path without extension whose name holds a dot (a TUM timestamp) gets '.png' too, and

@@ -40,12 +40,12 @@ struct Keys {
   const fs::path& file;
   std::string where;  // "frame 3 (images/003.png)"
 
-  // The level whose camera the frame takes (frame, top, fallback; null when none gives one): a
-  // camera's focal and centre keys come as a set from the nearest level that gives any of them,
-  // so a frame's own camera_angle_x is not overruled by an inherited fl_x.
-  const json* camera_level() const {
+  // The level whose focal length the frame takes (frame, top, fallback; null when none gives
+  // one): the nearest that gives 'fl_x' or 'camera_angle_x', with its 'fl_y' or
+  // 'camera_angle_y', so a frame's own camera_angle_x is not overruled by an inherited fl_x.
+  const json* focal_level() const {
     for (const json* level : {&frame, &top, fallback})
-      if (level && gives_camera(*level)) return level;
+      if (level && level->is_object() && (level->contains("fl_x") || level->contains("camera_angle_x"))) return level;
     return nullptr;
   }
   static bool gives_camera(const json& level) {
@@ -210,15 +210,18 @@ Intrinsics color_intrinsics(const Keys& k, int img_w, int img_h, const fs::path&
   in.w = img_w > 0 ? img_w : w.value_or(0);
   in.h = img_h > 0 ? img_h : h.value_or(0);
   if (in.w <= 0 || in.h <= 0) k.bad("image size unknown (give 'w' and 'h')");
-  const json* level = k.camera_level();
+  const json* level = k.focal_level();
   if (!level) k.bad("missing camera intrinsics (give 'fl_x' or 'camera_angle_x')");
   const json none = json::object();
   const Keys c{*level, none, nullptr, k.file, k.where};
+  in.cx = in.w / 2.0;  // camera_angle_x: the centre (FORMAT.md)
+  in.cy = in.h / 2.0;
   if (auto fx = c.number("fl_x")) {
     in.fx = *fx;
     in.fy = c.number("fl_y").value_or(*fx);
-    in.cx = c.number("cx").value_or(in.w / 2.0);
-    in.cy = c.number("cy").value_or(in.h / 2.0);
+    // The centre key by key: a frame may give its own focal length and share the top level's centre.
+    in.cx = k.number("cx").value_or(in.cx);
+    in.cy = k.number("cy").value_or(in.cy);
   } else if (auto a = c.number("camera_angle_x")) {
     if (!(*a > 0 && *a < M_PI)) k.bad(fmt::format("'camera_angle_x' must be in (0, pi), got {}", *a));
     in.fx = in.fy = in.w / (2 * std::tan(*a / 2));
@@ -226,13 +229,6 @@ Intrinsics color_intrinsics(const Keys& k, int img_w, int img_h, const fs::path&
       if (!(*ay > 0 && *ay < M_PI)) k.bad(fmt::format("'camera_angle_y' must be in (0, pi), got {}", *ay));
       in.fy = in.h / (2 * std::tan(*ay / 2));
     }
-    in.cx = in.w / 2.0;
-    in.cy = in.h / 2.0;
-  } else {
-    k.bad(fmt::format("{} gives {} but neither 'fl_x' nor 'camera_angle_x' (a camera's keys come as a set from one "
-                      "level, the frame's before the top level's)",
-                      level == &k.frame ? "the frame" : level == &k.top ? "the top level" : "transforms.json's top level",
-                      level->contains("fl_y") ? "'fl_y'" : level->contains("cx") ? "'cx'" : level->contains("cy") ? "'cy'" : "'camera_angle_y'"));
   }
   if (!(in.fx > 0) || !(in.fy > 0)) k.bad(fmt::format("focal length must be > 0 (fl_x {}, fl_y {})", in.fx, in.fy));
   if (const std::string why = implausible_intrinsics(in); !why.empty()) k.bad(why);
