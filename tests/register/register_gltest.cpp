@@ -273,6 +273,46 @@ TEST(RegisterSynth, DropoutHolesAreNotEdges) {
   }
 }
 
+// The "the same files, new poses": a native input's files are copied as they are (a
+// 16-bit PNG depth stays that PNG, bit for bit), and its transforms.json changes only in the poses,
+// the pose each frame came in with (every frame) and the register record.
+TEST(RegisterSynth, ANativeInputKeepsItsFiles) {
+  const fs::path dir = synth_room(2, 1, 0.02, [](synth::SynthOptions& o) {
+    o.scans = 3;
+    o.depth_w = 80, o.depth_h = 60, o.color_w = 80, o.color_h = 60;
+    o.depth_format = synth::DepthFormat::Png16;
+    o.depth_type = DepthType::Z;
+    o.test_views = 1;
+  });
+  const reg::RegisterReport r = reg::register_dataset(dir / "in", dir / "out", reg::RegisterOptions{});
+  ASSERT_TRUE(r.refined) << r.message;
+  size_t compared = 0;
+  for (const auto& e : fs::recursive_directory_iterator(dir / "in")) {
+    if (!e.is_regular_file() || e.path().filename() == "transforms.json") continue;
+    const fs::path rel = e.path().lexically_relative(dir / "in");
+    ASSERT_TRUE(fs::exists(dir / "out" / rel)) << rel;
+    EXPECT_EQ(read_file(e.path()), read_file(dir / "out" / rel)) << rel;
+    ++compared;
+  }
+  EXPECT_GE(compared, 3u * 2 + 3);  // colour and depth per scan, the test view, true_poses.json
+  const json a = json::parse(read_file(dir / "in" / "transforms.json"));
+  const json b = json::parse(read_file(dir / "out" / "transforms.json"));
+  ASSERT_EQ(a.at("frames").size(), b.at("frames").size());
+  for (size_t k = 0; k < a.at("frames").size(); ++k) {
+    json fa = a.at("frames")[k], fb = b.at("frames")[k];
+    EXPECT_EQ(fb.at("texel_transform_matrix_before"), fa.at("transform_matrix")) << k;
+    if (k > 0) {
+      EXPECT_NE(fb.at("transform_matrix"), fa.at("transform_matrix")) << k;
+    }
+    for (const char* key : {"transform_matrix", "texel_transform_matrix_before"}) fa.erase(key), fb.erase(key);
+    EXPECT_EQ(fa, fb) << k;
+  }
+  EXPECT_TRUE(b.at("texel_register").at("refined").get<bool>());
+  const TexelModel m = load_dataset(dir / "out");
+  EXPECT_EQ(m.scans.size(), 3u);
+  EXPECT_EQ(m.test_views.size(), 1u);
+}
+
 TEST(RegisterReal, SevenScenesIsNotMadeWorse) {
   TexelModel m = load_dataset(data_dir() / "7scenes-redkitchen-20");
   if (sanitize_run()) {  // the first 10 frames (42 pairs, not 153): one held-out view, still refined

@@ -35,6 +35,7 @@ class Progress {
   ~Progress();
   void step(size_t n = 1);
   void add_to_total(size_t n) { total_ += n; }  // more work than planned (a second round)
+  void finish() { done_ = total_; }  // the work ended early (converged): the bar shows it done
   Progress(const Progress&) = delete;
   Progress& operator=(const Progress&) = delete;
 

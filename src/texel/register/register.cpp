@@ -15,7 +15,9 @@
 #include "texel/core/plural.h"
 #include "texel/core/error.h"
 #include "texel/core/log.h"
+#include "texel/io/atomic_file.h"
 #include "texel/io/dataset.h"
+#include "texel/io/json_parse.h"
 #include "texel/io/json_write.h"
 #include "texel/register/pose_graph.h"
 
@@ -489,6 +491,7 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
                   rep.joint_moved_m, finest);
     if (!(wandered < n && rep.joint_moved_m > opts.wandered_gate * finest)) break;
   }
+  progress.finish();
   rep.joint_iterations = joint;
   rep.joint_converged = last_step < prm.convergence;
   rep.joint_last_step = last_step;
@@ -652,6 +655,67 @@ void compare_with_truth(const std::filesystem::path& in, const std::vector<Mat4d
 
 }  // namespace
 
+namespace {
+
+namespace fs = std::filesystem;
+
+// A native input whose files all lie in its folder keeps them: they are copied as they are (a
+// 16-bit PNG depth stays that file, bit for bit) and only its transforms.json is rewritten, with
+// the new poses. Returns false (nothing written) for any other input, which is converted.
+bool write_beside_native(const fs::path& in, const fs::path& out, const TexelModel& model,
+                         const std::vector<Mat4d>& before, const std::function<void()>& before_commit) {
+  std::error_code ec;
+  const fs::path dir = fs::is_directory(in, ec) ? in : in.parent_path();
+  const fs::path file = dir / "transforms.json";
+  if (!fs::is_regular_file(file, ec) || (!fs::is_directory(in, ec) && in.filename() != "transforms.json")) return false;
+  const fs::path root = fs::weakly_canonical(dir, ec);
+  if (ec) return false;
+  json top = parse_json_text(read_file(file), file);
+  if (!top.contains("frames") || !top.at("frames").is_array() || top.at("frames").size() != model.scans.size())
+    return false;
+  std::vector<fs::path> files;  // relative to root
+  auto inside = [&](const fs::path& p) {
+    if (p.empty()) return true;
+    const fs::path rel = fs::weakly_canonical(p, ec).lexically_relative(root);
+    if (ec || rel.empty() || *rel.begin() == "..") return false;
+    files.push_back(rel);
+    return true;
+  };
+  for (const TexelImage& s : model.scans)
+    if (!inside(s.color_path) || !inside(s.depth_path) || !inside(s.mask_path)) return false;
+  for (const CameraView& v : model.test_views)
+    if (!inside(v.color_path) || !inside(v.depth_path) || !inside(v.mask_path)) return false;
+  // The top level's other files (transforms_test.json, true_poses.json, a README) go along.
+  for (const auto& e : fs::directory_iterator(root, ec))
+    if (e.is_regular_file(ec) && e.path().filename() != "transforms.json") files.push_back(e.path().filename());
+  if (ec) return false;
+  std::sort(files.begin(), files.end());
+  files.erase(std::unique(files.begin(), files.end()), files.end());
+
+  json& frames = top.at("frames");
+  for (size_t k = 0; k < model.scans.size(); ++k) {
+    frames[k]["transform_matrix"] = matrix_to_json(model.scans[k].world_from_color);
+    frames[k][kBeforeKey] = matrix_to_json(before[k]);
+  }
+  top["texel_register"] = model.metadata.at("texel_register");
+  top["texel_version"] = TEXEL_VERSION;
+  AtomicDir staged(out);
+  Progress progress("write", files.size());
+  for (const fs::path& rel : files) {
+    const fs::path to = staged.path() / rel;
+    fs::create_directories(to.parent_path(), ec);
+    fs::copy_file(root / rel, to, fs::copy_options::overwrite_existing, ec);
+    if (ec) throw Error(fmt::format("{}: cannot copy to {}: {}", (root / rel).string(), out.string(), ec.message()));
+    progress.step();
+  }
+  write_file_atomic(staged.path() / "transforms.json", top.dump(2));
+  if (before_commit) before_commit();
+  staged.commit();
+  return true;
+}
+
+}  // namespace
+
 RegisterReport register_dataset(const std::filesystem::path& in, const std::filesystem::path& out,
                                 const RegisterOptions& opts,
                                 const std::function<void(const RegisterReport&)>& before_commit) {
@@ -662,9 +726,12 @@ RegisterReport register_dataset(const std::filesystem::path& in, const std::file
   compare_with_truth(in, before, model, r);
   model.metadata["texel_register"] = {{"method", r.method}, {"fix_scan", r.fix_scan}, {"refined", r.refined},
                                       {"message", r.message}};
-  write_native_dataset(model, out, [&] {
+  // Every frame keeps the pose it came in with (the fixed scan's and an unchanged one's too).
+  for (size_t k = 0; k < model.scans.size(); ++k) model.scans[k].extra[kBeforeKey] = matrix_to_json(before[k]);
+  const auto commit = [&] {
     if (before_commit) before_commit(r);
-  });
+  };
+  if (!write_beside_native(in, out, model, before, commit)) write_native_dataset(model, out, commit);
   return r;
 }
 
