@@ -137,3 +137,15 @@ TEST_F(BadInput, SharedIntrinsicsAtTopLevelAndCameraAngle) {
   ASSERT_EQ(j["scans"].size(), 2u);
   EXPECT_NEAR(j["scans"][0]["color_focal"][0].get<double>(), 15.0, 1e-9);
 }
+
+// A noise model that is half the range or more (metres-based range_noise on a dataset in
+// millimetres) loads, with one warning that asks about the units.
+TEST_F(BadInput, RangeNoiseAsLargeAsTheRangeIsWarnedAbout) {
+  for (auto& f : j_["frames"]) f["range_noise"] = {{"sigma0", 0.002}, {"sigma1", 10.0}};
+  write_json();
+  const auto r = info("--json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find("are the depths and poses in metres"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("(and 1 more scans)"), std::string::npos) << r.err;
+}

@@ -107,6 +107,34 @@ void check_world_extent(const TexelModel& m, const fs::path& path) {
   // from the model's centre (GpuScans::render_origin). The PLY export's float vertices are not.
 }
 
+// The range noise is in metres (FORMAT.md range_noise, default 2 mm + 1.5 mm/m^2). A dataset in
+// other units (millimetres: ranges of 3000) makes it absurd, 13.5 "m" at r = 3000, and then range
+// compliance lets every fragment through and register's gates span the room: said once, with the
+// first such scan. Half the range: a real lidar reaches it with the default model only beyond 330 m.
+void check_noise_scale(const TexelModel& m) {
+  size_t odd = 0;
+  const TexelImage* first = nullptr;
+  double first_r = 0, first_sigma = 0;
+  for (const TexelImage& s : m.scans) {
+    std::vector<float> r;
+    for (float v : s.range)
+      if (is_return(v)) r.push_back(v);
+    if (r.empty()) continue;
+    std::nth_element(r.begin(), r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2), r.end());
+    const double median = r[r.size() / 2], sigma = s.noise.sensor(median);
+    if (!(sigma > 0.5 * median)) continue;
+    if (!first) first = &s, first_r = median, first_sigma = sigma;
+    ++odd;
+  }
+  if (!first) return;
+  spdlog::warn("{}: its range noise (sigma0 {:.3g}, sigma1 {:.3g}) is {:.3g} at its median range {:.3g}, {:.0f} % of the "
+               "range{}: are the depths and poses in metres, and range_noise too (FORMAT.md)? If so, give this sensor's "
+               "range_noise: range compliance and register weigh by it",
+               first->depth_path.empty() ? first->name : first->depth_path.string(), first->noise.sigma0,
+               first->noise.sigma1, first_sigma, first_r, 100 * first_sigma / first_r,
+               odd > 1 ? fmt::format(" (and {} more scans)", odd - 1) : "");
+}
+
 }  // namespace
 
 void check_output_not_input(const TexelModel& model, const fs::path& out, const std::string& option) {
@@ -174,6 +202,7 @@ TexelModel load_dataset(const fs::path& path, const LoadOptions& opts) {
       check_has_returns(m, path);
       m.finalize();
       check_world_extent(m, path);
+      check_noise_scale(m);
       return m;
     }
   fail(path, "unknown format " + fmt);
