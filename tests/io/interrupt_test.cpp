@@ -12,6 +12,8 @@
 #include <gtest/gtest.h>
 
 #include "support/test_support.h"
+#include "texel/core/interrupt.h"
+#include "texel/io/atomic_file.h"
 
 using namespace texel::test;
 namespace fs = std::filesystem;
@@ -65,5 +67,32 @@ TEST(Interrupt, SigintDuringSynthLeavesNothing) {
 TEST(Interrupt, SigtermDuringSynthLeavesNothing) {
   const fs::path dir = temp_dir();
   EXPECT_EQ(interrupted_synth(dir, SIGTERM), 128 + SIGTERM);
+  expect_nothing_left(dir);
+}
+
+// A single-file output (render's PNG, export's PLY) refuses to commit once a signal has arrived,
+// as a staged folder does: `texel render ... && next` must not carry on after a Ctrl-C. In a
+// child process, since the handler then arms the forced exit.
+TEST(Interrupt, AStagedFileIsNotCommittedAfterASignal) {
+  const fs::path dir = temp_dir();
+  const pid_t pid = fork();
+  if (pid == 0) {
+    texel::install_interrupt_handlers();
+    raise(SIGINT);
+    int code = 3;
+    try {
+      texel::write_file_atomic(dir / "out.txt", "bytes");
+      code = 1;
+    } catch (const texel::Interrupted&) {
+      code = 0;
+    } catch (...) {
+      code = 2;
+    }
+    _exit(code);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "1: committed, 2: another error";
   expect_nothing_left(dir);
 }

@@ -218,6 +218,12 @@ StagedFile::~StagedFile() {
 
 void StagedFile::commit() {
   if (committed_) return;
+  throw_if_interrupted();  // the last moment to stop without leaving a new output
+  commit_unchecked();
+}
+
+void StagedFile::commit_unchecked() {
+  if (committed_) return;
   if (tmp_.empty()) {
     const int fd = ::open(resolved_.c_str(), O_WRONLY | O_NOCTTY | O_CLOEXEC);
     if (fd < 0) {
@@ -243,10 +249,11 @@ void StagedFile::commit() {
 }
 
 void commit_together(const std::vector<StagedFile*>& files) {
+  throw_if_interrupted();  // once: a group is committed whole or not at all
   for (StagedFile* f : files)
-    if (f && f->tmp_.empty()) f->commit();
+    if (f && f->tmp_.empty()) f->commit_unchecked();
   for (StagedFile* f : files)
-    if (f) f->commit();
+    if (f) f->commit_unchecked();
 }
 
 void commit_together(std::initializer_list<StagedFile*> files) { commit_together(std::vector<StagedFile*>(files)); }

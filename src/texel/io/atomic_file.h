@@ -64,13 +64,14 @@ class StagedFile {
  public:
   StagedFile(std::filesystem::path target, std::string_view bytes);
   ~StagedFile();
+  // Refuses (texel::Interrupted) after SIGINT / SIGTERM: an interrupted command leaves no new output.
   void commit();
   StagedFile(const StagedFile&) = delete;
   StagedFile& operator=(const StagedFile&) = delete;
 
  private:
   friend void commit_together(const std::vector<StagedFile*>& files);
-void commit_together(const std::vector<StagedFile*>& files);
+  void commit_unchecked();
   std::filesystem::path target_;    // as the user named it (for messages)
   std::filesystem::path resolved_;  // what is written or replaced
   std::filesystem::path tmp_;       // empty when written in place
@@ -80,7 +81,9 @@ void commit_together(const std::vector<StagedFile*>& files);
 };
 
 // Commits several staged outputs: the in-place ones first (a failure there leaves every file
-// untouched), then the renames. Null entries are skipped.
+// untouched), then the renames; an interrupt is checked once, before the first. Null entries are
+// skipped.
+void commit_together(const std::vector<StagedFile*>& files);
 void commit_together(std::initializer_list<StagedFile*> files);
 
 // Writes bytes to target atomically (temp file + rename; see above). Throws texel::Error.
