@@ -244,6 +244,11 @@ TEST(Eval, DemoCommandWritesPictureReportAndTable) {
   EXPECT_TRUE(fs::exists(out / "scene" / "transforms_test.json"));
   const ImageU8 pic = load_color(out / "demo.png");
   EXPECT_EQ(pic.w, 6 * 320 + 5 * 4) << "ground truth + 5 modes side by side";  // panel width 320
+  // The folder is staged whole and renamed into place: its report names the final files.
+  const json rep = json::parse(read_file(out / "eval" / "report.json"));
+  EXPECT_EQ(rep.dump().find(".tmp-"), std::string::npos) << rep.dump();
+  EXPECT_EQ(fs::weakly_canonical(rep.at("dataset").get<std::string>()), fs::weakly_canonical(out / "scene"));
+  EXPECT_TRUE(fs::exists(rep.at("views").at(0).at("gt").get<std::string>())) << rep.at("views").at(0).dump();
 }
 
 TEST(Bench, JsonHasEveryModeWithRatios) {

@@ -1,6 +1,9 @@
 #include "texel/eval/demo.h"
 
+#include <functional>
+
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "texel/core/error.h"
 #include "texel/io/atomic_file.h"
@@ -11,34 +14,58 @@ namespace fs = std::filesystem;
 
 namespace texel::eval {
 
+namespace {
+
+// The staged folder's path in a report, as the final one: the report names the files it will have.
+std::string moved(std::string s, const std::string& from, const std::string& to) {
+  for (size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size())) s.replace(at, from.size(), to);
+  return s;
+}
+
+void name_final_paths(const fs::path& report_dir, const AtomicDir& staged) {
+  const std::string from = staged.path().string(), to = staged.final_path().string();
+  nlohmann::json j = nlohmann::json::parse(read_file(report_dir / "report.json"));
+  const std::function<void(nlohmann::json&)> walk = [&](nlohmann::json& v) {
+    if (v.is_string()) v = moved(v.get<std::string>(), from, to);
+    else if (v.is_structured())
+      for (auto& e : v) walk(e);
+  };
+  walk(j);
+  write_file_atomic(report_dir / "report.json", j.dump(2) + "\n");
+  write_file_atomic(report_dir / "report.md", moved(read_file(report_dir / "report.md"), from, to));
+}
+
+}  // namespace
+
 DemoResult run_demo(const fs::path& dir, uint64_t seed) {
-  // Each part is written atomically in turn, so the report's paths name the final files.
-  // An existing file there is refused, as by every folder output, and so is a folder that is not an
-  // earlier demo's (scene/, its first part): the demo writes into it part by part.
+  // The whole folder is staged and renamed into place at the end, so an interrupted demo leaves
+  // no part of a new one (nor a new scene beside an earlier demo's report). An existing file there
+  // is refused, as by every folder output, and so is a folder that is not an earlier demo's.
   check_output_folder(dir, {.marker = "scene"});
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) fail(dir, "cannot create the output folder: " + ec.message());
+  AtomicDir staged(dir);
+  const fs::path root = staged.path();
   DemoResult r;
   r.scene = dir / "scene";
   r.report = dir / "eval" / "report.md";
   r.picture = dir / "demo.png";
   synth::SynthOptions s;
   s.seed = seed;
-  synth::synthesize(s, r.scene);
-  const TexelModel model = load_dataset(r.scene);
+  synth::synthesize(s, root / "scene");
+  const TexelModel model = load_dataset(root / "scene");
   if (model.test_views.empty()) throw InternalError("demo scene has no test views");
   r.scans = model.scans.size();
   EvalOptions o;
   o.modes = {render::Mode::Default, render::Mode::ScanId, render::Mode::Reliability, render::Mode::Best,
              render::Mode::Blend};
   o.every = static_cast<int>(model.test_views.size());  // one held-out view: test:0
-  r.eval = evaluate_to_dir(model, o, dir / "eval");
+  r.eval = evaluate_to_dir(model, o, root / "eval");
+  name_final_paths(root / "eval", staged);
   fs::path compare;
-  for (const auto& e : fs::directory_iterator(dir / "eval" / "views"))
+  for (const auto& e : fs::directory_iterator(root / "eval" / "views"))
     if (e.path().filename().string().find("_compare.png") != std::string::npos) compare = e.path();
   if (compare.empty()) throw InternalError("demo: the evaluation wrote no side-by-side image");
-  write_file_atomic(r.picture, read_file(compare));
+  write_file_atomic(root / "demo.png", read_file(compare));
+  staged.commit();
   return r;
 }
 

@@ -15,7 +15,7 @@ struct DemoResult {
   EvalReport eval;
 };
 
-// Writes DIR/scene (the dataset), DIR/eval (the report) and DIR/demo.png, each atomically.
+// Writes DIR/scene (the dataset), DIR/eval (the report) and DIR/demo.png, together atomically.
 // seed: the synthesis seed.
 DemoResult run_demo(const std::filesystem::path& dir, uint64_t seed = 1);
 

@@ -99,6 +99,7 @@ class AtomicDir {
   explicit AtomicDir(std::filesystem::path target);
   ~AtomicDir();
   const std::filesystem::path& path() const { return tmp_; }
+  const std::filesystem::path& final_path() const { return resolved_; }  // where commit() puts it (absolute)
   void commit();
   AtomicDir(const AtomicDir&) = delete;
   AtomicDir& operator=(const AtomicDir&) = delete;
