@@ -13,6 +13,7 @@
 #include "texel/io/dataset.h"
 #include "texel/io/image_io.h"
 #include "texel/render/renderer.h"
+#include "texel/render/view_math.h"
 #include "texel/render/view_select.h"
 
 namespace texel::app {
@@ -72,7 +73,9 @@ Runner add_render(CLI::App& app, Global&) {
                  render::to_string(opts.mode), render::to_string(opts.compositor), r.gpu_ms);
     // Both outputs are written to temporaries first and put in place only when both succeeded,
     // so a failure leaves neither (and any older files stay as they were).
-    StagedFile png(o->out, encode_color_for(o->out, r.rgba));
+    StagedFile png(o->out, encode_color_for(o->out, color_output_keeps_alpha(o->out)
+                                                        ? r.rgba
+                                                        : render::over_background(r.rgba, opts.background)));
     std::optional<StagedFile> exr;
     if (!o->depth_out.empty()) exr.emplace(o->depth_out, encode_exr(r.depth));
     commit_together({&png, exr ? &*exr : nullptr});

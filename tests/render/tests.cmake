@@ -9,6 +9,7 @@ target_compile_definitions(render_gltest PRIVATE TEXEL_GOLDEN_DIR="${CMAKE_CURRE
 texel_test(reliability_gltest render/reliability_gltest.cpp)
 # The renderer at scale (issue 7): LOD pyramid and scan selection (CPU), lists / xray / LOD (GL).
 texel_test(render_scale_test render/scale_test.cpp)
+texel_test(render_view_math_test render/view_math_test.cpp)
 target_link_libraries(render_scale_test PRIVATE texel_render_test_support)
 texel_test(render_scale_gltest render/scale_gltest.cpp)
 target_link_libraries(render_scale_gltest PRIVATE texel_render_test_support)

@@ -452,6 +452,11 @@ void check_color_output_name(const fs::path& p) {
                             p.extension().string()));
 }
 
+bool color_output_keeps_alpha(const fs::path& p) {
+  const std::string codec = output_codec(p);
+  return codec == ".png" || codec == ".tif" || codec == ".tiff";
+}
+
 std::string encode_color_for(const fs::path& p, const ImageU8& img) {
   check_color_output_name(p);
   const std::string codec = output_codec(p);

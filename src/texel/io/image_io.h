@@ -51,5 +51,7 @@ std::string encode_exr(const ImageF& img);
 // texel::Error naming the file for any other extension, before anything is rendered.
 void check_color_output_name(const std::filesystem::path& p);
 std::string encode_color_for(const std::filesystem::path& p, const ImageU8& img);
+// Whether the image format p's name picks keeps an alpha channel (PNG, TIFF; not JPEG, BMP).
+bool color_output_keeps_alpha(const std::filesystem::path& p);
 
 }  // namespace texel

@@ -1,6 +1,9 @@
 #include "texel/render/view_math.h"
 
+#include <array>
 #include <cmath>
+
+#include "texel/core/srgb.h"
 
 namespace texel::render {
 
@@ -20,6 +23,21 @@ Eigen::Vector3f srgb_to_linear(const Eigen::Vector3f& c) {
   for (int i = 0; i < 3; ++i) {
     const float v = c[i];
     out[i] = v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
+  }
+  return out;
+}
+
+ImageU8 over_background(const ImageU8& rgba, const Eigen::Vector3f& background) {
+  if (rgba.c != 4) return rgba;
+  std::array<float, 256> linear{};
+  for (int v = 0; v < 256; ++v) linear[size_t(v)] = srgb_to_linear(Eigen::Vector3f::Constant(float(v) / 255.0f))[0];
+  const Eigen::Vector3f bg = srgb_to_linear(background);
+  ImageU8 out(rgba.w, rgba.h, 3);
+  for (size_t i = 0, n = size_t(rgba.w) * size_t(rgba.h); i < n; ++i) {
+    const float a = float(rgba.data[4 * i + 3]) / 255.0f;
+    for (size_t c = 0; c < 3; ++c)
+      out.data[3 * i + c] = a >= 1.0f ? rgba.data[4 * i + c]
+                                      : linear_to_srgb8(a * linear[rgba.data[4 * i + c]] + (1 - a) * bg[int(c)]);
   }
   return out;
 }

@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 
 #include "texel/core/camera.h"
+#include "texel/core/image.h"
 
 namespace texel::render {
 
@@ -15,5 +16,10 @@ Mat4d clip_from_camera(const Intrinsics& k, double near = kNearPlane);
 
 // sRGB (0..1) to linear light, per component.
 Eigen::Vector3f srgb_to_linear(const Eigen::Vector3f& c);
+
+// A straight-alpha RGBA render composited over `background` (sRGB 0..1) in linear light, as the
+// viewer's window shows it: RGB, for image files without alpha (JPEG, BMP), whose partly covered
+// edge pixels would otherwise keep their foreground colour unblended.
+ImageU8 over_background(const ImageU8& rgba, const Eigen::Vector3f& background);
 
 }  // namespace texel::render
