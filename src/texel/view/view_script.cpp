@@ -1,5 +1,6 @@
 #include "texel/view/view_script.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <set>
@@ -59,6 +60,8 @@ std::vector<ScriptAction> load_script(const std::filesystem::path& file) {
       act.time = a["time"].get<double>();
     }
     if (!act.frame && !act.time) bad("needs 'frame' or 'time'");
+    // One clock per action: with both, one of them would be ignored.
+    if (act.frame && act.time) bad("has both 'frame' and 'time': give one");
     for (auto it = a.begin(); it != a.end(); ++it) {
       if (it.key() == "frame" || it.key() == "time") continue;
       if (!verbs.count(it.key())) bad("unknown action '" + it.key() + "'");
@@ -87,6 +90,7 @@ std::vector<ScriptAction> load_script(const std::filesystem::path& file) {
     if (act.verb == "compositor" && !render::parse_compositor(v.get<std::string>()))
       bad("unknown compositor '" + v.get<std::string>() + "'");
     if (act.verb == "hide_ui" && !v.is_boolean()) bad("'hide_ui' needs true or false");
+    if (act.verb == "quit" && !v.is_boolean()) bad("'quit' needs true or false");
     if (act.verb == "option") {
       if (!v.is_object()) bad("'option' needs an object");
       // Applied to default options and checked as the renderer will, so a bad value fails here.
@@ -94,6 +98,9 @@ std::vector<ScriptAction> load_script(const std::filesystem::path& file) {
       for (auto it = v.begin(); it != v.end(); ++it) {
         if (!it.value().is_number() || !std::isfinite(it.value().get<double>()))
           bad(fmt::format("option '{}' needs a finite number", it.key()));
+        // A count is not rounded: 4.7 samples is a mistake, not 4.
+        if (it.key() == "samples" && it.value().get<double>() != std::floor(it.value().get<double>()))
+          bad(fmt::format("option 'samples' needs an integer (1, 4, 9 or 16), got {}", it.value().dump()));
         try {
           apply_option(ro, it.key(), it.value().get<double>());
           render::check_options(ro);
@@ -111,6 +118,29 @@ std::vector<ScriptAction> load_script(const std::filesystem::path& file) {
     out.push_back(std::move(act));
   }
   return out;
+}
+
+std::string describe(const ScriptAction& a) {
+  if (a.verb == "screenshot") return "screenshot " + a.value.get<std::string>();
+  return "'" + a.verb + "'";
+}
+
+bool quits(const ScriptAction& a) { return a.verb == "quit" && a.value.is_boolean() && a.value.get<bool>(); }
+
+void check_schedule(const std::vector<ScriptAction>& script, const std::filesystem::path& file, int frames) {
+  std::optional<size_t> quit;
+  int earliest = 0;  // an action runs no earlier than any action before it
+  for (size_t i = 0; i < script.size(); ++i) {
+    const ScriptAction& a = script[i];
+    if (quit)
+      fail(file, fmt::format("action {} ({}) comes after the quit of action {} and would never run", i, describe(a), *quit));
+    if (a.frame) earliest = std::max(earliest, *a.frame);
+    if (frames > 0 && earliest >= frames)
+      fail(file, fmt::format("action {} ({}) would run at frame {} or later, after the run ends (--frames {}: "
+                             "frames 0..{})",
+                             i, describe(a), earliest, frames, frames - 1));
+    if (quits(a)) quit = i;
+  }
 }
 
 }  // namespace texel::view
