@@ -5,6 +5,10 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
 
 #include <gtest/gtest.h>
 
@@ -27,7 +31,20 @@ int run_view(const std::string& args) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128;
 }
 
+// As run_view, with what it wrote to stderr.
+std::pair<int, std::string> run_view_err(const std::string& args) {
+  const fs::path err = temp_dir("stderr") / "view_stderr.txt";  // its own folder: temp_dir() empties one
+  const int rc = run_view(args + " 2>" + shell_quote(err.string()));
+  std::ifstream f(err);
+  return {rc, std::string(std::istreambuf_iterator<char>(f), {})};
+}
+
 fs::path icl() { return data_dir() / "open3d-icl-livingroom-5"; }
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p);
+  return std::string(std::istreambuf_iterator<char>(f), {});
+}
 
 // RGB over black by straight alpha, in linear light as the window composites (a window has no alpha).
 ImageU8 over_black(const ImageU8& img) {
@@ -195,4 +212,106 @@ TEST(Viewer, ExcludedScansAreNotDrawn) {
   const auto r = run_cli("view " + base + " --exclude-scan 9");
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_NE(r.err.find("--exclude-scan 9: the model has 5 scans"), std::string::npos) << r.err;
+}
+
+// Sweep 16: with a script that quits, --screenshot was never written and the run exited 0; it is
+// taken at the quit's frame (with or without --frames), beside a script screenshot due then.
+TEST(Viewer, ScreenshotIsTakenAtTheScriptsQuit) {
+  const fs::path dir = temp_dir();
+  const fs::path script = dir / "quit.json";
+  std::ofstream(script) << R"([{"frame": 1, "screenshot": ")" << (dir / "scripted.png").string()
+                        << R"("}, {"frame": 1, "quit": true}])";
+  const std::string base = shell_quote(icl().string()) + " --width 160 --height 120 --samples 1 --script " +
+                           shell_quote(script.string()) + " --screenshot ";
+  ASSERT_EQ(run_view(base + shell_quote((dir / "a.png").string())), 0);
+  ASSERT_EQ(run_view(base + shell_quote((dir / "b.png").string()) + " --frames 5"), 0);
+  for (const char* n : {"a.png", "b.png", "scripted.png"}) EXPECT_TRUE(fs::exists(dir / n)) << n;
+  // Without a quit or --frames the run has no last frame to take it at: refused up front.
+  std::ofstream(script) << R"([{"frame": 1, "mode": "best"}])";
+  const auto r = run_cli("view " + base + shell_quote((dir / "c.png").string()));
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("c.png: --screenshot with --script needs --frames N or a quit action"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "c.png"));
+}
+
+// Sweep 16: a script screenshot due after --frames ended the run was dropped with exit 0.
+TEST(Viewer, ScreenshotsThatCannotBeTakenAreErrors) {
+  const fs::path dir = temp_dir();
+  const fs::path script = dir / "late.json";
+  const std::string base = shell_quote(icl().string()) + " --width 160 --height 120 --samples 1 --frames 3 --script " +
+                           shell_quote(script.string());
+  std::ofstream(script) << R"([{"frame": 5, "screenshot": "late.png"}])";
+  const auto r = run_cli("view " + base);
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("late.json: action 0 (screenshot late.png) would run at frame 5 or later"), std::string::npos)
+      << r.err;
+  // A timed one is only known late: the run fails at its end, naming it.
+  std::ofstream(script) << R"([{"time": 600, "screenshot": ")" << (dir / "late.png").string() << R"("}])";
+  const auto [rc, err] = run_view_err(base);
+  EXPECT_EQ(rc, 1) << err;
+  EXPECT_NE(err.find("late.json: action 0 (screenshot " + (dir / "late.png").string() +
+                     ", time 600 s) had not run when --frames 3 ended the run"),
+            std::string::npos)
+      << err;
+  EXPECT_FALSE(fs::exists(dir / "late.png"));
+}
+
+// Sweep 16: "quit": false quit; and --stats' "frames" (loop passes) disagreed with its arrays'
+// length (rendered frames). "frames" is the arrays' length, "passes" the loop passes.
+TEST(Viewer, QuitFalseDoesNotQuitAndStatsAgree) {
+  const fs::path dir = temp_dir();
+  const fs::path script = dir / "s.json", stats = dir / "stats.json";
+  std::ofstream(script) << R"([{"frame": 1, "quit": false}, {"frame": 3, "orbit": [0.1, 0]}, {"frame": 6, "quit": true}])";
+  ASSERT_EQ(run_view(shell_quote(icl().string()) + " --width 160 --height 120 --samples 1 --script " +
+                     shell_quote(script.string()) + " --stats " + shell_quote(stats.string())),
+            0);
+  const auto j = nlohmann::json::parse(slurp(stats));
+  EXPECT_EQ(j["passes"], 7);  // 0..6: the quit's frame is drawn
+  EXPECT_EQ(j["frames"], j["frame_ms"].size());
+  EXPECT_EQ(j["frames"], j["interval_ms"].size());
+  EXPECT_EQ(j["frames"], j["scans"].size());
+  EXPECT_GE(j["frames"].get<int>(), 2);
+}
+
+// Sweep 16: once a script had run out (no quit) the viewer spun (2400 passes/s, a core busy), and
+// SIGTERM took effect only at the forced exit 5 s later. Now it waits for input as without a
+// script, and a signal ends it within a frame: exit 128 + 15, the usual message, no --stats file.
+TEST(Viewer, IdlesAfterTheScriptAndStopsAtOnceOnSigterm) {
+  const fs::path dir = temp_dir();
+  const fs::path script = dir / "s.json", ready = dir / "ready.png", stats = dir / "stats.json",
+                 err = dir / "err.txt", out = dir / "out.txt", sh = dir / "run.sh";
+  std::ofstream(script) << R"([{"frame": 1, "screenshot": ")" << ready.string() << R"("}, {"frame": 2, "mode": "best"}])";
+  // CPU time (utime + stime, all threads) over 2 s once the script has run, then the time SIGTERM takes.
+  std::ofstream(sh) << TEXEL_CLI << " view " << shell_quote(icl().string()) << " --width 160 --height 120 --samples 1"
+                    << " --script " << shell_quote(script.string()) << " --stats " << shell_quote(stats.string())
+                    << " 2>" << shell_quote(err.string()) << " &\n"
+                    << "pid=$!; i=0\n"
+                    << "while [ ! -e " << shell_quote(ready.string()) << " ] && [ $i -lt 1200 ]; do sleep 0.1; i=$((i+1)); done\n"
+                    << "sleep 0.5\n"
+                    << "cpu() { awk '{print $14 + $15}' /proc/$pid/stat; }\n"
+                    << "a=$(cpu); sleep 2; b=$(cpu)\n"
+                    << "t0=$(date +%s%N); kill -TERM $pid; wait $pid; rc=$?; t1=$(date +%s%N)\n"
+                    << "echo $(( (b - a) * 1000 / $(getconf CLK_TCK) )) $rc $(( (t1 - t0) / 1000000 )) > "
+                    << shell_quote(out.string()) << "\n";
+  const bool display = std::getenv("DISPLAY") != nullptr;
+  const std::string cmd = std::string(display ? "" : "xvfb-run -a -s '-screen 0 1280x1024x24' ") + "sh " +
+                          shell_quote(sh.string()) + " </dev/null";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  ASSERT_TRUE(fs::exists(ready));
+  std::istringstream line(slurp(out));
+  long cpu_ms = -1, rc = -1, exit_ms = -1;
+  line >> cpu_ms >> rc >> exit_ms;
+  const std::string msg = slurp(err);
+  std::printf("idle CPU %ld ms in 2 s, SIGTERM exit %ld ms, rc %ld\n", cpu_ms, exit_ms, rc);
+  EXPECT_GE(cpu_ms, 0);
+  EXPECT_LT(cpu_ms, 500) << "the viewer spins after its script";
+  EXPECT_EQ(rc, 128 + 15) << msg;
+  EXPECT_LT(exit_ms, 2000) << msg;
+  EXPECT_NE(msg.find("texel view: interrupted (SIGTERM); no output written"), std::string::npos) << msg;
+  EXPECT_EQ(msg.find("temporary outputs removed"), std::string::npos) << "the forced exit ended it: " << msg;
+  EXPECT_FALSE(fs::exists(stats));
+  for (const auto& e : fs::directory_iterator(dir))  // no partial screenshot or stats left behind
+    EXPECT_TRUE(e.path().filename().string().find(".tmp-") == std::string::npos &&
+                e.path().filename().string().find("stats") == std::string::npos)
+        << e.path();
 }

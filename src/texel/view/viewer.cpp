@@ -13,6 +13,7 @@
 #include <backends/imgui_impl_opengl3.h>
 
 #include "texel/core/error.h"
+#include "texel/core/interrupt.h"
 #include "texel/io/dataset.h"
 #include "texel/core/log.h"
 #include "texel/gpu/gl_objects.h"
@@ -393,7 +394,15 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
   render::check_options(opts.render);
   render::check_exclusions(model, opts.render.exclude_scans);
   std::vector<ScriptAction> script;
-  if (!opts.script.empty()) script = load_script(opts.script);
+  if (!opts.script.empty()) {
+    script = load_script(opts.script);
+    check_schedule(script, opts.script, opts.frames);
+  }
+  const bool script_quits = std::any_of(script.begin(), script.end(), quits);
+  // Without a last frame the --screenshot would never be taken.
+  if (!opts.screenshot.empty() && opts.frames == 0 && !script_quits)
+    fail(opts.screenshot, "--screenshot with --script needs --frames N or a quit action in the script "
+                          "(it is taken at the frame that ends the run)");
 
   ViewerState st(model, opts);
   // Bad --view specs, and a script's views this model lacks, fail before a window opens.
@@ -422,6 +431,14 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
   ImGui::GetIO().IniFilename = nullptr;  // no imgui.ini next to the user's files
   ImGui_ImplGlfw_InitForOpenGL(win, true);
   ImGui_ImplOpenGL3_Init("#version 450 core");
+  // Shut down however the loop ends (an interrupt or a failed screenshot unwinds through here).
+  struct ImGuiShutdown {
+    ~ImGuiShutdown() {
+      ImGui_ImplOpenGL3_Shutdown();
+      ImGui_ImplGlfw_Shutdown();
+      ImGui::DestroyContext();
+    }
+  } imgui_shutdown;
 
   if (!opts.initial_view.empty()) st.go_to(opts.initial_view);
   else st.home();
@@ -436,10 +453,11 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
   double shown_ms = 0, shown_interval_ms = 0;
   MovingBudget budget(opts.moving_scale, opts.moving_target_ms);
   std::string failure;
-  bool quit = false;
+  bool quit = false, last = false;
 
-  while (!glfwWindowShouldClose(win) && !quit) {
+  while (!glfwWindowShouldClose(win) && !last) {
     glfwPollEvents();
+    throw_if_interrupted();  // SIGINT / SIGTERM end the run now, before anything more is written
     const auto now = Clock::now();
     const double dt = std::chrono::duration<double>(now - prev).count();
     prev = now;
@@ -449,7 +467,7 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
       const ScriptAction& a = script[next_action];
       const bool due = a.frame ? frame >= *a.frame : t >= *a.time;
       if (!due) break;
-      if (a.verb == "quit") quit = true;
+      if (a.verb == "quit") quit = quit || quits(a);
       else run_action(st, a);
       ++next_action;
     }
@@ -465,9 +483,10 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
       glfwWaitEventsTimeout(0.1);
       continue;
     }
-    const bool final_frame = opts.frames > 0 && frame + 1 >= opts.frames;
+    // The run's last frame: the script's quit or the last of --frames; drawn at full quality.
+    last = quit || (opts.frames > 0 && frame + 1 >= opts.frames);
     // While the camera moves: reduced resolution and 1 sample; full quality when it stops and for screenshots.
-    const bool fast_path = st.moving() && !final_frame && st.screenshot_request.empty();
+    const bool fast_path = st.moving() && !last && st.screenshot_request.empty();
     const auto frame_start = Clock::now();
     SceneTarget& target = fast_path ? fast : full;
     const int tw = fast_path ? std::max(1, static_cast<int>(w * budget.scale())) : w;
@@ -497,21 +516,28 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
     } else {
       ImGui::EndFrame();
     }
-    const bool save_final = final_frame && !opts.screenshot.empty();
-    if (!st.screenshot_request.empty() || save_final) {
-      const std::string file = save_final ? opts.screenshot.string() : st.screenshot_request;
-      try {
-        write_file_atomic(file, encode_color_for(file, read_back_buffer(w, h)));  // PNG, JPEG, ... by name
-        st.status = "saved " + file;
-        spdlog::info("screenshot {}", file);
-      } catch (const Error& e) {
-        st.status = e.what();
-        if (save_final || !script.empty()) {
-          failure = e.what();  // reported once the window is closed, as any command's error
-          quit = true;
+    // A script's screenshot due at the last frame and the --screenshot are both taken.
+    std::vector<std::pair<std::string, bool>> saves;  // file, whether a failure ends the run
+    if (!st.screenshot_request.empty()) saves.emplace_back(st.screenshot_request, !script.empty());
+    if (last && !opts.screenshot.empty()) saves.emplace_back(opts.screenshot.string(), true);
+    st.screenshot_request.clear();
+    if (!saves.empty()) {
+      const ImageU8 shot = read_back_buffer(w, h);
+      for (const auto& [file, fatal] : saves) {
+        try {
+          write_file_atomic(file, encode_color_for(file, shot));  // PNG, JPEG, ... by name
+          st.status = "saved " + file;
+          spdlog::info("screenshot {}", file);
+        } catch (const Interrupted&) {
+          throw;
+        } catch (const Error& e) {
+          st.status = e.what();
+          if (fatal && failure.empty()) {
+            failure = e.what();  // reported once the window is closed, as any command's error
+            last = true;
+          }
         }
       }
-      st.screenshot_request.clear();
     }
     glfwSwapBuffers(win);
     if (rendered) {
@@ -526,14 +552,39 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
       if (fast_path) budget.update(ms, renderer.last_frame().scans_drawn);
     }
     ++frame;
-    if (opts.frames > 0 && frame >= opts.frames) break;
-    if (!st.dirty && !st.moving() && script.empty() && opts.frames == 0) glfwWaitEventsTimeout(0.05);
+    // Nothing to draw and nothing scripted by frame: wait for input (or the next timed action)
+    // instead of spinning; the timeout keeps interrupts and timed actions prompt.
+    if (!last && opts.frames == 0 && !st.dirty && !st.moving()) {
+      if (next_action >= script.size()) {
+        glfwWaitEventsTimeout(0.05);
+      } else if (const ScriptAction& a = script[next_action]; a.time) {
+        const double left = *a.time - std::chrono::duration<double>(Clock::now() - start).count();
+        if (left > 0) glfwWaitEventsTimeout(std::min(left, 0.05));
+      }
+    }
   }
-  ImGui_ImplOpenGL3_Shutdown();
-  ImGui_ImplGlfw_Shutdown();
-  ImGui::DestroyContext();
+  throw_if_interrupted();
+  if (failure.empty() && next_action < script.size()) {
+    const ScriptAction& a = script[next_action];
+    if (!last) {
+      // The user closed the window: their choice, but say what the script did not get to take.
+      for (size_t i = next_action; i < script.size(); ++i)
+        if (script[i].verb == "screenshot")
+          spdlog::warn("{}: action {}'s screenshot {} was not taken: the window was closed first", opts.script.string(),
+                       i, script[i].value.get<std::string>());
+    } else {
+      const std::string when = a.time ? fmt::format("time {} s", *a.time) : fmt::format("frame {}", a.frame.value_or(0));
+      failure = fmt::format("{}: action {} ({}, {}) had not run when --frames {} ended the run", opts.script.string(),
+                            next_action, describe(a), when, opts.frames);
+    }
+  }
+  if (!last && !opts.screenshot.empty())
+    spdlog::warn("--screenshot {} was not taken: the window was closed first", opts.screenshot.string());
   if (!opts.stats.empty()) {
-    nlohmann::json j = {{"frames", frame}, {"frame_ms", st.frame_ms}, {"interval_ms", st.interval_ms}, {"scale", st.scale}, {"scans", st.scans}};
+    // "frames": the rendered frames, one per entry of the arrays; "passes": the loop passes (what
+    // --frames and a script's "frame" count; a pass with nothing new to draw renders nothing).
+    nlohmann::json j = {{"frames", st.frame_ms.size()}, {"passes", frame},      {"frame_ms", st.frame_ms},
+                        {"interval_ms", st.interval_ms}, {"scale", st.scale}, {"scans", st.scans}};
     write_file_atomic(opts.stats, j.dump(2));
   }
   if (!failure.empty()) throw Error(failure);

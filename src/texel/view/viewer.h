@@ -14,7 +14,7 @@ struct ViewerOptions {
   render::RenderOptions render;            // blend, black background by default (as texel render)
   std::string initial_view;                // "scan:K", "test:K" or "" (frame all)
   bool hide_ui = false;                    // hide the panel
-  std::filesystem::path screenshot;        // with frames > 0: render `frames` frames, save, exit
+  std::filesystem::path screenshot;        // saved at the run's last frame (frames, or the script's quit)
   int frames = 0;                          // 0 = run until closed
   std::filesystem::path script;            // timed actions (view_script.h)
   double moving_scale = 0.5;               // resolution scale while the camera moves (the largest, when
@@ -22,7 +22,8 @@ struct ViewerOptions {
   double moving_target_ms = 66;            // while moving, adapt towards this whole-frame time: the
                                            // scale down to kMinMovingScale, then fewer scans
                                            // (moving_budget.h; 0 = fixed scale, all scans)
-  std::filesystem::path stats;             // optional JSON of frame times, written on exit
+  std::filesystem::path stats;             // optional JSON of frame times, written on exit (not when
+                                           // interrupted): "frames" rendered, one per array entry
 };
 
 // Runs the viewer until the window is closed, the frame count is reached or the script quits.
