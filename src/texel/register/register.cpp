@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <tuple>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include <Eigen/Geometry>
@@ -452,13 +453,21 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     // Joint refinement over all pairs at the finest distance.
     graph_pose = pose;
     joint = 0;
+    double best_cost = std::numeric_limits<double>::infinity();  // the stall test of pair_icp
+    int since_best = 0;
     for (; joint < opts.max_iterations; ++joint) {
       JointSystem sys(n);
+      double cost = 0;
       for (const Edge& e : edges) {
         const double d = e.schedule.back();
-        sys.add(e.a, e.b, accumulate(clouds[e.a], pose[e.a], clouds[e.b], pose[e.b], d, prm));
-        sys.add(e.b, e.a, accumulate(clouds[e.b], pose[e.b], clouds[e.a], pose[e.a], d, prm));
+        PairTerms ab = accumulate(clouds[e.a], pose[e.a], clouds[e.b], pose[e.b], d, prm);
+        PairTerms ba = accumulate(clouds[e.b], pose[e.b], clouds[e.a], pose[e.a], d, prm);
+        cost += ab.cost + ba.cost;
+        sys.add(e.a, e.b, ab);
+        sys.add(e.b, e.a, ba);
       }
+      if (cost < best_cost * (1 - 1e-9)) best_cost = cost, since_best = 0;
+      else if (++since_best >= 10) break;
       const std::vector<Vec6> step = sys.solve(fixed, prm);
       double biggest = 0;
       for (size_t k = 0; k < n; ++k) {
