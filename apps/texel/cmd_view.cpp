@@ -25,8 +25,8 @@ Runner add_view(CLI::App& app, Global&) {
   app.add_option("--height", o->v.height, "Window height, 64..16384")->capture_default_str();
   app.add_flag("--hide-ui", o->v.hide_ui, "Hide the panel (H toggles it)");
   app.add_option("--screenshot", o->screenshot,
-                 "Save the run's last frame (the --frames N'th, 3 by default; with --script, the script's quit "
-                 "or --frames N's) as this PNG/JPEG and exit")
+                 "Save the run's last frame (the --frames N'th, 3 by default; with --script, the script's quit, "
+                 "--frames N's, or the first still frame after its last action) as this PNG/JPEG and exit")
       ->check(non_empty());
   app.add_option("--frames", o->v.frames, "Render this many frames, then exit (0 = until closed)")
       ->check(non_negative());
@@ -49,7 +49,7 @@ Runner add_view(CLI::App& app, Global&) {
     o->v.screenshot = o->screenshot;
     o->v.script = o->script;
     o->v.stats = o->stats;
-    // A script's quit may end the run instead (run_viewer refuses a script that has none).
+    // With a script the run ends at its quit, or once it has run out (run_viewer).
     if (!o->screenshot.empty() && o->v.frames == 0 && o->script.empty()) o->v.frames = 3;
     // Output paths are checked before a window opens, so a bad one costs nothing and leaves nothing.
     if (!o->screenshot.empty()) {

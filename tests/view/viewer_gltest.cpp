@@ -226,12 +226,14 @@ TEST(Viewer, ScreenshotIsTakenAtTheScriptsQuit) {
   ASSERT_EQ(run_view(base + shell_quote((dir / "a.png").string())), 0);
   ASSERT_EQ(run_view(base + shell_quote((dir / "b.png").string()) + " --frames 5"), 0);
   for (const char* n : {"a.png", "b.png", "scripted.png"}) EXPECT_TRUE(fs::exists(dir / n)) << n;
-  // Without a quit or --frames the run has no last frame to take it at: refused up front.
-  std::ofstream(script) << R"([{"frame": 1, "mode": "best"}])";
-  const auto r = run_cli("view " + base + shell_quote((dir / "c.png").string()));
-  EXPECT_EQ(r.code, 1) << r.err;
-  EXPECT_NE(r.err.find("c.png: --screenshot with --script needs --frames N or a quit action"), std::string::npos) << r.err;
-  EXPECT_FALSE(fs::exists(dir / "c.png"));
+  // Without a quit or --frames the run ends once the script has run out (at frame 3 at the
+  // earliest, as without a script), and the screenshot shows its last action's effect.
+  std::ofstream(script) << R"([{"frame": 4, "mode": "scan-id"}])";
+  ASSERT_EQ(run_view(base + shell_quote((dir / "c.png").string()) + " --hide-ui"), 0);
+  ASSERT_EQ(run_view(shell_quote(icl().string()) + " --width 160 --height 120 --samples 1 --hide-ui --mode scan-id --screenshot " +
+                     shell_quote((dir / "d.png").string())),
+            0);
+  EXPECT_GT(psnr(load_color(dir / "c.png", true), load_color(dir / "d.png", true)), 40);
 }
 
 // Sweep 16: a script screenshot due after --frames ended the run was dropped with exit 0.

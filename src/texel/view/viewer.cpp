@@ -399,10 +399,10 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
     check_schedule(script, opts.script, opts.frames);
   }
   const bool script_quits = std::any_of(script.begin(), script.end(), quits);
-  // Without a last frame the --screenshot would never be taken.
-  if (!opts.screenshot.empty() && opts.frames == 0 && !script_quits)
-    fail(opts.screenshot, "--screenshot with --script needs --frames N or a quit action in the script "
-                          "(it is taken at the frame that ends the run)");
+  // --screenshot with a script that neither quits nor is bounded by --frames: the run ends once
+  // the script has run out and the camera is still (at the third frame at the earliest, as
+  // without a script), and the screenshot shows that.
+  const bool end_with_script = !opts.screenshot.empty() && opts.frames == 0 && !script_quits;
 
   ViewerState st(model, opts);
   // Bad --view specs, and a script's views this model lacks, fail before a window opens.
@@ -484,7 +484,8 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
       continue;
     }
     // The run's last frame: the script's quit or the last of --frames; drawn at full quality.
-    last = quit || (opts.frames > 0 && frame + 1 >= opts.frames);
+    last = quit || (opts.frames > 0 && frame + 1 >= opts.frames) ||
+           (end_with_script && next_action >= script.size() && frame + 1 >= 3 && !st.moving());
     // While the camera moves: reduced resolution and 1 sample; full quality when it stops and for screenshots.
     const bool fast_path = st.moving() && !last && st.screenshot_request.empty();
     const auto frame_start = Clock::now();
