@@ -37,7 +37,7 @@ Runner add_bench(CLI::App& app, Global&) {
     if (!o->json.empty() && o->json != "-") check_output_file(o->json);  // before the (long) run
     o->b.json_out = o->json;  // and, once the dataset is loaded, not one of its files
     o->b.modes = parse_mode_list(o->modes);
-    const nlohmann::json j = eval::run_bench(o->dataset, o->b);
+    const nlohmann::ordered_json j = eval::run_bench(o->dataset, o->b);
     std::fputs(eval::format_bench(j).c_str(), stderr);
     if (o->json == "-") std::printf("%s\n", j.dump(2).c_str());
     else if (!o->json.empty()) write_file_atomic(o->json, j.dump(2) + "\n");

@@ -5,10 +5,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "support/test_support.h"
@@ -263,6 +266,33 @@ TEST(Bench, JsonHasEveryModeWithRatios) {
     EXPECT_GT(m.at("ratio_to_default").get<double>(), 0) << mode;
   }
   EXPECT_DOUBLE_EQ(j.at("modes").at("default").at("ratio_to_default").get<double>(), 1.0);
+}
+
+// Modes are reported in --modes' order (text and JSON), not alphabetically; without default in
+// --modes the ratios' hidden default run is printed too; xray's one figure is under "lists", which
+// it always runs on.
+TEST(Bench, ModesInTheirOrderAndTheRatiosDefaultShown) {
+  const auto r = run_cli("bench " + shell_quote(synthetic_dataset().string()) +
+                         " --width 80 --height 60 --frames 1 --warmup 0 --no-lod-compare --modes blend,xray,best --json -");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::ordered_json::parse(r.out);
+  std::vector<std::string> names;
+  for (const auto& [name, m] : j.at("modes").items()) names.push_back(name);
+  EXPECT_EQ(names, (std::vector<std::string>{"blend", "xray", "best"})) << j.at("modes").dump();
+  const size_t blend = r.err.find("\nblend "), xray = r.err.find("\nxray "), best = r.err.find("\nbest ");
+  ASSERT_NE(best, std::string::npos) << r.err;
+  EXPECT_LT(blend, xray) << r.err;
+  EXPECT_LT(xray, best) << r.err;
+  const auto& x = j.at("modes").at("xray");
+  EXPECT_EQ(x.at("compositor").get<std::string>(), "lists") << x.dump();
+  EXPECT_TRUE(x.at("compositors").contains("lists")) << x.dump();
+  EXPECT_FALSE(x.at("compositors").contains("none")) << x.dump();
+  EXPECT_GT(x.at("lists").at("nodes_per_pixel").get<double>(), 0) << x.dump();
+  const double default_ms = j.at("default_frame_ms").get<double>();
+  const std::string line = fmt::format("\n{:<12} {:8.2f} ms  (not in --modes", "default", default_ms);
+  EXPECT_NE(r.err.find(line), std::string::npos) << line << " not in:\n" << r.err;
+  EXPECT_NEAR(j.at("modes").at("best").at("ratio_to_default").get<double>(),
+              j.at("modes").at("best").at("frame_ms").get<double>() / default_ms, 1e-9);
 }
 
 TEST(Eval, ThroughALensTheRendersMatchTheDistortedTruth) {

@@ -23,7 +23,8 @@
 
 namespace texel::eval {
 namespace {
-using nlohmann::json;
+// Ordered: modes (and compositors) are listed in --modes' (and the timing's) order, in the text and the JSON.
+using json = nlohmann::ordered_json;
 using render::Compositor;
 using render::Mode;
 
@@ -214,11 +215,13 @@ json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts) {
         spdlog::info("bench: {} / {} not run: {}", render::to_string(m), render::to_string(c), e.what());
         continue;
       }
-      const std::string name = uses_compositor(m) ? render::to_string(c) : "none";
+      // xray always composites on the fragment lists, whatever --compositor says.
+      const bool on_lists = m == Mode::Xray || (c == Compositor::Lists && uses_compositor(m));
+      const std::string name = uses_compositor(m) ? render::to_string(c) : m == Mode::Xray ? "lists" : "none";
       comps[name] = med;
       const render::FrameStats& st = renderer.last_frame();
       timed = st;
-      if (c == Compositor::Lists && uses_compositor(m)) {
+      if (on_lists) {
         const double px = double(view.intrinsics.w) * view.intrinsics.h;
         lists = {{"frame_ms", med},
                  {"nodes", st.list_nodes},
@@ -280,6 +283,10 @@ std::string format_bench(const json& j) {
   s += fmt::format("load {:.1f} ms, tessellate {:.1f} ms (CPU), upload {:.1f} ms, GPU memory {:.2f} MiB\n",
                    j["load_ms"].get<double>(), j["tessellate_ms"].get<double>(), j["upload_ms"].get<double>(),
                    j["gpu_bytes"]["total"].get<double>() / (1 << 20));
+  // The ratios' denominator, timed even when --modes leaves default out: shown, so they can be checked.
+  if (j.contains("default_frame_ms"))
+    s += fmt::format("{:<12} {:8.2f} ms  (not in --modes: timed for the ratios only)\n", "default",
+                     j["default_frame_ms"].get<double>());
   for (const auto& [name, m] : j["modes"].items()) {
     std::string comps;
     for (const auto& [c, ms] : m["compositors"].items()) comps += fmt::format(" {} {:.2f}", c, ms.get<double>());

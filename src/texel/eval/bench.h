@@ -32,6 +32,7 @@ double median(std::vector<double> v);
 // Loads the dataset and measures. JSON:
 //   {dataset, texel_version, gl_renderer, view, width, height, frames, scans,
 //    load_ms, tessellate_ms, upload_ms, gpu_bytes: {total, per_scan: [..]},
+//    default_frame_ms (only when --modes leaves default out: the ratios' denominator),
 //    modes: {name: {frame_ms (the faster compositor), compositor (which), ratio_to_default,
 //                   compositors: {name: frame_ms}, triangles, scans_drawn,
 //                   lists: {frame_ms, nodes, nodes_per_pixel, bytes, bytes_per_pixel, max_fragments},
@@ -39,10 +40,12 @@ double median(std::vector<double> v);
 //                                                     memory is not timed; an explicit --compositor lists throws)
 //    lod: {mode: {frame_ms, frame_ms_full, speedup, triangles, triangles_full, psnr_vs_full,
 //                 psnr_gt, psnr_gt_full, cost_db}}}   (psnr_gt*: test views with ground truth at their size)
-// Modes other than best and blend draw without a compositor: their one figure is under "none".
-nlohmann::json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts);
+// Modes (and each mode's compositors) are in --modes' (and the timing's) order: ordered_json.
+// xray always runs on the fragment lists: its one figure is under "lists", with the lists' figures.
+// The other modes but best and blend draw without a compositor: their one figure is under "none".
+nlohmann::ordered_json run_bench(const std::filesystem::path& dataset, const BenchOptions& opts);
 
 // The JSON as a short human-readable table.
-std::string format_bench(const nlohmann::json& j);
+std::string format_bench(const nlohmann::ordered_json& j);
 
 }  // namespace texel::eval
