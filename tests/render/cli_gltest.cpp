@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <thread>
 
 #include <fmt/format.h>
@@ -475,6 +476,10 @@ TEST(BenchCli, AutoSkipsAListsCandidateOverItsBudget) {
   const auto lists = run_cli(base + " --compositor lists");
   EXPECT_EQ(lists.code, 1) << lists.err;
   EXPECT_NE(lists.err.find("over the list budget of 1 MiB"), std::string::npos) << lists.err;
+  // The need in enough decimals to read above the budget (it read "(1 MiB) ... of 1 MiB").
+  std::smatch need;
+  ASSERT_TRUE(std::regex_search(lists.err, need, std::regex("nodes \\(([0-9]+\\.[0-9]{2,}) MiB\\)"))) << lists.err;
+  EXPECT_GT(std::stod(need[1]), 1.0) << lists.err;
   // One line (after --warmup 0's warning).
   const size_t error_at = std::min(lists.err.find("error:"), lists.err.size());
   EXPECT_EQ(std::count(lists.err.begin() + error_at, lists.err.end(), '\n'), 1) << lists.err;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <string>
 
 #include <fmt/format.h>
 
@@ -14,6 +15,17 @@ namespace texel::render {
 namespace {
 
 constexpr double kMiB = 1024.0 * 1024.0;
+
+// The need in as many decimals (2 to 6) as it takes to read above the budget (1.16 MiB over 1, not
+// 1 over 1); the budget as given.
+std::string over_budget(size_t nodes, double budget_mib) {
+  const double need_mib = static_cast<double>(nodes) * kListNodeBytes / kMiB;
+  int decimals = 2;
+  while (decimals < 6 && std::stod(fmt::format("{:.{}f}", need_mib, decimals)) <= budget_mib) ++decimals;
+  return fmt::format("fragment lists need {} nodes ({:.{}f} MiB) for this view, over the list budget of {} MiB (raise "
+                     "--list-budget, lower --samples or the image size, or use --max-scans)",
+                     nodes, need_mib, decimals, budget_mib);
+}
 
 class ListsCompositor final : public CompositorPass {
  public:
@@ -35,9 +47,7 @@ class ListsCompositor final : public CompositorPass {
         break;
       }
       if (count > budget_nodes)
-        throw DoesNotFit(fmt::format("fragment lists need {} nodes ({:.0f} MiB) for this view, over the list budget of {:.0f} "
-                                "MiB (raise --list-budget, lower --samples or the image size, or use --max-scans)",
-                                count, count * kListNodeBytes / kMiB, budget_mib));
+        throw DoesNotFit(over_budget(count, budget_mib));
       // Too small: grow to what the frame needed (plus room for a moving camera) and draw again.
       if (++retries > 2) throw InternalError(fmt::format("fragment lists still overflow after growing to {} nodes", capacity_));
       wanted = std::min(static_cast<size_t>(count) + count / 4, budget_nodes);
@@ -74,9 +84,7 @@ class ListsCompositor final : public CompositorPass {
     if (wanted <= capacity_) return;
     const double need_mib = static_cast<double>(wanted) * kListNodeBytes / kMiB;
     if (need_mib > budget_mib)
-      throw DoesNotFit(fmt::format("fragment lists need {} nodes ({:.0f} MiB) for this view, over the list budget of {:.0f} "
-                              "MiB (raise --list-budget, lower --samples or the image size, or use --max-scans)",
-                              wanted, need_mib, budget_mib));
+      throw DoesNotFit(over_budget(wanted, budget_mib));
     if (static_cast<int64_t>(wanted) > limits.max_texture_buffer_texels || wanted >= 0xffffffffu)
       throw DoesNotFit(fmt::format("fragment lists need {} nodes, over the GPU's buffer texture limit of {} texels (lower "
                               "--samples or the image size, or use --max-scans)",
