@@ -45,7 +45,35 @@ std::string conversion(const std::string& name, const std::string& value, const 
   return name + ": expected " + what_it_expects(o) + ", got '" + value + "'";
 }
 
+// A top-level option: "--name" or "--name=..." of `app`, or "-abc" made of its short flags (they
+// take no value).
+bool is_top_level_option(const CLI::App& app, const std::string& a) {
+  auto known = [&](const std::string& name) {
+    for (const CLI::Option* o : app.get_options())
+      if (o->check_name(name)) return true;
+    return false;
+  };
+  if (a.rfind("--", 0) == 0) return known(a.substr(0, a.find('=')));
+  for (size_t i = 1; i < a.size(); ++i)
+    if (!known(std::string("-") + a[i])) return false;
+  return true;
+}
+
 }  // namespace
+
+std::string top_level_error(const CLI::App& app, const std::vector<std::string>& args, const std::string& command_names) {
+  for (const std::string& a : args) {
+    if (a == "--") break;  // what follows is CLI11's to place
+    if (a.size() > 1 && a[0] == '-') {
+      if (is_top_level_option(app, a)) continue;
+      return "unknown option '" + a + "' (texel --help lists texel's own options; a command's go after it)";
+    }
+    for (const CLI::App* sub : app.get_subcommands({}))
+      if (sub->check_name(a)) return {};
+    return "unknown command '" + a + "' (one of " + command_names + "; texel --help lists them)";
+  }
+  return {};
+}
 
 std::string explain_parse_error(const CLI::ParseError& e, const CLI::App& app, const std::string& command_names) {
   std::string msg = e.what();

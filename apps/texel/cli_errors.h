@@ -2,10 +2,16 @@
 // CLI11's parse errors in texel's words: which option, what was wrong with the value, what it
 // expects ("--width: expected an integer, got '1e3'" rather than "Could not convert: --width = 1e3").
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
 namespace texel::app {
+
+// Before parsing, the arguments up to the command (args: argv without the program): an unknown
+// option there is named as such ("texel --bogus": CLI11 says a command is required; "texel -x info":
+// it blames info), and so is an unknown command. One line (no "error:" prefix), or empty.
+std::string top_level_error(const CLI::App& app, const std::vector<std::string>& args, const std::string& command_names);
 
 // One line (no "error:" prefix) for a parse error of `app` or of its parsed subcommand.
 std::string explain_parse_error(const CLI::ParseError& e, const CLI::App& app, const std::string& command_names);

@@ -39,19 +39,10 @@ int main(int argc, char** argv) {
   add("demo", "Synthesise the built-in room, render every mode at a held-out view, measure them", texel::app::add_demo);
   add("register", "Refine the scans' registration (point-to-plane ICP + pose graph)", texel::app::add_register);
 
-  // An unknown command is named as such (CLI11 would only say that a subcommand is required):
-  // the first argument that is not an option (the global ones take no value) is the command.
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a.empty() || a[0] == '-') continue;
-    bool known = false;
-    for (const auto& entry : runners) known = known || entry.first->check_name(a);
-    if (!known) {
-      std::fprintf(stderr, "texel: error: unknown command '%s' (one of %s; texel --help lists them)\n", a.c_str(),
-                   command_names.c_str());
-      return 1;
-    }
-    break;
+  // An unknown option before the command, or an unknown command, is named as such.
+  if (const std::string e = texel::app::top_level_error(app, {argv + 1, argv + argc}, command_names); !e.empty()) {
+    std::fprintf(stderr, "texel: error: %s\n", texel::escape_control(e).c_str());
+    return 1;
   }
   // A command-line error is bad input like any other: one line, "texel CMD: error: ...", exit 1.
   auto command_line_error = [&](const std::string& msg) {

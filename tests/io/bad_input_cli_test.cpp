@@ -302,6 +302,10 @@ TEST_F(BadInput, CommandLineErrorsAreOneLineWithTheCommand) {
       {"frob", "texel: error: unknown command 'frob'"},
       {"-v frob " + ds, "texel: error: unknown command 'frob'"},
       {"", "texel: error: a command is required: one of info, convert"},
+      // An unknown option before the command is named, not taken for a missing command or blamed on the command.
+      {"--bogus", "texel: error: unknown option '--bogus' (texel --help lists texel's own options"},
+      {"-x info " + ds, "texel: error: unknown option '-x' (texel --help"},
+      {"-v --bogus=1 info " + ds, "texel: error: unknown option '--bogus=1' (texel --help"},
       {"register " + ds + " --out " + out + " --fix-scan -1", "texel register: error: --fix-scan: must be >= 0, got -1"},
       {"synth --out " + out + " --seed -1", "texel synth: error: --seed: must be >= 0, got -1"},
       {"synth --out " + out + " --seed 99999999999999999999", "texel synth: error: --seed: 99999999999999999999 is beyond the largest"},
@@ -341,4 +345,8 @@ TEST_F(BadInput, CommandLineErrorsAreOneLineWithTheCommand) {
   EXPECT_EQ(help.code, 0);
   EXPECT_NE(help.out.find("JSON file holding one frame object"), std::string::npos) << help.out;
   EXPECT_EQ(run_cli("--version").code, 0);
+  // The top level's own options before the command still work.
+  EXPECT_EQ(run_cli("-vv info " + ds).code, 0);
+  EXPECT_EQ(run_cli("--verbose info " + ds).code, 0);
+  EXPECT_EQ(run_cli("--help").code, 0);
 }
