@@ -237,9 +237,16 @@ TEST(Eval, NoiseFreeBlendReproducesTheTestViews) {
 }
 
 TEST(Eval, DemoCommandWritesPictureReportAndTable) {
-  const fs::path out = temp_dir() / "demo";
+  // A folder output's missing parents are made, for demo as for synth (a file output's folder must
+  // exist: check_output_file).
+  const fs::path base = temp_dir();
+  const fs::path out = base / "new" / "demo";
   const auto r = run_cli("demo --out " + shell_quote(out.string()));
   ASSERT_EQ(r.code, 0) << r.err;
+  const auto synth = run_cli("synth --scans 1 --test-views 0 --color-size 32x24 --depth-size 16x12 --out " +
+                             shell_quote((base / "new2" / "s").string()));
+  EXPECT_EQ(synth.code, 0) << synth.err;
+  EXPECT_TRUE(fs::exists(base / "new2" / "s" / "transforms.json"));
   for (const char* mode : {"default", "scan-id", "reliability", "best", "blend"})
     EXPECT_NE(r.out.find(mode), std::string::npos) << mode << " missing from the table:\n" << r.out;
   EXPECT_TRUE(fs::exists(out / "demo.png"));
