@@ -64,6 +64,16 @@ TEST_F(BadInput, OutputsNeverReplaceTheirInputNorTakeAnotherName) {
   const CmdResult e = run_cli("export " + ds + " --ply " + shell_quote(keep.string()));
   expect_refused(e, "keep.png", {"name it .ply"});
   EXPECT_EQ(read("../keep.png"), "a picture\n");
+  // Nor under a bare name, nor as a file called '-' (it is not stdout here); a device, any case of
+  // .ply, and --per-scan's stem are fine.
+  const fs::path bare = dir_.parent_path() / "noext";
+  expect_refused(run_cli("export " + ds + " --ply " + shell_quote(bare.string())), "noext", {"name it .ply"});
+  EXPECT_FALSE(fs::exists(bare));
+  expect_refused(run_cli("export " + ds + " --ply -"), "--ply '-'", {"not to stdout"});
+  EXPECT_FALSE(fs::exists("-"));
+  EXPECT_EQ(run_cli("export " + ds + " --ply /dev/null").code, 0);
+  EXPECT_EQ(run_cli("export " + ds + " --ply " + shell_quote((dir_.parent_path() / "M.PLY").string())).code, 0);
+  EXPECT_TRUE(fs::exists(dir_.parent_path() / "M.PLY"));
   expect_refused(run_cli("export " + ds + " --per-scan --ply ''"), "--ply", {"--ply: needs a value, got ''"});
 }
 
