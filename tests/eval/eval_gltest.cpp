@@ -259,6 +259,13 @@ TEST(Eval, DemoCommandWritesPictureReportAndTable) {
   EXPECT_EQ(rep.dump().find(".tmp-"), std::string::npos) << rep.dump();
   EXPECT_EQ(fs::weakly_canonical(rep.at("dataset").get<std::string>()), fs::weakly_canonical(out / "scene"));
   EXPECT_TRUE(fs::exists(rep.at("views").at(0).at("gt").get<std::string>())) << rep.at("views").at(0).dump();
+  // The folder is replaced whole: one that only holds a scene/ (a user's project) is refused.
+  fs::create_directories(base / "project" / "scene");
+  std::ofstream(base / "project" / "notes.txt") << "mine";
+  const auto refused = run_cli("demo --out " + shell_quote((base / "project").string()));
+  EXPECT_EQ(refused.code, 1) << refused.err;
+  EXPECT_NE(refused.err.find("holds no eval/report.json"), std::string::npos) << refused.err;
+  EXPECT_TRUE(fs::exists(base / "project" / "notes.txt"));
 }
 
 TEST(Bench, JsonHasEveryModeWithRatios) {

@@ -193,6 +193,14 @@ TEST(NativeDataset, FrameCameraAngleBeatsInheritedFocal) {
   EXPECT_DOUBLE_EQ(m.scans[1].color_intrinsics.fx, 40.0);
   EXPECT_DOUBLE_EQ(m.scans[1].color_intrinsics.cx, 30.0);
   EXPECT_DOUBLE_EQ(m.scans[1].color_intrinsics.cy, 20.0);
+
+  // A test file that gives only a centre still takes transforms.json's focal length.
+  write_json(dir / "transforms_test.json",
+             {{"cx", 31.0}, {"frames", {{{"file_path", "images/plane.png"}, {"transform_matrix", pose}}}}});
+  const TexelModel t = load_dataset(dir);
+  ASSERT_EQ(t.test_views.size(), 1u);
+  EXPECT_DOUBLE_EQ(t.test_views[0].intrinsics.fx, 40.0);
+  EXPECT_DOUBLE_EQ(t.test_views[0].intrinsics.cx, 31.0);
 }
 
 // A file_path without extension whose name holds a dot (a TUM timestamp) gets '.png' too, and

@@ -284,10 +284,17 @@ TEST(RegisterSynth, ANativeInputKeepsItsFiles) {
     o.depth_type = DepthType::Z;
     o.test_views = 1;
   });
+  // A folder linked inside the dataset (images -> images_2, a nerfstudio habit) is copied under
+  // the name transforms.json uses.
+  fs::rename(dir / "in" / "images", dir / "in" / "images_2");
+  fs::create_directory_symlink("images_2", dir / "in" / "images");
   const reg::RegisterReport r = reg::register_dataset(dir / "in", dir / "out", reg::RegisterOptions{});
   ASSERT_TRUE(r.refined) << r.message;
+  EXPECT_TRUE(fs::is_directory(dir / "out" / "images"));
+  EXPECT_FALSE(fs::exists(dir / "out" / "images_2"));
   size_t compared = 0;
-  for (const auto& e : fs::recursive_directory_iterator(dir / "in")) {
+  for (const auto& e : fs::recursive_directory_iterator(dir / "in", fs::directory_options::follow_directory_symlink)) {
+    if (e.path().parent_path().filename() == "images_2") continue;  // seen through the link
     if (!e.is_regular_file() || e.path().filename() == "transforms.json") continue;
     const fs::path rel = e.path().lexically_relative(dir / "in");
     ASSERT_TRUE(fs::exists(dir / "out" / rel)) << rel;
@@ -311,6 +318,13 @@ TEST(RegisterSynth, ANativeInputKeepsItsFiles) {
   const TexelModel m = load_dataset(dir / "out");
   EXPECT_EQ(m.scans.size(), 3u);
   EXPECT_EQ(m.test_views.size(), 1u);
+  // A file named by an absolute path would still point into the input: converted instead.
+  json abs = a;
+  abs["frames"][0]["file_path"] = fs::absolute(dir / "in" / abs["frames"][0]["file_path"].get<std::string>()).string();
+  std::ofstream(dir / "in" / "transforms.json") << abs.dump();
+  ASSERT_TRUE(reg::register_dataset(dir / "in", dir / "out2", reg::RegisterOptions{}).refined);
+  EXPECT_EQ(read_file(dir / "out2" / "transforms.json").find(fs::absolute(dir / "in").string()), std::string::npos);
+  EXPECT_EQ(load_dataset(dir / "out2").scans.size(), 3u);
 }
 
 TEST(RegisterReal, SevenScenesIsNotMadeWorse) {

@@ -40,8 +40,10 @@ void name_final_paths(const fs::path& report_dir, const AtomicDir& staged) {
 DemoResult run_demo(const fs::path& dir, uint64_t seed) {
   // The whole folder is staged and renamed into place at the end, so an interrupted demo leaves
   // no part of a new one (nor a new scene beside an earlier demo's report). An existing file there
-  // is refused, as by every folder output, and so is a folder that is not an earlier demo's.
-  check_output_folder(dir, {.marker = "scene"});
+  // is refused, as by every folder output, and so is a folder that is not an earlier demo's: it
+  // is replaced whole, so the mark is texel's own report (eval/report.json with its texel_version),
+  // not a scene/ folder that a user's project may hold too.
+  check_output_folder(dir, {.marker = "eval/report.json"});
   AtomicDir staged(dir);
   const fs::path root = staged.path();
   DemoResult r;

@@ -45,14 +45,11 @@ struct Keys {
   // 'camera_angle_y', so a frame's own camera_angle_x is not overruled by an inherited fl_x.
   const json* focal_level() const {
     for (const json* level : {&frame, &top, fallback})
-      if (level && level->is_object() && (level->contains("fl_x") || level->contains("camera_angle_x"))) return level;
+      if (level && gives_focal(*level)) return level;
     return nullptr;
   }
-  static bool gives_camera(const json& level) {
-    if (!level.is_object()) return false;
-    for (const char* key : {"fl_x", "fl_y", "cx", "cy", "camera_angle_x", "camera_angle_y"})
-      if (level.contains(key)) return true;
-    return false;
+  static bool gives_focal(const json& level) {
+    return level.is_object() && (level.contains("fl_x") || level.contains("camera_angle_x"));
   }
   const json* find(const char* key) const {
     if (frame.is_object() && frame.contains(key)) return &frame.at(key);
@@ -142,14 +139,11 @@ Mat4d parse_matrix(const json& j, const Keys& k, const char* key) {
   return m;
 }
 
-// Whether a path's last dot starts an extension of a file texel reads (else the dot is part of
-// the name, as in TUM's timestamps "1305031102.175304").
+// Whether a path's last dot starts an extension (else the dot is part of the name, as in TUM's
+// timestamps "1305031102.175304"): one with a letter in it.
 bool has_file_extension(const fs::path& p) {
-  std::string ext = p.extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  for (const char* known : {".png", ".jpg", ".jpeg", ".exr", ".pfm", ".tif", ".tiff", ".bmp", ".ppm", ".pgm"})
-    if (ext == known) return true;
-  return false;
+  const std::string ext = p.extension().string();
+  return std::any_of(ext.begin(), ext.end(), [](unsigned char c) { return std::isalpha(c) != 0; });
 }
 
 // A frame's name: its file's stem, or the whole name when its dot starts no extension (a
@@ -538,7 +532,7 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
       // own camera_angle_x (w and h from its image) must not take transforms.json's w and h.
       Keys ik = k;
       for (const json* level : {&f, &ttop})
-        if (Keys::gives_camera(*level)) ik.fallback = nullptr;
+        if (Keys::gives_focal(*level)) ik.fallback = nullptr;
       v.intrinsics = color_intrinsics(ik, static_cast<int>(hd.w), static_cast<int>(hd.h), v.color_path);
       // The ground truth's own files: their keys come from this file only, not from the scans'
       // transforms.json (whose depth unit is the scans' sensor's, not the truth's).

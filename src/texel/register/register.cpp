@@ -306,7 +306,9 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     PairMetrics m;
     Overlapping o = overlapping_of(a, b, quick ? 8 : 1, m);
     progress.step();
-    if (m.overlap < opts.min_overlap || m.overlap == 0) continue;
+    // The estimate on every 8th point is noisy near the threshold: half of it here, the
+    // threshold itself on every point for the kept pairs below.
+    if (m.overlap < (quick ? 0.5 : 1.0) * opts.min_overlap || m.overlap == 0) continue;
     overlapping.push_back(quick ? Overlapping{} : std::move(o));
     ov.push_back({a, b, m.overlap});
   }
@@ -317,12 +319,14 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
   // overlap and floor(K/2) spread evenly over the rest by overlap rank. The spread ones tie
   // distant parts of the model together; the K of largest overlap alone are all near neighbours,
   // and errors then add up along the chain (docs/REGISTER.md "Many scans").
-  const std::vector<bool> keep = select_pairs(n, ov, opts.max_neighbours);
+  std::vector<bool> keep = select_pairs(n, ov, opts.max_neighbours);
+  rep.pairs_left_out = size_t(std::count(keep.begin(), keep.end(), false));
   if (quick) {
     for (size_t i = 0; i < ov.size(); ++i) {
       if (!keep[i]) continue;
       PairMetrics m;
       overlapping[i] = overlapping_of(ov[i].a, ov[i].b, 1, m);
+      if (m.overlap < opts.min_overlap || m.overlap == 0) keep[i] = false;  // under the threshold after all
     }
     phase("the kept pairs' shape terms");
   }
@@ -339,7 +343,6 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     shape_sum[b] += o.shape_b;
     for (size_t k : {a, b}) gaps[k].add(o.gaps);
   }
-  rep.pairs_left_out = size_t(std::count(keep.begin(), keep.end(), false));
   rep.max_neighbours = opts.max_neighbours;
   if (edges.empty()) {
     // Say when the points were there but unusable (holes everywhere: heavy dropout), not absent.
@@ -454,6 +457,7 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     graph_pose = pose;
     joint = 0;
     double best_cost = std::numeric_limits<double>::infinity();  // the stall test of pair_icp
+    std::vector<Mat4d> best_pose = pose;
     int since_best = 0;
     for (; joint < opts.max_iterations; ++joint) {
       JointSystem sys(n);
@@ -466,8 +470,12 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
         sys.add(e.a, e.b, ab);
         sys.add(e.b, e.a, ba);
       }
-      if (cost < best_cost * (1 - 1e-9)) best_cost = cost, since_best = 0;
-      else if (++since_best >= 10) break;
+      if (cost < best_cost * (1 - 1e-9)) {
+        best_cost = cost, best_pose = pose, since_best = 0;
+      } else if (++since_best >= 10) {
+        pose = best_pose;
+        break;
+      }
       const std::vector<Vec6> step = sys.solve(fixed, prm);
       double biggest = 0;
       for (size_t k = 0; k < n; ++k) {
@@ -674,18 +682,44 @@ namespace fs = std::filesystem;
 bool write_beside_native(const fs::path& in, const fs::path& out, const TexelModel& model,
                          const std::vector<Mat4d>& before, const std::function<void()>& before_commit) {
   std::error_code ec;
-  const fs::path dir = fs::is_directory(in, ec) ? in : in.parent_path();
+  fs::path dir = fs::is_directory(in, ec) ? in : in.parent_path();
+  if (dir.empty()) dir = ".";
   const fs::path file = dir / "transforms.json";
   if (!fs::is_regular_file(file, ec) || (!fs::is_directory(in, ec) && in.filename() != "transforms.json")) return false;
-  const fs::path root = fs::weakly_canonical(dir, ec);
+  // Paths as written, not through links: a folder linked inside the dataset (images -> images_2)
+  // is copied under the name transforms.json uses, with the linked files' contents.
+  const fs::path root = fs::absolute(dir, ec).lexically_normal();
   if (ec) return false;
   json top = parse_json_text(read_file(file), file);
   if (!top.contains("frames") || !top.at("frames").is_array() || top.at("frames").size() != model.scans.size())
     return false;
+  // The copied JSON names its files as the input did, so every name must be relative and inside
+  // the folder (an absolute or "../" path would still point into the input).
+  const auto names_inside = [](const json& level) {
+    if (!level.is_object()) return true;
+    for (const char* key : {"file_path", "depth_file_path", "mask_path"}) {
+      if (!level.contains(key)) continue;
+      if (!level.at(key).is_string()) return false;
+      const fs::path p = fs::path(level.at(key).get<std::string>()).lexically_normal();
+      if (p.empty() || p.is_absolute() || *p.begin() == "..") return false;
+    }
+    return true;
+  };
+  const auto all_inside = [&](const json& j) {
+    if (!names_inside(j)) return false;
+    if (j.contains("frames") && j.at("frames").is_array())
+      for (const json& f : j.at("frames"))
+        if (!names_inside(f)) return false;
+    return true;
+  };
+  if (!all_inside(top)) return false;
+  if (fs::is_regular_file(dir / "transforms_test.json", ec) &&
+      !all_inside(parse_json_text(read_file(dir / "transforms_test.json"), dir / "transforms_test.json")))
+    return false;
   std::vector<fs::path> files;  // relative to root
   auto inside = [&](const fs::path& p) {
     if (p.empty()) return true;
-    const fs::path rel = fs::weakly_canonical(p, ec).lexically_relative(root);
+    const fs::path rel = fs::absolute(p, ec).lexically_normal().lexically_relative(root);
     if (ec || rel.empty() || *rel.begin() == "..") return false;
     files.push_back(rel);
     return true;
@@ -694,10 +728,9 @@ bool write_beside_native(const fs::path& in, const fs::path& out, const TexelMod
     if (!inside(s.color_path) || !inside(s.depth_path) || !inside(s.mask_path)) return false;
   for (const CameraView& v : model.test_views)
     if (!inside(v.color_path) || !inside(v.depth_path) || !inside(v.mask_path)) return false;
-  // The top level's other files (transforms_test.json, true_poses.json, a README) go along.
-  for (const auto& e : fs::directory_iterator(root, ec))
-    if (e.is_regular_file(ec) && e.path().filename() != "transforms.json") files.push_back(e.path().filename());
-  if (ec) return false;
+  // The dataset's other files: its test views and synth's true poses (not whatever else lies there).
+  for (const char* name : {"transforms_test.json", "true_poses.json"})
+    if (fs::is_regular_file(root / name, ec)) files.emplace_back(name);
   std::sort(files.begin(), files.end());
   files.erase(std::unique(files.begin(), files.end()), files.end());
 
