@@ -80,6 +80,11 @@ TEST(RealCapture, FarFromTheWorldOriginRendersAsNearIt) {
 TEST(RealCapture, AModelInAnyUnitRendersAsInMetres) {
   const TexelModel metres = load_dataset(data_dir() / "open3d-icl-livingroom-5");
   const CameraView view = render::resize_view(metres.scan_view(2), 160, 120);
+  const Mode modes[2] = {Mode::Best, Mode::Blend};
+  const render::Compositor compositors[2] = {render::Compositor::Passes, render::Compositor::Projective};
+  ImageU8 reference[2][2];
+  for (int i = 0; i < 2; ++i)
+    for (int c = 0; c < 2; ++c) reference[i][c] = render_with(metres, view, modes[i], compositors[c]).rgba;
   for (const double s : {1e-4, 1e5}) {
     TexelModel m = metres;
     for (TexelImage& scan : m.scans) {
@@ -92,15 +97,16 @@ TEST(RealCapture, AModelInAnyUnitRendersAsInMetres) {
     m.finalize();
     CameraView v = view;
     v.world_from_camera.block<3, 1>(0, 3) *= s;
-    for (const Mode mode : {Mode::Best, Mode::Blend})
-      for (const auto c : {render::Compositor::Passes, render::Compositor::Projective}) {
-        const auto a = render_with(metres, view, mode, c);
-        const auto b = render_with(m, v, mode, c);
-        const double p = psnr_rgb(a.rgba, b.rgba);
-        std::printf("scale %g, %s, %s: PSNR %.2f dB against metres, coverage %.3f / %.3f\n", s, render::to_string(mode),
-                    render::to_string(c), p, eval::coverage(a.rgba), eval::coverage(b.rgba));
-        EXPECT_GT(p, 50) << s << " " << render::to_string(mode) << " " << render::to_string(c);
-        EXPECT_NEAR(eval::coverage(a.rgba), eval::coverage(b.rgba), 1e-3);
+    for (int i = 0; i < 2; ++i)
+      for (int c = 0; c < 2; ++c) {
+        const ImageU8& a = reference[i][c];
+        const auto b = render_with(m, v, modes[i], compositors[c]);
+        const double p = psnr_rgb(a, b.rgba);
+        std::printf("scale %g, %s, %s: PSNR %.2f dB against metres, coverage %.3f / %.3f\n", s,
+                    render::to_string(modes[i]), render::to_string(compositors[c]), p, eval::coverage(a),
+                    eval::coverage(b.rgba));
+        EXPECT_GT(p, 50) << s << " " << render::to_string(modes[i]) << " " << render::to_string(compositors[c]);
+        EXPECT_NEAR(eval::coverage(a), eval::coverage(b.rgba), 1e-3);
       }
   }
 }

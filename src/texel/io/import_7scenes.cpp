@@ -2,7 +2,6 @@
 // 0 and 65535 = no return), frame-NNNNNN.pose.txt (4x4 camera-to-world, OpenCV axes) and, as
 // tsdf-fusion ships it, camera-intrinsics.txt (3x3 K). Conventions:
 // tests/data/7scenes-redkitchen-20/SOURCE.md.
-#include <cctype>
 #include <map>
 
 #include "texel/core/plural.h"
@@ -64,11 +63,6 @@ TexelModel load_7scenes(const fs::path& dir, const LoadOptions&) {
   spdlog::info("7scenes: {} frames", ids.size());
   // Each frame's colour image, its extension in any case (.png before .jpg). A colour image
   // without a pose file cannot be placed: say so rather than drop it unseen.
-  const auto is_png = [](const fs::path& p) {
-    std::string ext = p.extension().string();
-    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    return ext == ".png";
-  };
   std::map<std::string, fs::path> colors;
   size_t unposed = 0;
   std::string first;
@@ -79,7 +73,7 @@ TexelModel load_7scenes(const fs::path& dir, const LoadOptions&) {
     const std::string id = n.substr(0, dot);
     if (!std::binary_search(ids.begin(), ids.end(), id)) {
       if (unposed++ == 0) first = n;
-    } else if (const auto [it, fresh] = colors.emplace(id, p); !fresh && is_png(p)) {
+    } else if (const auto [it, fresh] = colors.emplace(id, p); !fresh && importer::lower_extension(p) == ".png") {
       it->second = p;
     }
   }

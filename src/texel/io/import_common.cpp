@@ -115,14 +115,18 @@ std::string default_size_note(int w, int h) {
   return w == 640 && h == 480 ? "for 640x480 images" : fmt::format("scaled from 640x480 to the {}x{} images", w, h);
 }
 
+std::string lower_extension(const fs::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
+}
+
 std::vector<fs::path> list_files(const fs::path& dir, const std::vector<std::string>& exts) {
   std::vector<fs::path> out;
   std::error_code ec;
   for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
     if (!it->is_regular_file(ec)) continue;
-    std::string ext = it->path().extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    if (std::find(exts.begin(), exts.end(), ext) != exts.end()) out.push_back(it->path());
+    if (std::find(exts.begin(), exts.end(), lower_extension(it->path())) != exts.end()) out.push_back(it->path());
   }
   if (ec) fail(dir, "cannot list folder: " + ec.message());
   std::sort(out.begin(), out.end());

@@ -403,21 +403,16 @@ PairIcpResult pair_icp(const ScanCloud& a, const Mat4d& T_a, const ScanCloud& b,
   PairIcpResult res;
   res.T_a = T_a;
   for (const double d : schedule) {
-    // A stage whose correspondences flip back and forth never meets the step test: it ends when
-    // its cost has not fallen below its best for kStall iterations (a large --max-iterations ran
-    // 30000 of them on a glTF box pair for the result that 20 gave), at its best pose.
-    constexpr int kStall = 10;
-    double best = std::numeric_limits<double>::infinity();
+    StallGuard stall;
     Mat4d best_T = res.T_a;
-    int since_best = 0;
     for (int it = 0; it < prm.max_iterations; ++it) {
       const PairTerms ab = accumulate(a, res.T_a, b, T_b, d, prm);
       const PairTerms ba = accumulate(b, T_b, a, res.T_a, d, prm);
       if (ab.inliers + ba.inliers < 12) break;
       const double cost = ab.cost + ba.cost;
-      if (cost < best * (1 - 1e-9)) {
-        best = cost, best_T = res.T_a, since_best = 0;
-      } else if (++since_best >= kStall) {
+      if (stall.improved(cost)) {
+        best_T = res.T_a;
+      } else if (stall.stalled()) {
         res.T_a = best_T;
         break;
       }

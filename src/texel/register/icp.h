@@ -100,6 +100,23 @@ struct ShapeFrame {  // a scan's point centroid (internal world) and RMS radius,
   double L = 1;
 };
 
+// An iteration whose correspondences flip back and forth never meets the step test: it stalls
+// when its cost has not fallen below its best for `patience` iterations (a large
+// --max-iterations ran 30000 of them on a glTF box pair for the result that 20 gave); the caller
+// then goes back to the pose of the best cost.
+struct StallGuard {
+  int patience = 10;
+  double best = std::numeric_limits<double>::infinity();
+  int since_best = 0;
+  // Whether `cost` (at the current pose) is a new best; else one more iteration without one.
+  bool improved(double cost) {
+    if (cost < best * (1 - 1e-9)) return best = cost, since_best = 0, true;
+    ++since_best;
+    return false;
+  }
+  bool stalled() const { return since_best >= patience; }
+};
+
 // Sums of one directed pair (points of src matched into dst) at the given poses.
 // source_step > 1: every source_step-th point of src only (a quick estimate of the overlap).
 PairTerms accumulate(const ScanCloud& src, const Mat4d& T_src, const ScanCloud& dst, const Mat4d& T_dst,

@@ -320,7 +320,7 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
   // distant parts of the model together; the K of largest overlap alone are all near neighbours,
   // and errors then add up along the chain (docs/REGISTER.md "Many scans").
   std::vector<bool> keep = select_pairs(n, ov, opts.max_neighbours);
-  rep.pairs_left_out = size_t(std::count(keep.begin(), keep.end(), false));
+  for (size_t i = 0; i < ov.size(); ++i) rep.pairs_left_out += !keep[i] && ov[i].overlap >= opts.min_overlap;
   if (quick) {
     for (size_t i = 0; i < ov.size(); ++i) {
       if (!keep[i]) continue;
@@ -456,9 +456,8 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     // Joint refinement over all pairs at the finest distance.
     graph_pose = pose;
     joint = 0;
-    double best_cost = std::numeric_limits<double>::infinity();  // the stall test of pair_icp
+    StallGuard stall;  // as in pair_icp
     std::vector<Mat4d> best_pose = pose;
-    int since_best = 0;
     for (; joint < opts.max_iterations; ++joint) {
       JointSystem sys(n);
       double cost = 0;
@@ -470,9 +469,9 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
         sys.add(e.a, e.b, ab);
         sys.add(e.b, e.a, ba);
       }
-      if (cost < best_cost * (1 - 1e-9)) {
-        best_cost = cost, best_pose = pose, since_best = 0;
-      } else if (++since_best >= 10) {
+      if (stall.improved(cost)) {
+        best_pose = pose;
+      } else if (stall.stalled()) {
         pose = best_pose;
         break;
       }
@@ -680,7 +679,7 @@ namespace fs = std::filesystem;
 // 16-bit PNG depth stays that file, bit for bit) and only its transforms.json is rewritten, with
 // the new poses. Returns false (nothing written) for any other input, which is converted.
 bool write_beside_native(const fs::path& in, const fs::path& out, const TexelModel& model,
-                         const std::vector<Mat4d>& before, const std::function<void()>& before_commit) {
+                         const std::function<void()>& before_commit) {
   std::error_code ec;
   fs::path dir = fs::is_directory(in, ec) ? in : in.parent_path();
   if (dir.empty()) dir = ".";
@@ -737,7 +736,7 @@ bool write_beside_native(const fs::path& in, const fs::path& out, const TexelMod
   json& frames = top.at("frames");
   for (size_t k = 0; k < model.scans.size(); ++k) {
     frames[k]["transform_matrix"] = matrix_to_json(model.scans[k].world_from_color);
-    frames[k][kBeforeKey] = matrix_to_json(before[k]);
+    frames[k][kBeforeKey] = model.scans[k].extra.at(kBeforeKey);
   }
   top["texel_register"] = model.metadata.at("texel_register");
   top["texel_version"] = TEXEL_VERSION;
@@ -768,12 +767,13 @@ RegisterReport register_dataset(const std::filesystem::path& in, const std::file
   compare_with_truth(in, before, model, r);
   model.metadata["texel_register"] = {{"method", r.method}, {"fix_scan", r.fix_scan}, {"refined", r.refined},
                                       {"message", r.message}};
-  // Every frame keeps the pose it came in with (the fixed scan's and an unchanged one's too).
+  // The written dataset: every frame keeps the pose it came in with (the fixed scan's, and all of
+  // them when the refinement was refused, which register_model leaves untouched).
   for (size_t k = 0; k < model.scans.size(); ++k) model.scans[k].extra[kBeforeKey] = matrix_to_json(before[k]);
   const auto commit = [&] {
     if (before_commit) before_commit(r);
   };
-  if (!write_beside_native(in, out, model, before, commit)) write_native_dataset(model, out, commit);
+  if (!write_beside_native(in, out, model, commit)) write_native_dataset(model, out, commit);
   return r;
 }
 

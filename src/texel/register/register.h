@@ -107,7 +107,8 @@ struct RegisterReport {
 };
 
 // Refines model's poses in place (unchanged when the report says !refined). The old pose of a
-// refined scan is kept in its extra keys as "texel_transform_matrix_before".
+// refined scan is kept in its extra keys as "texel_transform_matrix_before" (register_dataset
+// writes it on every frame).
 RegisterReport register_model(TexelModel& model, const RegisterOptions& opts);
 
 // load_dataset(in), register_model, write_native_dataset(out) (always written, atomically; the

@@ -162,11 +162,10 @@ struct Renderer::Impl {
     glNamedBufferSubData(buffer.id(), 0, static_cast<GLsizeiptr>(data.size() * sizeof(T)), data.data());
   }
 
-  void upload_frame(const CameraView& view, const RenderOptions& opts, int ss) {
+  void upload_frame(const CameraView& view, const RenderOptions& opts, int ss, double near) {
     const Intrinsics k = view.intrinsics.scaled_to(view.intrinsics.w * ss, view.intrinsics.h * ss);
     // Relative to the render origin (GpuScans::render_origin), in double before the cast.
     const Mat4d view_from_world = view.world_from_camera.inverse() * scans->gpu_from_world().inverse();
-    const double near = near_plane(scans->bounds());
     const Mat4d clip = clip_from_camera(k, near) * view_from_world;
     FrameUniforms u{};
     for (int c = 0; c < 4; ++c)
@@ -217,12 +216,13 @@ struct Renderer::Impl {
     const bool composite = opts.mode == Mode::Best || opts.mode == Mode::Blend || opts.mode == Mode::Xray;
     std::vector<GroupDraw> draws = plan(view, opts, composite);  // may upload the scans again: before *scans
     Frame f{*scans, shaders, targets, opts, std::move(draws), vao.id(), commands.id(), &stats};
-    upload_frame(view, opts, ss);
+    const double near = near_plane(scans->bounds());
+    upload_frame(view, opts, ss, near);
     {
       const Intrinsics k = view.intrinsics.scaled_to(w * ss, h * ss);
       // In camera axes, not the world's: a ray taken as the difference of two world points loses
       // its precision when the eye is far from the render origin (a telephoto view from 2 km).
-      const Mat4d inv = clip_from_camera(k, near_plane(scans->bounds())).inverse();
+      const Mat4d inv = clip_from_camera(k, near).inverse();
       for (int c = 0; c < 4; ++c)
         for (int r = 0; r < 4; ++r) f.view_from_clip[c * 4 + r] = static_cast<float>(inv(r, c));
     }
