@@ -35,6 +35,7 @@ LayerRank rank_layers(ivec2 px, Front front, vec3 dir, float z_per_m, int list_o
     if (terms.w <= 0.0) continue;  // back-facing (the layer draw discarded these by its own v)
     float a_t = 1.0;
     if (d.y != kAtOne) a_t = texelFetch(u_triangle_a_t, int(d.y)).r;
+    a_t *= reach_trust(id, q);
     float w = reliability(terms.x, terms.y, terms.z, a_t, frame_params());
     if (!(w > 0.0)) continue;
 #ifdef BLEND

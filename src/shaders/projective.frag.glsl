@@ -63,7 +63,7 @@ bool consider(int id, Front front, vec3 eye, vec3 dir, float z_per_m, ivec2 c[3]
   float longest = max(max(distance(ps[0], ps[1]), distance(ps[1], ps[2])), distance(ps[2], ps[0]));
   float rbar = (r[0] + r[1] + r[2]) / 3.0;
   float rho = triangle_rho(longest, rbar, u_scans[id].origin.w * float(1 << drawn), scan_sigma(id, rbar));
-  float a_t = min(triangle_reliability(rho), child_a_t);
+  float a_t = min(triangle_reliability(rho), child_a_t) * reach_trust(id, q);
   float w = compliant_weight(id, q, n, a_t);
   if (!(w > 0.0)) return true;
 #ifdef BEST
@@ -77,6 +77,134 @@ bool consider(int id, Front front, vec3 eye, vec3 dir, float z_per_m, ivec2 c[3]
   return true;
 }
 
+// Depth (sensor z) of grid sample uv of a pinhole scan; 0 without a return, negative when the
+// sample moves (drawn_point).
+float corner_z(int id, ivec2 uv) { return range_texel(id, uv) * -grid_ray(id, vec2(uv) + 0.5).z; }
+
+// The corners of a cell of a level's corner grid, 0 (u, v), 1 (u, v + 1), 2 (u + 1, v), 3 (u + 1,
+// v + 1), `step` grid samples apart: their samples, ranges, drawn points (boundary vertices moved
+// outward, as scan.vert.glsl draws them) and the samples' own points (a triangle's a_t is theirs,
+// as tessellate computes it). Sensor axes.
+struct CellCorners {
+  ivec2 uv[4];
+  float r[4];
+  vec3 p[4];
+  vec3 own[4];
+  bool moved;
+};
+
+CellCorners cell_corners(int id, ivec2 base, int step) {
+  CellCorners k;
+  k.uv = ivec2[4](base, base + ivec2(0, step), base + ivec2(step, 0), base + ivec2(step, step));
+  k.moved = false;
+  for (int j = 0; j < 4; ++j) {
+    float raw = range_texel(id, k.uv[j]);
+    k.r[j] = abs(raw);
+    k.own[j] = sample_ray(id, k.uv[j]) * k.r[j];
+    k.p[j] = raw < 0.0 ? drawn_point(id, k.uv[j], raw) : k.own[j];
+    k.moved = k.moved || raw < 0.0;
+  }
+  return k;
+}
+
+ivec3 triangle_corners(int tri) { return tri == 0 ? ivec3(0, 1, 2) : ivec3(2, 1, 3); }
+
+// Where the eye ray crosses triangle `tri` of cell k, for ray parameters in [s_lo, s_hi] and
+// pinhole sensor depths in [z_lo, z_hi]; with `located`, only a crossing over the grid box
+// [box_lo, box_hi] (cell coordinates: a grid position minus 0.5) counts.
+bool cross_cell(int id, CellCorners k, int tri, vec3 eye_s, vec3 dir_s, float s_lo, float s_hi, float z_lo,
+                float z_hi, bool located, vec2 box_lo, vec2 box_hi, out float s, out vec3 bary) {
+  ivec3 t = triangle_corners(tri);
+  if (!(k.r[t.x] > 0.0 && k.r[t.y] > 0.0 && k.r[t.z] > 0.0)) return false;
+  vec3 ps[3] = vec3[3](k.p[t.x], k.p[t.y], k.p[t.z]);
+  if (u_scans[id].info.x != kSpherical) {
+    float zmin = -max(max(ps[0].z, ps[1].z), ps[2].z), zmax = -min(min(ps[0].z, ps[1].z), ps[2].z);
+    if (zmax < z_lo || zmin > z_hi) return false;
+  }
+  if (!cross_points(ps, eye_s, dir_s, bary, s)) return false;
+  if (s < s_lo || s > s_hi) return false;
+  if (located) {
+    // Spherical grids are walked in straight pieces: a crossing a little off the walked cell counts.
+    float tol = u_scans[id].info.x == kSpherical ? 0.1 : 1e-3;
+    vec2 g = grid_position(id, eye_s + s * dir_s) - 0.5;
+    if (any(lessThan(g, box_lo - tol)) || any(greaterThan(g, box_hi + tol))) return false;
+  }
+  return true;
+}
+
+bool consider_cell(int id, Front front, vec3 eye, vec3 dir, float z_per_m, CellCorners k, int tri, vec3 bary,
+                   float s, int drawn, float child_a_t) {
+  ivec3 t = triangle_corners(tri);
+  ivec2 c[3] = ivec2[3](k.uv[t.x], k.uv[t.y], k.uv[t.z]);
+  vec3 own[3] = vec3[3](k.own[t.x], k.own[t.y], k.own[t.z]);
+  float r[3] = float[3](k.r[t.x], k.r[t.y], k.r[t.z]);
+  return consider(id, front, eye, dir, z_per_m, c, own, r, bary, s, drawn, child_a_t);
+}
+
+// The level a cell of level 0 is drawn at (the coarsest whole cell at or below `level`) and that
+// cell's bits; -1 when nothing is drawn there.
+int drawn_level(int id, ivec2 cell, int level, out uint bits) {
+  ivec2 size0 = u_scans[id].info.zw;
+  for (int l = level; l >= 0; --l) {
+    int step = 1 << l;
+    ivec2 size = (size0 - 1) / step + 1;  // the level's corner grid
+    ivec2 cl = cell / step;
+    if (any(greaterThan(cl, size - 2))) continue;  // beyond the level's whole cells
+    bits = cell_triangles(id, cl, l);
+    if (l > 0 && (bits & 3u) != 3u) continue;  // not whole: drawn finer
+    return (bits & 3u) == 0u ? -1 : l;
+  }
+  bits = 0u;
+  return -1;
+}
+
+// A cell of level 0 that moved boundary vertices may reach into (a corner of it moves, or it lies
+// just outside the grid): the crossings over it of its own and its eight neighbours' drawn
+// triangles (each at the level it is drawn at), nearest first, until one decides the scan's vote.
+// A crossing counted again over the next cell is harmless: consider() decides the same way.
+bool walk_reached_cell(int id, int level, ivec2 cell, Front front, vec3 eye, vec3 dir, float z_per_m, vec3 eye_s,
+                       vec3 dir_s, float s_lo, float s_hi, float z_lo, float z_hi) {
+  ivec2 size0 = u_scans[id].info.zw;
+  float after = -1.0;
+  for (int round = 0; round < 4; ++round) {
+    float best_s = 3.0e38;
+    vec3 best_bary = vec3(0.0);
+    int best_tri = -1, best_l = 0;
+    ivec2 best_base = ivec2(0);
+    float best_child = 1.0;
+    for (int n = 0; n < 9; ++n) {
+      ivec2 nc = cell + ivec2(n % 3 - 1, n / 3 - 1);
+      if (any(lessThan(nc, ivec2(0))) || any(greaterThan(nc, size0 - 2))) continue;
+      uint bits;
+      int l = drawn_level(id, nc, level, bits);
+      if (l < 0) continue;
+      int step = 1 << l;
+      ivec2 base = (nc / step) * step;
+      // A coarse cell met from two neighbours gives the same crossings again: not nearer.
+      CellCorners k = cell_corners(id, base, step);
+      for (int tri = 0; tri < 2; ++tri) {
+        if ((bits & (1u << tri)) == 0u) continue;
+        float s;
+        vec3 bary;
+        if (!cross_cell(id, k, tri, eye_s, dir_s, s_lo, s_hi, z_lo, z_hi, true, vec2(cell), vec2(cell + 1), s, bary))
+          continue;
+        if (s <= after + 1e-5 * abs(after) || !(s < best_s)) continue;  // considered, or on a shared edge
+        best_s = s;
+        best_bary = bary;
+        best_tri = tri;
+        best_l = l;
+        best_base = base;
+        best_child = l == 0 ? 1.0 : cell_child_a_t(bits);
+      }
+    }
+    if (best_tri < 0) return false;
+    after = best_s;
+    CellCorners k = cell_corners(id, best_base, 1 << best_l);
+    if (consider_cell(id, front, eye, dir, z_per_m, k, best_tri, best_bary, best_s, best_l, best_child)) return true;
+  }
+  return false;
+}
+
 // The crossings of the eye ray with scan `id`'s drawn triangles for ray parameters in [s_lo,
 // s_hi], the range-compliance window around the front, nearest first, until one decides the
 // scan's vote (consider): the fragment the passes compositor keeps in this scan's layer at this
@@ -87,11 +215,10 @@ bool consider(int id, Front front, vec3 eye, vec3 dir, float z_per_m, ivec2 c[3]
 // four straight pieces); each cell is looked up at the level it is drawn at (the coarsest whole
 // cell at or below the scan's level), and a coarse cell met again is not counted twice. On pinhole
 // grids a triangle whose corners' depths all miss the ray's depths over the cell is not intersected
-// (a triangle's depths lie between its corners').
+// (a triangle's depths lie between its corners'). Where boundary vertices move outward (model/
+// boundary.h), triangles reach over neighbouring cells: such a cell is searched with its
+// neighbours (walk_reached_cell), and every cell counts only the crossings over itself.
 const int kMaxCells = 96;  // per scan and (sub)pixel; a longer window is cut
-
-// Depth (sensor z) of grid sample uv of a pinhole scan; 0 without a return.
-float corner_z(int id, ivec2 uv) { return sample_range(id, uv) * -grid_ray(id, vec2(uv) + 0.5).z; }
 
 void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_lo, float s_hi) {
   int level = u_scan_level[id];
@@ -136,11 +263,20 @@ void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_l
     for (; visited < kMaxCells; ++visited) {
       float t_out = min(min(t_max.x, t_max.y), 1.0);
       bool inside = all(greaterThanEqual(cell, ivec2(0))) && all(lessThanEqual(cell, size0 - 2));
-      if (inside && level == 0 && !spherical) {
-        // Full resolution: a cell whose corners' depths all miss the ray's depths over it is
-        // skipped before its drawn bits and triangles are looked at.
+      // Cells just outside the grid are reached by the moved border vertices.
+      bool reached = !inside && all(greaterThanEqual(cell, ivec2(-1))) && all(lessThanEqual(cell, size0 - 1));
+      // The ray's depth over this fine cell (pinhole).
+      float z_lo = 0.0, z_hi = 3.0e38;
+      if (!spherical) {
         float z0 = 1.0 / mix(inv_za, inv_zb, t_in), z1 = 1.0 / mix(inv_za, inv_zb, t_out);
         float slack = 1e-4 * max(z0, z1) + 1e-6;
+        z_lo = min(z0, z1) - slack;
+        z_hi = max(z0, z1) + slack;
+      }
+      if (inside && level == 0 && !spherical) {
+        // Full resolution: a cell whose corners' depths all miss the ray's depths over it is
+        // skipped before its drawn bits and triangles are looked at; one with a moved corner
+        // (a negative depth) is searched with its neighbours.
         // Corner depths (u, v), (u, v + 1), (u + 1, v), (u + 1, v + 1); the two shared with the
         // previous cell are kept.
         ivec2 moved = cell - zc_cell;
@@ -151,55 +287,41 @@ void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_l
         else zc = vec4(corner_z(id, cell), corner_z(id, cell + ivec2(0, 1)), corner_z(id, cell + ivec2(1, 0)),
                        corner_z(id, cell + ivec2(1, 1)));
         zc_cell = cell;
-        float zmin = min(min(zc.x, zc.y), min(zc.z, zc.w)), zmax = max(max(zc.x, zc.y), max(zc.z, zc.w));
-        inside = !(zmax < min(z0, z1) - slack || zmin > max(z0, z1) + slack);
+        if (any(lessThan(zc, vec4(0.0)))) {
+          reached = true;
+          inside = false;
+        } else {
+          float zmin = min(min(zc.x, zc.y), min(zc.z, zc.w)), zmax = max(max(zc.x, zc.y), max(zc.z, zc.w));
+          inside = !(zmax < z_lo || zmin > z_hi);
+        }
+      } else if (inside && (cell_triangles(id, cell, 0) & 4u) != 0u) {
+        reached = true;
+        inside = false;
       }
-      if (inside) {
-        for (int l = level; l >= 0; --l) {
-          int step = 1 << l;
-          ivec2 size = (size0 - 1) / step + 1;  // the level's corner grid
-          ivec2 cl = cell / step;
-          if (any(greaterThan(cl, size - 2))) continue;  // beyond the level's whole cells
-          uint bits = cell_triangles(id, cl, l);
-          if (l > 0 && (bits & 3u) != 3u) continue;  // not whole: drawn finer
-          ivec3 key = ivec3(cl, l);
-          if (key == last || (bits & 3u) == 0u) break;
+      if (reached) {
+        if (walk_reached_cell(id, level, cell, front, eye, dir, z_per_m, eye_s, dir_s, s_lo, s_hi, z_lo, z_hi)) return;
+      } else if (inside) {
+        uint bits;
+        int l = drawn_level(id, cell, level, bits);
+        int step = 1 << max(l, 0);
+        ivec3 key = ivec3(cell / step, l);
+        if (l >= 0 && key != last) {
           last = key;
-          float child_a_t = cell_child_a_t(bits);
-          // Corners 0 (u, v), 1 (u, v + 1), 2 (u + 1, v), 3 (u + 1, v + 1).
-          ivec2 base = cl * step;
-          ivec2 cuv[4] = ivec2[4](base, base + ivec2(0, step), base + ivec2(step, 0), base + ivec2(step, step));
-          vec3 cp[4];
-          float cr[4];
-          for (int j = 0; j < 4; ++j) {
-            cr[j] = sample_range(id, cuv[j]);
-            cp[j] = sample_ray(id, cuv[j]) * cr[j];
-          }
-          // The ray's depth over this fine cell (level 0 only: a coarse cell is tested once, at
-          // the first fine cell it is met in, for all of its extent).
-          float z_lo = 0.0, z_hi = 3.0e38;
-          if (!spherical && l == 0) {
-            float z0 = 1.0 / mix(inv_za, inv_zb, t_in), z1 = 1.0 / mix(inv_za, inv_zb, t_out);
-            float slack = 1e-4 * max(z0, z1) + 1e-6;
-            z_lo = min(z0, z1) - slack;
-            z_hi = max(z0, z1) + slack;
-          }
-          // This cell's crossings, nearest first.
+          float child_a_t = l == 0 ? 1.0 : cell_child_a_t(bits);
+          ivec2 base = key.xy * step;
+          CellCorners k = cell_corners(id, base, step);
+          // A coarse cell is tested once, at the first fine cell it is met in, for all of its
+          // extent (the ray's depths over the fine cell do not bound it); its crossings beyond its
+          // extent, where a moved corner takes it, count over the cells they lie on.
+          float zl = l == 0 ? z_lo : 0.0, zh = l == 0 ? z_hi : 3.0e38;
           float cs[2] = float[2](-1.0, -1.0);
           vec3 cb[2];
           for (int tri = 0; tri < 2; ++tri) {
             if ((bits & (1u << tri)) == 0u) continue;
-            ivec3 k = tri == 0 ? ivec3(0, 1, 2) : ivec3(2, 1, 3);
-            vec3 ps[3] = vec3[3](cp[k.x], cp[k.y], cp[k.z]);
-            if (!(cr[k.x] > 0.0 && cr[k.y] > 0.0 && cr[k.z] > 0.0)) continue;
-            if (!spherical) {
-              float zmin = -max(max(ps[0].z, ps[1].z), ps[2].z), zmax = -min(min(ps[0].z, ps[1].z), ps[2].z);
-              if (zmax < z_lo || zmin > z_hi) continue;
-            }
-            vec3 bary;
             float s;
-            if (!cross_points(ps, eye_s, dir_s, bary, s)) continue;
-            if (s < s_lo || s > s_hi) continue;
+            vec3 bary;
+            if (!cross_cell(id, k, tri, eye_s, dir_s, s_lo, s_hi, zl, zh, k.moved, vec2(base), vec2(base + step), s, bary))
+              continue;
             cs[tri] = s;
             cb[tri] = bary;
           }
@@ -210,13 +332,8 @@ void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_l
             if (s < 0.0) continue;
             if (abs(s - last_s) <= 1e-5 * s) continue;  // the same crossing, on a shared edge
             last_s = s;
-            ivec3 k = tri == 0 ? ivec3(0, 1, 2) : ivec3(2, 1, 3);
-            vec3 ps[3] = vec3[3](cp[k.x], cp[k.y], cp[k.z]);
-            float r[3] = float[3](cr[k.x], cr[k.y], cr[k.z]);
-            ivec2 c[3] = ivec2[3](cuv[k.x], cuv[k.y], cuv[k.z]);
-            if (consider(id, front, eye, dir, z_per_m, c, ps, r, cb[tri], s, l, child_a_t)) return;
+            if (consider_cell(id, front, eye, dir, z_per_m, k, tri, cb[tri], s, l, child_a_t)) return;
           }
-          break;
         }
       }
       if (cell == end) break;

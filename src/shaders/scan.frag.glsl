@@ -62,7 +62,8 @@ void main() {
   if (!scan_has_color(id, q)) discard;
 #endif
 #if defined(PASS_LIST)
-  list_append(ivec2(gl_FragCoord.xy), t, n, scan_color(id, q, t), triangle_a_t(), id);
+  // The sort reads no scan textures (fragment_lists.cpp): the reach's trust goes into the a_t kept.
+  list_append(ivec2(gl_FragCoord.xy), t, n, scan_color(id, q, t), triangle_a_t() * reach_trust(id, q), id);
 #elif defined(PASS_LAYER)
   // Every scan's fragments are shaded here (each layer has its own depth test), so a fragment
   // writes 12 bytes: the depth (t = near / depth) and this; a_t is fetched by the ranking, for

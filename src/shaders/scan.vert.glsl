@@ -20,8 +20,7 @@ void main() {
   int id = a_scan.x;
   int w = u_scans[id].info.z;
   ivec2 uv = ivec2(gl_VertexID % w, gl_VertexID / w);
-  float r = sample_range(id, uv);
-  vec3 ps = sample_ray(id, uv) * r;
+  vec3 ps = drawn_point(id, uv, range_texel(id, uv));
   vec3 world = (u_scans[id].world_from_sensor * vec4(ps, 1.0)).xyz;
   v_out.world = world;
   v_out.normal = sample_normal(id, uv);

@@ -1,8 +1,8 @@
 // A scan group's texture arrays (one layer per scan; render/gpu_scans.cpp binds them). Every
 // level of detail draws grid samples (model/lod.h), so range, normals and rays have one level;
 // the cells texture holds each level's cells as a mip level. Colour is the full-resolution image.
-layout(binding = 0) uniform sampler2DArray u_range;    // R32F, metres, 0 = no return
-layout(binding = 1) uniform sampler2DArray u_normals;  // RGBA8 snorm, sensor axes
+layout(binding = 0) uniform sampler2DArray u_range;    // R32F, metres, 0 = no return, < 0 moved (drawn_point)
+layout(binding = 1) uniform sampler2DArray u_normals;  // RGBA8 snorm, sensor axes; w the move code / 127
 layout(binding = 2) uniform sampler2DArray u_rays;     // RGBA32F unit rays (xyz grids only)
 layout(binding = 3) uniform sampler2DArray u_color;    // sRGB8 alpha8, mipmapped
 layout(binding = 8) uniform usampler2DArray u_cells;   // R16UI: bit 0 lower, bit 1 upper triangle drawn,
@@ -16,9 +16,24 @@ vec3 sample_ray(int id, ivec2 uv) {
   return grid_ray(id, vec2(uv) + 0.5);
 }
 
-float sample_range(int id, ivec2 uv) {
-  float r = texelFetch(u_range, ivec3(uv, u_scans[id].info.y), 0).r;
-  return r > 0.0 ? r : 0.0;
+// A sample's range texel: its range, negated when the sample is a boundary vertex that moves
+// (render/gpu_scans.cpp, model/boundary.h).
+float range_texel(int id, ivec2 uv) { return texelFetch(u_range, ivec3(uv, u_scans[id].info.y), 0).r; }
+
+float sample_range(int id, ivec2 uv) { return abs(range_texel(id, uv)); }
+
+// The move of a sample whose range texel is negative (drawn_point), in half cells.
+ivec2 sample_move(int id, ivec2 uv) {
+  int code = int(round(texelFetch(u_normals, ivec3(uv, u_scans[id].info.y), 0).w * 127.0));
+  return ivec2(code % 3 - 1, code / 3 - 1);
+}
+
+// Where a scan's drawn surface has grid sample uv, whose range texel is `raw`: its own ray, or for
+// a boundary vertex the ray half a cell outward (the move code in the normal's w, boundary.h), so
+// that the surface reaches as far as its outermost samples' cells. Sensor axes.
+vec3 drawn_point(int id, ivec2 uv, float raw) {
+  if (!(raw < 0.0)) return sample_ray(id, uv) * raw;
+  return grid_ray(id, vec2(uv) + 0.5 + 0.5 * vec2(sample_move(id, uv))) * -raw;
 }
 
 // Normal of a sample in sensor axes (estimate_normals) and in the world frame.
@@ -26,15 +41,81 @@ vec3 sample_normal_sensor(int id, ivec2 uv) { return texelFetch(u_normals, ivec3
 vec3 sample_normal(int id, ivec2 uv) { return mat3(u_scans[id].world_from_sensor) * sample_normal_sensor(id, uv); }
 
 // Cell (u, v) of a level's corner grid: which triangles are drawn (level 0: bit 0 lower, bit 1
-// upper; coarser: 3 when whole), and in bits 2..15 the least a_t of the triangles beneath it.
+// upper; coarser: 3 when whole), and coarser in bits 2..15 the least a_t of the triangles beneath
+// it; level 0's bit 2 says that a corner of the cell moves (drawn_point), so that neighbouring
+// cells' triangles may reach into it.
 uint cell_triangles(int id, ivec2 uv, int level) {
   return texelFetch(u_cells, ivec3(uv, u_scans[id].info.y), level).r;
 }
 float cell_child_a_t(uint cell) { return float(cell >> 2) / 16383.0; }
 
-// Linear-light colour of scan `id` at world point q (eye z-depth t): q projected into the scan's
-// colour image (scan_common.glsl).
+// Whether world point q on scan `id`'s surface lies in the half cell that a moved boundary sample
+// reaches beyond its own ray (drawn_point): then `held` is q's grid position (cell coordinates,
+// sample (u, v) at (u, v)) held at the sample's own along the move, and ps q in sensor axes.
+bool in_reach(int id, vec3 q, out vec3 ps, out vec2 held) {
+  held = vec2(0.0);
+  ps = vec3(0.0);
+  if (u_scans[id].info.x == kXyz) return false;  // xyz grids do not move (render/gpu_scans.cpp)
+  ps = (u_scans[id].sensor_from_world * vec4(q, 1.0)).xyz;
+  vec2 g = grid_position(id, ps) - 0.5;
+  if (!(g.x > -1e30)) return false;
+  ivec2 last = u_scans[id].info.zw - 1;
+  ivec2 s = clamp(ivec2(floor(g + 0.5)), ivec2(0), last);
+  float raw = range_texel(id, s);
+  // On the reach's outer rim, half a cell from its sample, the rounding may pick the sample beyond
+  // (one without a return, or across a depth edge, whose own reach meets this one there): the
+  // sample across the cell border is a candidate too, and the moved one nearer q's range wins, so
+  // that the rim's colour does not hang on the last bit of q.
+  vec2 d0 = g - vec2(s);
+  ivec2 s2 = clamp(s + ivec2(step(vec2(0.49), abs(d0)) * sign(d0)), ivec2(0), last);
+  if (s2 != s) {
+    float raw2 = range_texel(id, s2);
+    float r = length(ps);
+    if (raw2 < 0.0 && (!(raw < 0.0) || abs(-raw2 - r) < abs(-raw - r))) {
+      s = s2;
+      raw = raw2;
+    }
+  }
+  if (!(raw < 0.0)) return false;
+  vec2 move = vec2(sample_move(id, s));
+  vec2 d = g - vec2(s);
+  bvec2 beyond = bvec2(d.x * move.x > 0.0, d.y * move.y > 0.0);
+  held = vec2(beyond.x ? float(s.x) : g.x, beyond.y ? float(s.y) : g.y);
+  return any(beyond);
+}
+
+// Where the colour of world point q on scan `id`'s surface is looked up. In a moved sample's reach
+// the colour image shows what lies beyond the surface's edge (the background a silhouette stands
+// against: dark seams along every edge seen from another side), so there the lookup is held at the
+// sample's own grid position along the move, and the strip repeats the colour at the outermost
+// samples, as a texture clamped to its edge. Everywhere else q itself.
+vec3 color_point(int id, vec3 q) {
+  vec3 ps;
+  vec2 held;
+  if (!in_reach(id, q, ps, held)) return q;
+  vec3 p = grid_ray(id, held + 0.5) * length(ps);
+  return (u_scans[id].world_from_sensor * vec4(p, 1.0)).xyz;
+}
+
+// The trust in a fragment of scan `id` at q as measured surface, a factor of its a_t: a moved
+// sample's reach is a guess (the true edge lies anywhere within the outermost sample's cell, and
+// at a convex corner the surface turns away: the reach then stands out as a fin in front of the
+// next face), so it gives way to a measured surface of another scan within the range tolerance and
+// shows where there is none (a silhouette against the background).
+#ifndef REACH_TRUST
+#define REACH_TRUST 0.2
+#endif
+const float kReachTrust = REACH_TRUST;
+float reach_trust(int id, vec3 q) {
+  vec3 ps;
+  vec2 held;
+  return in_reach(id, q, ps, held) ? kReachTrust : 1.0;
+}
+
+// Linear-light colour of scan `id` at world point q (eye z-depth t): q (color_point) projected into
+// the scan's colour image (scan_common.glsl).
 vec3 scan_color(int id, vec3 q, float t) {
+  q = color_point(id, q);
   vec3 pc = (u_scans[id].color_from_world * vec4(q, 1.0)).xyz;
   vec2 tc = color_texcoord_camera(id, pc);
   return textureLod(u_color, vec3(tc, float(u_scans[id].info.y)), color_lod(id, -pc.z, t)).rgb;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <set>
 
 #include "render/render_support.h"
 #include "texel/core/error.h"
@@ -190,6 +191,7 @@ TEST(Lists, BestTiesGoToTheLowerScanIndexAsProjectiveAndPasses) {
     return w;
   };
   std::map<Compositor, std::vector<int>> won;
+  std::map<Compositor, ImageU8> images;
   for (Compositor c : {Compositor::Projective, Compositor::Passes, Compositor::Lists}) {
     o.compositor = c;
     const auto r = render_opts(m, v, o);
@@ -202,15 +204,37 @@ TEST(Lists, BestTiesGoToTheLowerScanIndexAsProjectiveAndPasses) {
     EXPECT_TRUE(near_color(r.rgba, 48, 36, colors[0], 4)) << render::to_string(c);
     EXPECT_TRUE(near_color(r.rgba, 61, 36, colors[1], 4)) << render::to_string(c);
     EXPECT_TRUE(near_color(r.rgba, 70, 36, colors[2], 4)) << render::to_string(c);
-    EXPECT_EQ(count[4], 0u) << render::to_string(c);
+    // None of the scans' colours only along a rectangle's edge: there the surface reaches half a
+    // cell beyond its outermost samples (model/boundary.h), whose colour the texture filter blends
+    // with the black beyond the rectangle in its colour image.
+    size_t inner_other = 0;
+    for (int y = 1; y + 1 < v.intrinsics.h; ++y)
+      for (int x = 1; x + 1 < v.intrinsics.w; ++x) {
+        if (w[static_cast<size_t>(y) * v.intrinsics.w + x] != 3) continue;
+        std::set<int> around;
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx)
+            if (const int k = w[static_cast<size_t>(y + dy) * v.intrinsics.w + x + dx]; k != 3) around.insert(k);
+        inner_other += around.size() < 2;
+      }
+    EXPECT_EQ(inner_other, 0u) << render::to_string(c) << ": pixels of none of the colours away from an edge";
     EXPECT_GT(count[1], 100u) << render::to_string(c);
     EXPECT_GT(count[2], 100u) << render::to_string(c);
     won[c] = w;
+    images[c] = r.rgba;
   }
   for (Compositor c : {Compositor::Passes, Compositor::Lists}) {
     size_t differ = 0;
-    for (size_t i = 0; i < won[c].size(); ++i) differ += won[c][i] != won[Compositor::Projective][i];
-    EXPECT_EQ(differ, 0u) << render::to_string(c) << " vs projective: pixels whose winning scan differs";
+    for (size_t i = 0; i < won[c].size(); ++i)
+      differ += won[c][i] != won[Compositor::Projective][i] && won[c][i] != 3 && won[Compositor::Projective][i] != 3;
+    // One pixel of this view has its centre on scan 0's edge (where its boundary vertices moved,
+    // model/boundary.h): the rasterizer's fill rule leaves it out, the walk's edge tolerance
+    // (projective.frag.glsl cross_points) takes it in, and the tie goes to scan 0 there.
+    EXPECT_LE(differ, 1u) << render::to_string(c) << " vs projective: pixels whose winning scan differs";
+    // The edges' colours agree too.
+    const double db = psnr_rgb(images[c], images[Compositor::Projective]);
+    std::printf("%s vs projective: %.1f dB\n", render::to_string(c), db);
+    EXPECT_GE(db, 40.0) << render::to_string(c) << " vs projective";
   }
 }
 
@@ -387,8 +411,14 @@ TEST(Groups, ManyGroupsOfOneSizeRenderAsOne) {
     // group's scan whose coverage begins inside the pixel sends that group's pixel to its
     // supersamples), an approximation that agrees with passes at 40 dB (compositor tests); every
     // other path is the same image.
+    // Passes with one group takes the front from the layers, with three from a front pass: the
+    // same surface, its point rounded differently; the colour held along a moved boundary sample's
+    // reach (scan_textures.glsl color_point) changes across a cell border that runs along the move,
+    // so a pixel centre on one may take either colour.
     if (c.mode == Mode::Blend && c.compositor == Compositor::Projective)
       EXPECT_GE(db, 40.0);
+    else if (c.compositor == Compositor::Passes)
+      EXPECT_GE(db, 60.0) << render::to_string(c.mode) << " passes";
     else
       EXPECT_LE(diff, 1) << render::to_string(c.mode) << " " << render::to_string(c.compositor);
   }

@@ -2,7 +2,7 @@
 add_library(texel_render_test_support STATIC render/scenes.cpp render/render_support.cpp)
 target_link_libraries(texel_render_test_support PUBLIC texel_test_support)
 texel_test(render_gltest render/ranking_gltest.cpp render/golden_gltest.cpp render/compositor_gltest.cpp
-  render/cli_gltest.cpp render/real_capture_gltest.cpp render/lens_gltest.cpp)
+  render/cli_gltest.cpp render/real_capture_gltest.cpp render/lens_gltest.cpp render/silhouette_gltest.cpp)
 target_link_libraries(render_gltest PRIVATE texel_render_test_support)
 target_compile_definitions(render_gltest PRIVATE TEXEL_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/render/golden"
   TEXEL_GOLDEN_FAILURES="${CMAKE_CURRENT_BINARY_DIR}/golden-failures")

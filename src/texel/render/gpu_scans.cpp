@@ -13,6 +13,7 @@
 #include "texel/core/log.h"
 #include "texel/gpu/context.h"
 #include "texel/gpu/limits.h"
+#include "texel/model/boundary.h"
 #include "texel/model/free_space.h"
 #include "texel/model/reliability.h"
 #include "texel/model/tessellate.h"
@@ -94,8 +95,9 @@ std::vector<size_t> sort_by_tile(LodLevel& lv, int grid_w, const ScanBounds& b) 
 // What one scan's upload computes on the CPU, independent of every other scan (so scans are
 // prepared in parallel and uploaded in order).
 struct PreparedScan {
-  std::vector<float> range;    // 0 where no return
-  std::vector<int8_t> normals; // RGBA8 snorm
+  std::vector<float> range;    // 0 where no return, negative where the sample moves (boundary.h)
+  std::vector<int8_t> normals; // RGBA8 snorm; w holds the sample's move code (boundary.h) / 127
+  std::vector<uint16_t> cells0;  // level 0's cells as the shaders read them (upload_scan)
   std::vector<float> rays;     // xyz grids: RGBA32F
   ScanBounds bounds;
   std::vector<LodLevel> lod;   // each level's triangles sorted by tile
@@ -122,6 +124,29 @@ PreparedScan prepare_scan(const TexelImage& s, int levels, const FreeSpace& free
   for (size_t i = 0; i < samples && !p.uncoloured; ++i) p.uncoloured = is_return(s.range[i]) && !coloured[i];
   p.lod = build_lod(s, levels, &free_space);
   TEXEL_CHECK(static_cast<int>(p.lod.size()) == levels, "LOD levels of one group must agree");
+  // Boundary vertices move half a cell outward (boundary.h). The shaders find a moved sample by its
+  // negative range and its move in the normal's w; a level-0 cell with a moved corner (bit 2, in
+  // place of the child a_t, which is 1 at level 0) may hold a neighbour's moved triangles, which
+  // the projective walk then looks for (projective.frag.glsl).
+  const std::vector<uint8_t> moves = s.grid.model == DepthModel::Xyz
+                                         ? std::vector<uint8_t>(samples, kNotMoved)
+                                         : boundary_moves(p.lod[0], s.grid.w, s.grid.h);
+  for (size_t i = 0; i < samples; ++i) {
+    p.normals[4 * i + 3] = static_cast<int8_t>(moves[i]);
+    if (moves[i] != kNotMoved && p.range[i] > 0.0f) p.range[i] = -p.range[i];
+  }
+  const LodLevel& l0 = p.lod[0];
+  p.cells0.resize(l0.cells.size());
+  for (int v = 0; v < l0.h; ++v)
+    for (int u = 0; u < l0.w; ++u) {
+      const size_t k = static_cast<size_t>(v) * l0.w + u;
+      bool moved = false;
+      for (int dv = 0; dv <= 1; ++dv)
+        for (int du = 0; du <= 1; ++du)
+          if (u + du < s.grid.w && v + dv < s.grid.h)
+            moved = moved || moves[static_cast<size_t>(v + dv) * s.grid.w + (u + du)] != kNotMoved;
+      p.cells0[k] = static_cast<uint16_t>((l0.cells[k] & 3u) | (moved ? 4u : 0u));
+    }
   for (LodLevel& lv : p.lod) p.tile_start.push_back(sort_by_tile(lv, s.grid.w, p.bounds));
   return p;
 }
@@ -141,7 +166,8 @@ void upload_scan(ScanGroup& g, GLsizei layer, int index, const PreparedScan& p, 
   for (int L = 0; L < g.levels; ++L) {
     const LodLevel& lv = p.lod[static_cast<size_t>(L)];
     const std::vector<size_t>& start = p.tile_start[static_cast<size_t>(L)];
-    glTextureSubImage3D(g.cells.id(), L, 0, 0, layer, lv.w, lv.h, 1, GL_RED_INTEGER, GL_UNSIGNED_SHORT, lv.cells.data());
+    glTextureSubImage3D(g.cells.id(), L, 0, 0, layer, lv.w, lv.h, 1, GL_RED_INTEGER, GL_UNSIGNED_SHORT,
+                        L == 0 ? p.cells0.data() : lv.cells.data());
     mem.textures += static_cast<size_t>((g.grid_w + pad) >> L) * ((g.grid_h + pad) >> L) * 2;
     ScanTriangles& tri = g.triangles[static_cast<size_t>(layer)][static_cast<size_t>(L)];
     const size_t tiles = (start.size() - 1) / 2, ones = start[tiles];

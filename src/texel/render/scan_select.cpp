@@ -91,15 +91,15 @@ ScanBounds scan_bounds(const TexelImage& s, const std::vector<Vec3f>& normals, i
   b.tile_lo.assign(static_cast<size_t>(b.tiles_x) * b.tiles_y, Vec3d::Constant(std::numeric_limits<double>::infinity()));
   b.tile_hi.assign(b.tile_lo.size(), Vec3d::Constant(-std::numeric_limits<double>::infinity()));
   // A sample on a tile border is a corner of cells on both sides.
-  auto add_to_tiles = [&](int u, int v, const Vec3d& p) {
+  auto add_to_tiles = [&](int u, int v, const Vec3d& p_lo, const Vec3d& p_hi) {
     const int tx = std::min(u / kTileCells, b.tiles_x - 1), ty = std::min(v / kTileCells, b.tiles_y - 1);
     const bool left = u % kTileCells == 0 && tx > 0 && u / kTileCells == tx;
     const bool up = v % kTileCells == 0 && ty > 0 && v / kTileCells == ty;
     for (int dy = up ? -1 : 0; dy <= 0; ++dy)
       for (int dx = left ? -1 : 0; dx <= 0; ++dx) {
         const size_t t = static_cast<size_t>(ty + dy) * b.tiles_x + (tx + dx);
-        b.tile_lo[t] = b.tile_lo[t].cwiseMin(p);
-        b.tile_hi[t] = b.tile_hi[t].cwiseMax(p);
+        b.tile_lo[t] = b.tile_lo[t].cwiseMin(p_lo);
+        b.tile_hi[t] = b.tile_hi[t].cwiseMax(p_hi);
       }
   };
   b.cells_per_sample = double(su) * sv;
@@ -109,10 +109,12 @@ ScanBounds scan_bounds(const TexelImage& s, const std::vector<Vec3f>& normals, i
     for (int u = 0; u < w; ++u) {
       if (!s.valid(u, v)) continue;
       const Vec3d p = (wfs * s.point_sensor(u, v).homogeneous()).head<3>();
-      lo = lo.cwiseMin(p);
-      hi = hi.cwiseMax(p);
-      add_to_tiles(u, v, p);
       const size_t i = s.index(u, v);
+      // A boundary vertex is drawn up to half a cell (diagonally) from its sample (model/boundary.h).
+      const Vec3d reach = Vec3d::Constant(s.grid.model == DepthModel::Xyz ? 0.0 : 0.71 * s.range[i] * s.theta);
+      lo = lo.cwiseMin(p - reach);
+      hi = hi.cwiseMax(p + reach);
+      add_to_tiles(u, v, p - reach, p + reach);
       if (i < normals.size()) normal_sum += rot * normals[i].cast<double>();
       if (u % su == 0 && v % sv == 0) {
         b.samples.push_back(p.cast<float>());
