@@ -7,6 +7,7 @@ struct LayerRank {
   int best_id;
   vec3 best_q;
   float best_t;
+  bool best_reach;
   float sum_w;
   vec3 sum_c;
 };
@@ -15,7 +16,7 @@ struct LayerRank {
 // eye ray is dir (unit; z_per_m: z-depth per metre along it).
 LayerRank rank_layers(ivec2 px, Front front, vec3 dir, float z_per_m, int list_offset, int layer_base, int count) {
   vec3 eye = u_frame.eye.xyz;
-  LayerRank r = LayerRank(0.0, -1, vec3(0.0), 0.0, 0.0, vec3(0.0));
+  LayerRank r = LayerRank(0.0, -1, vec3(0.0), 0.0, false, 0.0, vec3(0.0));
   // composite.glsl's competing_weight in the form that reuses what a layer has: every point on the
   // eye ray sees the eye along -dir, and each layer's range and sigma serve both its compliance and
   // its terms (llvmpipe runs a layer's body for a whole block of supersamples if one needs it).
@@ -33,20 +34,26 @@ LayerRank rank_layers(ivec2 px, Front front, vec3 dir, float z_per_m, int list_o
     uvec2 d = texelFetch(u_layers, ivec3(px, layer_base + k), 0).xy;
     vec4 terms = fragment_terms_at(oct_decode(unpackSnorm2x16(d.x)), v, to_scan, range, sigma);
     if (terms.w <= 0.0) continue;  // back-facing (the layer draw discarded these by its own v)
+    // A negative a_t: a corner of the triangle moved (scan.frag.glsl), q may lie in its reach.
     float a_t = 1.0;
-    if (d.y != kAtOne) a_t = texelFetch(u_triangle_a_t, int(d.y)).r;
-    a_t *= reach_trust(id, q);
+    bool reach = false;
+    if (d.y != kAtOne) {
+      a_t = texelFetch(u_triangle_a_t, int(d.y)).r;
+      if (a_t < 0.0) reach = in_reach(id, q);  // a branch: && on a call is evaluated whole (llvmpipe)
+      a_t = abs(a_t) * (reach ? kReachTrust : 1.0);
+    }
     float w = reliability(terms.x, terms.y, terms.z, a_t, frame_params());
     if (!(w > 0.0)) continue;
 #ifdef BLEND
     r.sum_w += w;
-    r.sum_c += w * scan_color(id, q, t);
+    r.sum_c += w * scan_color_at(id, q, t, reach);
 #else
     if (w > r.best_w) {  // ties keep the earlier scan, as the depth test on w across batches
       r.best_w = w;
       r.best_id = id;
       r.best_q = q;
       r.best_t = t;
+      r.best_reach = reach;
     }
 #endif
   }

@@ -45,9 +45,10 @@ bool cross_points(vec3 ps[3], vec3 eye_s, vec3 dir_s, out vec3 bary, out float s
 // true when it decides the scan's vote (DESIGN.md §4: each scan competes with its nearest
 // front-facing fragment), which is then added to this group's sums (best: kept when it beats the
 // best so far); false when it is back-facing or has no colour (the passes' fragments would not be
-// drawn) and the walk goes on.
+// drawn) and the walk goes on. `moved`: a corner of the triangle moved (drawn_point), so the
+// crossing may lie in its reach.
 bool consider(int id, Front front, vec3 eye, vec3 dir, float z_per_m, ivec2 c[3], vec3 ps[3], float r[3], vec3 bary,
-              float s, int drawn, float child_a_t) {
+              float s, int drawn, float child_a_t, bool moved) {
   vec3 q = eye + s * dir;
   float t_q = s * z_per_m;
   // Beyond tau: so is every crossing after it (before the normal's fetches).
@@ -63,13 +64,15 @@ bool consider(int id, Front front, vec3 eye, vec3 dir, float z_per_m, ivec2 c[3]
   float longest = max(max(distance(ps[0], ps[1]), distance(ps[1], ps[2])), distance(ps[2], ps[0]));
   float rbar = (r[0] + r[1] + r[2]) / 3.0;
   float rho = triangle_rho(longest, rbar, u_scans[id].origin.w * float(1 << drawn), scan_sigma(id, rbar));
-  float a_t = min(triangle_reliability(rho), child_a_t) * reach_trust(id, q);
+  bool reach = false;
+  if (moved) reach = in_reach(id, q);
+  float a_t = min(triangle_reliability(rho), child_a_t) * (reach ? kReachTrust : 1.0);
   float w = compliant_weight(id, q, n, a_t);
   if (!(w > 0.0)) return true;
 #ifdef BEST
   if (!(w > g_best_w)) return true;  // ties keep the lower scan index
 #endif
-  vec3 col = scan_color(id, q, t_q);
+  vec3 col = scan_color_at(id, q, t_q, reach);
   g_best_w = w;
   g_best_c = col;
   g_sum_w += w;
@@ -93,6 +96,19 @@ struct CellCorners {
   bool moved;
 };
 
+// The same for a cell none of whose corners moves (level 0 without the reach bit).
+CellCorners plain_cell_corners(int id, ivec2 base) {
+  CellCorners k;
+  k.uv = ivec2[4](base, base + ivec2(0, 1), base + ivec2(1, 0), base + ivec2(1, 1));
+  k.moved = false;
+  for (int j = 0; j < 4; ++j) {
+    k.r[j] = abs(range_texel(id, k.uv[j]));
+    k.own[j] = sample_ray(id, k.uv[j]) * k.r[j];
+    k.p[j] = k.own[j];
+  }
+  return k;
+}
+
 CellCorners cell_corners(int id, ivec2 base, int step) {
   CellCorners k;
   k.uv = ivec2[4](base, base + ivec2(0, step), base + ivec2(step, 0), base + ivec2(step, step));
@@ -101,22 +117,30 @@ CellCorners cell_corners(int id, ivec2 base, int step) {
     float raw = range_texel(id, k.uv[j]);
     k.r[j] = abs(raw);
     k.own[j] = sample_ray(id, k.uv[j]) * k.r[j];
-    k.p[j] = raw < 0.0 ? drawn_point(id, k.uv[j], raw) : k.own[j];
-    k.moved = k.moved || raw < 0.0;
+    k.p[j] = k.own[j];
+    // Branches, not selects (nor && on a call): llvmpipe evaluates both sides of a select.
+    if (raw < 0.0) {
+      k.p[j] = grid_ray(id, vec2(k.uv[j]) + 0.5 + 0.5 * vec2(sample_move(id, k.uv[j]))) * k.r[j];
+      k.moved = true;
+    }
   }
   return k;
 }
 
-ivec3 triangle_corners(int tri) { return tri == 0 ? ivec3(0, 1, 2) : ivec3(2, 1, 3); }
+// Triangle `tri` of a cell: 0 the corners 0, 1, 2; 1 the corners 2, 1, 3. Picked with constant
+// indices: an array indexed by a variable goes to scratch memory, which made llvmpipe's walk 2x
+// slower.
+#define TRI_A(tri, arr) ((tri) == 0 ? (arr)[0] : (arr)[2])
+#define TRI_B(tri, arr) ((arr)[1])
+#define TRI_C(tri, arr) ((tri) == 0 ? (arr)[2] : (arr)[3])
 
 // Where the eye ray crosses triangle `tri` of cell k, for ray parameters in [s_lo, s_hi] and
 // pinhole sensor depths in [z_lo, z_hi]; with `located`, only a crossing over the grid box
 // [box_lo, box_hi] (cell coordinates: a grid position minus 0.5) counts.
 bool cross_cell(int id, CellCorners k, int tri, vec3 eye_s, vec3 dir_s, float s_lo, float s_hi, float z_lo,
                 float z_hi, bool located, vec2 box_lo, vec2 box_hi, out float s, out vec3 bary) {
-  ivec3 t = triangle_corners(tri);
-  if (!(k.r[t.x] > 0.0 && k.r[t.y] > 0.0 && k.r[t.z] > 0.0)) return false;
-  vec3 ps[3] = vec3[3](k.p[t.x], k.p[t.y], k.p[t.z]);
+  if (!(TRI_A(tri, k.r) > 0.0 && TRI_B(tri, k.r) > 0.0 && TRI_C(tri, k.r) > 0.0)) return false;
+  vec3 ps[3] = vec3[3](TRI_A(tri, k.p), TRI_B(tri, k.p), TRI_C(tri, k.p));
   if (u_scans[id].info.x != kSpherical) {
     float zmin = -max(max(ps[0].z, ps[1].z), ps[2].z), zmax = -min(min(ps[0].z, ps[1].z), ps[2].z);
     if (zmax < z_lo || zmin > z_hi) return false;
@@ -134,11 +158,10 @@ bool cross_cell(int id, CellCorners k, int tri, vec3 eye_s, vec3 dir_s, float s_
 
 bool consider_cell(int id, Front front, vec3 eye, vec3 dir, float z_per_m, CellCorners k, int tri, vec3 bary,
                    float s, int drawn, float child_a_t) {
-  ivec3 t = triangle_corners(tri);
-  ivec2 c[3] = ivec2[3](k.uv[t.x], k.uv[t.y], k.uv[t.z]);
-  vec3 own[3] = vec3[3](k.own[t.x], k.own[t.y], k.own[t.z]);
-  float r[3] = float[3](k.r[t.x], k.r[t.y], k.r[t.z]);
-  return consider(id, front, eye, dir, z_per_m, c, own, r, bary, s, drawn, child_a_t);
+  ivec2 c[3] = ivec2[3](TRI_A(tri, k.uv), TRI_B(tri, k.uv), TRI_C(tri, k.uv));
+  vec3 own[3] = vec3[3](TRI_A(tri, k.own), TRI_B(tri, k.own), TRI_C(tri, k.own));
+  float r[3] = float[3](TRI_A(tri, k.r), TRI_B(tri, k.r), TRI_C(tri, k.r));
+  return consider(id, front, eye, dir, z_per_m, c, own, r, bary, s, drawn, child_a_t, k.moved);
 }
 
 // The level a cell of level 0 is drawn at (the coarsest whole cell at or below `level`) and that
@@ -158,21 +181,25 @@ int drawn_level(int id, ivec2 cell, int level, out uint bits) {
   return -1;
 }
 
-// A cell of level 0 that moved boundary vertices may reach into (a corner of it moves, or it lies
-// just outside the grid): the crossings over it of its own and its eight neighbours' drawn
-// triangles (each at the level it is drawn at), nearest first, until one decides the scan's vote.
-// A crossing counted again over the next cell is harmless: consider() decides the same way.
-bool walk_reached_cell(int id, int level, ivec2 cell, Front front, vec3 eye, vec3 dir, float z_per_m, vec3 eye_s,
-                       vec3 dir_s, float s_lo, float s_hi, float z_lo, float z_hi) {
+// A cell of level 0 that moved boundary vertices may reach over (model/boundary.h reached_cells),
+// or one just outside the grid: the crossings over it, nearest first, until one decides the scan's
+// vote, of its own triangles and those of the neighbours in `mask` (bit (dx + 1) + 3 (dy + 1)), each
+// at the level it is drawn at. Each search keeps the two nearest crossings past the last one
+// considered. A crossing counted again over the next cell is harmless: consider() decides the same.
+bool walk_reached_cell(int id, int level, ivec2 cell, uint mask, Front front, vec3 eye, vec3 dir, float z_per_m,
+                       vec3 eye_s, vec3 dir_s, float s_lo, float s_hi, float z_lo, float z_hi) {
   ivec2 size0 = u_scans[id].info.zw;
   float after = -1.0;
-  for (int round = 0; round < 4; ++round) {
-    float best_s = 3.0e38;
-    vec3 best_bary = vec3(0.0);
-    int best_tri = -1, best_l = 0;
-    ivec2 best_base = ivec2(0);
-    float best_child = 1.0;
+  mask |= 1u << 4;
+  for (int round = 0; round < 3; ++round) {
+    // The nearest two: [0] before [1].
+    float best_s[2] = float[2](3.0e38, 3.0e38);
+    vec3 best_bary[2];
+    int best_tri[2] = int[2](-1, -1), best_l[2] = int[2](0, 0);
+    ivec2 best_base[2];
+    float best_child[2];
     for (int n = 0; n < 9; ++n) {
+      if ((mask & (1u << n)) == 0u) continue;
       ivec2 nc = cell + ivec2(n % 3 - 1, n / 3 - 1);
       if (any(lessThan(nc, ivec2(0))) || any(greaterThan(nc, size0 - 2))) continue;
       uint bits;
@@ -180,7 +207,6 @@ bool walk_reached_cell(int id, int level, ivec2 cell, Front front, vec3 eye, vec
       if (l < 0) continue;
       int step = 1 << l;
       ivec2 base = (nc / step) * step;
-      // A coarse cell met from two neighbours gives the same crossings again: not nearer.
       CellCorners k = cell_corners(id, base, step);
       for (int tri = 0; tri < 2; ++tri) {
         if ((bits & (1u << tri)) == 0u) continue;
@@ -188,19 +214,32 @@ bool walk_reached_cell(int id, int level, ivec2 cell, Front front, vec3 eye, vec
         vec3 bary;
         if (!cross_cell(id, k, tri, eye_s, dir_s, s_lo, s_hi, z_lo, z_hi, true, vec2(cell), vec2(cell + 1), s, bary))
           continue;
-        if (s <= after + 1e-5 * abs(after) || !(s < best_s)) continue;  // considered, or on a shared edge
-        best_s = s;
-        best_bary = bary;
-        best_tri = tri;
-        best_l = l;
-        best_base = base;
-        best_child = l == 0 ? 1.0 : cell_child_a_t(bits);
+        // Considered already, on a shared edge, or met again (a coarse cell from two neighbours).
+        if (s <= after + 1e-5 * abs(after) || abs(s - best_s[0]) <= 1e-5 * s || !(s < best_s[1])) continue;
+        int j = s < best_s[0] ? 0 : 1;
+        if (j == 0) {
+          best_s[1] = best_s[0];
+          best_bary[1] = best_bary[0];
+          best_tri[1] = best_tri[0];
+          best_l[1] = best_l[0];
+          best_base[1] = best_base[0];
+          best_child[1] = best_child[0];
+        }
+        best_s[j] = s;
+        best_bary[j] = bary;
+        best_tri[j] = tri;
+        best_l[j] = l;
+        best_base[j] = base;
+        best_child[j] = l == 0 ? 1.0 : cell_child_a_t(bits);
       }
     }
-    if (best_tri < 0) return false;
-    after = best_s;
-    CellCorners k = cell_corners(id, best_base, 1 << best_l);
-    if (consider_cell(id, front, eye, dir, z_per_m, k, best_tri, best_bary, best_s, best_l, best_child)) return true;
+    for (int j = 0; j < 2; ++j) {
+      if (best_tri[j] < 0) return false;
+      after = best_s[j];
+      CellCorners k = cell_corners(id, best_base[j], 1 << best_l[j]);
+      if (consider_cell(id, front, eye, dir, z_per_m, k, best_tri[j], best_bary[j], best_s[j], best_l[j], best_child[j]))
+        return true;
+    }
   }
   return false;
 }
@@ -265,6 +304,7 @@ void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_l
       bool inside = all(greaterThanEqual(cell, ivec2(0))) && all(lessThanEqual(cell, size0 - 2));
       // Cells just outside the grid are reached by the moved border vertices.
       bool reached = !inside && all(greaterThanEqual(cell, ivec2(-1))) && all(lessThanEqual(cell, size0 - 1));
+      uint mask = 0x1ffu;  // reached: the neighbours whose triangles reach over it (walk_reached_cell)
       // The ray's depth over this fine cell (pinhole).
       float z_lo = 0.0, z_hi = 3.0e38;
       if (!spherical) {
@@ -290,16 +330,22 @@ void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_l
         if (any(lessThan(zc, vec4(0.0)))) {
           reached = true;
           inside = false;
+          mask = cell_triangles(id, cell, 0) >> 3;
         } else {
           float zmin = min(min(zc.x, zc.y), min(zc.z, zc.w)), zmax = max(max(zc.x, zc.y), max(zc.z, zc.w));
           inside = !(zmax < z_lo || zmin > z_hi);
         }
-      } else if (inside && (cell_triangles(id, cell, 0) & 4u) != 0u) {
-        reached = true;
-        inside = false;
+      } else if (inside) {
+        uint bits0 = cell_triangles(id, cell, 0);
+        if ((bits0 & 4u) != 0u) {
+          reached = true;
+          inside = false;
+          mask = bits0 >> 3;
+        }
       }
       if (reached) {
-        if (walk_reached_cell(id, level, cell, front, eye, dir, z_per_m, eye_s, dir_s, s_lo, s_hi, z_lo, z_hi)) return;
+        if (walk_reached_cell(id, level, cell, mask, front, eye, dir, z_per_m, eye_s, dir_s, s_lo, s_hi, z_lo, z_hi))
+          return;
       } else if (inside) {
         uint bits;
         int l = drawn_level(id, cell, level, bits);
@@ -309,7 +355,8 @@ void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_l
           last = key;
           float child_a_t = l == 0 ? 1.0 : cell_child_a_t(bits);
           ivec2 base = key.xy * step;
-          CellCorners k = cell_corners(id, base, step);
+          // No corner of an unreached cell of level 0 moves.
+          CellCorners k = l == 0 ? plain_cell_corners(id, base) : cell_corners(id, base, step);
           // A coarse cell is tested once, at the first fine cell it is met in, for all of its
           // extent (the ray's depths over the fine cell do not bound it); its crossings beyond its
           // extent, where a moved corner takes it, count over the cells they lie on.

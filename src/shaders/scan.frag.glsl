@@ -29,14 +29,17 @@ in Fragment {
 // gl_PrimitiveID counts the triangles of this scan's draw (it restarts with each draw of a
 // multi-draw). A buffer texture rather than an SSBO: storage blocks may be capped small (128 MiB
 // on llvmpipe), texture buffers hold far more texels, so many scans fit.
+// A triangle with a moved corner (render/gpu_scans.cpp) has its a_t stored negated, and only such a
+// triangle's fragments may lie in a reach (scan_textures.glsl in_reach).
 #ifdef A_T_ONE
-float triangle_a_t() { return 1.0; }
+float triangle_a_t_signed() { return 1.0; }
 uint triangle_a_t_index() { return kAtOne; }
 #else
 layout(binding = 9) uniform samplerBuffer u_triangle_a_t;
-float triangle_a_t() { return texelFetch(u_triangle_a_t, f_in.triangle_base + gl_PrimitiveID).r; }
+float triangle_a_t_signed() { return texelFetch(u_triangle_a_t, f_in.triangle_base + gl_PrimitiveID).r; }
 uint triangle_a_t_index() { return uint(f_in.triangle_base + gl_PrimitiveID); }
 #endif
+float triangle_a_t() { return abs(triangle_a_t_signed()); }
 
 #if defined(PASS_LIST)
 // No colour output: the fragment goes into its pixel's list.
@@ -63,7 +66,10 @@ void main() {
 #endif
 #if defined(PASS_LIST)
   // The sort reads no scan textures (fragment_lists.cpp): the reach's trust goes into the a_t kept.
-  list_append(ivec2(gl_FragCoord.xy), t, n, scan_color(id, q, t), triangle_a_t() * reach_trust(id, q), id);
+  float a_t = triangle_a_t_signed();
+  bool reach = false;
+  if (a_t < 0.0) reach = in_reach(id, q);  // a branch: && on a call is evaluated whole (llvmpipe)
+  list_append(ivec2(gl_FragCoord.xy), t, n, scan_color_at(id, q, t, reach), abs(a_t) * (reach ? kReachTrust : 1.0), id);
 #elif defined(PASS_LAYER)
   // Every scan's fragments are shaded here (each layer has its own depth test), so a fragment
   // writes 12 bytes: the depth (t = near / depth) and this; a_t is fetched by the ranking, for

@@ -22,11 +22,13 @@ float range_texel(int id, ivec2 uv) { return texelFetch(u_range, ivec3(uv, u_sca
 
 float sample_range(int id, ivec2 uv) { return abs(range_texel(id, uv)); }
 
-// The move of a sample whose range texel is negative (drawn_point), in half cells.
-ivec2 sample_move(int id, ivec2 uv) {
-  int code = int(round(texelFetch(u_normals, ivec3(uv, u_scans[id].info.y), 0).w * 127.0));
-  return ivec2(code % 3 - 1, code / 3 - 1);
+// The move code of a sample whose range texel is negative (drawn_point; model/boundary.h).
+int sample_move_code(int id, ivec2 uv) {
+  return int(round(texelFetch(u_normals, ivec3(uv, u_scans[id].info.y), 0).w * 127.0));
 }
+// Its move in half cells.
+ivec2 move_of(int code) { return ivec2(code % 9 % 3 - 1, code % 9 / 3 - 1); }
+ivec2 sample_move(int id, ivec2 uv) { return move_of(sample_move_code(id, uv)); }
 
 // Where a scan's drawn surface has grid sample uv, whose range texel is `raw`: its own ray, or for
 // a boundary vertex the ray half a cell outward (the move code in the normal's w, boundary.h), so
@@ -77,11 +79,20 @@ bool in_reach(int id, vec3 q, out vec3 ps, out vec2 held) {
     }
   }
   if (!(raw < 0.0)) return false;
-  vec2 move = vec2(sample_move(id, s));
+  int code = sample_move_code(id, s);
+  vec2 move = vec2(move_of(code));
   vec2 d = g - vec2(s);
   bvec2 beyond = bvec2(d.x * move.x > 0.0, d.y * move.y > 0.0);
+  // A move into one empty cell reaches its quadrant only; a border or its corner along each side.
+  if (code >= 9 && !all(beyond)) return false;
   held = vec2(beyond.x ? float(s.x) : g.x, beyond.y ? float(s.y) : g.y);
   return any(beyond);
+}
+
+bool in_reach(int id, vec3 q) {
+  vec3 ps;
+  vec2 held;
+  return in_reach(id, q, ps, held);
 }
 
 // Where the colour of world point q on scan `id`'s surface is looked up. In a moved sample's reach
@@ -97,26 +108,20 @@ vec3 color_point(int id, vec3 q) {
   return (u_scans[id].world_from_sensor * vec4(p, 1.0)).xyz;
 }
 
-// The trust in a fragment of scan `id` at q as measured surface, a factor of its a_t: a moved
-// sample's reach is a guess (the true edge lies anywhere within the outermost sample's cell, and
-// at a convex corner the surface turns away: the reach then stands out as a fin in front of the
-// next face), so it gives way to a measured surface of another scan within the range tolerance and
-// shows where there is none (a silhouette against the background).
-#ifndef REACH_TRUST
-#define REACH_TRUST 0.2
-#endif
-const float kReachTrust = REACH_TRUST;
-float reach_trust(int id, vec3 q) {
-  vec3 ps;
-  vec2 held;
-  return in_reach(id, q, ps, held) ? kReachTrust : 1.0;
-}
+// The trust in a fragment of scan `id` as measured surface, a factor of its a_t: a moved sample's
+// reach is a guess (the true edge lies anywhere within the outermost sample's cell, and at a convex
+// corner the surface turns away: the reach then stands out as a fin in front of the next face), so
+// it gives way to a measured surface of another scan within the range tolerance and shows where
+// there is none (a silhouette against the background). DESIGN.md §4 "Reach".
+const float kReachTrust = 0.2;
 
-// Linear-light colour of scan `id` at world point q (eye z-depth t): q (color_point) projected into
-// the scan's colour image (scan_common.glsl).
-vec3 scan_color(int id, vec3 q, float t) {
-  q = color_point(id, q);
+// Linear-light colour of scan `id` at world point q (eye z-depth t): q projected into the scan's
+// colour image (scan_common.glsl), held at the sample in a moved sample's reach (color_point).
+// `maybe_reach` false: q is known to lie in none (no corner of its triangle moved).
+vec3 scan_color_at(int id, vec3 q, float t, bool maybe_reach) {
+  if (maybe_reach) q = color_point(id, q);
   vec3 pc = (u_scans[id].color_from_world * vec4(q, 1.0)).xyz;
   vec2 tc = color_texcoord_camera(id, pc);
   return textureLod(u_color, vec3(tc, float(u_scans[id].info.y)), color_lod(id, -pc.z, t)).rgb;
 }
+vec3 scan_color(int id, vec3 q, float t) { return scan_color_at(id, q, t, true); }

@@ -11,6 +11,7 @@
 #include "render/render_support.h"
 #include "texel/core/error.h"
 #include "texel/io/dataset.h"
+#include "texel/model/boundary.h"
 #include "texel/model/lod.h"
 #include "texel/render/gpu_report.h"
 #include "texel/render/gpu_scans.h"
@@ -584,6 +585,8 @@ TEST(Tiles, TrianglesAreSplitByTheirTriangleReliability) {
   read(scans.triangle_a_t_buffer(), a_t);
   read(scans.tile_attribs(), rows);
   const std::vector<LodLevel> lod = build_lod(m.scans[0], g.levels);
+  // A triangle with a moved corner (model/boundary.h) is stored with its a_t negated, among the rest.
+  const std::vector<uint8_t> moves = boundary_moves(lod[0], m.scans[0].grid.w, m.scans[0].grid.h);
   size_t rest_total = 0;
   for (int L = 0; L < g.levels; ++L) {
     std::map<std::array<uint32_t, 3>, float> expected;  // a triangle's sorted corners -> a_t
@@ -608,7 +611,8 @@ TEST(Tiles, TrianglesAreSplitByTheirTriangleReliability) {
           const auto it = expected.find(k);
           ASSERT_NE(it, expected.end()) << "level " << L << ": a triangle build_lod does not draw";
           const float got = part == 0 ? 1.0f : a_t.at(static_cast<size_t>(row[1]) + i / 3);
-          wrong += got != it->second || (part == 1) != (it->second < 1.0f);
+          const bool moved = triangle_moves(moves, k.data());
+          wrong += std::abs(got) != it->second || (got < 0.0f) != moved || (part == 1) != (it->second < 1.0f || moved);
           expected.erase(it);
           ++seen;
           rest += part;

@@ -89,7 +89,9 @@ TEST(Silhouette, BoundarySamplesMoveHalfACellOutward) {
   l0.cells[1] = 0;
   m = boundary_moves(l0, 4, 3);
   EXPECT_EQ(move(1, 1), std::pair(1, -1));
+  EXPECT_TRUE(moves_into_cell(m[1 * 4 + 1]));
   EXPECT_EQ(move(2, 0), std::pair(-1, -1));
+  EXPECT_FALSE(moves_into_cell(m[0 * 4 + 2]));
   EXPECT_EQ(move(2, 1), std::pair(0, 0));
   // Nothing drawn: nothing moves.
   l0.cells.assign(12, 0);

@@ -1,5 +1,8 @@
 #include "texel/model/boundary.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include "texel/core/error.h"
 
 namespace texel {
@@ -25,6 +28,7 @@ std::vector<uint8_t> boundary_moves(const LodLevel& level0, int w, int h) {
       const bool down = drawn(u, v, 0) || drawn(u - 1, v, 1);
       int dx = left == right ? 0 : left ? 1 : -1;
       int dy = up == down ? 0 : up ? 1 : -1;
+      int into_cell = 0;
       // With all four edges in the mesh, a vertex beside a cell whose two triangles both are missing
       // (it is a corner of both: the cell left-below or right-above it) moves into it diagonally:
       // the corner of a hole whose far corner is an object's corner, or a missing sample.
@@ -36,11 +40,47 @@ std::vector<uint8_t> boundary_moves(const LodLevel& level0, int w, int h) {
         if (below_left != above_right) {
           dx = below_left ? -1 : 1;
           dy = below_left ? 1 : -1;
+          into_cell = kIntoCell;
         }
       }
-      moves[size_t(v) * size_t(w) + size_t(u)] = static_cast<uint8_t>((dx + 1) + 3 * (dy + 1));
+      moves[size_t(v) * size_t(w) + size_t(u)] = static_cast<uint8_t>((dx + 1) + 3 * (dy + 1) + into_cell);
     }
   return moves;
+}
+
+std::vector<uint16_t> reached_cells(const std::vector<LodLevel>& lod, const std::vector<uint8_t>& moves, int w, int h) {
+  TEXEL_CHECK(moves.size() == size_t(w) * size_t(h), "reached_cells: one move per sample");
+  std::vector<uint16_t> reached(size_t(w) * size_t(h), 0);
+  for (int v = 0; v + 1 < h; ++v)
+    for (int u = 0; u + 1 < w; ++u) {
+      bool moved = false;
+      for (int k = 0; k < 4; ++k) moved = moved || moves[size_t(v + k / 2) * size_t(w) + size_t(u + k % 2)] != kNotMoved;
+      if (moved) reached[size_t(v) * size_t(w) + size_t(u)] |= 1u << 4;
+    }
+  for (const LodLevel& lv : lod)
+    for (size_t t = 0; 3 * t < lv.indices.size(); ++t) {
+      const uint32_t* c = &lv.indices[3 * t];
+      if (!triangle_moves(moves, c)) continue;
+      // The triangle's own extent (its corners unmoved: a cell of its level) and its moved box, in
+      // cell coordinates (sample (u, v) at (u, v)).
+      int hu0 = w, hv0 = h, hu1 = 0, hv1 = 0;
+      double x0 = 1e30, y0 = 1e30, x1 = -1e30, y1 = -1e30;
+      for (int k = 0; k < 3; ++k) {
+        const int u = static_cast<int>(c[k] % uint32_t(w)), v = static_cast<int>(c[k] / uint32_t(w));
+        hu0 = std::min(hu0, u), hv0 = std::min(hv0, v), hu1 = std::max(hu1, u), hv1 = std::max(hv1, v);
+        const double x = u + 0.5 * moved_dx(moves[c[k]]), y = v + 0.5 * moved_dy(moves[c[k]]);
+        x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x), y1 = std::max(y1, y);
+      }
+      for (int cv = std::max(0, int(std::floor(y0))); cv <= std::min(h - 2, int(std::ceil(y1)) - 1); ++cv)
+        for (int cu = std::max(0, int(std::floor(x0))); cu <= std::min(w - 2, int(std::ceil(x1)) - 1); ++cu) {
+          // The nearest cell of the triangle's own extent: a neighbour (a reach is half a cell).
+          const int du = std::clamp(cu, hu0, std::max(hu0, hu1 - 1)) - cu, dv = std::clamp(cv, hv0, std::max(hv0, hv1 - 1)) - cv;
+          if (du == 0 && dv == 0) continue;
+          TEXEL_CHECK(std::abs(du) <= 1 && std::abs(dv) <= 1, "reached_cells: a reach of more than one cell");
+          reached[size_t(cv) * size_t(w) + size_t(cu)] |= uint16_t(1u << ((du + 1) + 3 * (dv + 1)));
+        }
+    }
+  return reached;
 }
 
 }  // namespace texel

@@ -13,10 +13,14 @@ namespace texel {
 
 // A sample's outward move in half cells, dx, dy in {-1, 0, 1} (v grows down the grid), packed as
 // (dx + 1) + 3 (dy + 1); kNotMoved for an interior sample, one without a drawn triangle, or an xyz
-// grid's (whose rays are not a function of the grid position).
+// grid's (whose rays are not a function of the grid position). A diagonal move into one empty cell
+// (a vertex whose four edges are all drawn) adds kIntoCell: its reach is that cell's quadrant only,
+// where a border's corner reaches along both of its sides too.
 constexpr uint8_t kNotMoved = 4;
-inline int moved_dx(uint8_t code) { return code % 3 - 1; }
-inline int moved_dy(uint8_t code) { return code / 3 - 1; }
+constexpr uint8_t kIntoCell = 9;
+inline int moved_dx(uint8_t code) { return code % kIntoCell % 3 - 1; }
+inline int moved_dy(uint8_t code) { return code % kIntoCell / 3 - 1; }
+inline bool moves_into_cell(uint8_t code) { return code >= kIntoCell; }
 
 // Per sample of a w x h grid (v w + u), from level 0's drawn triangles (LodLevel::cells): a sample
 // moves left when its grid edge to the left neighbour is in no drawn triangle and its edge to the
@@ -25,5 +29,17 @@ inline int moved_dy(uint8_t code) { return code / 3 - 1; }
 // split leaves a notch at a corner of a hole, the vertices beside it move into it, and a vertex
 // with all four edges moves diagonally into an empty cell it is a corner of both triangles of.
 std::vector<uint8_t> boundary_moves(const LodLevel& level0, int w, int h);
+
+// Whether any corner of a triangle (three grid sample indices) moves.
+inline bool triangle_moves(const std::vector<uint8_t>& moves, const uint32_t* corners) {
+  return moves[corners[0]] != kNotMoved || moves[corners[1]] != kNotMoved || moves[corners[2]] != kNotMoved;
+}
+
+// Per level-0 cell (v w + u, as LodLevel::cells): bit n (n = (dx + 1) + 3 (dy + 1), n != 4) when
+// a triangle drawn at any level from the neighbour cell (u + dx, v + dy), or from the coarse cell
+// holding it, reaches over this cell through a moved corner (its corners' moved positions' box
+// overlaps the cell), and bit 4 when a corner of the cell itself moves. What the projective walk
+// searches where moved vertices reach (projective.frag.glsl walk_reached_cell).
+std::vector<uint16_t> reached_cells(const std::vector<LodLevel>& lod, const std::vector<uint8_t>& moves, int w, int h);
 
 }  // namespace texel

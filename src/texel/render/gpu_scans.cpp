@@ -74,7 +74,7 @@ std::vector<size_t> sort_by_tile(LodLevel& lv, int grid_w, const ScanBounds& b) 
     const uint32_t u1 = std::max({v[0] % w, v[1] % w, v[2] % w}), v1 = std::max({v[0] / w, v[1] / w, v[2] / w});
     TEXEL_CHECK(u1 <= (u0 / kTileCells + 1) * kTileCells && v1 <= (v0 / kTileCells + 1) * kTileCells,
                 "a triangle spans more than one tile");
-    const size_t part = lv.a_t[t] < 1.0f ? 1 : 0;
+    const size_t part = lv.a_t[t] < 1.0f ? 1 : 0;  // negative: a corner moves (prepare_scan)
     slot[t] = part * tiles + static_cast<size_t>(tile_of(b, static_cast<int>(u0), static_cast<int>(v0)));
     ++start[slot[t] + 1];
   }
@@ -125,9 +125,12 @@ PreparedScan prepare_scan(const TexelImage& s, int levels, const FreeSpace& free
   p.lod = build_lod(s, levels, &free_space);
   TEXEL_CHECK(static_cast<int>(p.lod.size()) == levels, "LOD levels of one group must agree");
   // Boundary vertices move half a cell outward (boundary.h). The shaders find a moved sample by its
-  // negative range and its move in the normal's w; a level-0 cell with a moved corner (bit 2, in
-  // place of the child a_t, which is 1 at level 0) may hold a neighbour's moved triangles, which
-  // the projective walk then looks for (projective.frag.glsl).
+  // negative range and its move in the normal's w. A triangle with a moved corner stores its a_t
+  // negated and so is drawn with the shader variant that reads a_t (sort_by_tile): the passes that
+  // rank a fragment ask whether it lies in a reach only there. Level 0's cells hold, in place of the
+  // child a_t (1 at level 0), which neighbours' triangles reach over them (bits 3..11, bit 7 the
+  // cell's own moved corner; reached_cells) and bit 2 when any does: the projective walk searches
+  // those (projective.frag.glsl).
   const std::vector<uint8_t> moves = s.grid.model == DepthModel::Xyz
                                          ? std::vector<uint8_t>(samples, kNotMoved)
                                          : boundary_moves(p.lod[0], s.grid.w, s.grid.h);
@@ -135,18 +138,19 @@ PreparedScan prepare_scan(const TexelImage& s, int levels, const FreeSpace& free
     p.normals[4 * i + 3] = static_cast<int8_t>(moves[i]);
     if (moves[i] != kNotMoved && p.range[i] > 0.0f) p.range[i] = -p.range[i];
   }
+  for (LodLevel& lv : p.lod)
+    for (size_t t = 0; t < lv.a_t.size(); ++t)
+      if (triangle_moves(moves, &lv.indices[3 * t])) lv.a_t[t] = -lv.a_t[t];
+  const std::vector<uint16_t> reached = reached_cells(p.lod, moves, s.grid.w, s.grid.h);
+  if (spdlog::should_log(spdlog::level::debug)) {
+    const size_t moved = samples - static_cast<size_t>(std::count(moves.begin(), moves.end(), kNotMoved));
+    const size_t cells = static_cast<size_t>(std::count_if(reached.begin(), reached.end(), [](uint16_t r) { return r != 0; }));
+    spdlog::debug("{}: {} boundary samples move, {} cells are reached", s.name, moved, cells);
+  }
   const LodLevel& l0 = p.lod[0];
   p.cells0.resize(l0.cells.size());
-  for (int v = 0; v < l0.h; ++v)
-    for (int u = 0; u < l0.w; ++u) {
-      const size_t k = static_cast<size_t>(v) * l0.w + u;
-      bool moved = false;
-      for (int dv = 0; dv <= 1; ++dv)
-        for (int du = 0; du <= 1; ++du)
-          if (u + du < s.grid.w && v + dv < s.grid.h)
-            moved = moved || moves[static_cast<size_t>(v + dv) * s.grid.w + (u + du)] != kNotMoved;
-      p.cells0[k] = static_cast<uint16_t>((l0.cells[k] & 3u) | (moved ? 4u : 0u));
-    }
+  for (size_t k = 0; k < l0.cells.size(); ++k)
+    p.cells0[k] = static_cast<uint16_t>((l0.cells[k] & 3u) | (reached[k] != 0 ? 4u : 0u) | (reached[k] << 3));
   for (LodLevel& lv : p.lod) p.tile_start.push_back(sort_by_tile(lv, s.grid.w, p.bounds));
   return p;
 }
