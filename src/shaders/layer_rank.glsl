@@ -5,9 +5,8 @@
 struct LayerRank {
   float best_w;
   int best_id;
-  vec3 best_q;
+  vec3 best_q;  // the winner's colour point (reach_color_point)
   float best_t;
-  bool best_reach;
   float sum_w;
   vec3 sum_c;
 };
@@ -16,7 +15,7 @@ struct LayerRank {
 // eye ray is dir (unit; z_per_m: z-depth per metre along it).
 LayerRank rank_layers(ivec2 px, Front front, vec3 dir, float z_per_m, int list_offset, int layer_base, int count) {
   vec3 eye = u_frame.eye.xyz;
-  LayerRank r = LayerRank(0.0, -1, vec3(0.0), 0.0, false, 0.0, vec3(0.0));
+  LayerRank r = LayerRank(0.0, -1, vec3(0.0), 0.0, 0.0, vec3(0.0));
   // composite.glsl's competing_weight in the form that reuses what a layer has: every point on the
   // eye ray sees the eye along -dir, and each layer's range and sigma serve both its compliance and
   // its terms (llvmpipe runs a layer's body for a whole block of supersamples if one needs it).
@@ -37,23 +36,23 @@ LayerRank rank_layers(ivec2 px, Front front, vec3 dir, float z_per_m, int list_o
     // A negative a_t: a corner of the triangle moved (scan.frag.glsl), q may lie in its reach.
     float a_t = 1.0;
     bool reach = false;
+    vec3 color_q = q;
     if (d.y != kAtOne) {
       a_t = texelFetch(u_triangle_a_t, int(d.y)).r;
-      if (a_t < 0.0) reach = in_reach(id, q);  // a branch: && on a call is evaluated whole (llvmpipe)
+      if (a_t < 0.0) reach = reach_color_point(id, q, color_q);  // a branch: && on a call is evaluated whole (llvmpipe)
       a_t = abs(a_t) * (reach ? kReachTrust : 1.0);
     }
     float w = reliability(terms.x, terms.y, terms.z, a_t, frame_params());
     if (!(w > 0.0)) continue;
 #ifdef BLEND
     r.sum_w += w;
-    r.sum_c += w * scan_color_at(id, q, t, reach);
+    r.sum_c += w * scan_color_at(id, color_q, t, false);
 #else
     if (w > r.best_w) {  // ties keep the earlier scan, as the depth test on w across batches
       r.best_w = w;
       r.best_id = id;
-      r.best_q = q;
+      r.best_q = color_q;  // where its colour is looked up (q itself outside a reach)
       r.best_t = t;
-      r.best_reach = reach;
     }
 #endif
   }

@@ -29,7 +29,7 @@ void main() {
 #ifdef BLEND
   vec3 c = r.sum_w >= 1e-6 ? r.sum_c / r.sum_w : scan_color(id, p, t);
 #else
-  vec3 c = r.best_id >= 0 ? scan_color_at(r.best_id, r.best_q, r.best_t, r.best_reach) : scan_color(id, p, t);
+  vec3 c = r.best_id >= 0 ? scan_color_at(r.best_id, r.best_q, r.best_t, false) : scan_color(id, p, t);
 #endif
   f_g0 = vec4(p, t);
   f_color = vec4(c, 1.0);

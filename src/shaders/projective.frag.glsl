@@ -64,15 +64,17 @@ bool consider(int id, Front front, vec3 eye, vec3 dir, float z_per_m, ivec2 c[3]
   float longest = max(max(distance(ps[0], ps[1]), distance(ps[1], ps[2])), distance(ps[2], ps[0]));
   float rbar = (r[0] + r[1] + r[2]) / 3.0;
   float rho = triangle_rho(longest, rbar, u_scans[id].origin.w * float(1 << drawn), scan_sigma(id, rbar));
+  // In a reach: its trust, and the colour held at the sample (scan_textures.glsl), found once.
   bool reach = false;
-  if (moved) reach = in_reach(id, q);
+  vec3 color_q = q;
+  if (moved) reach = reach_color_point(id, q, color_q);
   float a_t = min(triangle_reliability(rho), child_a_t) * (reach ? kReachTrust : 1.0);
   float w = compliant_weight(id, q, n, a_t);
   if (!(w > 0.0)) return true;
 #ifdef BEST
   if (!(w > g_best_w)) return true;  // ties keep the lower scan index
 #endif
-  vec3 col = scan_color_at(id, q, t_q, reach);
+  vec3 col = scan_color_at(id, color_q, t_q, false);
   g_best_w = w;
   g_best_c = col;
   g_sum_w += w;
@@ -181,67 +183,54 @@ int drawn_level(int id, ivec2 cell, int level, out uint bits) {
   return -1;
 }
 
-// A cell of level 0 that moved boundary vertices may reach over (model/boundary.h reached_cells),
-// or one just outside the grid: the crossings over it, nearest first, until one decides the scan's
-// vote, of its own triangles and those of the neighbours in `mask` (bit (dx + 1) + 3 (dy + 1)), each
-// at the level it is drawn at. Each search keeps the two nearest crossings past the last one
-// considered. A crossing counted again over the next cell is harmless: consider() decides the same.
-bool walk_reached_cell(int id, int level, ivec2 cell, uint mask, Front front, vec3 eye, vec3 dir, float z_per_m,
-                       vec3 eye_s, vec3 dir_s, float s_lo, float s_hi, float z_lo, float z_hi) {
+// The nearest crossing after ray parameter `after` of the eye ray with a drawn triangle over a cell
+// of level 0 that moved boundary vertices may reach over (model/boundary.h reached_cells), or one
+// just outside the grid: among its own triangles and those of the neighbours in `mask` (bit
+// (dx + 1) + 3 (dy + 1)), each at the level it is drawn at, only crossings over the cell itself.
+struct Crossing {
+  float s;        // < 0: none
+  vec3 bary;
+  int tri;
+  int level;      // the level its triangle is drawn at
+  float child_a_t;
+  CellCorners k;  // its cell's corners
+};
+
+Crossing nearest_reached(int id, int level, ivec2 cell, uint mask, vec3 eye_s, vec3 dir_s, float s_lo, float s_hi,
+                         float z_lo, float z_hi, float after) {
   ivec2 size0 = u_scans[id].info.zw;
-  float after = -1.0;
+  Crossing c;
+  c.s = -1.0;
+  float best = 3.0e38;
   mask |= 1u << 4;
-  for (int round = 0; round < 3; ++round) {
-    // The nearest two: [0] before [1].
-    float best_s[2] = float[2](3.0e38, 3.0e38);
-    vec3 best_bary[2];
-    int best_tri[2] = int[2](-1, -1), best_l[2] = int[2](0, 0);
-    ivec2 best_base[2];
-    float best_child[2];
-    for (int n = 0; n < 9; ++n) {
-      if ((mask & (1u << n)) == 0u) continue;
-      ivec2 nc = cell + ivec2(n % 3 - 1, n / 3 - 1);
-      if (any(lessThan(nc, ivec2(0))) || any(greaterThan(nc, size0 - 2))) continue;
-      uint bits;
-      int l = drawn_level(id, nc, level, bits);
-      if (l < 0) continue;
-      int step = 1 << l;
-      ivec2 base = (nc / step) * step;
-      CellCorners k = cell_corners(id, base, step);
-      for (int tri = 0; tri < 2; ++tri) {
-        if ((bits & (1u << tri)) == 0u) continue;
-        float s;
-        vec3 bary;
-        if (!cross_cell(id, k, tri, eye_s, dir_s, s_lo, s_hi, z_lo, z_hi, true, vec2(cell), vec2(cell + 1), s, bary))
-          continue;
-        // Considered already, on a shared edge, or met again (a coarse cell from two neighbours).
-        if (s <= after + 1e-5 * abs(after) || abs(s - best_s[0]) <= 1e-5 * s || !(s < best_s[1])) continue;
-        int j = s < best_s[0] ? 0 : 1;
-        if (j == 0) {
-          best_s[1] = best_s[0];
-          best_bary[1] = best_bary[0];
-          best_tri[1] = best_tri[0];
-          best_l[1] = best_l[0];
-          best_base[1] = best_base[0];
-          best_child[1] = best_child[0];
-        }
-        best_s[j] = s;
-        best_bary[j] = bary;
-        best_tri[j] = tri;
-        best_l[j] = l;
-        best_base[j] = base;
-        best_child[j] = l == 0 ? 1.0 : cell_child_a_t(bits);
-      }
-    }
-    for (int j = 0; j < 2; ++j) {
-      if (best_tri[j] < 0) return false;
-      after = best_s[j];
-      CellCorners k = cell_corners(id, best_base[j], 1 << best_l[j]);
-      if (consider_cell(id, front, eye, dir, z_per_m, k, best_tri[j], best_bary[j], best_s[j], best_l[j], best_child[j]))
-        return true;
+  for (int n = 0; n < 9; ++n) {
+    if ((mask & (1u << n)) == 0u) continue;
+    ivec2 nc = cell + ivec2(n % 3 - 1, n / 3 - 1);
+    if (any(lessThan(nc, ivec2(0))) || any(greaterThan(nc, size0 - 2))) continue;
+    uint bits;
+    int l = drawn_level(id, nc, level, bits);
+    if (l < 0) continue;
+    int step = 1 << l;
+    CellCorners k = cell_corners(id, (nc / step) * step, step);
+    for (int tri = 0; tri < 2; ++tri) {
+      if ((bits & (1u << tri)) == 0u) continue;
+      float s;
+      vec3 bary;
+      if (!cross_cell(id, k, tri, eye_s, dir_s, s_lo, s_hi, z_lo, z_hi, true, vec2(cell), vec2(cell + 1), s, bary))
+        continue;
+      // Considered already, or on a shared edge; a coarse cell met from two neighbours gives the
+      // same crossing again, not nearer.
+      if (s <= after + 1e-5 * abs(after) || !(s < best)) continue;
+      best = s;
+      c.s = s;
+      c.bary = bary;
+      c.tri = tri;
+      c.level = l;
+      c.child_a_t = l == 0 ? 1.0 : cell_child_a_t(bits);
+      c.k = k;
     }
   }
-  return false;
+  return c;
 }
 
 // The crossings of the eye ray with scan `id`'s drawn triangles for ray parameters in [s_lo,
@@ -256,7 +245,7 @@ bool walk_reached_cell(int id, int level, ivec2 cell, uint mask, Front front, ve
 // grids a triangle whose corners' depths all miss the ray's depths over the cell is not intersected
 // (a triangle's depths lie between its corners'). Where boundary vertices move outward (model/
 // boundary.h), triangles reach over neighbouring cells: such a cell is searched with its
-// neighbours (walk_reached_cell), and every cell counts only the crossings over itself.
+// neighbours (nearest_reached), and every cell counts only the crossings over itself.
 const int kMaxCells = 96;  // per scan and (sub)pixel; a longer window is cut
 
 void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_lo, float s_hi) {
@@ -279,7 +268,8 @@ void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_l
   ivec2 size0 = u_scans[id].info.zw;
   int pieces = spherical ? 4 : 1;
   ivec3 last = ivec3(-1);
-  float last_s = -1.0;
+  float last_s = -1.0;  // the last crossing considered
+  bool stay = false;    // the step considered a crossing in this cell: search it again
   int visited = 0;
   ivec2 zc_cell = ivec2(-1000000);
   vec4 zc = vec4(0.0);
@@ -304,7 +294,7 @@ void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_l
       bool inside = all(greaterThanEqual(cell, ivec2(0))) && all(lessThanEqual(cell, size0 - 2));
       // Cells just outside the grid are reached by the moved border vertices.
       bool reached = !inside && all(greaterThanEqual(cell, ivec2(-1))) && all(lessThanEqual(cell, size0 - 1));
-      uint mask = 0x1ffu;  // reached: the neighbours whose triangles reach over it (walk_reached_cell)
+      uint mask = 0x1ffu;  // reached: the neighbours whose triangles reach over it (nearest_reached)
       // The ray's depth over this fine cell (pinhole).
       float z_lo = 0.0, z_hi = 3.0e38;
       if (!spherical) {
@@ -320,7 +310,9 @@ void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_l
         // Corner depths (u, v), (u, v + 1), (u + 1, v), (u + 1, v + 1); the two shared with the
         // previous cell are kept.
         ivec2 moved = cell - zc_cell;
-        if (moved == ivec2(1, 0)) zc = vec4(zc.zw, corner_z(id, cell + ivec2(1, 0)), corner_z(id, cell + ivec2(1, 1)));
+        if (moved == ivec2(0, 0)) {
+          // The same cell again (stay): its depths are kept.
+        } else if (moved == ivec2(1, 0)) zc = vec4(zc.zw, corner_z(id, cell + ivec2(1, 0)), corner_z(id, cell + ivec2(1, 1)));
         else if (moved == ivec2(-1, 0)) zc = vec4(corner_z(id, cell), corner_z(id, cell + ivec2(0, 1)), zc.xy);
         else if (moved == ivec2(0, 1)) zc = vec4(zc.y, corner_z(id, cell + ivec2(0, 1)), zc.w, corner_z(id, cell + ivec2(1, 1)));
         else if (moved == ivec2(0, -1)) zc = vec4(corner_z(id, cell), zc.x, corner_z(id, cell + ivec2(1, 0)), zc.z);
@@ -343,45 +335,50 @@ void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_l
           mask = bits0 >> 3;
         }
       }
+      // The nearest crossing over this cell after the last one considered: one consider() call
+      // per step (its code inlined once: on llvmpipe the walk's speed follows its code's size),
+      // and the walk stays in the cell until none is left.
+      Crossing c;
+      c.s = -1.0;
       if (reached) {
-        if (walk_reached_cell(id, level, cell, mask, front, eye, dir, z_per_m, eye_s, dir_s, s_lo, s_hi, z_lo, z_hi))
-          return;
+        c = nearest_reached(id, level, cell, mask, eye_s, dir_s, s_lo, s_hi, z_lo, z_hi, last_s);
       } else if (inside) {
         uint bits;
         int l = drawn_level(id, cell, level, bits);
         int step = 1 << max(l, 0);
         ivec3 key = ivec3(cell / step, l);
-        if (l >= 0 && key != last) {
+        // A coarse cell is searched at the first fine cell it is met in, for all of its extent
+        // (the ray's depths over the fine cell do not bound it); its crossings beyond its extent,
+        // where a moved corner takes it, count over the cells they lie on.
+        if (l >= 0 && (key != last || stay)) {
           last = key;
-          float child_a_t = l == 0 ? 1.0 : cell_child_a_t(bits);
           ivec2 base = key.xy * step;
           // No corner of an unreached cell of level 0 moves.
           CellCorners k = l == 0 ? plain_cell_corners(id, base) : cell_corners(id, base, step);
-          // A coarse cell is tested once, at the first fine cell it is met in, for all of its
-          // extent (the ray's depths over the fine cell do not bound it); its crossings beyond its
-          // extent, where a moved corner takes it, count over the cells they lie on.
           float zl = l == 0 ? z_lo : 0.0, zh = l == 0 ? z_hi : 3.0e38;
-          float cs[2] = float[2](-1.0, -1.0);
-          vec3 cb[2];
+          float best = 3.0e38;
           for (int tri = 0; tri < 2; ++tri) {
             if ((bits & (1u << tri)) == 0u) continue;
             float s;
             vec3 bary;
             if (!cross_cell(id, k, tri, eye_s, dir_s, s_lo, s_hi, zl, zh, k.moved, vec2(base), vec2(base + step), s, bary))
               continue;
-            cs[tri] = s;
-            cb[tri] = bary;
+            if (s <= last_s + 1e-5 * abs(last_s) || !(s < best)) continue;  // considered, or on a shared edge
+            best = s;
+            c.s = s;
+            c.bary = bary;
+            c.tri = tri;
           }
-          int first = cs[1] >= 0.0 && (cs[0] < 0.0 || cs[1] < cs[0]) ? 1 : 0;
-          for (int j = 0; j < 2; ++j) {
-            int tri = j == 0 ? first : 1 - first;
-            float s = cs[tri];
-            if (s < 0.0) continue;
-            if (abs(s - last_s) <= 1e-5 * s) continue;  // the same crossing, on a shared edge
-            last_s = s;
-            if (consider_cell(id, front, eye, dir, z_per_m, k, tri, cb[tri], s, l, child_a_t)) return;
-          }
+          c.level = l;
+          c.child_a_t = l == 0 ? 1.0 : cell_child_a_t(bits);
+          c.k = k;
         }
+      }
+      stay = c.s >= 0.0;
+      if (stay) {
+        last_s = c.s;
+        if (consider_cell(id, front, eye, dir, z_per_m, c.k, c.tri, c.bary, c.s, c.level, c.child_a_t)) return;
+        continue;  // the same cell again, after this crossing
       }
       if (cell == end) break;
       if (t_max.x < t_max.y) {

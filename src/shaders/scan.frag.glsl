@@ -68,8 +68,9 @@ void main() {
   // The sort reads no scan textures (fragment_lists.cpp): the reach's trust goes into the a_t kept.
   float a_t = triangle_a_t_signed();
   bool reach = false;
-  if (a_t < 0.0) reach = in_reach(id, q);  // a branch: && on a call is evaluated whole (llvmpipe)
-  list_append(ivec2(gl_FragCoord.xy), t, n, scan_color_at(id, q, t, reach), abs(a_t) * (reach ? kReachTrust : 1.0), id);
+  vec3 color_q = q;
+  if (a_t < 0.0) reach = reach_color_point(id, q, color_q);  // a branch: && on a call is evaluated whole (llvmpipe)
+  list_append(ivec2(gl_FragCoord.xy), t, n, scan_color_at(id, color_q, t, false), abs(a_t) * (reach ? kReachTrust : 1.0), id);
 #elif defined(PASS_LAYER)
   // Every scan's fragments are shaded here (each layer has its own depth test), so a fragment
   // writes 12 bytes: the depth (t = near / depth) and this; a_t is fetched by the ranking, for

@@ -100,12 +100,19 @@ bool in_reach(int id, vec3 q) {
 // against: dark seams along every edge seen from another side), so there the lookup is held at the
 // sample's own grid position along the move, and the strip repeats the colour at the outermost
 // samples, as a texture clamped to its edge. Everywhere else q itself.
-vec3 color_point(int id, vec3 q) {
+// Whether q lies in a reach (in_reach), and where its colour is looked up (color_point) in one.
+bool reach_color_point(int id, vec3 q, out vec3 color_q) {
   vec3 ps;
   vec2 held;
-  if (!in_reach(id, q, ps, held)) return q;
-  vec3 p = grid_ray(id, held + 0.5) * length(ps);
-  return (u_scans[id].world_from_sensor * vec4(p, 1.0)).xyz;
+  color_q = q;
+  if (!in_reach(id, q, ps, held)) return false;
+  color_q = (u_scans[id].world_from_sensor * vec4(grid_ray(id, held + 0.5) * length(ps), 1.0)).xyz;
+  return true;
+}
+vec3 color_point(int id, vec3 q) {
+  vec3 color_q;
+  reach_color_point(id, q, color_q);
+  return color_q;
 }
 
 // The trust in a fragment of scan `id` as measured surface, a factor of its a_t: a moved sample's
