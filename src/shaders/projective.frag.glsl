@@ -196,12 +196,31 @@ struct Crossing {
   CellCorners k;  // its cell's corners
 };
 
+// c, or the nearest crossing past `after` of the eye ray with cell k's drawn triangles (`bits`,
+// drawn at level l) when nearer; with `located`, only crossings over [box_lo, box_hi] (cross_cell).
+// A crossing at `after` (within rounding) was considered already, or lies on a shared edge.
+void nearer_crossing(int id, CellCorners k, uint bits, int l, vec3 eye_s, vec3 dir_s, float s_lo, float s_hi,
+                     float z_lo, float z_hi, bool located, vec2 box_lo, vec2 box_hi, float after, inout Crossing c) {
+  for (int tri = 0; tri < 2; ++tri) {
+    if ((bits & (1u << tri)) == 0u) continue;
+    float s;
+    vec3 bary;
+    if (!cross_cell(id, k, tri, eye_s, dir_s, s_lo, s_hi, z_lo, z_hi, located, box_lo, box_hi, s, bary)) continue;
+    if (s <= after + 1e-5 * abs(after) || !(c.s < 0.0 || s < c.s)) continue;
+    c.s = s;
+    c.bary = bary;
+    c.tri = tri;
+    c.level = l;
+    c.child_a_t = l == 0 ? 1.0 : cell_child_a_t(bits);
+    c.k = k;
+  }
+}
+
 Crossing nearest_reached(int id, int level, ivec2 cell, uint mask, vec3 eye_s, vec3 dir_s, float s_lo, float s_hi,
                          float z_lo, float z_hi, float after) {
   ivec2 size0 = u_scans[id].info.zw;
   Crossing c;
   c.s = -1.0;
-  float best = 3.0e38;
   mask |= 1u << 4;
   for (int n = 0; n < 9; ++n) {
     if ((mask & (1u << n)) == 0u) continue;
@@ -211,24 +230,9 @@ Crossing nearest_reached(int id, int level, ivec2 cell, uint mask, vec3 eye_s, v
     int l = drawn_level(id, nc, level, bits);
     if (l < 0) continue;
     int step = 1 << l;
+    // A coarse cell met from two neighbours gives the same crossing again, not nearer.
     CellCorners k = cell_corners(id, (nc / step) * step, step);
-    for (int tri = 0; tri < 2; ++tri) {
-      if ((bits & (1u << tri)) == 0u) continue;
-      float s;
-      vec3 bary;
-      if (!cross_cell(id, k, tri, eye_s, dir_s, s_lo, s_hi, z_lo, z_hi, true, vec2(cell), vec2(cell + 1), s, bary))
-        continue;
-      // Considered already, or on a shared edge; a coarse cell met from two neighbours gives the
-      // same crossing again, not nearer.
-      if (s <= after + 1e-5 * abs(after) || !(s < best)) continue;
-      best = s;
-      c.s = s;
-      c.bary = bary;
-      c.tri = tri;
-      c.level = l;
-      c.child_a_t = l == 0 ? 1.0 : cell_child_a_t(bits);
-      c.k = k;
-    }
+    nearer_crossing(id, k, bits, l, eye_s, dir_s, s_lo, s_hi, z_lo, z_hi, true, vec2(cell), vec2(cell + 1), after, c);
   }
   return c;
 }
@@ -356,22 +360,7 @@ void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_l
           // No corner of an unreached cell of level 0 moves.
           CellCorners k = l == 0 ? plain_cell_corners(id, base) : cell_corners(id, base, step);
           float zl = l == 0 ? z_lo : 0.0, zh = l == 0 ? z_hi : 3.0e38;
-          float best = 3.0e38;
-          for (int tri = 0; tri < 2; ++tri) {
-            if ((bits & (1u << tri)) == 0u) continue;
-            float s;
-            vec3 bary;
-            if (!cross_cell(id, k, tri, eye_s, dir_s, s_lo, s_hi, zl, zh, k.moved, vec2(base), vec2(base + step), s, bary))
-              continue;
-            if (s <= last_s + 1e-5 * abs(last_s) || !(s < best)) continue;  // considered, or on a shared edge
-            best = s;
-            c.s = s;
-            c.bary = bary;
-            c.tri = tri;
-          }
-          c.level = l;
-          c.child_a_t = l == 0 ? 1.0 : cell_child_a_t(bits);
-          c.k = k;
+          nearer_crossing(id, k, bits, l, eye_s, dir_s, s_lo, s_hi, zl, zh, k.moved, vec2(base), vec2(base + step), last_s, c);
         }
       }
       stay = c.s >= 0.0;
