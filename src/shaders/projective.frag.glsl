@@ -163,7 +163,9 @@ bool consider_cell(int id, Front front, vec3 eye, vec3 dir, float z_per_m, CellC
   ivec2 c[3] = ivec2[3](TRI_A(tri, k.uv), TRI_B(tri, k.uv), TRI_C(tri, k.uv));
   vec3 own[3] = vec3[3](TRI_A(tri, k.own), TRI_B(tri, k.own), TRI_C(tri, k.own));
   float r[3] = float[3](TRI_A(tri, k.r), TRI_B(tri, k.r), TRI_C(tri, k.r));
-  return consider(id, front, eye, dir, z_per_m, c, own, r, bary, s, drawn, child_a_t, k.moved);
+  // The triangle's own corners, not the cell's: passes asks about a reach where one of them moved.
+  bool moved = k.moved && (TRI_A(tri, k.p) != own[0] || TRI_B(tri, k.p) != own[1] || TRI_C(tri, k.p) != own[2]);
+  return consider(id, front, eye, dir, z_per_m, c, own, r, bary, s, drawn, child_a_t, moved);
 }
 
 // The level a cell of level 0 is drawn at (the coarsest whole cell at or below `level`) and that
@@ -367,7 +369,8 @@ void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_l
       if (stay) {
         last_s = c.s;
         if (consider_cell(id, front, eye, dir, z_per_m, c.k, c.tri, c.bary, c.s, c.level, c.child_a_t)) return;
-        continue;  // the same cell again, after this crossing
+        --visited;  // the same cell again, after this crossing: not another cell of the window
+        continue;
       }
       if (cell == end) break;
       if (t_max.x < t_max.y) {

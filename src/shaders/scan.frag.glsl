@@ -86,8 +86,11 @@ void main() {
 #elif defined(PASS_DIRECT) && DIRECT_MODE == 2
   vec4 terms = fragment_terms(id, q, n);
   int term = int(u_frame.rel_tau.z + 0.5);
-  float value = term == 1 ? terms.x : term == 2 ? terms.y : term == 3 ? terms.z : term == 4 ? triangle_a_t()
-              : reliability(terms.x, terms.y, terms.z, triangle_a_t(), frame_params());
+  // The a_t the ranking uses: in a reach, scaled by its trust (DESIGN.md §4 "Reach").
+  float a_t = triangle_a_t_signed();
+  if (a_t < 0.0) a_t = in_reach(id, q) ? -a_t * kReachTrust : -a_t;
+  float value = term == 1 ? terms.x : term == 2 ? terms.y : term == 3 ? terms.z : term == 4 ? a_t
+              : reliability(terms.x, terms.y, terms.z, a_t, frame_params());
   f_g2 = vec4(false_color(value), 1.0);
 #endif
   f_g0 = vec4(q, t);

@@ -6,7 +6,8 @@ layout(binding = 1) uniform sampler2DArray u_normals;  // RGBA8 snorm, sensor ax
 layout(binding = 2) uniform sampler2DArray u_rays;     // RGBA32F unit rays (xyz grids only)
 layout(binding = 3) uniform sampler2DArray u_color;    // sRGB8 alpha8, mipmapped
 layout(binding = 8) uniform usampler2DArray u_cells;   // R16UI: bit 0 lower, bit 1 upper triangle drawn,
-                                                       // bits 2..15 least a_t beneath (model/lod.h)
+                                                       // coarser: bits 2..15 least a_t beneath (model/lod.h);
+                                                       // level 0: the reach bits (cell_triangles)
 
 // The LOD level each scan is drawn at this frame (render/renderer.cpp).
 layout(std430, binding = 3) readonly buffer ScanLevels { int u_scan_level[]; };
@@ -44,8 +45,9 @@ vec3 sample_normal(int id, ivec2 uv) { return mat3(u_scans[id].world_from_sensor
 
 // Cell (u, v) of a level's corner grid: which triangles are drawn (level 0: bit 0 lower, bit 1
 // upper; coarser: 3 when whole), and coarser in bits 2..15 the least a_t of the triangles beneath
-// it; level 0's bit 2 says that a corner of the cell moves (drawn_point), so that neighbouring
-// cells' triangles may reach into it.
+// it; at level 0 bit 2 says that moved vertices reach over the cell (a corner of its own moves, or
+// a neighbour's triangle reaches over it), bits 3..11 which neighbours (model/boundary.h
+// reached_cells; render/gpu_scans.cpp).
 uint cell_triangles(int id, ivec2 uv, int level) {
   return texelFetch(u_cells, ivec3(uv, u_scans[id].info.y), level).r;
 }

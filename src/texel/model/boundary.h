@@ -39,7 +39,7 @@ inline bool triangle_moves(const std::vector<uint8_t>& moves, const uint32_t* co
 // a triangle drawn at any level from the neighbour cell (u + dx, v + dy), or from the coarse cell
 // holding it, reaches over this cell through a moved corner (its corners' moved positions' box
 // overlaps the cell), and bit 4 when a corner of the cell itself moves. What the projective walk
-// searches where moved vertices reach (projective.frag.glsl walk_reached_cell).
+// searches where moved vertices reach (projective.frag.glsl nearest_reached).
 std::vector<uint16_t> reached_cells(const std::vector<LodLevel>& lod, const std::vector<uint8_t>& moves, int w, int h);
 
 }  // namespace texel

@@ -427,7 +427,7 @@ GpuScans::GpuScans(const TexelModel& model, const std::vector<int>& no_evidence)
   if (a_t.empty()) a_t.push_back(0);  // an SSBO may not be empty
   const gpu::Limits limits = gpu::query_limits();
   if (static_cast<int64_t>(a_t.size()) > limits.max_texture_buffer_texels)
-    throw Error(fmt::format("the model's {} triangles with a_t < 1 (all levels of detail) exceed the GPU's buffer texture limit of {} "
+    throw Error(fmt::format("the model's {} triangles with a_t < 1 or a moved corner (all levels of detail) exceed the GPU's buffer texture limit of {} "
                             "texels (drop scans or use smaller grids)",
                             a_t.size(), limits.max_texture_buffer_texels));
   if (static_cast<int64_t>(n * sizeof(ScanGpu)) > limits.max_ssbo_bytes)

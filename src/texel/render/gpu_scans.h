@@ -41,7 +41,7 @@ struct TileSlice {
 struct ScanTriangles {
   GLuint first_index = 0;    // into the group's element buffer (indices, not bytes)
   GLuint index_count = 0;    // 3 per surviving triangle
-  GLuint a_t_count = 0;      // its triangles with a_t < 1 (the second part; TileSlice)
+  GLuint a_t_count = 0;      // its triangles with a_t < 1 or a moved corner (the second part; TileSlice)
   std::vector<TileSlice> tiles;  // the same triangles by tile (frustum culling per tile)
 };
 
@@ -72,7 +72,8 @@ class GpuScans {
   explicit GpuScans(const TexelModel& model, const std::vector<int>& no_evidence = {});
   const std::vector<ScanGroup>& groups() const { return groups_; }
   GLuint params() const { return params_.id(); }
-  // Buffer texture (R32F) of a_t per surviving triangle with a_t < 1, all scans and levels (TileSlice::instance).
+  // Buffer texture (R32F) of a_t per surviving triangle with a_t < 1 or a moved corner (negated:
+  // gpu_scans.cpp prepare_scan), all scans and levels (TileSlice::instance).
   GLuint triangle_reliability() const { return triangle_a_t_texture_.id(); }
   // The buffers behind it and behind the tiles' attribute rows (4 ints per TileSlice::instance:
   // scan, a_t base, level, 0), for tests that check the upload.

@@ -110,7 +110,7 @@ struct Renderer::Impl {
           sc.count[k] = static_cast<int>(part[k].size()) - sc.first[k];
         }
         d.scan_commands.push_back(sc);
-        spdlog::debug("scan {}: level {} of {}, {} of {} triangles in view ({} with a_t < 1 in all)", s, level,
+        spdlog::debug("scan {}: level {} of {}, {} of {} triangles in view ({} with a_t < 1 or a moved corner in all)", s, level,
                       g.levels, stats.triangles - before, t.index_count / 3, t.a_t_count);
       }
       for (ScanCommands& sc : d.scan_commands) {

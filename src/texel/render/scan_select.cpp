@@ -110,8 +110,9 @@ ScanBounds scan_bounds(const TexelImage& s, const std::vector<Vec3f>& normals, i
       if (!s.valid(u, v)) continue;
       const Vec3d p = (wfs * s.point_sensor(u, v).homogeneous()).head<3>();
       const size_t i = s.index(u, v);
-      // A boundary vertex is drawn up to half a cell (diagonally) from its sample (model/boundary.h).
-      const Vec3d reach = Vec3d::Constant(s.grid.model == DepthModel::Xyz ? 0.0 : 0.71 * s.range[i] * s.theta);
+      // A boundary vertex is drawn up to half a cell (diagonally) from its sample (model/boundary.h);
+      // theta is one axis's pitch, and the other's may be wider (a spherical grid's azimuth).
+      const Vec3d reach = Vec3d::Constant(s.grid.model == DepthModel::Xyz ? 0.0 : 1.5 * s.range[i] * s.theta);
       lo = lo.cwiseMin(p - reach);
       hi = hi.cwiseMax(p + reach);
       add_to_tiles(u, v, p - reach, p + reach);
