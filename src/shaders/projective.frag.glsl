@@ -335,7 +335,7 @@ void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_l
         }
       } else if (inside) {
         uint bits0 = cell_triangles(id, cell, 0);
-        if ((bits0 & 4u) != 0u) {
+        if ((bits0 >> 3) != 0u) {
           reached = true;
           inside = false;
           mask = bits0 >> 3;

@@ -21,8 +21,6 @@ vec3 sample_ray(int id, ivec2 uv) {
 // (render/gpu_scans.cpp, model/boundary.h).
 float range_texel(int id, ivec2 uv) { return texelFetch(u_range, ivec3(uv, u_scans[id].info.y), 0).r; }
 
-float sample_range(int id, ivec2 uv) { return abs(range_texel(id, uv)); }
-
 // The move code of a sample whose range texel is negative (drawn_point; model/boundary.h).
 int sample_move_code(int id, ivec2 uv) {
   return int(round(texelFetch(u_normals, ivec3(uv, u_scans[id].info.y), 0).w * 127.0));
@@ -45,8 +43,8 @@ vec3 sample_normal(int id, ivec2 uv) { return mat3(u_scans[id].world_from_sensor
 
 // Cell (u, v) of a level's corner grid: which triangles are drawn (level 0: bit 0 lower, bit 1
 // upper; coarser: 3 when whole), and coarser in bits 2..15 the least a_t of the triangles beneath
-// it; at level 0 bit 2 says that moved vertices reach over the cell (a corner of its own moves, or
-// a neighbour's triangle reaches over it), bits 3..11 which neighbours (model/boundary.h
+// it; at level 0 bits 3..11 say that moved vertices reach over the cell, and from where: a corner
+// of its own moves (bit 7), a neighbour's triangle reaches over it (model/boundary.h
 // reached_cells; render/gpu_scans.cpp).
 uint cell_triangles(int id, ivec2 uv, int level) {
   return texelFetch(u_cells, ivec3(uv, u_scans[id].info.y), level).r;

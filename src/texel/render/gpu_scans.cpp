@@ -129,7 +129,7 @@ PreparedScan prepare_scan(const TexelImage& s, int levels, const FreeSpace& free
   // negated and so is drawn with the shader variant that reads a_t (sort_by_tile): the passes that
   // rank a fragment ask whether it lies in a reach only there. Level 0's cells hold, in place of the
   // child a_t (1 at level 0), which neighbours' triangles reach over them (bits 3..11, bit 7 the
-  // cell's own moved corner; reached_cells) and bit 2 when any does: the projective walk searches
+  // cell's own moved corner; reached_cells): the projective walk searches
   // those (projective.frag.glsl).
   const std::vector<uint8_t> moves = s.grid.model == DepthModel::Xyz
                                          ? std::vector<uint8_t>(samples, kNotMoved)
@@ -150,7 +150,7 @@ PreparedScan prepare_scan(const TexelImage& s, int levels, const FreeSpace& free
   const LodLevel& l0 = p.lod[0];
   p.cells0.resize(l0.cells.size());
   for (size_t k = 0; k < l0.cells.size(); ++k)
-    p.cells0[k] = static_cast<uint16_t>((l0.cells[k] & 3u) | (reached[k] != 0 ? 4u : 0u) | (reached[k] << 3));
+    p.cells0[k] = static_cast<uint16_t>((l0.cells[k] & 3u) | (reached[k] << 3));
   for (LodLevel& lv : p.lod) p.tile_start.push_back(sort_by_tile(lv, s.grid.w, p.bounds));
   return p;
 }
