@@ -5,7 +5,8 @@
 struct LayerRank {
   float best_w;
   int best_id;
-  vec3 best_q;  // the winner's colour point (reach_color_point)
+  vec3 best_q;  // the winner's point
+  uint best_code;  // and its reach code (reach_code_point gives its colour point)
   float best_t;
   float sum_w;
   vec3 sum_c;
@@ -15,7 +16,7 @@ struct LayerRank {
 // eye ray is dir (unit; z_per_m: z-depth per metre along it).
 LayerRank rank_layers(ivec2 px, Front front, vec3 dir, float z_per_m, int list_offset, int layer_base, int count) {
   vec3 eye = u_frame.eye.xyz;
-  LayerRank r = LayerRank(0.0, -1, vec3(0.0), 0.0, 0.0, vec3(0.0));
+  LayerRank r = LayerRank(0.0, -1, vec3(0.0), 0u, 0.0, 0.0, vec3(0.0));
   // composite.glsl's competing_weight in the form that reuses what a layer has: every point on the
   // eye ray sees the eye along -dir, and each layer's range and sigma serve both its compliance and
   // its terms (llvmpipe runs a layer's body for a whole block of supersamples if one needs it).
@@ -33,28 +34,34 @@ LayerRank rank_layers(ivec2 px, Front front, vec3 dir, float z_per_m, int list_o
     uvec2 d = texelFetch(u_layers, ivec3(px, layer_base + k), 0).xy;
     vec4 terms = fragment_terms_at(oct_decode(unpackSnorm2x16(d.x)), v, to_scan, range, sigma);
     if (terms.w <= 0.0) continue;  // back-facing (the layer draw discarded these by its own v)
-    // A negative a_t: a corner of the triangle moved (scan.frag.glsl), q may lie in its reach.
+    // The layer pass found whether q lies in a reach (scan.frag.glsl PASS_LAYER, reach_code): on
+    // llvmpipe a branch costs whether it is taken or not, and the reach test here, with its texel
+    // fetches, cost a fifth of a best frame.
     float a_t = 1.0;
-    bool reach = false;
-    vec3 color_q = q;
+    uint code = 0u;
     if (d.y != kAtOne) {
-      a_t = texelFetch(u_triangle_a_t, int(d.y)).r;
-      if (a_t < 0.0) reach = reach_color_point(id, q, color_q);  // a branch: && on a call is evaluated whole (llvmpipe)
-      a_t = abs(a_t) * (reach ? kReachTrust : 1.0);
+      code = d.y >> kReachShift;
+      a_t = abs(texelFetch(u_triangle_a_t, int(d.y & kAtIndexMask)).r) * (code != 0u ? kReachTrust : 1.0);
     }
     float w = reliability(terms.x, terms.y, terms.z, a_t, frame_params());
     if (!(w > 0.0)) continue;
 #ifdef BLEND
     r.sum_w += w;
-    r.sum_c += w * scan_color_at(id, color_q, t, false);
+    r.sum_c += w * scan_color_at(id, reach_code_point(id, q, code), t, false);
 #else
     if (w > r.best_w) {  // ties keep the earlier scan, as the depth test on w across batches
       r.best_w = w;
       r.best_id = id;
-      r.best_q = color_q;  // where its colour is looked up (q itself outside a reach)
+      r.best_q = q;
+      r.best_code = code;
       r.best_t = t;
     }
 #endif
   }
   return r;
+}
+
+// The winner's colour (BEST), looked up at its colour point (scan_textures.glsl color_point).
+vec3 best_color(LayerRank r) {
+  return scan_color_at(r.best_id, reach_code_point(r.best_id, r.best_q, r.best_code), r.best_t, false);
 }

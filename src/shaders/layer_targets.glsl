@@ -26,6 +26,9 @@ vec3 layer_normal(ivec2 px, int layer) {
   return oct_decode(unpackSnorm2x16(texelFetch(u_layers, ivec3(px, layer), 0).x));
 }
 
+// The reach code a layer texel holds (scan_common.glsl kReachShift; 0: in no reach).
+uint layer_reach_code(uvec2 d) { return d.y == kAtOne ? 0u : d.y >> kReachShift; }
+
 // This supersample's eye ray: unit direction and z-depth per metre along it (to turn t into a point).
 void eye_ray(out vec3 dir, out float z_per_m) {
   vec2 ndc = gl_FragCoord.xy / u_target_size * 2.0 - 1.0;

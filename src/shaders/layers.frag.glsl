@@ -23,6 +23,6 @@ void main() {
   if (!read_front_ray(px, front, dir, z_per_m)) discard;
   LayerRank r = rank_layers(px, front, dir, z_per_m, u_list_offset, u_layer_base, u_list_count);
   vec3 best_c = vec3(0.0);
-  if (r.best_id >= 0) best_c = scan_color_at(r.best_id, r.best_q, r.best_t, false);  // the winner's colour alone
+  if (r.best_id >= 0) best_c = best_color(r);  // the winner's colour alone
   write_accumulation(best_c, r.best_w, r.sum_c, r.sum_w);
 }

@@ -23,13 +23,15 @@ void main() {
   int id = u_draw_list[l.k];
   vec3 p = l.p;
   float t = l.t;
-  Front front = make_front(p, t, layer_normal(px, l.k), id);
+  uvec2 d = texelFetch(u_layers, ivec3(px, l.k), 0).xy;
+  Front front = make_front(p, t, oct_decode(unpackSnorm2x16(d.x)), id);
   LayerRank r = rank_layers(px, front, l.dir, l.z_per_m, 0, 0, u_layer_count);
   // Where no fragment competes, the front fragment's colour (DESIGN.md §4), as the resolve does.
 #ifdef BLEND
-  vec3 c = r.sum_w >= 1e-6 ? r.sum_c / r.sum_w : scan_color(id, p, t);
+  vec3 c = r.sum_w >= 1e-6 ? r.sum_c / r.sum_w : scan_color_at(id, reach_code_point(id, p, layer_reach_code(d)), t, false);
 #else
-  vec3 c = r.best_id >= 0 ? scan_color_at(r.best_id, r.best_q, r.best_t, false) : scan_color(id, p, t);
+  if (r.best_id < 0) r = LayerRank(0.0, id, p, layer_reach_code(d), t, 0.0, vec3(0.0));
+  vec3 c = best_color(r);
 #endif
   f_g0 = vec4(p, t);
   f_color = vec4(c, 1.0);

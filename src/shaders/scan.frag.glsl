@@ -45,6 +45,7 @@ float triangle_a_t() { return abs(triangle_a_t_signed()); }
 // No colour output: the fragment goes into its pixel's list.
 #elif defined(PASS_LAYER)
 layout(location = 0) out uvec2 f_layer;  // octahedral normal (snorm16 x 2), a_t's index (kAtOne: 1)
+                                         // with the reach code (scan_common.glsl kReachShift)
 #else
 layout(location = 0) out vec4 f_g0;  // world point, z-depth
 layout(location = 1) out vec4 f_g1;  // unit normal, scan index
@@ -76,7 +77,12 @@ void main() {
   // writes 12 bytes: the depth (t = near / depth) and this; a_t is fetched by the ranking, for
   // the fragments that comply.
   if (dot(n, u_frame.eye.xyz - q) <= 0.0) discard;  // back-facing, as in the front pass
-  f_layer = uvec2(packSnorm2x16(oct_encode(n)), triangle_a_t_index());
+  uint a_t_index = triangle_a_t_index();
+#ifndef A_T_ONE
+  // Whether the fragment lies in a reach, and which way: the ranking then reads no scan texel.
+  if (triangle_a_t_signed() < 0.0) a_t_index |= reach_code(id, q) << kReachShift;
+#endif
+  f_layer = uvec2(packSnorm2x16(oct_encode(n)), a_t_index);
 #else
 #ifdef PASS_FRONT
   if (dot(n, u_frame.eye.xyz - q) <= 0.0) discard;  // back-facing: n.v <= 0

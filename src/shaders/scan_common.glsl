@@ -6,8 +6,12 @@ const int kPinhole = 0;
 const int kSpherical = 1;
 const int kXyz = 2;
 
-// In a passes layer, the a_t index of a triangle with a_t = 1 (scan.frag.glsl A_T_ONE).
+// In a passes layer, the a_t index of a triangle with a_t = 1 (scan.frag.glsl A_T_ONE); any
+// other holds the fragment's reach code (scan_textures.glsl reach_code) in its top 4 bits
+// (the a_t buffer holds fewer than 2^28 texels: render/gpu_scans.cpp).
 const uint kAtOne = 0xffffffffu;
+const uint kReachShift = 28u;
+const uint kAtIndexMask = 0x0fffffffu;
 
 struct ScanGpu {
   mat4 world_from_sensor;
@@ -31,6 +35,24 @@ layout(std140, binding = 1) uniform Scans { ScanGpu u_scans[SCANS_UBO]; };
 #else
 layout(std430, binding = 0) readonly buffer Scans { ScanGpu u_scans[]; };
 #endif
+// Whether scan `id` has a spherical or an xyz grid. NO_SPHERICAL / NO_XYZ: no scan of the model has
+// one (renderer.cpp), and the code for it is left out: on llvmpipe a branch costs whether it is
+// taken or not (the spherical branches cost about 150 ms of a 4-sample best frame of a pinhole room).
+bool is_spherical(int id) {
+#ifdef NO_SPHERICAL
+  return false;
+#else
+  return u_scans[id].info.x == kSpherical;
+#endif
+}
+bool is_xyz(int id) {
+#ifdef NO_XYZ
+  return false;
+#else
+  return u_scans[id].info.x == kXyz;
+#endif
+}
+
 // The scans drawn this frame, group by group (a group's slice starts at u_list_offset).
 layout(std430, binding = 1) readonly buffer DrawList { int u_draw_list[]; };
 
@@ -57,7 +79,7 @@ ReliabilityParams frame_params() {
 // (DepthGrid::unit_ray); xyz grids read their rays from a texture instead.
 vec3 grid_ray(int id, vec2 pc) {
   vec4 g = u_scans[id].grid;
-  if (u_scans[id].info.x == kSpherical) {
+  if (is_spherical(id)) {
     float az = g.x + pc.x * (g.y - g.x) / float(u_scans[id].info.z);
     float el = g.w - pc.y * (g.w - g.z) / float(u_scans[id].info.w);
     return vec3(sin(az) * cos(el), sin(el), -cos(az) * cos(el));
@@ -69,7 +91,7 @@ vec3 grid_ray(int id, vec2 pc) {
 // sensor axes; x < -1e30 when it lies behind a pinhole sensor.
 vec2 grid_position(int id, vec3 ps) {
   vec4 g = u_scans[id].grid;
-  if (u_scans[id].info.x == kSpherical) {
+  if (is_spherical(id)) {
     float r = length(ps);
     float el = asin(clamp(ps.y / max(r, 1e-30), -1.0, 1.0));
     float az = atan(ps.x, -ps.z);

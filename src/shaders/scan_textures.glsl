@@ -13,7 +13,7 @@ layout(binding = 8) uniform usampler2DArray u_cells;   // R16UI: bit 0 lower, bi
 layout(std430, binding = 3) readonly buffer ScanLevels { int u_scan_level[]; };
 
 vec3 sample_ray(int id, ivec2 uv) {
-  if (u_scans[id].info.x == kXyz) return texelFetch(u_rays, ivec3(uv, u_scans[id].info.y), 0).xyz;
+  if (is_xyz(id)) return texelFetch(u_rays, ivec3(uv, u_scans[id].info.y), 0).xyz;
   return grid_ray(id, vec2(uv) + 0.5);
 }
 
@@ -51,13 +51,23 @@ uint cell_triangles(int id, ivec2 uv, int level) {
 }
 float cell_child_a_t(uint cell) { return float(cell >> 2) / 16383.0; }
 
+// Grid position g (cell coordinates, sample (u, v) at (u, v)) held at its moved sample's own along
+// the axes it lies beyond that sample (toward: the sample's move along them, 0 along the others):
+// a sample moving +1 along an axis reaches over (s, s + 1/2] there, one moving -1 over [s - 1/2, s).
+vec2 held_position(vec2 g, ivec2 toward) {
+  return vec2(toward.x > 0 ? floor(g.x) : toward.x < 0 ? ceil(g.x) : g.x,
+              toward.y > 0 ? floor(g.y) : toward.y < 0 ? ceil(g.y) : g.y);
+}
+
 // Whether world point q on scan `id`'s surface lies in the half cell that a moved boundary sample
-// reaches beyond its own ray (drawn_point): then `held` is q's grid position (cell coordinates,
-// sample (u, v) at (u, v)) held at the sample's own along the move, and ps q in sensor axes.
-bool in_reach(int id, vec3 q, out vec3 ps, out vec2 held) {
+// reaches beyond its own ray (drawn_point): then `toward` is the sample's move along the axes q lies
+// beyond it, `held` q's grid position held at the sample's own along them (held_position), and ps
+// q in sensor axes.
+bool in_reach(int id, vec3 q, out vec3 ps, out vec2 held, out ivec2 toward) {
   held = vec2(0.0);
   ps = vec3(0.0);
-  if (u_scans[id].info.x == kXyz) return false;  // xyz grids do not move (render/gpu_scans.cpp)
+  toward = ivec2(0);
+  if (is_xyz(id)) return false;  // xyz grids do not move (render/gpu_scans.cpp)
   ps = (u_scans[id].sensor_from_world * vec4(q, 1.0)).xyz;
   vec2 g = grid_position(id, ps) - 0.5;
   if (!(g.x > -1e30)) return false;
@@ -80,13 +90,40 @@ bool in_reach(int id, vec3 q, out vec3 ps, out vec2 held) {
   }
   if (!(raw < 0.0)) return false;
   int code = sample_move_code(id, s);
-  vec2 move = vec2(move_of(code));
+  ivec2 move = move_of(code);
   vec2 d = g - vec2(s);
-  bvec2 beyond = bvec2(d.x * move.x > 0.0, d.y * move.y > 0.0);
+  bvec2 beyond = bvec2(d.x * float(move.x) > 0.0, d.y * float(move.y) > 0.0);
   // A move into one empty cell reaches its quadrant only; a border or its corner along each side.
   if (code >= 9 && !all(beyond)) return false;
-  held = vec2(beyond.x ? float(s.x) : g.x, beyond.y ? float(s.y) : g.y);
+  toward = ivec2(beyond.x ? move.x : 0, beyond.y ? move.y : 0);
+  held = held_position(g, toward);
   return any(beyond);
+}
+
+bool in_reach(int id, vec3 q, out vec3 ps, out vec2 held) {
+  ivec2 toward;
+  return in_reach(id, q, ps, held, toward);
+}
+
+// What the passes' layers keep of in_reach (scan.frag.glsl PASS_LAYER), so that their ranking
+// reads no scan texel: 0 where q lies in no reach, else 1 + (toward.x + 1) + 3 (toward.y + 1).
+uint reach_code(int id, vec3 q) {
+  vec3 ps;
+  vec2 held;
+  ivec2 toward;
+  if (!in_reach(id, q, ps, held, toward)) return 0u;
+  return uint(1 + (toward.x + 1) + 3 * (toward.y + 1));
+}
+
+// Where the colour of world point q of scan `id` with reach code `code` (reach_code) is looked up:
+// color_point's held point, from q's own grid position and the code alone.
+vec3 reach_code_point(int id, vec3 q, uint code) {
+  if (code == 0u) return q;
+  int c = int(code) - 1;
+  ivec2 toward = ivec2(c % 3 - 1, c / 3 - 1);
+  vec3 ps = (u_scans[id].sensor_from_world * vec4(q, 1.0)).xyz;
+  vec2 held = held_position(grid_position(id, ps) - 0.5, toward);
+  return (u_scans[id].world_from_sensor * vec4(grid_ray(id, held + 0.5) * length(ps), 1.0)).xyz;
 }
 
 bool in_reach(int id, vec3 q) {

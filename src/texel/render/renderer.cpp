@@ -53,6 +53,12 @@ struct Renderer::Impl {
     // 1.9x as long on ICL with it).
     if (scans->has_uncoloured()) defines.push_back("COLOR_CLIP 1");
     if (scans->needs_color_test()) defines.push_back("COLOR_TEST 1");
+    // The code for a depth model that no scan has is left out (scan_common.glsl is_spherical).
+    const auto uses = [&m](DepthModel d) {
+      return std::any_of(m.scans.begin(), m.scans.end(), [d](const TexelImage& s) { return s.grid.model == d; });
+    };
+    if (!uses(DepthModel::Spherical)) defines.push_back("NO_SPHERICAL 1");
+    if (!uses(DepthModel::Xyz)) defines.push_back("NO_XYZ 1");
     shaders.set_common_defines(std::move(defines));
     frame_ubo = gpu::make_buffer();
     glNamedBufferStorage(frame_ubo.id(), sizeof(FrameUniforms), nullptr, GL_DYNAMIC_STORAGE_BIT);
