@@ -143,7 +143,7 @@ bool cross_cell(int id, CellCorners k, int tri, vec3 eye_s, vec3 dir_s, float s_
                 float z_hi, bool located, vec2 box_lo, vec2 box_hi, out float s, out vec3 bary) {
   if (!(TRI_A(tri, k.r) > 0.0 && TRI_B(tri, k.r) > 0.0 && TRI_C(tri, k.r) > 0.0)) return false;
   vec3 ps[3] = vec3[3](TRI_A(tri, k.p), TRI_B(tri, k.p), TRI_C(tri, k.p));
-  if (u_scans[id].info.x != kSpherical) {
+  if (!is_spherical(id)) {
     float zmin = -max(max(ps[0].z, ps[1].z), ps[2].z), zmax = -min(min(ps[0].z, ps[1].z), ps[2].z);
     if (zmax < z_lo || zmin > z_hi) return false;
   }
@@ -151,7 +151,7 @@ bool cross_cell(int id, CellCorners k, int tri, vec3 eye_s, vec3 dir_s, float s_
   if (s < s_lo || s > s_hi) return false;
   if (located) {
     // Spherical grids are walked in straight pieces: a crossing a little off the walked cell counts.
-    float tol = u_scans[id].info.x == kSpherical ? 0.1 : 1e-3;
+    float tol = is_spherical(id) ? 0.1 : 1e-3;
     vec2 g = grid_position(id, eye_s + s * dir_s) - 0.5;
     if (any(lessThan(g, box_lo - tol)) || any(greaterThan(g, box_hi + tol))) return false;
   }
@@ -259,7 +259,7 @@ void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_l
   mat4 sensor_from_world = u_scans[id].sensor_from_world;
   vec3 eye_s = (sensor_from_world * vec4(eye, 1.0)).xyz;
   vec3 dir_s = mat3(sensor_from_world) * dir;
-  bool spherical = u_scans[id].info.x == kSpherical;
+  bool spherical = is_spherical(id);
   float inv_za = 0.0, inv_zb = 0.0;  // pinhole: 1 / depth at the window's ends (1 / depth is linear on the grid)
   if (!spherical) {
     // Keep the part in front of the pinhole sensor.

@@ -33,8 +33,10 @@ ivec2 sample_move(int id, ivec2 uv) { return move_of(sample_move_code(id, uv)); 
 // a boundary vertex the ray half a cell outward (the move code in the normal's w, boundary.h), so
 // that the surface reaches as far as its outermost samples' cells. Sensor axes.
 vec3 drawn_point(int id, ivec2 uv, float raw) {
-  if (!(raw < 0.0)) return sample_ray(id, uv) * raw;
-  return grid_ray(id, vec2(uv) + 0.5 + 0.5 * vec2(sample_move(id, uv))) * -raw;
+  if (is_xyz(id)) return sample_ray(id, uv) * raw;  // xyz grids do not move
+  // One ray for both cases: on llvmpipe both sides of a branch run.
+  vec2 pc = vec2(uv) + 0.5 + (raw < 0.0 ? 0.5 * vec2(sample_move(id, uv)) : vec2(0.0));
+  return grid_ray(id, pc) * abs(raw);
 }
 
 // Normal of a sample in sensor axes (estimate_normals) and in the world frame.

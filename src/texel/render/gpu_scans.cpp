@@ -426,10 +426,12 @@ GpuScans::GpuScans(const TexelModel& model, const std::vector<int>& no_evidence)
   glNamedBufferStorage(params_.id(), static_cast<GLsizeiptr>(std::max<size_t>(1, n) * sizeof(ScanGpu)), params.data(), 0);
   if (a_t.empty()) a_t.push_back(0);  // an SSBO may not be empty
   const gpu::Limits limits = gpu::query_limits();
-  if (static_cast<int64_t>(a_t.size()) > limits.max_texture_buffer_texels)
-    throw Error(fmt::format("the model's {} triangles with a_t < 1 or a moved corner (all levels of detail) exceed the GPU's buffer texture limit of {} "
-                            "texels (drop scans or use smaller grids)",
-                            a_t.size(), limits.max_texture_buffer_texels));
+  // The passes' layers keep an a_t index in 28 bits (scan_common.glsl kReachShift).
+  const int64_t a_t_limit = std::min<int64_t>(limits.max_texture_buffer_texels, int64_t{1} << 28);
+  if (static_cast<int64_t>(a_t.size()) > a_t_limit)
+    throw Error(fmt::format("the model's {} triangles with a_t < 1 or a moved corner (all levels of detail) exceed the limit of {} "
+                            "(the GPU's buffer texture texels, at most 2^28; drop scans or use smaller grids)",
+                            a_t.size(), a_t_limit));
   if (static_cast<int64_t>(n * sizeof(ScanGpu)) > limits.max_ssbo_bytes)
     throw Error(fmt::format("{} scans' parameters exceed the GPU's storage block limit", n));
   triangle_a_t_ = gpu::make_buffer();
