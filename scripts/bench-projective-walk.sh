@@ -3,7 +3,9 @@
 # one warm-up) of projective and of passes, best and blend, over 15 configurations, then per frame
 # the measured times, the walk cells the renderer estimated, what `--compositor auto` runs and the
 # frame time its pick loses. About 15 minutes on 2 cores (llvmpipe).
-# Usage: scripts/bench-projective-walk.sh [TEXEL] [WORKDIR]
+# Usage: [BENCH_EXTRA=OPTIONS] scripts/bench-projective-walk.sh [TEXEL] [WORKDIR]
+# auto runs passes whenever every drawn scan's layer fits --layer-budget; BENCH_EXTRA="--layer-budget
+# 1" makes every frame one the cost model decides (passes then draws the scans in batches).
 set -euo pipefail
 texel=${1:-build/bin/texel}
 work=${2:-$(mktemp -d)}
@@ -27,7 +29,7 @@ for c in "${configs[@]}"; do
   echo "$c" >"$work/$i.args"
   for comp in projective passes; do
     # shellcheck disable=SC2086
-    "$texel" bench $c --modes best,blend --compositor $comp --frames 1 --warmup 1 --no-lod-compare \
+    "$texel" bench $c ${BENCH_EXTRA:-} --modes best,blend --compositor $comp --frames 1 --warmup 1 --no-lod-compare \
       --json "$work/$i.$comp.json" >/dev/null 2>&1
   done
 done

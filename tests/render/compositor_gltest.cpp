@@ -141,23 +141,25 @@ TEST(Compositors, UniformAndStorageBlockScanParametersRenderTheSame) {
 // supersamples are counted exactly.
 TEST(Compositors, AutoRunsTheCheaperCompositorAndGivesItsImage) {
   using render::choose_compositor;
-  // Measured with texel bench (docs/PERFORMANCE.md "The exact projective compositor"; ms,
-  // projective vs passes; triangles, covered supersamples, scans, walk cells):
-  // the 10-scan synth room at 640x360, 6.0 M triangles, every pixel covered, ~5 cells per walk ...
-  EXPECT_EQ(choose_compositor(5'982'561, 230'400, 10, 50.6), Compositor::Passes);  // best 2648 vs 1797, blend 2543 vs 2012
-  // ... ICL's 5 frames at scan:0, where the window spans about one cell ...
-  EXPECT_EQ(choose_compositor(2'614'799, 272'262, 5, 6.5), Compositor::Projective);  // best 661 vs 841, blend 702 vs 1055
-  // at 4 samples: best 2082 vs 1585, blend 2011 vs 1670 (session 13 removed the pixel-rate pass that
-  // made blend 1380 vs 1486 and disagreed with passes below 40 dB under range noise)
-  EXPECT_EQ(choose_compositor(2'614'799, 1'088'162, 5, 6.5), Compositor::Passes);
-  // ... 7-Scenes' 20 frames, 10.5 M triangles ...
-  EXPECT_EQ(choose_compositor(10'485'945, 291'389, 20, 101.1), Compositor::Passes);  // 7775 vs 2760
+  // Measured with texel bench beyond the layer budget (docs/PERFORMANCE.md "The cost model after
+  // the silhouettes"; ms, projective vs passes in batches; triangles, covered supersamples, scans,
+  // walk cells): the 10-scan synth room at 640x360, 6.0 M triangles, 93 % of the pixels covered ...
+  EXPECT_EQ(choose_compositor(5'962'909, 215'261, 10, 50.4), Compositor::Passes);  // best 3349 vs 1504, blend 3146 vs 1356
+  // ... ICL's 5 frames at scan:0, where the window spans about one cell: projective was the faster
+  // here until the silhouettes (session 22) made its walk search the cells that moved vertices reach ...
+  EXPECT_EQ(choose_compositor(2'614'799, 274'000, 5, 6.5), Compositor::Passes);  // best 732 vs 649, blend 800 vs 704
+  EXPECT_EQ(choose_compositor(2'614'799, 1'095'000, 5, 6.5), Compositor::Passes);  // 4 samples: 1990 vs 1032
+  // ... 7-Scenes' 20 frames (LOD: 6.6 M triangles) ...
+  EXPECT_EQ(choose_compositor(6'640'000, 294'000, 20, 101.1), Compositor::Passes);  // 9652 vs 1541
   // ... a synth with 1 % range noise (sigma1 0.01): long windows, 38.6 cells over 6 scans ...
-  EXPECT_EQ(choose_compositor(219'662, 307'085, 6, 38.6), Compositor::Passes);  // 1807 vs 290
+  EXPECT_EQ(choose_compositor(219'662, 307'000, 6, 38.6), Compositor::Passes);  // 2259 vs 245
   // ... KITTI's lidar strip, one spherical scan of 34 k triangles covering 37 % of 1224x370 ...
-  EXPECT_EQ(choose_compositor(33'556, 166'851, 1, 4.0), Compositor::Passes);  // 161 vs 48
+  EXPECT_EQ(choose_compositor(33'556, 232'000, 1, 4.1), Compositor::Passes);  // 260 vs 96
+  // ... a frame with few covered supersamples and many triangles, where the walk is cheaper than a
+  // second geometry pass (the model's other side) ...
+  EXPECT_EQ(choose_compositor(5'962'909, 2'000, 10, 50.4), Compositor::Projective);  // 34 vs 894 ms extra
   // ... and the Stanford bunny's 18 k triangles in a 2x2 view, where the full-screen passes' fixed cost decides.
-  EXPECT_EQ(choose_compositor(18'398, 2, 3, 3.0), Compositor::Passes);  // 20 vs 13
+  EXPECT_EQ(choose_compositor(18'398, 2, 3, 3.0), Compositor::Passes);  // 3 vs 10 ms extra
   EXPECT_EQ(choose_compositor(0, 0, 0, 0.0), Compositor::Passes);
 
   Scene s;

@@ -149,13 +149,13 @@ void accumulate_by_geometry(const Frame& f, const GroupDraw& d) {
 }
 
 Compositor choose_compositor(size_t triangles, size_t covered_samples, int scans_drawn, double walk_cells) {
-  // Fitted on llvmpipe, 2 cores, to 15 bench configurations x best / blend (docs/PERFORMANCE.md
-  // "The exact projective compositor"): passes' second geometry pass costs ~kTriangle ms per million
-  // triangles; projective's walks ~kSearch ms per million covered supersamples x drawn scans plus
-  // ~kCell per million supersamples x further cells walked (walk_cells: the drawn scans' estimate,
-  // ScanChoice::walk_cells, summed), plus ~kFixed ms for its full-screen passes. The same for best
-  // and blend at every sample count since blend's pixel-rate pass went (session 13).
-  constexpr double kTriangle = 290.0, kFixed = 10.0, kSearch = 210.0, kCell = 150.0;
+  // Fitted on llvmpipe, 2 cores, to 15 bench configurations x best / blend beyond the layer budget
+  // (docs/PERFORMANCE.md "The cost model after the silhouettes"; scripts/bench-projective-walk.sh):
+  // passes' second geometry pass costs ~kTriangle ms per million triangles; projective's walks
+  // ~kSearch ms per million covered supersamples x drawn scans plus ~kCell per million supersamples
+  // x further cells walked (walk_cells: the drawn scans' estimate, ScanChoice::walk_cells, summed),
+  // plus ~kFixed ms for its full-screen passes. The same for best and blend at every sample count.
+  constexpr double kTriangle = 150.0, kFixed = 10.0, kSearch = 440.0, kCell = 190.0;
   const double c = 1e-6 * static_cast<double>(covered_samples);
   const double n = std::max(0, scans_drawn);
   const double further = std::max(0.0, walk_cells - n);
