@@ -191,8 +191,25 @@ TEST(NativeDataset, FrameCameraAngleBeatsInheritedFocal) {
   write_json(dir / "transforms.json", j);
   const TexelModel m = load_dataset(dir);
   EXPECT_DOUBLE_EQ(m.scans[1].color_intrinsics.fx, 40.0);
+  EXPECT_DOUBLE_EQ(m.scans[1].color_intrinsics.fy, 40.0);
   EXPECT_DOUBLE_EQ(m.scans[1].color_intrinsics.cx, 30.0);
   EXPECT_DOUBLE_EQ(m.scans[1].color_intrinsics.cy, 20.0);
+
+  // And so does fl_y: a frame's own fl_y with the top level's fl_x (it was ignored until session
+  // 23); a frame's own fl_x without fl_y is square, whatever fl_y the top level gives.
+  j["frames"][1]["fl_y"] = 44.0;
+  j["fl_y"] = 42.0;
+  j["frames"][0]["fl_x"] = 38.0;
+  write_json(dir / "transforms.json", j);
+  const TexelModel fy = load_dataset(dir);
+  EXPECT_DOUBLE_EQ(fy.scans[1].color_intrinsics.fx, 40.0);
+  EXPECT_DOUBLE_EQ(fy.scans[1].color_intrinsics.fy, 44.0);
+  EXPECT_DOUBLE_EQ(fy.scans[0].color_intrinsics.fx, 38.0);
+  EXPECT_DOUBLE_EQ(fy.scans[0].color_intrinsics.fy, 38.0);
+  j["frames"][1].erase("fl_y");
+  j["frames"][0].erase("fl_x");
+  j.erase("fl_y");
+  write_json(dir / "transforms.json", j);
 
   // A test file that gives only a centre still takes transforms.json's focal length.
   write_json(dir / "transforms_test.json",

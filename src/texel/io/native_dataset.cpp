@@ -212,7 +212,14 @@ Intrinsics color_intrinsics(const Keys& k, int img_w, int img_h, const fs::path&
   in.cy = in.h / 2.0;
   if (auto fx = c.number("fl_x")) {
     in.fx = *fx;
-    in.fy = c.number("fl_y").value_or(*fx);
+    // fl_y from the nearest level up to the one that gives fl_x: a frame's own fl_y with an
+    // inherited fl_x, as its own cx and cy; a frame's own fl_x alone stays square.
+    std::optional<double> fy;
+    for (const json* l : {&k.frame, &k.top, k.fallback}) {
+      if (!l) continue;
+      if ((fy = Keys{*l, none, nullptr, k.file, k.where}.number("fl_y")) || l == level) break;
+    }
+    in.fy = fy.value_or(*fx);
     // The centre key by key: a frame may give its own focal length and share the top level's centre.
     in.cx = k.number("cx").value_or(in.cx);
     in.cy = k.number("cy").value_or(in.cy);
