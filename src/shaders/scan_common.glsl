@@ -8,7 +8,7 @@ const int kXyz = 2;
 
 // In a passes layer, the a_t index of a triangle with a_t = 1 (scan.frag.glsl A_T_ONE); any
 // other holds the fragment's reach code (scan_textures.glsl reach_code) in its top 4 bits
-// (the a_t buffer holds fewer than 2^28 texels: render/gpu_scans.cpp).
+// (the a_t buffer holds at most 2^28 texels: render/gpu_scans.cpp).
 const uint kAtOne = 0xffffffffu;
 const uint kReachShift = 28u;
 const uint kAtIndexMask = 0x0fffffffu;

@@ -33,7 +33,7 @@ ivec2 sample_move(int id, ivec2 uv) { return move_of(sample_move_code(id, uv)); 
 // a boundary vertex the ray half a cell outward (the move code in the normal's w, boundary.h), so
 // that the surface reaches as far as its outermost samples' cells. Sensor axes.
 vec3 drawn_point(int id, ivec2 uv, float raw) {
-  if (is_xyz(id)) return sample_ray(id, uv) * raw;  // xyz grids do not move
+  if (is_xyz(id)) return sample_ray(id, uv) * abs(raw);  // a moved sample's ray is in the texture (gpu_scans.cpp)
   // One ray for both cases: on llvmpipe both sides of a branch run.
   vec2 pc = vec2(uv) + 0.5 + (raw < 0.0 ? 0.5 * vec2(sample_move(id, uv)) : vec2(0.0));
   return grid_ray(id, pc) * abs(raw);
@@ -55,10 +55,12 @@ float cell_child_a_t(uint cell) { return float(cell >> 2) / 16383.0; }
 
 // Grid position g (cell coordinates, sample (u, v) at (u, v)) held at its moved sample's own along
 // the axes it lies beyond that sample (toward: the sample's move along them, 0 along the others):
-// a sample moving +1 along an axis reaches over (s, s + 1/2] there, one moving -1 over [s - 1/2, s).
+// a sample moving +1 along an axis reaches over (s, s + 1/2] there, one moving -1 over [s - 1/2, s),
+// and s is the nearest whole number to g - toward / 4 over all of that and a little beyond on both
+// sides (the ranking recomputes g from a point rebuilt from the depth, a little off the layer's).
 vec2 held_position(vec2 g, ivec2 toward) {
-  return vec2(toward.x > 0 ? floor(g.x) : toward.x < 0 ? ceil(g.x) : g.x,
-              toward.y > 0 ? floor(g.y) : toward.y < 0 ? ceil(g.y) : g.y);
+  vec2 s = round(g - 0.25 * vec2(toward));
+  return vec2(toward.x != 0 ? s.x : g.x, toward.y != 0 ? s.y : g.y);
 }
 
 // Whether world point q on scan `id`'s surface lies in the half cell that a moved boundary sample
@@ -69,7 +71,9 @@ bool in_reach(int id, vec3 q, out vec3 ps, out vec2 held, out ivec2 toward) {
   held = vec2(0.0);
   ps = vec3(0.0);
   toward = ivec2(0);
-  if (is_xyz(id)) return false;  // xyz grids do not move (render/gpu_scans.cpp)
+  // An xyz grid's samples move (render/gpu_scans.cpp), but its rays have no inverse to find q's
+  // grid position: its reach keeps the colour at q and the full trust.
+  if (is_xyz(id)) return false;
   ps = (u_scans[id].sensor_from_world * vec4(q, 1.0)).xyz;
   vec2 g = grid_position(id, ps) - 0.5;
   if (!(g.x > -1e30)) return false;

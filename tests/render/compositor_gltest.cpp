@@ -153,13 +153,13 @@ TEST(Compositors, AutoRunsTheCheaperCompositorAndGivesItsImage) {
   EXPECT_EQ(choose_compositor(6'640'000, 294'000, 20, 101.1), Compositor::Passes);  // 9652 vs 1541
   // ... a synth with 1 % range noise (sigma1 0.01): long windows, 38.6 cells over 6 scans ...
   EXPECT_EQ(choose_compositor(219'662, 307'000, 6, 38.6), Compositor::Passes);  // 2259 vs 245
-  // ... KITTI's lidar strip, one spherical scan of 34 k triangles covering 37 % of 1224x370 ...
+  // ... KITTI's lidar strip, one spherical scan of 34 k triangles covering 51 % of 1224x370 ...
   EXPECT_EQ(choose_compositor(33'556, 232'000, 1, 4.1), Compositor::Passes);  // 260 vs 96
   // ... a frame with few covered supersamples and many triangles, where the walk is cheaper than a
   // second geometry pass (the model's other side) ...
   EXPECT_EQ(choose_compositor(5'962'909, 2'000, 10, 50.4), Compositor::Projective);  // 34 vs 894 ms extra
   // ... and the Stanford bunny's 18 k triangles in a 2x2 view, where the full-screen passes' fixed cost decides.
-  EXPECT_EQ(choose_compositor(18'398, 2, 3, 3.0), Compositor::Passes);  // 3 vs 10 ms extra
+  EXPECT_EQ(choose_compositor(18'398, 2, 3, 3.0), Compositor::Passes);  // 10 vs 3 ms extra
   EXPECT_EQ(choose_compositor(0, 0, 0, 0.0), Compositor::Passes);
 
   Scene s;

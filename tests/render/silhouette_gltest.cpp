@@ -31,6 +31,21 @@ TexelModel square_on_backdrop() {
   return make_model(std::move(scans));
 }
 
+// The same scan as an xyz grid (a structured scan: each sample's ray stored, zero where no return).
+TexelModel as_xyz(const TexelModel& pinhole) {
+  std::vector<TexelImage> scans;
+  for (TexelImage s : pinhole.scans) {
+    s.xyz_rays.assign(s.range.size(), Vec3f::Zero());
+    for (int v = 0; v < s.grid.h; ++v)
+      for (int u = 0; u < s.grid.w; ++u)
+        if (s.valid(u, v)) s.xyz_rays[s.index(u, v)] = s.unit_ray(u, v).cast<float>();
+    s.grid.model = DepthModel::Xyz;
+    s.finalize();
+    scans.push_back(std::move(s));
+  }
+  return make_model(std::move(scans));
+}
+
 // What a 256 x 192 view from the scan's pose (f = 240) must show at pixel (x, y): 0 uncovered, 1
 // the square, 2 the backdrop. The edges lie on pixel borders, half a pixel from every centre.
 int expected_class(int x, int y) {
@@ -100,16 +115,23 @@ TEST(Silhouette, BoundarySamplesMoveHalfACellOutward) {
 }
 
 TEST(Silhouette, AScanCoversItsSamplesCellsToTheEdge) {
-  const TexelModel m = square_on_backdrop();
+  const TexelModel pinhole = square_on_backdrop();
+  // An xyz grid's samples move too: its moved rays are extrapolated from the neighbours' (exact
+  // for these rays, which are a pinhole's); projective draws xyz grids with passes.
+  const TexelModel xyz = as_xyz(pinhole);
   const CameraView v = make_view(look_at({0, 0, 2}, {0, 0, 0}, Vec3d(0, 1, 0)), 256, 192, 240);
-  const std::pair<Mode, Compositor> runs[] = {{Mode::Default, Compositor::Projective},
-                                              {Mode::Best, Compositor::Projective},
-                                              {Mode::Best, Compositor::Passes},
-                                              {Mode::Blend, Compositor::Projective},
-                                              {Mode::Best, Compositor::Lists}};
-  for (const auto& [mode, comp] : runs) {
-    const auto r = render_with(m, v, mode, comp, 1);
-    const std::string what = std::string(render::to_string(mode)) + " / " + render::to_string(comp);
+  struct Run {
+    const TexelModel* m;
+    Mode mode;
+    Compositor comp;
+  };
+  const Run runs[] = {{&pinhole, Mode::Default, Compositor::Projective}, {&pinhole, Mode::Best, Compositor::Projective},
+                      {&pinhole, Mode::Best, Compositor::Passes},        {&pinhole, Mode::Blend, Compositor::Projective},
+                      {&pinhole, Mode::Best, Compositor::Lists},         {&xyz, Mode::Default, Compositor::Auto},
+                      {&xyz, Mode::Best, Compositor::Passes},            {&xyz, Mode::Blend, Compositor::Lists}};
+  for (const auto& [m, mode, comp] : runs) {
+    const auto r = render_with(*m, v, mode, comp, 1);
+    const std::string what = std::string(m == &xyz ? "xyz " : "") + render::to_string(mode) + " / " + render::to_string(comp);
     // The surface by its depth (the square at 1.5 m, the backdrop at 2 m), to the edge; the colours
     // away from the edges (within half a scan cell of an edge the colour image's texels blend with
     // what lies beyond, as a camera's pixels do).

@@ -12,8 +12,8 @@
 namespace texel {
 
 // A sample's outward move in half cells, dx, dy in {-1, 0, 1} (v grows down the grid), packed as
-// (dx + 1) + 3 (dy + 1); kNotMoved for an interior sample, one without a drawn triangle, or an xyz
-// grid's (whose rays are not a function of the grid position). A diagonal move into one empty cell
+// (dx + 1) + 3 (dy + 1); kNotMoved for an interior sample or one without a drawn triangle (an xyz
+// grid's moved ray is extrapolated from its neighbours': render/gpu_scans.cpp). A diagonal move into one empty cell
 // (a vertex whose four edges are all drawn) adds kIntoCell: its reach is that cell's quadrant only,
 // where a border's corner reaches along both of its sides too.
 constexpr uint8_t kNotMoved = 4;

@@ -131,9 +131,24 @@ PreparedScan prepare_scan(const TexelImage& s, int levels, const FreeSpace& free
   // child a_t (1 at level 0), which neighbours' triangles reach over them (bits 3..11, bit 7 the
   // cell's own moved corner; reached_cells): the projective walk searches
   // those (projective.frag.glsl).
-  const std::vector<uint8_t> moves = s.grid.model == DepthModel::Xyz
-                                         ? std::vector<uint8_t>(samples, kNotMoved)
-                                         : boundary_moves(p.lod[0], s.grid.w, s.grid.h);
+  const std::vector<uint8_t> moves = boundary_moves(p.lod[0], s.grid.w, s.grid.h);
+  if (rays) {
+    // An xyz grid's rays are no function of the grid position: a moved sample's ray is extrapolated
+    // half a cell along its move from the neighbour opposite it (whose edge is drawn, so it has a
+    // return), and the vertex shader reads it from the rays texture.
+    const int w = s.grid.w, h = s.grid.h;
+    for (size_t i = 0; i < samples; ++i) {
+      if (moves[i] == kNotMoved) continue;
+      const int u = static_cast<int>(i % static_cast<size_t>(w)), v = static_cast<int>(i / static_cast<size_t>(w));
+      const Vec3f r = s.xyz_rays[i];
+      Vec3f moved = r;
+      const int du = moved_dx(moves[i]), dv = moved_dy(moves[i]);
+      if (du != 0 && u - du >= 0 && u - du < w) moved += 0.5f * (r - s.xyz_rays[s.index(u - du, v)]);
+      if (dv != 0 && v - dv >= 0 && v - dv < h) moved += 0.5f * (r - s.xyz_rays[s.index(u, v - dv)]);
+      if (moved.norm() > 0.0f) moved.normalize();
+      for (int c = 0; c < 3; ++c) p.rays[4 * i + c] = moved[c];
+    }
+  }
   for (size_t i = 0; i < samples; ++i) {
     p.normals[4 * i + 3] = static_cast<int8_t>(moves[i]);
     if (moves[i] != kNotMoved && p.range[i] > 0.0f) p.range[i] = -p.range[i];

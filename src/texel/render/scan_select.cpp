@@ -74,6 +74,21 @@ static double cell_angle(const TexelImage& s, int u, int v) {
   return widest > 0 ? widest : s.theta;
 }
 
+// The angle half a cell's move outward may turn a sample's ray by, at most (model/boundary.h): the
+// grid's pitch, or for an xyz grid the widest angle to a neighbour with a return (its moved ray is
+// extrapolated from the neighbour opposite the move, gpu_scans.cpp).
+static double move_angle(const TexelImage& s, int u, int v) {
+  if (s.grid.model != DepthModel::Xyz) return s.theta;
+  const Vec3d a = s.unit_ray(u, v);
+  double widest = 0;
+  const int du[4] = {1, -1, 0, 0}, dv[4] = {0, 0, 1, -1};
+  for (int k = 0; k < 4; ++k) {
+    const int nu = u + du[k], nv = v + dv[k];
+    if (nu >= 0 && nv >= 0 && nu < s.grid.w && nv < s.grid.h && s.valid(nu, nv)) widest = std::max(widest, (s.unit_ray(nu, nv) - a).norm());
+  }
+  return widest;
+}
+
 ScanBounds scan_bounds(const TexelImage& s, const std::vector<Vec3f>& normals, int levels) {
   ScanBounds b;
   b.levels = levels;
@@ -112,7 +127,7 @@ ScanBounds scan_bounds(const TexelImage& s, const std::vector<Vec3f>& normals, i
       const size_t i = s.index(u, v);
       // A boundary vertex is drawn up to half a cell (diagonally) from its sample (model/boundary.h);
       // theta is one axis's pitch, and the other's may be wider (a spherical grid's azimuth).
-      const Vec3d reach = Vec3d::Constant(s.grid.model == DepthModel::Xyz ? 0.0 : 1.5 * s.range[i] * s.theta);
+      const Vec3d reach = Vec3d::Constant(1.5 * s.range[i] * move_angle(s, u, v));
       lo = lo.cwiseMin(p - reach);
       hi = hi.cwiseMax(p + reach);
       add_to_tiles(u, v, p - reach, p + reach);
