@@ -14,12 +14,14 @@ namespace texel::app {
 Runner add_export(CLI::App& app, Global&) {
   struct Opts {
     std::string dataset, ply, trajectory;
-    bool per_scan = false;
+    bool per_scan = false, silhouettes = false;
   };
   auto o = std::make_shared<Opts>();
   app.add_option("DATASET", o->dataset, "Dataset folder or transforms.json")->required();
   app.add_option("--ply", o->ply, "Output .ply file (merged; or a device, such as /dev/stdout), or the stem of per-scan files")->required();
   app.add_flag("--per-scan", o->per_scan, "One PLY per scan: OUT's stem + _<scan>.ply");
+  app.add_flag("--silhouettes", o->silhouettes,
+               "Boundary vertices half a cell outward, as the renderer draws them (the mesh then reaches as far as its samples' cells)");
   app.add_option("--trajectory", o->trajectory, "Redwood: the trajectory .log to use");
   return [o] {
     // PLY under its own name, never as keep.png nor as a bare name: a device (/dev/null,
@@ -44,7 +46,7 @@ Runner add_export(CLI::App& app, Global&) {
     LoadOptions lo;
     if (!o->trajectory.empty()) lo.trajectory = o->trajectory;
     const TexelModel m = load_dataset(o->dataset, lo);
-    for (const auto& p : export_ply(m, o->ply, {o->per_scan})) std::fprintf(stderr, "wrote %s\n", p.c_str());
+    for (const auto& p : export_ply(m, o->ply, {o->per_scan, o->silhouettes})) std::fprintf(stderr, "wrote %s\n", p.c_str());
     return 0;
   };
 }

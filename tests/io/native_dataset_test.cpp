@@ -125,6 +125,46 @@ TEST(NativeDataset, ExportPlyWritesTriangles) {
   EXPECT_NE(all.find("element face " + std::to_string(2 * 2 * 63 * 47)), std::string::npos);
 }
 
+// --silhouettes: the boundary vertices move half a cell outward, as the renderer draws them, so
+// a plane scan's mesh spans its grid's whole width and height (pixel edges 0 .. w, 0 .. h), not
+// its outermost samples' centres (0.5 .. w - 0.5).
+TEST(NativeDataset, ExportSilhouettesReachTheGridsEdge) {
+  const fs::path dir = test::temp_dir();
+  TexelModel m;
+  m.scans.push_back(test::make_plane_scan(test::PlaneSpec{}));
+  m.finalize();
+  const TexelImage& s = m.scans[0];
+  const Mat4d sensor_from_world = s.world_from_sensor().inverse();
+  for (bool moved : {false, true}) {
+    const fs::path out = dir / (moved ? "moved.ply" : "plain.ply");
+    export_ply(m, out, {false, moved});
+    std::ifstream f(out, std::ios::binary);
+    std::string line;
+    size_t vertices = 0;
+    while (std::getline(f, line) && line != "end_header")
+      if (line.rfind("element vertex ", 0) == 0) vertices = std::stoul(line.substr(15));
+    ASSERT_EQ(vertices, size_t(s.grid.w) * size_t(s.grid.h));
+    Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e9), hi = -lo;
+    for (size_t i = 0; i < vertices; ++i) {
+      float xyz_normal[6];
+      uint8_t rgb[3];
+      f.read(reinterpret_cast<char*>(xyz_normal), sizeof xyz_normal);
+      f.read(reinterpret_cast<char*>(rgb), sizeof rgb);
+      const Vec3d p = (sensor_from_world * Vec3d(xyz_normal[0], xyz_normal[1], xyz_normal[2]).homogeneous()).head<3>();
+      const auto g = s.grid.position(p);
+      ASSERT_TRUE(g.has_value());
+      lo = lo.cwiseMin(*g);
+      hi = hi.cwiseMax(*g);
+    }
+    ASSERT_TRUE(f.good());
+    const double inset = moved ? 0.0 : 0.5;
+    EXPECT_NEAR(lo.x(), inset, 1e-3) << moved;
+    EXPECT_NEAR(lo.y(), inset, 1e-3) << moved;
+    EXPECT_NEAR(hi.x(), s.grid.w - inset, 1e-3) << moved;
+    EXPECT_NEAR(hi.y(), s.grid.h - inset, 1e-3) << moved;
+  }
+}
+
 // --per-scan: one file per scan, named after it (made file-safe; clashing names get the scan's
 // index), all staged before any is put in place, so a failure leaves none of them.
 TEST(NativeDataset, ExportPerScanIsAllOrNothing) {

@@ -166,13 +166,13 @@ std::optional<Vec2d> DepthGrid::position(const Vec3d& p) const {
   return uv;
 }
 
-Vec3d DepthGrid::unit_ray(int u, int v) const {
+Vec3d DepthGrid::unit_ray_at(double pu, double pv) const {
   if (model == DepthModel::Spherical) {
-    const double az = sphere.az_min + (u + 0.5) * (sphere.az_max - sphere.az_min) / w;
-    const double el = sphere.el_max - (v + 0.5) * (sphere.el_max - sphere.el_min) / h;
+    const double az = sphere.az_min + pu * (sphere.az_max - sphere.az_min) / w;
+    const double el = sphere.el_max - pv * (sphere.el_max - sphere.el_min) / h;
     return {std::sin(az) * std::cos(el), std::sin(el), -std::cos(az) * std::cos(el)};
   }
-  return pinhole.ray(u + 0.5, v + 0.5).normalized();
+  return pinhole.ray(pu, pv).normalized();
 }
 
 double DepthGrid::angular_pitch() const {

@@ -73,7 +73,9 @@ struct DepthGrid {
   SphericalGrid sphere;    // DepthModel::Spherical
 
   // Unit ray direction of sample (u, v), pinhole and spherical models.
-  Vec3d unit_ray(int u, int v) const;
+  Vec3d unit_ray(int u, int v) const { return unit_ray_at(u + 0.5, v + 0.5); }
+  // The same at a continuous grid position (sample centres at u + 0.5, v + 0.5).
+  Vec3d unit_ray_at(double pu, double pv) const;
   // Its inverse: the continuous grid position (u + 0.5, v + 0.5 at sample centres) of a point in
   // sensor axes; nullopt behind a pinhole sensor, at the origin, or for an xyz grid.
   std::optional<Vec2d> position(const Vec3d& p_sensor) const;

@@ -10,7 +10,9 @@
 #include "texel/core/log.h"
 #include "texel/io/atomic_file.h"
 #include "texel/io/dataset.h"
+#include "texel/model/boundary.h"
 #include "texel/model/free_space.h"
+#include "texel/model/lod.h"
 #include "texel/model/tessellate.h"
 
 namespace fs = std::filesystem;
@@ -43,9 +45,22 @@ void sample_color(const ImageU8& img, float s, float t, uint8_t out[3]) {
 }
 
 // The triangles the renderer draws: samples with a colour, the discontinuity and free-space
-// tests of DESIGN.md §4.
-void append_scan(MeshBuffer& b, const TexelImage& s, const FreeSpace& free_space) {
+// tests of DESIGN.md §4. With `silhouettes` the boundary vertices move as the renderer moves them
+// (from its level 0's drawn triangles, model/boundary.h), keeping their sample's colour, as the
+// renderer holds it in the reach.
+void append_scan(MeshBuffer& b, const TexelImage& s, const FreeSpace& free_space, bool silhouettes) {
   ScanMesh m = tessellate(s, &free_space);
+  if (silhouettes && s.tessellable()) {
+    const std::vector<uint8_t> moves = boundary_moves(build_lod(s, 1, &free_space).front(), s.grid.w, s.grid.h);
+    const Mat4d wfs = s.world_from_sensor();
+    for (int v = 0; v < s.grid.h; ++v)
+      for (int u = 0; u < s.grid.w; ++u) {
+        const size_t i = s.index(u, v);
+        if (moves[i] == kNotMoved || !s.valid(u, v)) continue;
+        const Vec3d p = moved_ray(s, u, v, moves[i]) * static_cast<double>(s.range[i]);
+        m.positions[i] = (wfs * p.homogeneous()).head<3>().cast<float>();
+      }
+  }
   const std::vector<uint8_t> coloured = coloured_samples(s);
   std::vector<uint32_t> kept;
   kept.reserve(m.indices.size());
@@ -130,7 +145,7 @@ std::vector<fs::path> export_ply(const TexelModel& model, const fs::path& out, c
     std::vector<std::unique_ptr<StagedFile>> staged;
     for (size_t i = 0; i < model.scans.size(); ++i) {
       MeshBuffer b;
-      append_scan(b, model.scans[i], free_space);
+      append_scan(b, model.scans[i], free_space, opts.silhouettes);
       const fs::path& p = paths[i];
       staged.push_back(std::make_unique<StagedFile>(p, encode_ply(b, "texel scan " + model.scans[i].name)));
       written.push_back(p);
@@ -141,7 +156,7 @@ std::vector<fs::path> export_ply(const TexelModel& model, const fs::path& out, c
   } else {
     check_output_not_input(model, out, "--ply");
     MeshBuffer b;
-    for (const TexelImage& s : model.scans) append_scan(b, s, free_space);
+    for (const TexelImage& s : model.scans) append_scan(b, s, free_space, opts.silhouettes);
     write_file_atomic(out, encode_ply(b, fmt::format("texel model, {} scans", model.scans.size())));
     written.push_back(out);
   }

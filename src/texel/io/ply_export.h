@@ -11,6 +11,8 @@ namespace texel {
 struct PlyExportOptions {
   bool per_scan = false;  // one file per scan (OUT's stem + "_<scan>.ply", the name made file-safe, the
                           // index where names clash), all put in place together, instead of one merged file
+  bool silhouettes = false;  // boundary vertices half a cell outward, as the renderer draws them
+                             // (model/boundary.h); else every vertex at its sample
 };
 
 // Returns the files written.

@@ -7,6 +7,18 @@
 
 namespace texel {
 
+Vec3d moved_ray(const TexelImage& s, int u, int v, uint8_t code) {
+  if (code == kNotMoved) return s.unit_ray(u, v);
+  const int du = moved_dx(code), dv = moved_dy(code);
+  if (s.grid.model != DepthModel::Xyz) return s.grid.unit_ray_at(u + 0.5 + 0.5 * du, v + 0.5 + 0.5 * dv);
+  const Vec3d r = s.unit_ray(u, v);
+  Vec3d moved = r;
+  const int w = s.grid.w, h = s.grid.h;
+  if (du != 0 && u - du >= 0 && u - du < w && s.valid(u - du, v)) moved += 0.5 * (r - s.unit_ray(u - du, v));
+  if (dv != 0 && v - dv >= 0 && v - dv < h && s.valid(u, v - dv)) moved += 0.5 * (r - s.unit_ray(u, v - dv));
+  return moved.norm() > 0 ? Vec3d(moved.normalized()) : r;
+}
+
 std::vector<uint8_t> boundary_moves(const LodLevel& level0, int w, int h) {
   TEXEL_CHECK(w >= 2 && h >= 2 && level0.w == w && level0.h == h && level0.cells.size() == size_t(w) * size_t(h),
               "boundary_moves: level 0 of the grid");

@@ -30,6 +30,12 @@ inline bool moves_into_cell(uint8_t code) { return code >= kIntoCell; }
 // with all four edges moves diagonally into an empty cell it is a corner of both triangles of.
 std::vector<uint8_t> boundary_moves(const LodLevel& level0, int w, int h);
 
+// The unit ray (sensor axes) that sample (u, v) with move `code` is drawn along: the grid's ray half
+// a cell along the move (pinhole, spherical: scan_textures.glsl drawn_point), or for an xyz grid its
+// own ray extrapolated half a cell away from the neighbour opposite the move (that neighbour's edge
+// is drawn, so it has a return). Its own ray when it does not move.
+Vec3d moved_ray(const TexelImage& s, int u, int v, uint8_t code);
+
 // Whether any corner of a triangle (three grid sample indices) moves.
 inline bool triangle_moves(const std::vector<uint8_t>& moves, const uint32_t* corners) {
   return moves[corners[0]] != kNotMoved || moves[corners[1]] != kNotMoved || moves[corners[2]] != kNotMoved;

@@ -133,20 +133,13 @@ PreparedScan prepare_scan(const TexelImage& s, int levels, const FreeSpace& free
   // those (projective.frag.glsl).
   const std::vector<uint8_t> moves = boundary_moves(p.lod[0], s.grid.w, s.grid.h);
   if (rays) {
-    // An xyz grid's rays are no function of the grid position: a moved sample's ray is extrapolated
-    // half a cell along its move from the neighbour opposite it (whose edge is drawn, so it has a
-    // return), and the vertex shader reads it from the rays texture.
-    const int w = s.grid.w, h = s.grid.h;
+    // An xyz grid's rays are no function of the grid position: a moved sample's ray (moved_ray,
+    // extrapolated from its neighbours') goes into the rays texture, where the vertex shader reads it.
+    const size_t w = static_cast<size_t>(s.grid.w);
     for (size_t i = 0; i < samples; ++i) {
-      if (moves[i] == kNotMoved) continue;
-      const int u = static_cast<int>(i % static_cast<size_t>(w)), v = static_cast<int>(i / static_cast<size_t>(w));
-      const Vec3f r = s.xyz_rays[i];
-      Vec3f moved = r;
-      const int du = moved_dx(moves[i]), dv = moved_dy(moves[i]);
-      if (du != 0 && u - du >= 0 && u - du < w) moved += 0.5f * (r - s.xyz_rays[s.index(u - du, v)]);
-      if (dv != 0 && v - dv >= 0 && v - dv < h) moved += 0.5f * (r - s.xyz_rays[s.index(u, v - dv)]);
-      if (moved.norm() > 0.0f) moved.normalize();
-      for (int c = 0; c < 3; ++c) p.rays[4 * i + c] = moved[c];
+      if (moves[i] == kNotMoved || !is_return(s.range[i])) continue;
+      const Vec3d moved = moved_ray(s, static_cast<int>(i % w), static_cast<int>(i / w), moves[i]);
+      for (int c = 0; c < 3; ++c) p.rays[4 * i + c] = static_cast<float>(moved[c]);
     }
   }
   for (size_t i = 0; i < samples; ++i) {
