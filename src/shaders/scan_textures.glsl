@@ -111,6 +111,12 @@ bool in_reach(int id, vec3 q, out vec3 ps, out vec2 held) {
   return in_reach(id, q, ps, held, toward);
 }
 
+// The world point at grid position `held` (cell coordinates) and the range of ps (sensor axes):
+// where a reach's colour is looked up (color_point, reach_code_point).
+vec3 held_point(int id, vec3 ps, vec2 held) {
+  return (u_scans[id].world_from_sensor * vec4(grid_ray(id, held + 0.5) * length(ps), 1.0)).xyz;
+}
+
 // What the passes' layers keep of in_reach (scan.frag.glsl PASS_LAYER), so that their ranking
 // reads no scan texel: 0 where q lies in no reach, else 1 + (toward.x + 1) + 3 (toward.y + 1).
 uint reach_code(int id, vec3 q) {
@@ -128,8 +134,7 @@ vec3 reach_code_point(int id, vec3 q, uint code) {
   int c = int(code) - 1;
   ivec2 toward = ivec2(c % 3 - 1, c / 3 - 1);
   vec3 ps = (u_scans[id].sensor_from_world * vec4(q, 1.0)).xyz;
-  vec2 held = held_position(grid_position(id, ps) - 0.5, toward);
-  return (u_scans[id].world_from_sensor * vec4(grid_ray(id, held + 0.5) * length(ps), 1.0)).xyz;
+  return held_point(id, ps, held_position(grid_position(id, ps) - 0.5, toward));
 }
 
 bool in_reach(int id, vec3 q) {
@@ -149,7 +154,7 @@ bool reach_color_point(int id, vec3 q, out vec3 color_q) {
   vec2 held;
   color_q = q;
   if (!in_reach(id, q, ps, held)) return false;
-  color_q = (u_scans[id].world_from_sensor * vec4(grid_ray(id, held + 0.5) * length(ps), 1.0)).xyz;
+  color_q = held_point(id, ps, held);
   return true;
 }
 vec3 color_point(int id, vec3 q) {
