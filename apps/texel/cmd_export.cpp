@@ -5,6 +5,7 @@
 
 #include "commands.h"
 #include "texel/core/error.h"
+#include "texel/core/lower_case.h"
 #include "texel/io/atomic_file.h"
 #include "texel/io/dataset.h"
 #include "texel/io/ply_export.h"
@@ -28,8 +29,7 @@ Runner add_export(CLI::App& app, Global&) {
     // /dev/stdout) or FIFO is written in place, and --per-scan's OUT is only its files' stem.
     // '-' is not stdout here (bench --json's is): taken for a file name it would surprise.
     const std::filesystem::path ply(o->ply);
-    std::string ext = ply.extension().string();
-    for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    const std::string ext = lower_extension(ply);
     std::error_code ec;
     const auto st = std::filesystem::status(ply, ec);
     const bool special = std::filesystem::exists(st) && !std::filesystem::is_regular_file(st) &&

@@ -9,6 +9,7 @@
 #include <spdlog/spdlog.h>
 
 #include "texel/core/error.h"
+#include "texel/core/lower_case.h"
 #include "texel/io/atomic_file.h"
 #include "texel/io/importers.h"
 
@@ -146,8 +147,7 @@ void check_output_not_input(const TexelModel& model, const fs::path& out, const 
 // not mistaken for an input. A native dataset's true_poses.json (synth writes it, register reads
 // it, convert and register carry it along) is one of its files too.
 bool is_metadata_of(const std::string& format, const fs::path& file) {
-  std::string ext = file.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const std::string ext = lower_extension(file);
   const std::string name = file.filename().string();
   if (format == "native")
     return name == "transforms.json" || name == "transforms_train.json" || name == "transforms_test.json" ||

@@ -24,6 +24,7 @@
 #include <spdlog/spdlog.h>
 
 #include "texel/core/error.h"
+#include "texel/core/lower_case.h"
 #include "texel/io/atomic_file.h"
 #include "texel/model/texel_image.h"
 
@@ -436,8 +437,7 @@ namespace {
 
 // The OpenCV encoder extension for an output name ("" = not an image format texel writes).
 std::string output_codec(const fs::path& p) {
-  std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return static_cast<char>(std::tolower(ch)); });
+  const std::string ext = lower_extension(p);
   if (ext.empty() || ext == ".png") return ".png";
   if (ext == ".jpg" || ext == ".jpeg") return ".jpg";
   if (ext == ".bmp" || ext == ".tif" || ext == ".tiff") return ext;

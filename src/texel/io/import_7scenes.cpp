@@ -7,6 +7,7 @@
 #include "texel/core/plural.h"
 #include "texel/core/error.h"
 #include "texel/core/log.h"
+#include "texel/core/lower_case.h"
 #include "texel/io/image_io.h"
 #include "texel/io/import_common.h"
 #include "texel/io/importers.h"
@@ -73,7 +74,7 @@ TexelModel load_7scenes(const fs::path& dir, const LoadOptions&) {
     const std::string id = n.substr(0, dot);
     if (!std::binary_search(ids.begin(), ids.end(), id)) {
       if (unposed++ == 0) first = n;
-    } else if (const auto [it, fresh] = colors.emplace(id, p); !fresh && importer::lower_extension(p) == ".png") {
+    } else if (const auto [it, fresh] = colors.emplace(id, p); !fresh && lower_extension(p) == ".png") {
       it->second = p;
     }
   }

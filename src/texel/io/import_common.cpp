@@ -8,6 +8,7 @@
 #include <Eigen/SVD>
 
 #include "texel/core/error.h"
+#include "texel/core/lower_case.h"
 #include "texel/io/atomic_file.h"
 
 namespace fs = std::filesystem;
@@ -113,12 +114,6 @@ Intrinsics default_intrinsics_640x480(double fx, double fy, double cx, double cy
 
 std::string default_size_note(int w, int h) {
   return w == 640 && h == 480 ? "for 640x480 images" : fmt::format("scaled from 640x480 to the {}x{} images", w, h);
-}
-
-std::string lower_extension(const fs::path& p) {
-  std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext;
 }
 
 std::vector<fs::path> list_files(const fs::path& dir, const std::vector<std::string>& exts) {

@@ -50,8 +50,6 @@ Intrinsics default_intrinsics_640x480(double fx, double fy, double cx, double cy
 // The words a fallback's warning adds: "for 640x480 images" or "scaled from 640x480 to WxH".
 std::string default_size_note(int w, int h);
 
-// A path's extension in lower case, with its dot (".png").
-std::string lower_extension(const std::filesystem::path& p);
 // Files in `dir` with one of the given extensions (lower-case, with dot), sorted by name.
 std::vector<std::filesystem::path> list_files(const std::filesystem::path& dir, const std::vector<std::string>& exts);
 

@@ -9,6 +9,7 @@
 
 #include "texel/core/error.h"
 #include "texel/core/log.h"
+#include "texel/core/lower_case.h"
 #include "texel/io/atomic_file.h"
 #include "texel/io/image_io.h"
 #include "texel/io/import_common.h"
@@ -119,8 +120,7 @@ Intrinsics read_intrinsics_json(const fs::path& p, int img_w, int img_h);
 // A JSON file whose name says it holds the camera (Open3D names them camera_primesense.json,
 // camera_intrinsic.json, intrinsic.json).
 bool named_like_intrinsics(const fs::path& p) {
-  std::string n = p.filename().string();
-  std::transform(n.begin(), n.end(), n.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const std::string n = lower_case(p.filename().string());
   return n.find("camera") != std::string::npos || n.find("intrinsic") != std::string::npos;
 }
 

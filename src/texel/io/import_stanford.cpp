@@ -15,6 +15,7 @@
 
 #include "texel/core/error.h"
 #include "texel/core/log.h"
+#include "texel/core/lower_case.h"
 #include "texel/io/atomic_file.h"
 #include "texel/io/image_probe.h"
 #include "texel/io/import_common.h"
@@ -261,9 +262,7 @@ bool detect_stanford(const fs::path& dir) {
 void explain_stanford(const fs::path& dir) {
   std::error_code ec;
   for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
-    std::string ext = it->path().extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    if (ext != ".conf") continue;
+    if (lower_extension(it->path()) != ".conf") continue;
     const fs::path& conf = it->path();
     std::error_code type_ec;
     if (!fs::is_regular_file(conf, type_ec))

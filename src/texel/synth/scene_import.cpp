@@ -20,6 +20,7 @@
 #include <spdlog/spdlog.h>
 
 #include "texel/core/error.h"
+#include "texel/core/lower_case.h"
 #include "texel/io/atomic_file.h"
 #include "texel/io/image_io.h"
 #include "texel/io/json_parse.h"
@@ -35,8 +36,7 @@ constexpr double kDefaultFovRad = 60 * 3.14159265358979323846 / 180;
 
 // Scene files a folder may hold, in order of preference.
 int scene_file_rank(const fs::path& p) {
-  std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const std::string ext = lower_extension(p);
   if (ext == ".gltf") return 0;
   if (ext == ".glb") return 1;
   if (ext == ".obj") return 2;
@@ -349,8 +349,7 @@ void check_required_extensions(const nlohmann::json& j, const fs::path& file) {
 // assimp answers most damaged glTF files with "No suitable reader found": check the container
 // first, so the message says what is wrong with the file.
 void check_gltf_container(const fs::path& file) {
-  std::string ext = file.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const std::string ext = lower_extension(file);
   if (ext == ".gltf") {
     const nlohmann::json j = parse_json_text(read_file(file), file);
     if (!j.is_object()) fail(file, "a glTF file must hold a JSON object");
