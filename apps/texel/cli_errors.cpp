@@ -104,11 +104,14 @@ std::string empty_value_error(const CLI::App& app) {
   for (const CLI::App* a : apps)
     for (const CLI::Option* o : a->get_options()) {
       if (o->get_type_size() == 0 || o->count() == 0) continue;  // flags; options not given
-      for (const std::string& r : o->results())
-        if (r.empty()) {
-          const std::string name = o->get_name(false, true).empty() ? o->get_name() : o->get_name(false, true);
-          return name + ": needs " + what_it_expects(o) + ", got ''";
-        }
+      const std::string name = o->get_name(false, true).empty() ? o->get_name() : o->get_name(false, true);
+      for (const std::string& r : o->results()) {
+        if (r.empty()) return name + ": needs " + what_it_expects(o) + ", got ''";
+        // CLI11 reads 010 as octal 8 and 0x10 as 16, where every other number texel reads
+        // (--view scan:010, the option lists) is decimal: refused rather than read differently.
+        if (is_integer_type(o->get_type_name()) && std::regex_match(r, std::regex("[+-]?0[0-9A-Za-z].*")))
+          return name + ": expected " + what_it_expects(o) + " in decimal digits without a leading 0, got '" + r + "'";
+      }
     }
   return {};
 }

@@ -17,7 +17,8 @@ std::string top_level_error(const CLI::App& app, const std::vector<std::string>&
 std::string explain_parse_error(const CLI::ParseError& e, const CLI::App& app, const std::string& command_names);
 
 // After a successful parse: an option given an empty value ("--alpha ''", an unset shell
-// variable) is refused, since CLI11 reads it as 0 or as "not given". The message, or empty.
+// variable) is refused, since CLI11 reads it as 0 or as "not given", and so is an integer with a
+// leading 0 (CLI11 reads 010 as octal, 0x10 as hex). The message, or empty.
 std::string empty_value_error(const CLI::App& app);
 
 }  // namespace texel::app

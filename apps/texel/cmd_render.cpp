@@ -71,6 +71,12 @@ Runner add_render(CLI::App& app, Global&) {
     const render::RenderResult r = renderer.render(view, opts);
     spdlog::info("rendered {}x{} {} ({}) in {:.1f} ms", view.intrinsics.w, view.intrinsics.h,
                  render::to_string(opts.mode), render::to_string(opts.compositor), r.gpu_ms);
+    // An image of only background is written as asked, but rarely what was meant (a camera
+    // looking away from the model, or far beyond it).
+    bool covered = false;
+    for (int y = 0; y < r.rgba.h && !covered; ++y)
+      for (int x = 0; x < r.rgba.w && !covered; ++x) covered = r.rgba.at(x, y, 3) > 0;
+    if (!covered) spdlog::warn("{}: no scan covers any pixel of this view: the image is all background", o->out);
     // Both outputs are written to temporaries first and put in place only when both succeeded,
     // so a failure leaves neither (and any older files stay as they were).
     StagedFile png(o->out, encode_color_for(o->out, color_output_keeps_alpha(o->out)

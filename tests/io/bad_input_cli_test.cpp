@@ -285,6 +285,28 @@ TEST_F(BadInput, DistortionWithoutItsCameraModelIsWarnedAbout) {
   EXPECT_EQ(r.err.find(w, at + 1), std::string::npos) << "warned more than once: " << r.err;
 }
 
+// A barrel lens that folds inside its image leaves the points beyond the fold without a colour:
+// they are not drawn (eval's coverage fell from 0.99 to 0.26 without a word). Said once.
+TEST_F(BadInput, ColourLensFoldingInsideItsImageIsWarnedAbout) {
+  for (int k : {0, 1}) {
+    frame(k)["camera_model"] = "OPENCV";
+    frame(k)["k1"] = -5.0;
+  }
+  write_json();
+  const auto r = info();
+  EXPECT_EQ(r.code, 0) << r.err;
+  const std::string w = "folds inside its 16x12 image (and 1 more scans)";
+  EXPECT_NE(r.err.find(w), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("images/a.png: its colour lens (k1 -5"), std::string::npos) << r.err;
+  EXPECT_EQ(lines(r.err), 1u) << r.err;
+  // A mild lens says nothing.
+  SetUp();
+  frame(1)["camera_model"] = "OPENCV";
+  frame(1)["k1"] = -0.05;
+  write_json();
+  EXPECT_EQ(info().err.find("folds"), std::string::npos) << info().err;
+}
+
 TEST_F(BadInput, NulCharacterInAPathIsRefused) {
   frame(0)["file_path"] = std::string("images/a.png\0x", 14);
   write_json();
@@ -331,6 +353,10 @@ TEST_F(BadInput, CommandLineErrorsAreOneLineWithTheCommand) {
       {"info " + ds + " extra", "texel info: error: unexpected argument: extra"},
       {"render " + ds + " --out x.png --exclude-scan ''", "texel render: error: --exclude-scan: needs a whole number, got ''"},
       {"render " + ds + " --out x.png --alpha ''", "texel render: error: --alpha: needs a number, got ''"},
+      // CLI11 would read these as octal 8 and hex 16 (--view scan:010 is decimal 10).
+      {"render " + ds + " --out x.png --width 010", "texel render: error: --width: expected a whole number in decimal digits without a leading 0, got '010'"},
+      {"render " + ds + " --out x.png --exclude-scan 0x1", "texel render: error: --exclude-scan: expected a whole number in decimal digits without a leading 0, got '0x1'"},
+      {"synth --out " + out + " --seed 010", "texel synth: error: --seed: expected a whole number >= 0 in decimal digits without a leading 0, got '010'"},
       {"synth --out " + out + " --color-size ''", "texel synth: error: --color-size: needs a value, got ''"},
       {"render " + ds + " --out x.png --depth-out ''", "texel render: error: --depth-out: needs a name, got ''"},
       {"bench " + ds + " --json ''", "texel bench: error: --json: needs a name, got ''"},

@@ -124,6 +124,18 @@ TEST_F(BadInput, NonIntegerOrHugeImageSize) {
   }
 }
 
+// A range noise of 1e300 overflowed sigma^2 to infinity and register printed NaN losses, exit 0.
+TEST_F(BadInput, AbsurdRangeNoiseIsRefused) {
+  for (const json& v : {json(1e300), json(101.0), json(-0.001)}) {
+    SetUp();
+    frame(0)["range_noise"] = {{"sigma0", 0.002}, {"sigma1", v}};
+    write_json();
+    SCOPED_TRACE(v.dump());
+    const auto r = info();
+    expect_refused(r, "transforms.json", {"'range_noise.sigma1' must be a number in [0, 100]"});
+  }
+}
+
 TEST_F(BadInput, HugeNumberIsNotFinite) {
   // nlohmann reads 1e999 as a double overflowing to infinity: a number, but not finite.
   std::string text = j_.dump(2);

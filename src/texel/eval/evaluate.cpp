@@ -99,7 +99,8 @@ EvalReport evaluate(const TexelModel& model, const EvalOptions& opts, const fs::
   check_options(model, opts);
   EvalReport rep;
   rep.dataset = model.root.string();
-  rep.protocol = opts.protocol.value_or(default_protocol(model));
+  // Not value_or: default_protocol warns when it picks leave-one-out for an empty test file.
+  rep.protocol = opts.protocol ? *opts.protocol : default_protocol(model);
   rep.options = opts;
   std::vector<EvalCase> cases = make_cases(model, rep.protocol, opts.every);
   // A held-out view whose model --exclude-scan empties has nothing to draw: left out, said once.

@@ -136,6 +136,35 @@ void check_noise_scale(const TexelModel& m) {
                odd > 1 ? fmt::format(" (and {} more scans)", odd - 1) : "");
 }
 
+// A colour lens whose distortion folds inside its image (a strong barrel k1) has no ray for the
+// pixels beyond the fold: the scan's points that project there get no colour and are not drawn
+// (scan_has_color). Checked on the image's border, where a fold shows first (as synth checks its
+// --distortion); said once, with the first such scan.
+void check_color_lens_fold(const TexelModel& m) {
+  size_t folded = 0;
+  const TexelImage* first = nullptr;
+  for (const TexelImage& s : m.scans) {
+    const Intrinsics& k = s.color_intrinsics;
+    if (!k.distortion.any() || k.w < 1 || k.h < 1) continue;
+    const double fold = k.distortion.fold_radius();
+    bool folds = false;
+    for (int i = 0; i <= 64 && !folds; ++i)
+      for (const Vec2d& px : {Vec2d(k.w * i / 64.0, 0), Vec2d(k.w * i / 64.0, k.h), Vec2d(0, k.h * i / 64.0),
+                              Vec2d(k.w, k.h * i / 64.0)})
+        if (!k.distortion.undistort(Vec2d((px.x() - k.cx) / k.fx, (px.y() - k.cy) / k.fy), fold)) folds = true;
+    if (!folds) continue;
+    if (!first) first = &s;
+    ++folded;
+  }
+  if (!first) return;
+  const Distortion& d = first->color_intrinsics.distortion;
+  spdlog::warn("{}: its colour lens (k1 {:g}, k2 {:g}, p1 {:g}, p2 {:g}, k3 {:g}, k4 {:g}) folds inside its {}x{} image{}: "
+               "the points that project beyond the fold get no colour and are not drawn",
+               first->color_path.empty() ? first->name : first->color_path.string(), d.k1, d.k2, d.p1, d.p2, d.k3, d.k4,
+               first->color_intrinsics.w, first->color_intrinsics.h,
+               folded > 1 ? fmt::format(" (and {} more scans)", folded - 1) : "");
+}
+
 }  // namespace
 
 void check_output_not_input(const TexelModel& model, const fs::path& out, const std::string& option) {
@@ -203,6 +232,7 @@ TexelModel load_dataset(const fs::path& path, const LoadOptions& opts) {
       m.finalize();
       check_world_extent(m, path);
       check_noise_scale(m);
+      check_color_lens_fold(m);
       return m;
     }
   fail(path, "unknown format " + fmt);

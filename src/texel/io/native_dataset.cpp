@@ -268,8 +268,11 @@ RangeNoise range_noise(const Keys& k) {
     auto get = [&](const char* key, double def) {
       if (!j->contains(key)) return def;
       const json& v = j->at(key);
-      if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0)
-        k.bad(fmt::format("'range_noise.{}' must be a finite number >= 0", key));
+      // Bounded so that sigma^2 and the ranges' tolerances stay finite: 100 m of noise at 1 m, or
+      // 100 m per m^2, is no sensor's (a value like 1e300 overflowed to NaN in register).
+      if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0 || v.get<double>() > 100)
+        k.bad(fmt::format("'range_noise.{}' must be a number in [0, 100] ({}), got {}", key,
+                          key == std::string_view("sigma0") ? "metres" : "metres per m^2", v.dump()));
       return v.get<double>();
     };
     n.sigma0 = get("sigma0", n.sigma0);

@@ -349,11 +349,15 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     size_t on_edge = 0;
     for (const ScanCloud& c : clouds) on_edge += size_t(std::count(c.boundary.begin(), c.boundary.end(), uint8_t{1}));
     const double edge_share = rep.points ? double(on_edge) / double(rep.points) : 0;
+    // The depth-jump and second-surface tests scale with the declared range noise: data noisier
+    // than it (a range_noise of 0 on a real sensor) put every point on an edge.
+    const RangeNoise& noise = model.scans[opts.fix_scan].noise;
     return finish(fmt::format("nothing to refine: no two scans overlap (less than {:.0f} % of points within {} m){}",
                               100 * opts.min_overlap, M,
                               edge_share > 0.5 ? fmt::format("; {:.0f} % of the points lie on a boundary, crease or second "
-                                                             "surface (next to holes: dropout?) and are not matched",
-                                                             100 * edge_share)
+                                                             "surface and are not matched (next to holes: dropout? or the "
+                                                             "ranges noisier than their range_noise, sigma0 {:g} m, sigma1 {:g})",
+                                                             100 * edge_share, noise.sigma0, noise.sigma1)
                                                : ""));
   }
 
