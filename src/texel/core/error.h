@@ -11,7 +11,10 @@ namespace texel {
 
 class Error : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  // A staging folder in the message (AtomicDir, while it is alive) is shown as the output the
+  // user named: the error is printed after the staging folder is gone (log.h ShowPathAs).
+  explicit Error(const std::string& what);
+  explicit Error(const char* what) : Error(std::string(what)) {}
 };
 
 // What does not fit: a buffer or target over the GPU's memory or limits (gpu::check_fits, an

@@ -31,14 +31,6 @@ namespace {
 std::mutex g_shown_mutex;
 std::vector<std::pair<std::string, std::string>> g_shown;  // ShowPathAs's (from, to), newest last
 
-std::string with_paths_shown(std::string text) {
-  std::lock_guard lock(g_shown_mutex);
-  for (auto it = g_shown.rbegin(); it != g_shown.rend(); ++it)
-    for (size_t at = text.find(it->first); at != std::string::npos; at = text.find(it->first, at + it->second.size()))
-      text.replace(at, it->first.size(), it->second);
-  return text;
-}
-
 // The message, with staging folders shown as their outputs and control bytes escaped: warnings
 // quote file names and file contents.
 class EscapedMessage : public spdlog::custom_flag_formatter {
@@ -51,6 +43,14 @@ class EscapedMessage : public spdlog::custom_flag_formatter {
 };
 
 }  // namespace
+
+std::string with_paths_shown(std::string text) {
+  std::lock_guard lock(g_shown_mutex);
+  for (auto it = g_shown.rbegin(); it != g_shown.rend(); ++it)
+    for (size_t at = text.find(it->first); at != std::string::npos; at = text.find(it->first, at + it->second.size()))
+      text.replace(at, it->first.size(), it->second);
+  return text;
+}
 
 ShowPathAs::ShowPathAs(std::string from, std::string to) : from_(from) {
   if (from.empty()) return;

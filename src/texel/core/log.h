@@ -25,6 +25,9 @@ class ShowPathAs {
   std::string from_;
 };
 
+// `text` with the staging folders of the live ShowPathAs shown as their outputs.
+std::string with_paths_shown(std::string text);
+
 // verbosity: 0 = warnings and errors only, 1 = info, 2 = debug.
 void init_logging(int verbosity);
 

@@ -750,7 +750,7 @@ bool write_beside_native(const fs::path& in, const fs::path& out, const TexelMod
     const fs::path to = staged.path() / rel;
     fs::create_directories(to.parent_path(), ec);
     fs::copy_file(root / rel, to, fs::copy_options::overwrite_existing, ec);
-    if (ec) throw Error(fmt::format("{}: cannot copy to {}: {}", (root / rel).string(), out.string(), ec.message()));
+    if (ec) failf(out, "cannot write {} (a copy of {}): {}", rel.string(), (root / rel).string(), ec.message());
     progress.step();
   }
   write_file_atomic(staged.path() / "transforms.json", top.dump(2));
