@@ -395,8 +395,13 @@ Scene load_scene(const fs::path& path) {
   const aiScene* ai = importer.ReadFile(file.string(), aiProcess_Triangulate | aiProcess_SortByPType |
                                                             aiProcess_JoinIdenticalVertices | aiProcess_FlipUVs);
   if (const std::string refused = io->refused(); !refused.empty()) fail_outside(file, refused);
-  if (!ai || !ai->mRootNode || (ai->mFlags & AI_SCENE_FLAGS_INCOMPLETE))
-    fail(file, std::string("cannot import scene: ") + importer.GetErrorString());
+  if (!ai || !ai->mRootNode || (ai->mFlags & AI_SCENE_FLAGS_INCOMPLETE)) {
+    // assimp gives no reason for some files (a glTF mesh with no primitives): its log may have one.
+    std::string why = importer.GetErrorString();
+    if (why.empty() && !log.errors.empty()) why = log.errors.front();
+    if (why.empty()) why = ai && (ai->mFlags & AI_SCENE_FLAGS_INCOMPLETE) ? "the scene is incomplete (no mesh to draw?)" : "no reason given";
+    fail(file, "cannot import scene: " + why);
+  }
   for (const std::string& e : log.errors) spdlog::warn("{}: {}", file.string(), e);
   Scene s = SceneBuilder(*ai, file).build();
   spdlog::info("scene {}: {} meshes, {} triangles, {} textures", file.string(), s.meshes.size(), s.triangle_count(),
