@@ -128,7 +128,7 @@ void check_noise_scale(const TexelModel& m) {
     ++odd;
   }
   if (!first) return;
-  spdlog::warn("{}: its range noise (sigma0 {:.3g}, sigma1 {:.3g}) is {:.3g} at its median range {:.3g}, {:.0f} % of the "
+  spdlog::warn("{}: its range noise (sigma0 {:.3g}, sigma1 {:.3g}) is {:.3g} at its median range {:.3g}, {:.3g} % of the "
                "range{}: are the depths and poses in metres, and range_noise too (FORMAT.md)? If so, give this sensor's "
                "range_noise: range compliance and register weigh by it",
                first->depth_path.empty() ? first->name : first->depth_path.string(), first->noise.sigma0,
