@@ -21,6 +21,12 @@ const CLI::Option* find_option(const CLI::App& app, const std::string& name) {
 
 bool is_integer_type(const std::string& type) { return type.rfind("INT", 0) == 0 || type.rfind("UINT", 0) == 0; }
 
+// An integer with a leading 0 after any blanks (strtoll skips them): "010", " 0x10", "-08".
+const std::regex& leading_zero() {
+  static const std::regex r("\\s*[+-]?0[0-9A-Za-z].*");
+  return r;
+}
+
 std::string what_it_expects(const CLI::Option* o) {
   if (!o) return "a value";
   const std::string type = o->get_type_name();
@@ -33,6 +39,9 @@ std::string what_it_expects(const CLI::Option* o) {
 std::string conversion(const std::string& name, const std::string& value, const CLI::App& app) {
   const CLI::Option* o = find_option(app, name);
   if (o && is_integer_type(o->get_type_name())) {
+    // A leading 0 (CLI11 reads 010 as octal, and fails on 08): see empty_value_error.
+    if (std::regex_match(value, leading_zero()))
+      return name + ": expected " + what_it_expects(o) + " in decimal digits without a leading 0, got '" + value + "'";
     // An integer written plainly but beyond the type's range, or a number that is not one.
     if (std::regex_match(value, std::regex("[+-]?[0-9]+")))
       return name + ": " + value + " is out of range for " + what_it_expects(o);
@@ -109,7 +118,7 @@ std::string empty_value_error(const CLI::App& app) {
         if (r.empty()) return name + ": needs " + what_it_expects(o) + ", got ''";
         // CLI11 reads 010 as octal 8 and 0x10 as 16, where every other number texel reads
         // (--view scan:010, the option lists) is decimal: refused rather than read differently.
-        if (is_integer_type(o->get_type_name()) && std::regex_match(r, std::regex("[+-]?0[0-9A-Za-z].*")))
+        if (is_integer_type(o->get_type_name()) && std::regex_match(r, leading_zero()))
           return name + ": expected " + what_it_expects(o) + " in decimal digits without a leading 0, got '" + r + "'";
       }
     }

@@ -33,7 +33,7 @@ LayerRank rank_layers(ivec2 px, Front front, vec3 dir, float z_per_m, int list_o
       float t = frame_near() / depth;
       int id = u_draw_list[list_offset + base + k];
       vec3 q = eye + dir * (t / z_per_m);
-      float sigma = scan_sigma(id, distance(u_scans[id].origin.xyz, q));
+      float sigma = scan_sigma(id, length(u_scans[id].origin.xyz - q));  // as the second loop
       if (range_compliant_sigma(front, sigma, t)) complying |= 1u << uint(k);
     }
     while (complying != 0u) {

@@ -355,6 +355,8 @@ TEST_F(BadInput, CommandLineErrorsAreOneLineWithTheCommand) {
       {"render " + ds + " --out x.png --alpha ''", "texel render: error: --alpha: needs a number, got ''"},
       // CLI11 would read these as octal 8 and hex 16 (--view scan:010 is decimal 10).
       {"render " + ds + " --out x.png --width 010", "texel render: error: --width: expected a whole number in decimal digits without a leading 0, got '010'"},
+      {"render " + ds + " --out x.png --width 08", "texel render: error: --width: expected a whole number in decimal digits without a leading 0, got '08'"},
+      {"render " + ds + " --out x.png --width ' 010'", "texel render: error: --width: expected a whole number in decimal digits without a leading 0, got ' 010'"},
       {"render " + ds + " --out x.png --exclude-scan 0x1", "texel render: error: --exclude-scan: expected a whole number in decimal digits without a leading 0, got '0x1'"},
       {"synth --out " + out + " --seed 010", "texel synth: error: --seed: expected a whole number >= 0 in decimal digits without a leading 0, got '010'"},
       {"synth --out " + out + " --color-size ''", "texel synth: error: --color-size: needs a value, got ''"},

@@ -151,6 +151,23 @@ TEST(ImageIo, AbsurdHeaderDimensionsRefusedBeforeDecoding) {
   }
 }
 
+// An error about a file being written names the output the user will look for, not the staging
+// folder (removed by the time the message is printed); a longer name that merely starts with the
+// staging path is left alone.
+TEST(AtomicFile, ErrorsNameTheOutputNotItsStagingFolder) {
+  const fs::path dir = test::temp_dir();
+  std::string inside, longer, after;
+  {
+    AtomicDir d(dir / "out");
+    inside = Error(d.path().string() + "/depth/a.exr: write failed").what();
+    longer = Error(d.path().string() + "7/a.exr").what();
+    after = d.path().string();
+  }
+  EXPECT_EQ(inside, (dir / "out").string() + "/depth/a.exr: write failed");
+  EXPECT_EQ(longer, after + "7/a.exr");
+  EXPECT_EQ(std::string(Error(after + "/a.exr").what()), after + "/a.exr");  // no longer staged
+}
+
 TEST(AtomicFile, DirCommitReplacesAndAbortRemoves) {
   const fs::path dir = test::temp_dir();
   {

@@ -1,5 +1,7 @@
 #include "texel/core/log.h"
 
+#include <cctype>
+
 #include "texel/core/interrupt.h"
 
 #include <unistd.h>
@@ -46,9 +48,18 @@ class EscapedMessage : public spdlog::custom_flag_formatter {
 
 std::string with_paths_shown(std::string text) {
   std::lock_guard lock(g_shown_mutex);
+  // A staging path ends where a name cannot go on (".out.tmp-12-1" is not ".out.tmp-12-13").
+  const auto ends_there = [&](size_t end) {
+    if (end >= text.size()) return true;
+    const unsigned char c = static_cast<unsigned char>(text[end]);
+    return !(std::isalnum(c) || c == '-' || c == '_' || c == '.');
+  };
   for (auto it = g_shown.rbegin(); it != g_shown.rend(); ++it)
-    for (size_t at = text.find(it->first); at != std::string::npos; at = text.find(it->first, at + it->second.size()))
+    for (size_t at = text.find(it->first); at != std::string::npos; at = text.find(it->first, at + 1)) {
+      if (!ends_there(at + it->first.size())) continue;
       text.replace(at, it->first.size(), it->second);
+      at += it->second.size() - 1;
+    }
   return text;
 }
 

@@ -398,9 +398,8 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
   try {
     (void)load_dataset(root);
   } catch (const Error& e) {
-    std::string why = e.what();
-    for (size_t at = why.find(root.string()); at != std::string::npos; at = why.find(root.string(), at + out.string().size()))
-      why.replace(at, root.string().size(), out.string());
+    // The message names `out`, not the staging folder (texel::Error shows it so).
+    const std::string why = e.what();
     throw Error(fmt::format("{}: these options give a dataset that texel cannot use, so nothing was written: {}",
                             out.string(), why));
   }
