@@ -128,6 +128,15 @@ Intrinsics Intrinsics::resized_keep_vfov(int new_w, int new_h) const {
   return k;
 }
 
+std::optional<Vec2d> Intrinsics::border_pixel_without_ray() const {
+  if (!distortion.any()) return std::nullopt;
+  const double fold = distortion.fold_radius();
+  for (int i = 0; i <= 64; ++i)
+    for (const Vec2d& px : {Vec2d(w * i / 64.0, 0), Vec2d(w * i / 64.0, h), Vec2d(0, h * i / 64.0), Vec2d(w, h * i / 64.0)})
+      if (!distortion.undistort(Vec2d((px.x() - cx) / fx, (px.y() - cy) / fy), fold)) return px;
+  return std::nullopt;
+}
+
 Vec3d Intrinsics::ray(double pu, double pv) const {
   return {(pu - cx) / fx, -(pv - cy) / fy, -1.0};
 }

@@ -45,6 +45,9 @@ struct Intrinsics {
   // Projects a point in camera axes to a continuous pixel position (texture coordinate * size),
   // applying distortion. nullopt when the point is behind the camera.
   std::optional<Vec2d> project(const Vec3d& p_cam) const;
+  // A pixel of the image's border that the lens has no ray through (it folds inside the image:
+  // a strong barrel distortion), or nullopt; the border is where a fold shows first.
+  std::optional<Vec2d> border_pixel_without_ray() const;
 };
 
 // Why a pinhole camera's intrinsics are absurd (a typo, a unit mix-up), or "" when they are

@@ -138,21 +138,12 @@ void check_noise_scale(const TexelModel& m) {
 
 // A colour lens whose distortion folds inside its image (a strong barrel k1) has no ray for the
 // pixels beyond the fold: the scan's points that project there get no colour and are not drawn
-// (scan_has_color). Checked on the image's border, where a fold shows first (as synth checks its
-// --distortion); said once, with the first such scan.
+// (scan_has_color). Said once, with the first such scan (synth refuses such a --distortion).
 void check_color_lens_fold(const TexelModel& m) {
   size_t folded = 0;
   const TexelImage* first = nullptr;
   for (const TexelImage& s : m.scans) {
-    const Intrinsics& k = s.color_intrinsics;
-    if (!k.distortion.any() || k.w < 1 || k.h < 1) continue;
-    const double fold = k.distortion.fold_radius();
-    bool folds = false;
-    for (int i = 0; i <= 64 && !folds; ++i)
-      for (const Vec2d& px : {Vec2d(k.w * i / 64.0, 0), Vec2d(k.w * i / 64.0, k.h), Vec2d(0, k.h * i / 64.0),
-                              Vec2d(k.w, k.h * i / 64.0)})
-        if (!k.distortion.undistort(Vec2d((px.x() - k.cx) / k.fx, (px.y() - k.cy) / k.fy), fold)) folds = true;
-    if (!folds) continue;
+    if (!s.color_intrinsics.border_pixel_without_ray()) continue;
     if (!first) first = &s;
     ++folded;
   }

@@ -49,9 +49,14 @@ void sample_color(const ImageU8& img, float s, float t, uint8_t out[3]) {
 // (from its level 0's drawn triangles, model/boundary.h), keeping their sample's colour, as the
 // renderer holds it in the reach.
 void append_scan(MeshBuffer& b, const TexelImage& s, const FreeSpace& free_space, bool silhouettes) {
-  ScanMesh m = tessellate(s, &free_space);
+  // With `silhouettes` the triangles come from the LOD's level 0, which draws exactly tessellate's
+  // (lod.h) and gives the drawn cells the moves need: the free-space test runs once.
+  ScanMesh m = tessellate(s, silhouettes ? nullptr : &free_space);
   if (silhouettes && s.tessellable()) {
-    const std::vector<uint8_t> moves = boundary_moves(build_lod(s, 1, &free_space).front(), s.grid.w, s.grid.h);
+    LodLevel level0 = std::move(build_lod(s, 1, &free_space).front());
+    const std::vector<uint8_t> moves = boundary_moves(level0, s.grid.w, s.grid.h);
+    m.indices = std::move(level0.indices);
+    m.triangle_reliability = std::move(level0.a_t);
     const Mat4d wfs = s.world_from_sensor();
     for (int v = 0; v < s.grid.h; ++v)
       for (int u = 0; u < s.grid.w; ++u) {

@@ -166,17 +166,12 @@ void SynthOptions::Check() const {
       bad_option(fmt::format("--distortion coefficients must be finite and within +-10, got {},{},{},{},{},{}", d.k1, d.k2,
                              d.p1, d.p2, d.k3, d.k4));
   if (d.any()) {
-    // Every pixel of the scans' and the truth's images needs a ray: the lens must not fold inside
-    // them (checked on their borders, where a fold shows first).
-    const double fold = d.fold_radius();
+    // Every pixel of the scans' and the truth's images needs a ray: the lens must not fold inside them.
     for (const Intrinsics& k : {color_intrinsics(), test_intrinsics()})
-      for (int i = 0; i <= 64; ++i)
-        for (const Vec2d& px : {Vec2d(k.w * i / 64.0, 0), Vec2d(k.w * i / 64.0, k.h), Vec2d(0, k.h * i / 64.0),
-                                Vec2d(k.w, k.h * i / 64.0)})
-          if (!d.undistort(Vec2d((px.x() - k.cx) / k.fx, (px.y() - k.cy) / k.fy), fold))
-            bad_option(fmt::format("--distortion {},{},{},{},{},{} folds inside the {}x{} image at --fov {} (no ray "
-                                   "through pixel {:.0f},{:.0f}): weaken it or narrow the field of view",
-                                   d.k1, d.k2, d.p1, d.p2, d.k3, d.k4, k.w, k.h, fov_x_deg, px.x(), px.y()));
+      if (const auto px = k.border_pixel_without_ray())
+        bad_option(fmt::format("--distortion {},{},{},{},{},{} folds inside the {}x{} image at --fov {} (no ray "
+                               "through pixel {:.0f},{:.0f}): weaken it or narrow the field of view",
+                               d.k1, d.k2, d.p1, d.p2, d.k3, d.k4, k.w, k.h, fov_x_deg, px->x(), px->y()));
   }
 }
 
