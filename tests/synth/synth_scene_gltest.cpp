@@ -4,6 +4,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "support/test_support.h"
 #include "synth/synth_support.h"
@@ -249,6 +253,57 @@ TEST(SynthScene, BadSceneFilesNameTheFile) {
 // A scene's files (glTF buffers and images, OBJ's mtllib and maps) are read only from its folder
 // or below: a scene naming "../secret" or "/etc/..." is refused, naming the reference; a link the
 // user put inside the folder is still followed.
+// Spec breaks that assimp reads without a word, drawing a scene that is not the file's (a
+// stride of 2 bytes, a VEC2 POSITION, a short matrix, a zero quaternion), and ones that run past
+// the data or loop: each is refused with a message naming the file and the part.
+TEST(SynthScene, GltfSpecBreaksAreNamed) {
+  const fs::path dir = test::temp_dir();
+  const nlohmann::json good = nlohmann::json::parse(read_file(write_gltf_fixture(dir)));
+  load_scene(dir / "quad.gltf");  // the unbroken fixture loads
+  using Break = void (*)(nlohmann::json&);
+  const std::pair<Break, const char*> cases[] = {
+      {[](nlohmann::json& j) { j["bufferViews"][0]["byteStride"] = 2; },
+       "bufferView 0 has a byteStride of 2; glTF allows a multiple of 4 from 4 to 252"},
+      {[](nlohmann::json& j) { j["accessors"][0]["type"] = "VEC2"; },
+       "mesh 0 primitive 0 POSITION is accessor 0 of type \"VEC2\" and componentType 5126; glTF requires VEC3"},
+      {[](nlohmann::json& j) { j["accessors"][2]["componentType"] = 5122; },
+       "mesh 0 primitive 0 indices is accessor 2 of type \"SCALAR\" and componentType 5122; glTF requires SCALAR of 5121, 5123 or 5125"},
+      {[](nlohmann::json& j) { j["nodes"][1]["matrix"] = std::vector<double>(15, 1.0); },
+       "node 1 'matrix' must be an array of 16 numbers"},
+      {[](nlohmann::json& j) {
+         j["nodes"][1]["matrix"] = std::vector<double>(16, 0.0);
+         j["nodes"][1]["matrix"][0] = "nan";
+       },
+       "node 1 'matrix' must be an array of 16 finite numbers"},
+      {[](nlohmann::json& j) { j["nodes"][0]["rotation"] = {0, 0, 0, 0}; },
+       "node 0 'rotation' [0,0,0,0] is not a unit quaternion (length 0)"},
+      {[](nlohmann::json& j) { j["nodes"][1]["children"] = {0}; }, "node 0 is its own ancestor"},
+      {[](nlohmann::json& j) { j["nodes"].push_back({{"children", {1}}}); },
+       "node 1 is a child of both node 0 and node 2"},
+      {[](nlohmann::json& j) { j["accessors"][0]["count"] = 5; },
+       "accessor 0 (5 elements of 12 bytes, stride 12) needs 60 bytes of bufferView 0, which has 48"},
+      {[](nlohmann::json& j) { j["bufferViews"][2]["byteLength"] = 100; },
+       "bufferView 2 (bytes 80 to 180) runs past the end of buffer 0 (92 bytes)"},
+      {[](nlohmann::json& j) { j["meshes"][0]["primitives"][0]["indices"] = 7; },
+       "mesh 0 primitive 0 indices is 7, but the file has 3 accessors"},
+      {[](nlohmann::json& j) { j["accessors"][1]["byteOffset"] = 2; },
+       "accessor 1 starts at byte 2, not a multiple of its component size 4"},
+  };
+  int k = 0;
+  for (const auto& [brk, message] : cases) {
+    nlohmann::json j = good;
+    brk(j);
+    const fs::path p = dir / fmt::format("broken{}.gltf", k++);
+    write_file_atomic(p, j.dump());
+    try {
+      load_scene(p);
+      ADD_FAILURE() << message << ": accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(p.filename().string() + ": " + message), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(SynthScene, ReferencesOutsideTheSceneFolderAreRefused) {
   const auto dir = test::temp_dir();
   const fs::path box = test::data_dir() / "gltf-boxtextured";

@@ -23,7 +23,7 @@
 #include "texel/core/lower_case.h"
 #include "texel/io/atomic_file.h"
 #include "texel/io/image_io.h"
-#include "texel/io/json_parse.h"
+#include "texel/synth/gltf_check.h"
 #include "texel/synth/scene.h"
 
 namespace fs = std::filesystem;
@@ -325,65 +325,13 @@ class SceneBuilder {
   size_t vertices_seen_ = 0;
 };
 
-// A glTF that requires an extension its reader does not apply must not load as something else
-// (Draco or meshopt geometry as no triangles, a texture transform as a misplaced texture).
-// texel takes geometry and base colour only, so material extensions (shading) and lights, which
-// it ignores anyway, are no obstacle.
-void check_required_extensions(const nlohmann::json& j, const fs::path& file) {
-  if (!j.contains("extensionsRequired")) return;
-  const nlohmann::json& req = j["extensionsRequired"];
-  if (!req.is_array()) fail(file, "'extensionsRequired' must be an array of names");
-  for (const nlohmann::json& e : req) {
-    if (!e.is_string()) fail(file, "'extensionsRequired' must be an array of names");
-    const std::string name = e.get<std::string>();
-    // Material extensions change shading, which texel ignores, except spec-gloss: it defines the
-    // diffuse colour itself (assimp leaves the base colour white).
-    if ((name.rfind("KHR_materials_", 0) == 0 && name != "KHR_materials_pbrSpecularGlossiness") ||
-        name == "KHR_lights_punctual")
-      continue;
-    failf(file, "requires the glTF extension {}, which texel does not read (it reads core glTF 2.0 geometry and base colour)",
-          name);
-  }
-}
-
-// assimp answers most damaged glTF files with "No suitable reader found": check the container
-// first, so the message says what is wrong with the file.
-void check_gltf_container(const fs::path& file) {
-  const std::string ext = lower_extension(file);
-  if (ext == ".gltf") {
-    const nlohmann::json j = parse_json_text(read_file(file), file);
-    if (!j.is_object()) fail(file, "a glTF file must hold a JSON object");
-    if (!j.contains("asset") || !j["asset"].is_object()) fail(file, "not glTF: no 'asset' object");
-    const auto& v = j["asset"].contains("version") ? j["asset"]["version"] : nlohmann::json();
-    if (!v.is_string() || v.get<std::string>().rfind("2.", 0) != 0)
-      fail(file, "texel reads glTF 2.x; 'asset.version' is " + (v.is_string() ? v.get<std::string>() : v.dump()));
-    check_required_extensions(j, file);
-  } else if (ext == ".glb") {
-    const std::string bytes = read_file(file);
-    auto u32 = [&](size_t at) {
-      uint32_t x = 0;
-      for (int i = 3; i >= 0; --i) x = (x << 8) | static_cast<unsigned char>(bytes[at + static_cast<size_t>(i)]);
-      return x;
-    };
-    if (bytes.size() < 20 || bytes.compare(0, 4, "glTF") != 0) fail(file, "not a GLB file, or cut short (no 20-byte 'glTF' header and JSON chunk)");
-    if (u32(4) != 2) failf(file, "texel reads GLB version 2; this file says {}", u32(4));
-    if (u32(8) > bytes.size())
-      failf(file, "truncated: the header gives {} bytes, the file has {}", u32(8), bytes.size());
-    if (u32(16) != 0x4E4F534Au || u32(12) == 0 || u32(12) > bytes.size() - 20)
-      fail(file, "the GLB's first chunk is not a JSON chunk of a length within the file");
-    const nlohmann::json j = parse_json_text(bytes.substr(20, u32(12)), file);
-    if (!j.is_object() || !j.contains("asset")) fail(file, "the GLB's JSON is not a glTF object (no 'asset')");
-    check_required_extensions(j, file);
-  }
-}
-
 }  // namespace
 
 Scene load_scene(const fs::path& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) fail(path, "scene not found");
   const fs::path file = fs::is_directory(path, ec) ? find_scene_file(path) : path;
-  check_gltf_container(file);
+  check_gltf_file(file);
   static std::mutex import_mutex;
   const std::lock_guard<std::mutex> lock(import_mutex);
   ImportLog log;

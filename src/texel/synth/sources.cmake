@@ -1,6 +1,7 @@
 # sources of texel/synth
 target_sources(texel PRIVATE
   texel/synth/builtin_scene.cpp
+  texel/synth/gltf_check.cpp
   texel/synth/mesh_builder.cpp
   texel/synth/poses.cpp
   texel/synth/procedural_texture.cpp
