@@ -17,6 +17,7 @@
 #include "texel/io/dataset.h"
 #include "texel/io/image_io.h"
 #include "texel/synth/poses.h"
+#include "texel/synth/scene_check.h"
 #include "texel/synth/scene_renderer.h"
 
 namespace fs = std::filesystem;
@@ -239,6 +240,21 @@ TEST(SynthScene, BadSceneFilesNameTheFile) {
     ADD_FAILURE() << "a NaN texture coordinate accepted";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("quad.gltf: texture coordinate of vertex 1 is not finite"), std::string::npos) << e.what();
+  }
+  // A face of many corners (a continued line counts as one) would keep assimp's ear clipping
+  // busy for minutes at 300,000; one at the limit loads.
+  std::string ring = "v 0 0 0\nv 1 0 0\nv 0 1 0\n# a comment\nf";
+  for (int c = 0; c < kMaxObjFaceCorners; ++c) ring += c == 5000 ? " \\\n" + std::to_string(c % 3 + 1) : " " + std::to_string(c % 3 + 1);
+  write_file_atomic(dir / "ring.obj", ring + "\n");
+  EXPECT_NO_THROW(load_scene(dir / "ring.obj"));
+  write_file_atomic(dir / "ring.obj", ring + " 1\n");
+  try {
+    load_scene(dir / "ring.obj");
+    ADD_FAILURE() << "a face of " << kMaxObjFaceCorners + 1 << " corners accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(fmt::format("ring.obj: line 5: a face of {} corners", kMaxObjFaceCorners + 1)),
+              std::string::npos)
+        << e.what();
   }
   write_file_atomic(dir / "version.glb", std::string("glTF\x09\0\0\0\x14\0\0\0\0\0\0\0JSON", 20));
   try {

@@ -23,7 +23,7 @@
 #include "texel/core/lower_case.h"
 #include "texel/io/atomic_file.h"
 #include "texel/io/image_io.h"
-#include "texel/synth/gltf_check.h"
+#include "texel/synth/scene_check.h"
 #include "texel/synth/scene.h"
 
 namespace fs = std::filesystem;
@@ -331,7 +331,7 @@ Scene load_scene(const fs::path& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) fail(path, "scene not found");
   const fs::path file = fs::is_directory(path, ec) ? find_scene_file(path) : path;
-  check_gltf_file(file);
+  check_scene_file(file);
   static std::mutex import_mutex;
   const std::lock_guard<std::mutex> lock(import_mutex);
   ImportLog log;

@@ -1,5 +1,5 @@
 // What glTF 2.0 (the Khronos specification, §3.6-3.7 and §5) requires of the parts texel draws.
-#include "texel/synth/gltf_check.h"
+#include "texel/synth/scene_check.h"
 
 #include <cmath>
 #include <cstdint>
@@ -253,11 +253,50 @@ class GltfChecker {
   fs::path file_;
 };
 
+// An OBJ's faces, corner counts only (a "\\" at a line's end continues it).
+void check_obj_faces(const fs::path& file) {
+  const std::string text = read_file(file);
+  size_t line = 0, at = 0;
+  while (at < text.size()) {
+    ++line;
+    const size_t start = at;
+    size_t end = text.find('\n', at);
+    if (end == std::string::npos) end = text.size();
+    at = end + 1;
+    size_t i = start;
+    while (i < end && (text[i] == ' ' || text[i] == '\t')) ++i;
+    if (i + 1 >= end || text[i] != 'f' || (text[i + 1] != ' ' && text[i + 1] != '\t')) continue;
+    const size_t face_line = line;
+    size_t corners = 0;
+    bool in_token = false;
+    for (size_t c = i + 1; c < text.size(); ++c) {
+      const char ch = text[c];
+      if (ch == '\n') {
+        if (text[c - 1] == '\\') {  // continued on the next line
+          ++line;
+          continue;
+        }
+        at = c + 1;
+        break;
+      }
+      const bool blank = ch == ' ' || ch == '\t' || ch == '\r' || ch == '\\';
+      if (!blank && !in_token) ++corners;
+      in_token = !blank;
+      if (c + 1 == text.size()) at = text.size();
+    }
+    if (corners > static_cast<size_t>(kMaxObjFaceCorners))
+      failf(file, "line {}: a face of {} corners; texel reads faces of up to {} (assimp triangulates a face in time "
+            "quadratic in its corners)", face_line, corners, kMaxObjFaceCorners);
+  }
+}
+
 }  // namespace
 
-void check_gltf_file(const fs::path& file) {
+void check_scene_file(const fs::path& file) {
   const std::string ext = lower_extension(file);
-  if (ext == ".gltf") {
+  if (ext == ".obj") {
+    check_obj_faces(file);
+  } else if (ext == ".gltf") {
     const json j = parse_json_text(read_file(file), file);
     if (!j.is_object()) fail(file, "a glTF file must hold a JSON object");
     if (!j.contains("asset") || !j["asset"].is_object()) fail(file, "not glTF: no 'asset' object");
