@@ -213,6 +213,9 @@ TEST(SynthScene, BadSceneFilesNameTheFile) {
       {"v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "nan.obj: vertex 1 is not finite"},
       {"v 0 0 0\nv 1 0 0\nv 0 inf 0\nf 1 2 3\n", "inf.obj: vertex 3 is not finite"},
       {"v 0 0 0\nv 0 0 0\nv 0 0 0\nf 1 2 3\n", "point.obj: the scene has zero extent"},
+      // assimp reads "abc" as 0 and then reports "vertex index out of range".
+      {"v 0 0 0\nv 1 0 0\nv abc 1 0\nf 1 2 3\n", "abc.obj: line 3: 'abc' is not a number (in a 'v' line)"},
+      {"v 0 0 0\nv 1 0 0\nv 0 1\nf 1 2 3\n", "short.obj: line 3: 'v' needs 3 numbers, it has 2"},
       // A NaN texture coordinate or colour would render black, not fail.
       {"mtllib nan.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl m\nf 1 2 3\n", "nancolour.obj: material 1 'm': base colour is not finite"},
       {"v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n", "line.obj: no triangle of the scene has any area"},

@@ -3,7 +3,9 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -253,40 +255,59 @@ class GltfChecker {
   fs::path file_;
 };
 
-// An OBJ's faces, corner counts only (a "\\" at a line's end continues it).
-void check_obj_faces(const fs::path& file) {
+// The tokens of an OBJ line after its keyword.
+std::vector<std::string_view> obj_tokens(std::string_view line) {
+  std::vector<std::string_view> out;
+  size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
+    const size_t start = i;
+    while (i < line.size() && line[i] != ' ' && line[i] != '\t' && line[i] != '\r') ++i;
+    if (i > start) out.push_back(line.substr(start, i - start));
+  }
+  return out;
+}
+
+// An OBJ's vertex lines and face sizes. assimp reads "v abc" as a vertex of zeros and then reports
+// "vertex index out of range", and it triangulates a face by ear clipping in quadratic time (one
+// face of 300,000 corners took 110 s). A "\\" at a line's end continues it.
+void check_obj_lines(const fs::path& file) {
   const std::string text = read_file(file);
-  size_t line = 0, at = 0;
-  while (at < text.size()) {
-    ++line;
-    const size_t start = at;
+  std::string logical;
+  size_t line = 0, logical_line = 0;
+  for (size_t at = 0; at < text.size();) {
     size_t end = text.find('\n', at);
     if (end == std::string::npos) end = text.size();
+    std::string_view physical(text.data() + at, end - at);
     at = end + 1;
-    size_t i = start;
-    while (i < end && (text[i] == ' ' || text[i] == '\t')) ++i;
-    if (i + 1 >= end || text[i] != 'f' || (text[i + 1] != ' ' && text[i + 1] != '\t')) continue;
-    const size_t face_line = line;
-    size_t corners = 0;
-    bool in_token = false;
-    for (size_t c = i + 1; c < text.size(); ++c) {
-      const char ch = text[c];
-      if (ch == '\n') {
-        if (text[c - 1] == '\\') {  // continued on the next line
-          ++line;
-          continue;
-        }
-        at = c + 1;
-        break;
-      }
-      const bool blank = ch == ' ' || ch == '\t' || ch == '\r' || ch == '\\';
-      if (!blank && !in_token) ++corners;
-      in_token = !blank;
-      if (c + 1 == text.size()) at = text.size();
+    if (logical.empty()) logical_line = line + 1;
+    ++line;
+    if (!physical.empty() && physical.back() == '\r') physical.remove_suffix(1);
+    if (!physical.empty() && physical.back() == '\\') {
+      logical.append(physical.substr(0, physical.size() - 1)).push_back(' ');
+      if (at < text.size()) continue;
+    } else {
+      logical.append(physical);
     }
-    if (corners > static_cast<size_t>(kMaxObjFaceCorners))
+    const std::string current = std::move(logical);
+    logical.clear();
+    const std::vector<std::string_view> tok = obj_tokens(current);
+    if (tok.empty()) continue;
+    if (tok[0] == "f" && tok.size() - 1 > static_cast<size_t>(kMaxObjFaceCorners))
       failf(file, "line {}: a face of {} corners; texel reads faces of up to {} (assimp triangulates a face in time "
-            "quadratic in its corners)", face_line, corners, kMaxObjFaceCorners);
+            "quadratic in its corners)", logical_line, tok.size() - 1, kMaxObjFaceCorners);
+    if (tok[0] == "v" || tok[0] == "vt" || tok[0] == "vn") {
+      const size_t need = tok[0] == "vt" ? 1 : 3;
+      if (tok.size() - 1 < need)
+        failf(file, "line {}: '{}' needs {} numbers, it has {}", logical_line, tok[0], need, tok.size() - 1);
+      for (size_t k = 1; k < tok.size(); ++k) {
+        const std::string number(tok[k]);
+        char* stop = nullptr;
+        std::strtod(number.c_str(), &stop);
+        if (stop != number.c_str() + number.size())
+          failf(file, "line {}: '{}' is not a number (in a '{}' line)", logical_line, number, tok[0]);
+      }
+    }
   }
 }
 
@@ -295,7 +316,7 @@ void check_obj_faces(const fs::path& file) {
 void check_scene_file(const fs::path& file) {
   const std::string ext = lower_extension(file);
   if (ext == ".obj") {
-    check_obj_faces(file);
+    check_obj_lines(file);
   } else if (ext == ".gltf") {
     const json j = parse_json_text(read_file(file), file);
     if (!j.is_object()) fail(file, "a glTF file must hold a JSON object");

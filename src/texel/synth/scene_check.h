@@ -10,9 +10,9 @@ namespace texel::synth {
 // Throws texel::Error "FILE: ..." when a .gltf/.glb file is not glTF 2.x, requires an extension
 // texel cannot apply, or breaks the rules of the parts texel draws: buffers, buffer views and
 // accessors (indices in range, strides, bounds, the types of POSITION, TEXCOORD_n and indices)
-// and nodes (indices, matrix, translation, rotation as a unit quaternion, scale). An OBJ whose face
-// has more than kMaxObjFaceCorners corners is refused (assimp's ear clipping takes quadratic time:
-// one face of 300,000 corners took 110 s). Other files pass.
+// and nodes (indices, matrix, translation, rotation as a unit quaternion, scale). For OBJ, a vertex
+// line ("v", "vt", "vn") must hold numbers, and a face may have up to kMaxObjFaceCorners corners
+// (assimp's ear clipping takes quadratic time: one face of 300,000 corners took 110 s). Other files pass.
 void check_scene_file(const std::filesystem::path& file);
 
 constexpr int kMaxObjFaceCorners = 10000;
