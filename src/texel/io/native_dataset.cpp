@@ -398,16 +398,8 @@ json shared_camera(const TexelModel& model) {
   for (const TexelImage& s : model.scans) {
     if (!(s.color_intrinsics == a)) return nullptr;
   }
-  json j = {{"fl_x", a.fx}, {"fl_y", a.fy}, {"cx", a.cx}, {"cy", a.cy}, {"w", a.w}, {"h", a.h}};
-  if (a.distortion.any()) {
-    j["camera_model"] = "OPENCV";
-    j["k1"] = a.distortion.k1;
-    j["k2"] = a.distortion.k2;
-    j["k3"] = a.distortion.k3;
-    j["k4"] = a.distortion.k4;
-    j["p1"] = a.distortion.p1;
-    j["p2"] = a.distortion.p2;
-  }
+  json j = json::object();
+  put_intrinsics(j, a);
   return j;
 }
 
