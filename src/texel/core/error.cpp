@@ -4,7 +4,9 @@
 
 namespace texel {
 
-Error::Error(const std::string& what) : std::runtime_error(with_paths_shown(what)) {}
+// Control bytes escaped here, not only when printed: what() is a C string, and a NUL quoted from a
+// binary file would cut the message short.
+Error::Error(const std::string& what) : std::runtime_error(escape_control(with_paths_shown(what))) {}
 
 void fail(const std::filesystem::path& file, const std::string& message) {
   if (file.empty()) throw Error(message);

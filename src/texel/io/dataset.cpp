@@ -229,6 +229,19 @@ TexelModel load_dataset(const fs::path& path, const LoadOptions& opts) {
   fail(path, "unknown format " + fmt);
 }
 
+Intrinsics coaxial_depth_intrinsics(const TexelImage& s, int dw, int dh, bool* warned) {
+  Intrinsics k = s.color_intrinsics.scaled_to(dw, dh);
+  k.distortion = {};
+  const double aspect_d = double(dw) / dh, aspect_c = double(s.color.w) / s.color.h;
+  if ((!warned || !*warned) && dw >= 2 && dh >= 2 && std::abs(aspect_d / aspect_c - 1) > 0.01) {
+    spdlog::warn("{}: depth is {}x{} and colour {}x{} (different shapes) and there are no depth_intrinsics: "
+                 "taken as the same field, scaled unevenly{}",
+                 s.depth_path.string(), dw, dh, s.color.w, s.color.h, warned ? " (other frames are not named)" : "");
+    if (warned) *warned = true;
+  }
+  return k;
+}
+
 void fill_pinhole_scan(TexelImage& scan, const ImageF& depth, DepthType type, const Intrinsics& k) {
   scan.grid.model = DepthModel::Pinhole;
   scan.grid.w = depth.w;

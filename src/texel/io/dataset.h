@@ -59,6 +59,13 @@ TexelModel load_native(const std::filesystem::path& path, const LoadOptions& opt
 // Fills a pinhole scan whose depth is z (DepthType::Z) or range.
 void fill_pinhole_scan(TexelImage& scan, const ImageF& depth_m, DepthType type, const Intrinsics& depth_k);
 
+// The depth camera of a scan whose depth image is co-axial with its colour image (registered to
+// it; FORMAT.md without depth_intrinsics): the colour camera scaled to depth_w x depth_h, without
+// the lens distortion. A depth image of another shape is more likely a cropped or padded one than
+// an unevenly scaled view of the same field: warned about, naming scan.depth_path, while *warned
+// is false (then set), so a sequence says it once.
+Intrinsics coaxial_depth_intrinsics(const TexelImage& scan, int depth_w, int depth_h, bool* warned = nullptr);
+
 // A camera view from a JSON file holding one frame object of the dataset format
 // (`transform_matrix` plus the intrinsics keys: fl_x / camera_angle_x, w, h, cx, cy, ...).
 // Its size w x h comes from 'w' and 'h'; else from the image `file_path` names (relative to the

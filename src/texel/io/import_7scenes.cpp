@@ -25,7 +25,9 @@ constexpr std::string_view kPoseSuffix = ".pose.txt";
 // Frame ids ("frame-000200") of every pose file, sorted.
 std::vector<std::string> frame_ids(const fs::path& dir) {
   std::vector<std::string> ids;
-  for (const fs::path& p : importer::list_files(dir, {".txt"})) {
+  // Every entry so named, a folder or a broken link too: reading it says what is wrong with it
+  // (skipped, its frame would be dropped as one without a pose).
+  for (const fs::path& p : importer::list_entries(dir, {".txt"})) {
     const std::string n = p.filename().string();
     if (n.rfind("frame-", 0) == 0 && n.size() > kPoseSuffix.size() && n.ends_with(kPoseSuffix))
       ids.push_back(n.substr(0, n.size() - kPoseSuffix.size()));
@@ -46,6 +48,7 @@ K3 read_intrinsics(const fs::path& p) {
   if (v[3] != 0 || v[6] != 0 || v[7] != 0 || v[8] != 1)
     fail(p, "not a camera matrix (expected rows 'fx 0 cx', '0 fy cy', '0 0 1')");
   if (!(v[0] > 0) || !(v[4] > 0)) failf(p, "focal lengths must be > 0 (fx {}, fy {})", v[0], v[4]);
+  if (v[1] != 0) failf(p, "the camera matrix has a skew of {} (row 1, column 2); texel's cameras have none", v[1]);
   return {v[0], v[4], v[2], v[5]};
 }
 
@@ -59,7 +62,7 @@ TexelModel load_7scenes(const fs::path& dir, const LoadOptions&) {
   std::error_code ec;
   const fs::path kfile = dir / "camera-intrinsics.txt";
   K3 k{kDefaultF, kDefaultF, kDefaultCx, kDefaultCy};
-  const bool have_kfile = fs::exists(kfile, ec);
+  const bool have_kfile = importer::present(kfile);  // a broken link or a folder: its error
   if (have_kfile) k = read_intrinsics(kfile);
   spdlog::info("7scenes: {} frames", ids.size());
   // Each frame's colour image, its extension in any case (.png before .jpg). A colour image
@@ -88,6 +91,7 @@ TexelModel load_7scenes(const fs::path& dir, const LoadOptions&) {
                       : importer::default_intrinsics_640x480(k.fx, k.fy, k.cx, k.cy, w, h);
   };
   TexelModel model;
+  bool shape_warned = false;  // a depth image of another shape than its colour image, said once
   model.root = dir;
   Progress progress("load", ids.size());
   for (const std::string& id : ids) {
@@ -121,7 +125,7 @@ TexelModel load_7scenes(const fs::path& dir, const LoadOptions&) {
     if (!d.integer) fail(s.depth_path, "7-Scenes depth must be a 16-bit PNG in millimetres");
     // The same K serves colour and depth (tsdf-fusion's convention; raw Kinect frames are not
     // registered, so colour may sit a few pixels off the depth).
-    fill_pinhole_scan(s, d.values, DepthType::Z, s.color_intrinsics.scaled_to(d.values.w, d.values.h));
+    fill_pinhole_scan(s, d.values, DepthType::Z, coaxial_depth_intrinsics(s, d.values.w, d.values.h, &shape_warned));
     model.scans.push_back(std::move(s));
     progress.step();
   }

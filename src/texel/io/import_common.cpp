@@ -10,6 +10,7 @@
 #include "texel/core/error.h"
 #include "texel/core/lower_case.h"
 #include "texel/io/atomic_file.h"
+#include "texel/model/texel_image.h"
 
 namespace fs = std::filesystem;
 
@@ -20,9 +21,7 @@ fs::path at_line(const fs::path& file, int line) { return fs::path(file.string()
 }  // namespace
 
 std::vector<TextRow> read_text_rows(const fs::path& p, size_t max_bytes) {
-  std::error_code ec;
-  if (!fs::is_regular_file(p, ec)) fail(p, "missing file");
-  const std::string text = read_file(p, max_bytes);
+  const std::string text = read_file(p, max_bytes);  // names what is there instead of a file
   std::vector<TextRow> rows;
   int line = 0;
   size_t pos = 0;
@@ -47,14 +46,24 @@ std::vector<TextRow> read_text_rows(const fs::path& p, size_t max_bytes) {
   return rows;
 }
 
+std::string shown_token(std::string_view tok) {
+  std::string out;
+  for (const char ch : tok) {
+    const auto u = static_cast<unsigned char>(ch);
+    if (u < 0x21 || u > 0x7e) out += fmt::format("\\x{:02x}", u);
+    else out += ch;
+  }
+  return out;
+}
+
 double parse_number(std::string_view tok, const fs::path& file, int line, std::string_view what) {
   double v = 0;
   const char* b = tok.data();
   const char* e = tok.data() + tok.size();
   if (b != e && *b == '+') ++b;  // from_chars refuses a leading '+', some writers emit it
   const auto [ptr, ec] = std::from_chars(b, e, v);
-  if (ec != std::errc() || ptr != e) failf(at_line(file, line), "{}: '{}' is not a number", what, tok);
-  if (!std::isfinite(v)) failf(at_line(file, line), "{}: '{}' is not finite", what, tok);
+  if (ec != std::errc() || ptr != e) failf(at_line(file, line), "{}: '{}' is not a number", what, shown_token(tok));
+  if (!std::isfinite(v)) failf(at_line(file, line), "{}: '{}' is not finite", what, shown_token(tok));
   return v;
 }
 
@@ -88,6 +97,11 @@ Mat3d orthonormalized(const Mat3d& r) {
 
 Mat4d opengl_pose_from_opencv(const Mat4d& t, const fs::path& file, std::string_view what) {
   if (!t.allFinite()) failf(file, "{}: pose holds NaN or infinite values", what);
+  // Named here, at the pose: beyond it the points would overflow the floats, and the extent check
+  // after loading would name the scan's depth image.
+  if (!(t.block<3, 1>(0, 3).cwiseAbs().maxCoeff() <= kMaxWorldCoordinate))
+    failf(file, "{}: the pose places the camera at {:.3g} {:.3g} {:.3g} m, beyond the {:.0g} m that texel accepts (the GPU's "
+          "float coordinates)", what, t(0, 3), t(1, 3), t(2, 3), kMaxWorldCoordinate);
   // 1e-3 accepts poses printed with 4 to 6 digits; anything worse is a broken or scaled matrix.
   if (!is_rigid(t, 1e-3))
     failf(file, "{}: pose is not a rigid transform (rotation must be orthonormal with det +1, last row 0 0 0 1)", what);
@@ -116,16 +130,32 @@ std::string default_size_note(int w, int h) {
   return w == 640 && h == 480 ? "for 640x480 images" : fmt::format("scaled from 640x480 to the {}x{} images", w, h);
 }
 
-std::vector<fs::path> list_files(const fs::path& dir, const std::vector<std::string>& exts) {
+namespace {
+std::vector<fs::path> list_with(const fs::path& dir, const std::vector<std::string>& exts, bool files_only) {
   std::vector<fs::path> out;
   std::error_code ec;
   for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
-    if (!it->is_regular_file(ec)) continue;
+    std::error_code type_ec;
+    if (files_only && !it->is_regular_file(type_ec)) continue;
     if (std::find(exts.begin(), exts.end(), lower_extension(it->path())) != exts.end()) out.push_back(it->path());
   }
   if (ec) fail(dir, "cannot list folder: " + ec.message());
   std::sort(out.begin(), out.end());
   return out;
+}
+}  // namespace
+
+std::vector<fs::path> list_files(const fs::path& dir, const std::vector<std::string>& exts) {
+  return list_with(dir, exts, true);
+}
+
+std::vector<fs::path> list_entries(const fs::path& dir, const std::vector<std::string>& exts) {
+  return list_with(dir, exts, false);
+}
+
+bool present(const fs::path& p) {
+  std::error_code ec;
+  return fs::exists(fs::symlink_status(p, ec));
 }
 
 }  // namespace texel::importer

@@ -25,6 +25,10 @@ struct TextRow {
 std::vector<TextRow> read_text_rows(const std::filesystem::path& p, size_t max_bytes = size_t(64) << 20);
 
 // A finite number from a token; throws "FILE:LINE: <what>: 'tok' is not a number".
+// A token quoted in a message with every byte outside printable ASCII as \xNN: a byte-order mark
+// or a binary file's bytes would otherwise be invisible or garble the line.
+std::string shown_token(std::string_view tok);
+
 double parse_number(std::string_view tok, const std::filesystem::path& file, int line, std::string_view what);
 // The tokens [first, first + n) of a row as numbers; throws when the row is shorter.
 std::vector<double> row_numbers(const TextRow& row, size_t first, size_t n, const std::filesystem::path& file,
@@ -52,5 +56,13 @@ std::string default_size_note(int w, int h);
 
 // Files in `dir` with one of the given extensions (lower-case, with dot), sorted by name.
 std::vector<std::filesystem::path> list_files(const std::filesystem::path& dir, const std::vector<std::string>& exts);
+
+// The same for every entry, whatever it is (a folder, a broken link, a FIFO): for names that are
+// meant to be files, so that reading one names what is wrong rather than the file being skipped.
+std::vector<std::filesystem::path> list_entries(const std::filesystem::path& dir, const std::vector<std::string>& exts);
+
+// Whether something is at p, a broken symbolic link included: an optional file (a camera file)
+// that is there but cannot be read must give its error, not the defaults of an absent one.
+bool present(const std::filesystem::path& p);
 
 }  // namespace texel::importer

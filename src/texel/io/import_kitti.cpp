@@ -85,14 +85,17 @@ std::vector<Vec3f> read_points(const fs::path& p) {
     failf(p, "size {} bytes is not a multiple of 16 (float32 x, y, z, reflectance per point)", bytes.size());
   static_assert(std::endian::native == std::endian::little, "KITTI .bin files are little-endian");
   std::vector<Vec3f> pts(bytes.size() / 16);
-  size_t beyond = 0;
+  size_t beyond = 0, not_finite = 0;
   for (size_t i = 0; i < pts.size(); ++i) {
     float v[3];
     std::memcpy(v, bytes.data() + 16 * i, sizeof v);
     pts[i] = Vec3f(v[0], v[1], v[2]);
-    // As depth images' sentinels (FORMAT.md): a point beyond any world texel accepts (FLT_MAX) is
-    // no return, not a distance.
-    if (!(pts[i].cast<double>().norm() <= kMaxWorldCoordinate)) {
+    // As depth images' sentinels (FORMAT.md): a point beyond any world texel accepts (FLT_MAX) or
+    // not a number is no return, not a distance.
+    if (!pts[i].allFinite()) {
+      pts[i] = Vec3f::Zero();
+      ++not_finite;
+    } else if (!(pts[i].cast<double>().norm() <= kMaxWorldCoordinate)) {
       pts[i] = Vec3f::Zero();
       ++beyond;
     }
@@ -100,6 +103,9 @@ std::vector<Vec3f> read_points(const fs::path& p) {
   if (beyond > 0)
     spdlog::warn("{}: {} of its {} points lie beyond {:.0g} m (a \"no return\" sentinel?) and are read as no return",
                  p.string(), beyond, pts.size(), kMaxWorldCoordinate);
+  if (not_finite > 0)
+    spdlog::warn("{}: {} of its {} points are NaN or infinite and are read as no return", p.string(), not_finite,
+                 pts.size());
   return pts;
 }
 

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <map>
 
 #include <nlohmann/json.hpp>
 
@@ -143,7 +144,13 @@ nlohmann::json pinhole_intrinsic(const std::string& text, const fs::path& p) {
 std::optional<fs::path> find_intrinsics_json(const fs::path& dir) {
   std::vector<std::pair<fs::path, nlohmann::json>> found;
   std::optional<fs::path> broken;
-  for (const auto& p : importer::list_files(dir, {".json"})) {
+  for (const auto& p : importer::list_entries(dir, {".json"})) {
+    // One named like an intrinsics file that cannot be read (a broken link, a folder, a FIFO)
+    // says so: skipped, the default camera would stand in for it.
+    if (std::error_code ec; !fs::is_regular_file(p, ec)) {
+      if (named_like_intrinsics(p)) (void)read_file(p, 1 << 20);  // throws, naming what it is
+      continue;
+    }
     const std::string text = read_file(p, 1 << 20);
     if (nlohmann::json j = pinhole_intrinsic(text, p); !j.is_null()) {
       found.emplace_back(p, std::move(j));
@@ -187,11 +194,18 @@ Intrinsics read_intrinsics_json(const fs::path& p, int img_w, int img_h) {
   }
   // Column-major: [fx, 0, 0,  s, fy, 0,  cx, cy, 1].
   if (!(k[0] > 0) || !(k[4] > 0)) failf(p, "focal lengths must be > 0 (fx {}, fy {})", k[0], k[4]);
-  if (k[2] != 0 || k[5] != 0 || k[8] != 1)
-    fail(p, "'intrinsic_matrix' is not a column-major camera matrix (expected 0, 0, 1 in its last row)");
-  for (const char* key : {"width", "height"})
-    if (j.contains(key) && !j[key].is_number_integer()) failf(p, "'{}' must be an integer", key);
-  const int w = j.value("width", img_w), h = j.value("height", img_h);
+  if (k[2] != 0 || k[5] != 0 || k[8] != 1 || k[1] != 0)
+    fail(p, "'intrinsic_matrix' is not a column-major camera matrix (expected [fx, 0, 0, s, fy, 0, cx, cy, 1])");
+  if (k[3] != 0) failf(p, "'intrinsic_matrix' has a skew of {} (its 4th number); texel's cameras have none", k[3]);
+  int size[2] = {img_w, img_h};
+  for (int i = 0; i < 2; ++i) {
+    const char* key = i == 0 ? "width" : "height";
+    if (!j.contains(key)) continue;
+    if (!j[key].is_number_integer() || j[key].get<double>() < 1 || j[key].get<double>() > 1e6)
+      failf(p, "'{}' must be a positive integer (at most 1000000), not {}", key, j[key].dump());
+    size[i] = j[key].get<int>();
+  }
+  const int w = size[0], h = size[1];
   if (w != img_w || h != img_h) failf(p, "intrinsics are for {}x{} but the colour images are {}x{}", w, h, img_w, img_h);
   const Intrinsics in = importer::from_opencv_intrinsics(k[0], k[4], k[6], k[7], w, h);
   if (const std::string why = implausible_intrinsics(in); !why.empty()) fail(p, why);
@@ -201,9 +215,14 @@ Intrinsics read_intrinsics_json(const fs::path& p, int img_w, int img_h) {
 std::vector<Pair> read_match(const fs::path& dir) {
   const fs::path p = dir / "rgbd.match";
   std::vector<Pair> pairs;
+  std::map<std::string, int> seen;  // image -> the line that lists it
   for (const TextRow& r : importer::read_text_rows(p)) {
     if (r.tokens.size() != 2)
       failf(p.string() + ":" + std::to_string(r.line), "expected 'depth/FILE color/FILE', found {} fields", r.tokens.size());
+    // An image listed twice would be one frame twice, the second at another frame's pose.
+    for (const std::string& name : {r.tokens[0], r.tokens[1]})
+      if (const auto [it, fresh] = seen.emplace(fs::path(name).lexically_normal().string(), r.line); !fresh)
+        failf(p.string() + ":" + std::to_string(r.line), "lists {} again (first at line {})", name, it->second);
     pairs.push_back({dir / r.tokens[1], dir / r.tokens[0], r.line});
   }
   return pairs;
@@ -239,6 +258,7 @@ TexelModel load_redwood(const fs::path& dir, const LoadOptions& opts) {
   spdlog::info("redwood: {} frames, trajectory {}", pairs.size(), traj.filename().string());
 
   TexelModel model;
+  bool shape_warned = false;  // a depth image of another shape than its colour image, said once
   model.root = dir;
   Progress progress("load", pairs.size());
   for (size_t i = 0; i < pairs.size(); ++i) {
@@ -260,7 +280,7 @@ TexelModel load_redwood(const fs::path& dir, const LoadOptions& opts) {
     s.world_from_color = importer::opengl_pose_from_opencv(poses[i], traj, fmt::format("frame {}", i));
     const DepthImage d = load_depth(s.depth_path, std::nullopt);  // 16-bit PNG: millimetres
     // Redwood depth is registered to the colour image (co-axial); scale if the sizes differ.
-    fill_pinhole_scan(s, d.values, DepthType::Z, s.color_intrinsics.scaled_to(d.values.w, d.values.h));
+    fill_pinhole_scan(s, d.values, DepthType::Z, coaxial_depth_intrinsics(s, d.values.w, d.values.h, &shape_warned));
     model.scans.push_back(std::move(s));
     progress.step();
   }

@@ -61,6 +61,12 @@ std::vector<ConfEntry> read_conf(const fs::path& p) {
     Mat4d m = Mat4d::Identity();
     m.block<3, 3>(0, 0) = q.normalized().toRotationMatrix().transpose();
     m.block<3, 1>(0, 3) = Vec3d(v[0], v[1], v[2]);
+    if (!(m.block<3, 1>(0, 3).cwiseAbs().maxCoeff() <= kMaxWorldCoordinate))
+      failf(where, "translation {} {} {} lies beyond the {:.0g} m that texel accepts (the GPU's float coordinates)", v[0],
+            v[1], v[2], kMaxWorldCoordinate);
+    // A scan listed twice would be two scans of one capture at two poses, one of them wrong.
+    for (const ConfEntry& e : out)
+      if (e.file == r.tokens[1]) failf(where, "lists {} again (first at line {})", e.file, e.line);
     out.push_back({r.tokens[1], m, r.line});
   }
   if (out.empty()) fail(p, "no 'bmesh' lines");
@@ -84,7 +90,7 @@ struct Tokens {
     const std::string_view t = next(what);
     double v = 0;
     const auto [ptr, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
-    if (ec != std::errc() || ptr != t.data() + t.size() || !std::isfinite(v)) failf(file, "{}: '{}' is not a number", what, t);
+    if (ec != std::errc() || ptr != t.data() + t.size() || !std::isfinite(v)) failf(file, "{}: '{}' is not a number", what, importer::shown_token(t));
     return v;
   }
   int64_t integer(const char* what) {
@@ -171,8 +177,15 @@ RangeScan read_range_ply(const fs::path& p) {
       if (el.count > kMaxVertices) failf(p, "{} vertices is more than the limit of {}", el.count, kMaxVertices);
       scan.points.resize(static_cast<size_t>(el.count));
       std::vector<double> row(el.props.size());
-      for (auto& pt : scan.points) {
+      for (size_t i = 0; i < scan.points.size(); ++i) {
+        auto& pt = scan.points[i];
         for (double& v : row) v = tok.number("a vertex");
+        // Beyond float range a coordinate would become inf and every derived number NaN.
+        for (int c : {ix, iy, iz})
+          if (!(std::abs(row[static_cast<size_t>(c)]) <= kMaxWorldCoordinate))
+            failf(p, "vertex {} ({} {} {}) lies beyond the {:.0g} m that texel accepts (the GPU's float coordinates)", i,
+                  row[static_cast<size_t>(ix)], row[static_cast<size_t>(iy)], row[static_cast<size_t>(iz)],
+                  kMaxWorldCoordinate);
         pt = Vec3f(static_cast<float>(row[static_cast<size_t>(ix)]), static_cast<float>(row[static_cast<size_t>(iy)]),
                    static_cast<float>(row[static_cast<size_t>(iz)]));
       }

@@ -28,6 +28,7 @@ namespace {
 using importer::TextRow;
 
 constexpr double kMaxDt = 0.02;            // seconds between associated stamps
+constexpr size_t kMaxCandidates = 64;      // depth stamps within kMaxDt of one colour stamp (1.6 kHz)
 constexpr double kTumDepthScale = 1 / 5000.0;  // metres per depth unit
 
 struct Stamped {
@@ -77,7 +78,8 @@ std::vector<Pose> read_groundtruth(const fs::path& p) {
 }
 
 // Greedy one-to-one association by smallest time difference (within kMaxDt), in colour order.
-std::vector<std::pair<size_t, size_t>> associate(const std::vector<Stamped>& rgb, const std::vector<Stamped>& depth) {
+std::vector<std::pair<size_t, size_t>> associate(const std::vector<Stamped>& rgb, const std::vector<Stamped>& depth,
+                                                 const fs::path& depth_list) {
   struct Cand {
     double dt;
     size_t i, j;
@@ -85,8 +87,16 @@ std::vector<std::pair<size_t, size_t>> associate(const std::vector<Stamped>& rgb
   std::vector<Cand> cands;
   for (size_t i = 0; i < rgb.size(); ++i) {
     auto lo = std::lower_bound(depth.begin(), depth.end(), rgb[i].t - kMaxDt, [](const Stamped& s, double t) { return s.t < t; });
+    const size_t before = cands.size();
     for (auto it = lo; it != depth.end() && it->t <= rgb[i].t + kMaxDt; ++it)
       cands.push_back({std::abs(it->t - rgb[i].t), i, static_cast<size_t>(it - depth.begin())});
+    // Real streams run at tens of Hz: a few depth images lie within kMaxDt of a colour image.
+    // Crowded stamps (all 0, say) would make the candidates grow with the square of the lists.
+    if (cands.size() - before > kMaxCandidates)
+      failf(depth_list,
+            "{} depth images lie within {} s of colour image {} (rgb.txt line {}): the timestamps are not those of a "
+            "camera's stream",
+            cands.size() - before, kMaxDt, rgb[i].file.filename().string(), rgb[i].line);
   }
   std::stable_sort(cands.begin(), cands.end(), [](const Cand& a, const Cand& b) { return a.dt < b.dt; });
   std::vector<bool> used_r(rgb.size()), used_d(depth.size());
@@ -174,12 +184,13 @@ TexelModel load_tum(const fs::path& dir, const LoadOptions&) {
   const fs::path gt_path = dir / "groundtruth.txt";
   const auto gt = read_groundtruth(gt_path);
   if (gt.empty()) failf(gt_path, "no poses (every scan needs one within {} s of its colour image)", kMaxDt);
-  const auto pairs = associate(rgb, depth);
+  const auto pairs = associate(rgb, depth, dir / "depth.txt");
   std::error_code ec;
-  const bool have_camera = fs::exists(dir / "camera.txt", ec);
+  const bool have_camera = importer::present(dir / "camera.txt");  // a broken link or a folder: its error
   if (have_camera) (void)read_camera_txt(dir / "camera.txt", 0, 0);  // check it now
 
   TexelModel model;
+  bool shape_warned = false;  // a depth image of another shape than its colour image, said once
   model.root = dir;
   // Colour images left out (no depth, or no pose, within kMaxDt): said once, not dropped unseen.
   std::vector<bool> paired(rgb.size());
@@ -190,6 +201,7 @@ TexelModel load_tum(const fs::path& dir, const LoadOptions&) {
   const size_t no_depth = skipped.size();
   size_t no_pose = 0;
   std::optional<Intrinsics> k;
+  std::map<std::string, int> used;  // image files of the scans so far -> their list's line
   Progress progress("load", pairs.size());
   for (const auto& [i, j] : pairs) {
     progress.step();
@@ -199,6 +211,11 @@ TexelModel load_tum(const fs::path& dir, const LoadOptions&) {
       skipped.push_back(i);
       continue;
     }
+    // One image listed at two timestamps would be two scans of one frame, at two poses.
+    for (const auto& [list, item] : {std::pair{"rgb.txt", &rgb[i]}, std::pair{"depth.txt", &depth[j]}})
+      if (const auto [it, fresh] = used.emplace(item->file.lexically_normal().string(), item->line); !fresh)
+        failf(dir / fmt::format("{}:{}", list, item->line), "lists {} again (first at line {}), a second scan of one image",
+              fs::relative(item->file, dir).string(), it->second);
     TexelImage s;
     s.name = rgb[i].file.stem().string();
     s.color_path = rgb[i].file;
@@ -215,9 +232,8 @@ TexelModel load_tum(const fs::path& dir, const LoadOptions&) {
         importer::opengl_pose_from_opencv(pose->m, gt_path, fmt::format("line {}", pose->line));
     const DepthImage d = load_depth(s.depth_path, kTumDepthScale);
     if (!d.integer) fail(s.depth_path, "TUM depth must be a 16-bit PNG (5000 units per metre)");
-    Intrinsics dk = k->scaled_to(d.values.w, d.values.h);
-    dk.distortion = {};  // TUM depth is registered to the colour image's pixel grid
-    fill_pinhole_scan(s, d.values, DepthType::Z, dk);
+    // TUM depth is registered to the colour image's pixel grid.
+    fill_pinhole_scan(s, d.values, DepthType::Z, coaxial_depth_intrinsics(s, d.values.w, d.values.h, &shape_warned));
     model.scans.push_back(std::move(s));
   }
   spdlog::info("tum: {} colour, {} depth images, {} associated pairs, {} without a ground-truth pose within {} s",

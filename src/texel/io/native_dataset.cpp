@@ -338,15 +338,7 @@ void load_depth_into(TexelImage& s, const Keys& k, const fs::path& base) {
       if (dk) {
         dkn = color_intrinsics(dkeys, d.values.w, d.values.h, s.depth_path);
       } else {
-        dkn = s.color_intrinsics.scaled_to(d.values.w, d.values.h);
-        dkn.distortion = {};
-        // Co-axial by FORMAT.md, but a depth image of another shape is more likely a cropped or
-        // padded one than an unevenly scaled view of the same field: say so.
-        const double aspect_d = double(d.values.w) / d.values.h, aspect_c = double(s.color.w) / s.color.h;
-        if (d.values.w >= 2 && d.values.h >= 2 && std::abs(aspect_d / aspect_c - 1) > 0.01)
-          spdlog::warn("{}: depth is {}x{} and colour {}x{} (different shapes) and there are no depth_intrinsics: "
-                       "taken as the same field, scaled unevenly",
-                       s.depth_path.string(), d.values.w, d.values.h, s.color.w, s.color.h);
+        dkn = coaxial_depth_intrinsics(s, d.values.w, d.values.h);  // co-axial by FORMAT.md
       }
       fill_pinhole_scan(s, d.values, type == "z" ? DepthType::Z : DepthType::Range, dkn);
     }
