@@ -453,6 +453,12 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
     s.name = frame_name(*rel);
     s.world_from_color = parse_matrix(f.at("transform_matrix"), k, "transform_matrix");
     s.color_path = resolve(base, *rel, k, "file_path");
+    // A size that disagrees with 'w' x 'h' is refused from the header, before a decode that could
+    // take gigabytes (a 12000x12000 image for a 160x120 camera).
+    if (k.size("w") || k.size("h")) {
+      const ImageHeader hd = probe_image_file(s.color_path);
+      (void)color_intrinsics(k, static_cast<int>(hd.w), static_cast<int>(hd.h), s.color_path);
+    }
     s.color = load_color(s.color_path);
     s.color_intrinsics = color_intrinsics(k, s.color.w, s.color.h, s.color_path);
     if (const json* d2c = k.find("depth_to_color")) s.color_from_depth = parse_matrix(*d2c, k, "depth_to_color");
