@@ -138,6 +138,10 @@ TEST(ImporterRefusals, SevenScenesSkewBrokenFilesFarPoseAndOddDepthShape) {
   std::ofstream(binary / "frame-000210.pose.txt", std::ios::binary) << std::string("\xff\xfe\x00\x01 1 0 0\n", 12);
   expect_error(binary, "'\\xff\\xfe\\x00\\x01' is not a number");
 
+  const fs::path size = test::sevenscenes_subset(tmp / "size", ids);
+  save_png(size / "frame-000210.color.png", ImageU8(64, 48, 3, 128));  // .png before .jpg
+  expect_error(size, "frame-000210.color.png: colour image is 64x48 but frame-000200.color.jpg is 640x480");
+
   const fs::path shape = test::sevenscenes_subset(tmp / "shape", ids);
   save_png16(shape / "frame-000210.depth.png", ImageU16(64, 480, 1, 1000));
   const test::CmdResult r = test::run_cli("info " + test::shell_quote(shape.string()));

@@ -104,6 +104,13 @@ TexelModel load_7scenes(const fs::path& dir, const LoadOptions&) {
     if (!fs::exists(s.depth_path, ec)) fail(s.depth_path, "missing depth image");
     const fs::path pose_path = dir / (id + ".pose.txt");
     s.world_from_color = importer::opengl_pose_from_opencv(importer::read_matrix4_file(pose_path), pose_path, "camera-to-world");
+    // A frame of another size is refused from its header, before a decode that could take gigabytes.
+    if (!model.scans.empty()) {
+      const TexelImage& first_scan = model.scans.front();
+      if (const ImageHeader hd = probe_image_file(s.color_path); hd.w != first_scan.color.w || hd.h != first_scan.color.h)
+        failf(s.color_path, "colour image is {}x{} but {} is {}x{} (one camera matrix serves every frame)", hd.w, hd.h,
+              first_scan.color_path.filename().string(), first_scan.color.w, first_scan.color.h);
+    }
     s.color = load_color(s.color_path);
     // One camera matrix serves every frame: it is for the first frame's image size, and a frame
     // of another size would be read with a matrix that does not fit it.
@@ -115,10 +122,6 @@ TexelModel load_7scenes(const fs::path& dir, const LoadOptions&) {
         fail(have_kfile ? kfile : s.color_path,
              fmt::format("{}{} (for {}, {}x{})", have_kfile ? "" : "the 7-Scenes default intrinsics: ", why,
                          s.color_path.filename().string(), s.color.w, s.color.h));
-    } else if (const TexelImage& first_scan = model.scans.front();
-               s.color.w != first_scan.color.w || s.color.h != first_scan.color.h) {
-      failf(s.color_path, "colour image is {}x{} but {} is {}x{} (one camera matrix serves every frame)", s.color.w,
-            s.color.h, first_scan.color_path.filename().string(), first_scan.color.w, first_scan.color.h);
     }
     s.color_intrinsics = intrinsics(s.color.w, s.color.h);
     const DepthImage d = load_depth(s.depth_path, 0.001);  // millimetres; 0 and 65535 = no return
