@@ -119,6 +119,8 @@ TEST(ImporterRefusals, SevenScenesSkewBrokenFilesFarPoseAndOddDepthShape) {
   const fs::path skew = test::sevenscenes_subset(tmp / "skew", ids);
   std::ofstream(skew / "camera-intrinsics.txt") << "585 50 320\n0 585 240\n0 0 1\n";
   expect_error(skew, "camera-intrinsics.txt: the camera matrix has a skew of 50");
+  std::ofstream(skew / "camera-intrinsics.txt") << "585 1e-17 320\n0 585 240\n0 0 1\n";  // rounding, not skew
+  EXPECT_NO_THROW(load_dataset(skew));
 
   const fs::path link = test::sevenscenes_subset(tmp / "link", ids);
   fs::remove(link / "camera-intrinsics.txt");
@@ -135,7 +137,7 @@ TEST(ImporterRefusals, SevenScenesSkewBrokenFilesFarPoseAndOddDepthShape) {
   expect_error(far, "frame-000210.pose.txt: camera-to-world: the pose places the camera at 1e+300 0 0 m");
 
   const fs::path binary = test::sevenscenes_subset(tmp / "binary", ids);
-  std::ofstream(binary / "frame-000210.pose.txt", std::ios::binary) << std::string("\xff\xfe\x00\x01 1 0 0\n", 12);
+  std::ofstream(binary / "frame-000210.pose.txt", std::ios::binary) << std::string("\xff\xfe\x00\x01 1 0 0\n", 11);
   expect_error(binary, "'\\xff\\xfe\\x00\\x01' is not a number");
 
   const fs::path size = test::sevenscenes_subset(tmp / "size", ids);

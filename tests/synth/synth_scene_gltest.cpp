@@ -246,7 +246,7 @@ TEST(SynthScene, BadSceneFilesNameTheFile) {
   }
   // A face of many corners (a continued line counts as one) would keep assimp's ear clipping
   // busy for minutes at 300,000; one at the limit loads.
-  std::string ring = "v 0 0 0\nv 1 0 0\nv 0 1 0\n# a comment\nf";
+  std::string ring = "v 0 0 0 # a comment\nv 1 0 0#another\r\nvt 0 0 # uv\nv 0 1 0\nf";
   for (int c = 0; c < kMaxObjFaceCorners; ++c) ring += c == 5000 ? " \\\n" + std::to_string(c % 3 + 1) : " " + std::to_string(c % 3 + 1);
   write_file_atomic(dir / "ring.obj", ring + "\n");
   EXPECT_NO_THROW(load_scene(dir / "ring.obj"));
@@ -269,9 +269,6 @@ TEST(SynthScene, BadSceneFilesNameTheFile) {
   }
 }
 
-// A scene's files (glTF buffers and images, OBJ's mtllib and maps) are read only from its folder
-// or below: a scene naming "../secret" or "/etc/..." is refused, naming the reference; a link the
-// user put inside the folder is still followed.
 // Spec breaks that assimp reads without a word, drawing a scene that is not the file's (a
 // stride of 2 bytes, a VEC2 POSITION, a short matrix, a zero quaternion), and ones that run past
 // the data or loop: each is refused with a message naming the file and the part.
@@ -279,6 +276,16 @@ TEST(SynthScene, GltfSpecBreaksAreNamed) {
   const fs::path dir = test::temp_dir();
   const nlohmann::json good = nlohmann::json::parse(read_file(write_gltf_fixture(dir)));
   load_scene(dir / "quad.gltf");  // the unbroken fixture loads
+  {  // and so do the optional parts left out or empty: no 'scene', no children, normalized UVs
+    nlohmann::json j = good;
+    j.erase("scene");
+    j["nodes"][1]["children"] = nlohmann::json::array();
+    j["accessors"][1]["componentType"] = 5123;
+    j["accessors"][1]["normalized"] = true;
+    j["accessors"][1]["count"] = 2;  // 2 x 4 bytes of the 32
+    write_file_atomic(dir / "optional.gltf", j.dump());
+    EXPECT_NO_THROW(load_scene(dir / "optional.gltf"));
+  }
   using Break = void (*)(nlohmann::json&);
   const std::pair<Break, const char*> cases[] = {
       {[](nlohmann::json& j) { j["bufferViews"][0]["byteStride"] = 2; },
@@ -296,7 +303,11 @@ TEST(SynthScene, GltfSpecBreaksAreNamed) {
        "node 1 'matrix' must be an array of 16 finite numbers"},
       {[](nlohmann::json& j) { j["nodes"][0]["rotation"] = {0, 0, 0, 0}; },
        "node 0 'rotation' [0,0,0,0] is not a unit quaternion (length 0)"},
-      {[](nlohmann::json& j) { j["nodes"][1]["children"] = {0}; }, "node 0 is its own ancestor"},
+      {[](nlohmann::json& j) {
+         j["nodes"].push_back({{"children", {3}}});
+         j["nodes"].push_back({{"children", {2}}});
+       },
+       "node 2 is its own ancestor"},
       {[](nlohmann::json& j) { j["nodes"].push_back({{"children", {1}}}); },
        "node 1 is a child of both node 0 and node 2"},
       {[](nlohmann::json& j) { j["accessors"][0]["count"] = 5; },
@@ -307,6 +318,22 @@ TEST(SynthScene, GltfSpecBreaksAreNamed) {
        "mesh 0 primitive 0 indices is 7, but the file has 3 accessors"},
       {[](nlohmann::json& j) { j["accessors"][1]["byteOffset"] = 2; },
        "accessor 1 starts at byte 2, not a multiple of its component size 4"},
+      {[](nlohmann::json& j) { j["nodes"][0]["children"] = {1, 1}; }, "node 0 lists child 1 twice"},
+      {[](nlohmann::json& j) { j["scenes"][0]["nodes"] = {0, 1}; },
+       "scene 0 lists node 1 as a root, but it is a child of node 0"},
+      {[](nlohmann::json& j) {  // assimp's recursive walk overflowed its stack at 30,000 levels
+         j["nodes"][1].erase("mesh");
+         for (size_t k = 1; k <= kMaxNodeDepth; ++k) j["nodes"][k]["children"] = {k + 1};
+         j["nodes"][kMaxNodeDepth + 1] = {{"mesh", 0}};
+       },
+       "node 1000 lies 1001 levels deep; texel reads node hierarchies of up to 1000 levels"},
+      {[](nlohmann::json& j) {
+         j["accessors"][1]["componentType"] = 5121;
+         j["accessors"][1]["count"] = 2;
+       },
+       "mesh 0 primitive 0 TEXCOORD_0 is accessor 1 of integers without \"normalized\": true"},
+      {[](nlohmann::json& j) { j["bufferViews"][2]["byteStride"] = 4; },
+       "mesh 0 primitive 0 indices: bufferView 2 has a byteStride; glTF forbids one on index data"},
   };
   int k = 0;
   for (const auto& [brk, message] : cases) {
@@ -323,6 +350,9 @@ TEST(SynthScene, GltfSpecBreaksAreNamed) {
   }
 }
 
+// A scene's files (glTF buffers and images, OBJ's mtllib and maps) are read only from its folder
+// or below: a scene naming "../secret" or "/etc/..." is refused, naming the reference; a link the
+// user put inside the folder is still followed.
 TEST(SynthScene, ReferencesOutsideTheSceneFolderAreRefused) {
   const auto dir = test::temp_dir();
   const fs::path box = test::data_dir() / "gltf-boxtextured";

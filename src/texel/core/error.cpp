@@ -4,9 +4,17 @@
 
 namespace texel {
 
-// Control bytes escaped here, not only when printed: what() is a C string, and a NUL quoted from a
-// binary file would cut the message short.
-Error::Error(const std::string& what) : std::runtime_error(escape_control(with_paths_shown(what))) {}
+namespace {
+// what() is a C string: a NUL quoted from a binary file would cut the message short. The other
+// control bytes are escaped when the message is printed (main.cpp, which also cuts it at a line
+// break, and the log's formatter).
+std::string nul_escaped(std::string text) {
+  for (size_t at = text.find('\0'); at != std::string::npos; at = text.find('\0', at)) text.replace(at, 1, "\\x00");
+  return text;
+}
+}  // namespace
+
+Error::Error(const std::string& what) : std::runtime_error(nul_escaped(with_paths_shown(what))) {}
 
 void fail(const std::filesystem::path& file, const std::string& message) {
   if (file.empty()) throw Error(message);

@@ -2,6 +2,7 @@
 // 0 and 65535 = no return), frame-NNNNNN.pose.txt (4x4 camera-to-world, OpenCV axes) and, as
 // tsdf-fusion ships it, camera-intrinsics.txt (3x3 K). Conventions:
 // tests/data/7scenes-redkitchen-20/SOURCE.md.
+#include <cmath>
 #include <map>
 
 #include "texel/core/plural.h"
@@ -48,7 +49,9 @@ K3 read_intrinsics(const fs::path& p) {
   if (v[3] != 0 || v[6] != 0 || v[7] != 0 || v[8] != 1)
     fail(p, "not a camera matrix (expected rows 'fx 0 cx', '0 fy cy', '0 0 1')");
   if (!(v[0] > 0) || !(v[4] > 0)) failf(p, "focal lengths must be > 0 (fx {}, fy {})", v[0], v[4]);
-  if (v[1] != 0) failf(p, "the camera matrix has a skew of {} (row 1, column 2); texel's cameras have none", v[1]);
+  // Rounding (1e-17) is no skew; a real one would be dropped, and the image sheared.
+  if (std::abs(v[1]) > 1e-6 * v[0])
+    failf(p, "the camera matrix has a skew of {} (row 1, column 2); texel's cameras have none", v[1]);
   return {v[0], v[4], v[2], v[5]};
 }
 

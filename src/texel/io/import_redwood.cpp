@@ -194,9 +194,12 @@ Intrinsics read_intrinsics_json(const fs::path& p, int img_w, int img_h) {
   }
   // Column-major: [fx, 0, 0,  s, fy, 0,  cx, cy, 1].
   if (!(k[0] > 0) || !(k[4] > 0)) failf(p, "focal lengths must be > 0 (fx {}, fy {})", k[0], k[4]);
-  if (k[2] != 0 || k[5] != 0 || k[8] != 1 || k[1] != 0)
+  // Rounding (1e-17) off a 0 is no skew; a real one would be dropped, and the image sheared.
+  const double tiny = 1e-6 * k[0];
+  if (k[2] != 0 || k[5] != 0 || k[8] != 1 || std::abs(k[1]) > tiny)
     fail(p, "'intrinsic_matrix' is not a column-major camera matrix (expected [fx, 0, 0, s, fy, 0, cx, cy, 1])");
-  if (k[3] != 0) failf(p, "'intrinsic_matrix' has a skew of {} (its 4th number); texel's cameras have none", k[3]);
+  if (std::abs(k[3]) > tiny)
+    failf(p, "'intrinsic_matrix' has a skew of {} (its 4th number); texel's cameras have none", k[3]);
   int size[2] = {img_w, img_h};
   for (int i = 0; i < 2; ++i) {
     const char* key = i == 0 ? "width" : "height";

@@ -10,6 +10,7 @@
 // ones. There is no colour: a 2x2 neutral grey image whose camera sees every point.
 #include <charconv>
 #include <cmath>
+#include <map>
 
 #include <fmt/format.h>
 
@@ -48,6 +49,7 @@ bool is_scan_keyword(const std::string& kw) { return kw == "bmesh" || kw == "mes
 
 std::vector<ConfEntry> read_conf(const fs::path& p) {
   std::vector<ConfEntry> out;
+  std::map<std::string, int> listed;  // scan file -> its line
   for (const auto& r : conf_rows(p)) {
     const std::string& kw = r.tokens[0];
     if (kw == "camera") continue;  // the viewer's camera, not a scan
@@ -65,8 +67,8 @@ std::vector<ConfEntry> read_conf(const fs::path& p) {
       failf(where, "translation {} {} {} lies beyond the {:.0g} m that texel accepts (the GPU's float coordinates)", v[0],
             v[1], v[2], kMaxWorldCoordinate);
     // A scan listed twice would be two scans of one capture at two poses, one of them wrong.
-    for (const ConfEntry& e : out)
-      if (e.file == r.tokens[1]) failf(where, "lists {} again (first at line {})", e.file, e.line);
+    if (const auto [it, fresh] = listed.emplace(fs::path(r.tokens[1]).lexically_normal().string(), r.line); !fresh)
+      failf(where, "lists {} again (first at line {})", r.tokens[1], it->second);
     out.push_back({r.tokens[1], m, r.line});
   }
   if (out.empty()) fail(p, "no 'bmesh' lines");

@@ -54,7 +54,8 @@ int component_bytes(int64_t type) {
   }
 }
 
-// Components of an accessor's type, and of how many columns (matrices pad their columns to 4 bytes).
+// Components of an accessor's type. (Matrices of 1- and 2-byte components pad their columns to 4
+// bytes; not applied here, which can only let a too-short view through to assimp's own check.)
 int type_components(const std::string& type) {
   if (type == "SCALAR") return 1;
   if (type == "VEC2") return 2;
@@ -73,6 +74,7 @@ class GltfChecker {
     for (const char* key : {"buffers", "bufferViews", "accessors", "meshes", "nodes", "scenes"})
       if (j_.contains(key) && !j_[key].is_array()) failf(file_, "'{}' must be an array", key);
     for (size_t i = 0; i < count("bufferViews"); ++i) check_buffer_view(i);
+    check_index_views();  // before the accessors' bounds, which would blame the stride's length
     for (size_t i = 0; i < count("accessors"); ++i) check_accessor(i);
     for (size_t m = 0; m < count("meshes"); ++m) check_mesh(m);
     for (size_t n = 0; n < count("nodes"); ++n) check_node(n);
@@ -166,6 +168,25 @@ class GltfChecker {
             stride, end, vi, view_bytes);
   }
 
+  // glTF forbids a byteStride on the bufferView of a primitive's indices. Parts that are not
+  // there or not of the right type are left to the checks after this one.
+  void check_index_views() const {
+    for (size_t m = 0; m < count("meshes"); ++m) {
+      const json& mesh = j_["meshes"][m];
+      if (!mesh.is_object() || !mesh.contains("primitives") || !mesh["primitives"].is_array()) continue;
+      for (size_t p = 0; p < mesh["primitives"].size(); ++p) {
+        const json& prim = mesh["primitives"][p];
+        if (!prim.is_object() || !prim.contains("indices")) continue;
+        const std::string where = fmt::format("mesh {} primitive {} indices", m, p);
+        const json& a = j_["accessors"][index(prim["indices"], "accessors", where)];
+        if (!a.is_object() || !a.contains("bufferView")) continue;
+        const size_t vi = index(a["bufferView"], "bufferViews", where + " bufferView");
+        if (j_["bufferViews"][vi].contains("byteStride"))
+          failf(file_, "{}: bufferView {} has a byteStride; glTF forbids one on index data", where, vi);
+      }
+    }
+  }
+
   // The accessor `v` of a primitive's `role`, which must have one of the allowed types.
   void check_role(const json& v, const std::string& role, const std::string& where, const std::string& type,
                   std::initializer_list<int64_t> types) const {
@@ -191,7 +212,14 @@ class GltfChecker {
         failf(file_, "{} has no 'attributes' object", where);
       for (const auto& [name, v] : prim["attributes"].items()) {
         if (name == "POSITION") check_role(v, name, where, "VEC3", {5126});
-        else if (name.rfind("TEXCOORD_", 0) == 0) check_role(v, name, where, "VEC2", {5126, 5121, 5123});
+        else if (name.rfind("TEXCOORD_", 0) == 0) {
+          check_role(v, name, where, "VEC2", {5126, 5121, 5123});
+          // Integer coordinates are fractions of their range: without 'normalized' they would be
+          // read as 0..255 or 0..65535.
+          const json& a = j_["accessors"][v.get<size_t>()];
+          if (a["componentType"] != 5126 && a.value("normalized", false) != true)
+            failf(file_, "{} {} is accessor {} of integers without \"normalized\": true", where, name, v.get<size_t>());
+        }
         else index(v, "accessors", where + " " + name);
       }
       if (prim.contains("indices")) check_role(prim["indices"], "indices", where, "SCALAR", {5121, 5123, 5125});
@@ -231,8 +259,10 @@ class GltfChecker {
     }
   }
 
-  // glTF's nodes form disjoint trees: a node with two parents would be drawn twice, and a cycle
-  // would send the importer's walk down the hierarchy into endless recursion.
+  // glTF's nodes form disjoint trees, whose roots are the scenes' nodes: a node with two parents
+  // would be drawn twice, a cycle would send the importer's walk down the hierarchy into endless
+  // recursion, and so would a deep chain (assimp's recursive walk overflowed its stack at 30,000).
+  // One pass from the roots, O(nodes).
   void check_tree() const {
     const size_t n = count("nodes");
     std::vector<int64_t> parent(n, -1);
@@ -240,15 +270,35 @@ class GltfChecker {
       if (!j_["nodes"][p].contains("children")) continue;
       for (const json& c : j_["nodes"][p]["children"]) {
         const auto ci = c.get<size_t>();
+        if (parent[ci] == static_cast<int64_t>(p)) failf(file_, "node {} lists child {} twice", p, ci);
         if (parent[ci] >= 0) failf(file_, "node {} is a child of both node {} and node {}; glTF nodes form trees", ci, parent[ci], p);
         parent[ci] = static_cast<int64_t>(p);
       }
     }
-    for (size_t i = 0; i < n; ++i) {
-      int64_t at = static_cast<int64_t>(i);
-      for (size_t steps = 0; at >= 0; ++steps, at = parent[static_cast<size_t>(at)])
-        if (steps > n) failf(file_, "node {} is its own ancestor (the node hierarchy has a cycle)", i);
+    for (size_t s = 0; s < count("scenes"); ++s)
+      if (const json& sc = j_["scenes"][s]; sc.is_object() && sc.contains("nodes"))
+        for (const json& r : sc["nodes"])
+          if (const auto ri = r.get<size_t>(); parent[ri] >= 0)
+            failf(file_, "scene {} lists node {} as a root, but it is a child of node {}", s, ri, parent[ri]);
+    // Depth first from every node without a parent; a node never reached lies on a cycle.
+    std::vector<bool> reached(n, false);
+    std::vector<std::pair<size_t, size_t>> stack;  // (node, depth)
+    for (size_t root = 0; root < n; ++root) {
+      if (parent[root] >= 0) continue;
+      stack.emplace_back(root, 1);
+      while (!stack.empty()) {
+        const auto [at, depth] = stack.back();
+        stack.pop_back();
+        reached[at] = true;
+        if (depth > kMaxNodeDepth)
+          failf(file_, "node {} lies {} levels deep; texel reads node hierarchies of up to {} levels", at, depth,
+                kMaxNodeDepth);
+        if (j_["nodes"][at].contains("children"))
+          for (const json& c : j_["nodes"][at]["children"]) stack.emplace_back(c.get<size_t>(), depth + 1);
+      }
     }
+    for (size_t i = 0; i < n; ++i)
+      if (!reached[i]) failf(file_, "node {} is its own ancestor (the node hierarchy has a cycle)", i);
   }
 
   const json& j_;
@@ -289,8 +339,9 @@ void check_obj_lines(const fs::path& file) {
     } else {
       logical.append(physical);
     }
-    const std::string current = std::move(logical);
+    std::string current = std::move(logical);
     logical.clear();
+    if (const size_t hash = current.find('#'); hash != std::string::npos) current.resize(hash);  // a comment
     const std::vector<std::string_view> tok = obj_tokens(current);
     if (tok.empty()) continue;
     if (tok[0] == "f" && tok.size() - 1 > static_cast<size_t>(kMaxObjFaceCorners))

@@ -3,6 +3,7 @@
 // containers with "No suitable reader found", and it reads some spec breaks without a word (a
 // byteStride of 2, a VEC2 POSITION, a short node matrix, a zero quaternion), drawing a scene that
 // is not the file's. These checks name the file and the broken part instead.
+#include <cstddef>
 #include <filesystem>
 
 namespace texel::synth {
@@ -16,5 +17,7 @@ namespace texel::synth {
 void check_scene_file(const std::filesystem::path& file);
 
 constexpr int kMaxObjFaceCorners = 10000;
+// Levels of a glTF node hierarchy (assimp walks it recursively; 30,000 overflowed its stack).
+constexpr size_t kMaxNodeDepth = 1000;
 
 }  // namespace texel::synth
