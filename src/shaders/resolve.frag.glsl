@@ -1,7 +1,8 @@
 // The last pass: S x S supersamples per output pixel averaged in linear light over the covered
 // ones (alpha = coverage, straight), sRGB encoded; z-depth averaged over the covered samples.
 // Defines: COMPOSITE (best / blend: colour from the accumulation target) and BLEND; XRAY (the
-// accumulation holds premultiplied colour and opacity, which is the coverage).
+// accumulation holds premultiplied colour and opacity, which is the coverage); LABELS (scan-id:
+// the majority colour, not the mean).
 #include "common.glsl"
 
 layout(binding = 4) uniform sampler2D u_g0;     // front point, z-depth (0 = uncovered)
@@ -37,6 +38,32 @@ void main() {
   float alpha = opacity / float(u_ss * u_ss);
   vec3 c = opacity > 0.0 ? sum / opacity : u_background;
   f_depth = covered > 0 ? depth / float(covered) : 0.0;
+#elif defined(LABELS)
+  // scan-id: colours are labels, so the pixel shows the one most of its covered supersamples show
+  // (the first of them on a tie), never an average that is no scan's label.
+  vec3 label = u_background;
+  int votes = 0;
+  for (int i = 0; i < u_ss * u_ss; ++i) {
+    ivec2 p = base + ivec2(i % u_ss, i / u_ss);
+    float t = texelFetch(u_g0, p, 0).w;
+    if (!(t > 0.0)) continue;
+    depth += t;
+    ++covered;
+    vec3 ci = texelFetch(u_g2, p, 0).rgb;
+    int n = 0;
+    for (int k = 0; k < u_ss * u_ss; ++k) {
+      ivec2 q = base + ivec2(k % u_ss, k / u_ss);
+      if (texelFetch(u_g0, q, 0).w > 0.0 && texelFetch(u_g2, q, 0).rgb == ci) ++n;
+    }
+    if (n > votes) {
+      votes = n;
+      label = ci;
+    }
+  }
+  float alpha = float(covered) / float(u_ss * u_ss);
+  vec3 c = label;
+  f_depth = covered > 0 ? depth / float(covered) : 0.0;
+  if (u_opaque == 1) alpha = 2 * covered >= u_ss * u_ss ? 1.0 : 0.0;  // a label or the background, unmixed
 #else
   for (int y = 0; y < u_ss; ++y)
     for (int x = 0; x < u_ss; ++x) {

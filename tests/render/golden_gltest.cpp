@@ -1,8 +1,10 @@
 // Golden images of every mode on a small synthetic scene, compared with explicit PSNR and
 // max-error thresholds. On failure the actual image and a difference image are written next to
 // the build (golden-failures/); TEXEL_UPDATE_GOLDEN=1 rewrites the references (README.md).
+#include <array>
 #include <cstdlib>
 #include <filesystem>
+#include <set>
 
 #include "render/render_support.h"
 #include "texel/io/image_io.h"
@@ -67,5 +69,11 @@ TEST(Golden, EveryMode) {
     const auto res = r.render(v, o);
     // Same driver, same image; the thresholds leave room for another rasterizer's rounding.
     check_golden(render::to_string(mode), res.rgba, 40.0, 48);
+    if (mode == Mode::ScanId) {  // labels, also where the supersamples of a pixel disagree: never a mean
+      std::set<std::array<uint8_t, 3>> labels;
+      for (size_t i = 0; i < res.rgba.data.size(); i += 4)
+        if (res.rgba.data[i + 3] > 0) labels.insert({res.rgba.data[i], res.rgba.data[i + 1], res.rgba.data[i + 2]});
+      EXPECT_LE(labels.size(), m.scans.size()) << "scan-id shows colours that are no scan's label";
+    }
   }
 }

@@ -49,27 +49,30 @@ TEST(RealCapture, SevenScenesLeaveOneOutBestAndBlendBeatDefault) {
 
 // A capture far from its world's origin (UTM-like coordinates, 5e6 m) renders as it does near
 // it: the GPU's coordinates are offsets from the model's centre, computed in double. In float
-// world coordinates the vertices would snap to 0.5 m there.
+// world coordinates the vertices would snap to 0.5 m there. So does one a few km out (the offsets
+// were once taken only beyond 1e4 m, and a room at 9990 m rendered at about 42 dB).
 TEST(RealCapture, FarFromTheWorldOriginRendersAsNearIt) {
   const TexelModel near = load_dataset(data_dir() / "open3d-icl-livingroom-5");
-  Mat4d shift = Mat4d::Identity();
-  shift.block<3, 1>(0, 3) = Vec3d(451234.5, 5201234.25, 312.0);
-  TexelModel far = near;
-  for (TexelImage& s : far.scans) s.world_from_color = shift * s.world_from_color;
-  far.finalize();
-  ASSERT_GT(far.bounds.lo.y(), 5e6);
-  CameraView view = render::resize_view(near.scan_view(2), 160, 120);
-  CameraView far_view = view;
-  far_view.world_from_camera = shift * view.world_from_camera;
-  for (const Mode mode : {Mode::Default, Mode::Blend}) {
-    const auto a = render_with(near, view, mode, render::Compositor::Passes);
-    const auto b = render_with(far, far_view, mode, render::Compositor::Passes);
-    const double p = psnr_rgb(a.rgba, b.rgba);
-    std::printf("%s: near vs far (5.2e6 m) PSNR %.2f dB, max difference %d\n", render::to_string(mode), p,
-                max_abs_diff(a.rgba, b.rgba));
-    EXPECT_GT(p, 50) << render::to_string(mode);
-    for (size_t i = 0; i < a.depth.data.size(); i += 97)
-      EXPECT_NEAR(a.depth.data[i], b.depth.data[i], 1e-3) << render::to_string(mode) << " depth " << i;
+  for (const Vec3d& offset : {Vec3d(451234.5, 5201234.25, 312.0), Vec3d(9990, 9990, 9990)}) {
+    Mat4d shift = Mat4d::Identity();
+    shift.block<3, 1>(0, 3) = offset;
+    TexelModel far = near;
+    for (TexelImage& s : far.scans) s.world_from_color = shift * s.world_from_color;
+    far.finalize();
+    ASSERT_GT(far.bounds.lo.maxCoeff(), 9e3);
+    CameraView view = render::resize_view(near.scan_view(2), 160, 120);
+    CameraView far_view = view;
+    far_view.world_from_camera = shift * view.world_from_camera;
+    for (const Mode mode : {Mode::Default, Mode::Blend}) {
+      const auto a = render_with(near, view, mode, render::Compositor::Passes);
+      const auto b = render_with(far, far_view, mode, render::Compositor::Passes);
+      const double p = psnr_rgb(a.rgba, b.rgba);
+      std::printf("%s: near vs far (%.3g m) PSNR %.2f dB, max difference %d\n", render::to_string(mode), offset.norm(), p,
+                  max_abs_diff(a.rgba, b.rgba));
+      EXPECT_GT(p, 50) << render::to_string(mode) << " at " << offset.norm() << " m";
+      for (size_t i = 0; i < a.depth.data.size(); i += 97)
+        EXPECT_NEAR(a.depth.data[i], b.depth.data[i], 1e-3) << render::to_string(mode) << " depth " << i;
+    }
   }
 }
 

@@ -655,10 +655,16 @@ void compare_with_truth(const std::filesystem::path& in, const std::vector<Mat4d
     const Mat4d d = truth[k].inverse() * before[k];
     return std::pair{rotation_deg(d.block<3, 3>(0, 0)), d.block<3, 1>(0, 3).norm()};
   };
-  if (const auto [deg, m] = absolute(f); deg > 1e-6 || m > 1e-9) {
+  // Exact up to double rounding, which grows with the distance from the origin (2e-9 m at 1e7 m).
+  auto off = [&](size_t k) {
+    const auto [deg, m] = absolute(k);
+    return deg > 1e-6 || m > std::max(1e-9, 1e-12 * truth[k].block<3, 1>(0, 3).norm());
+  };
+  if (off(f)) {
+    const auto [deg, m] = absolute(f);
     std::string exact;
     for (size_t k = 0; k < before.size() && exact.empty(); ++k)
-      if (const auto [dk, mk] = absolute(k); dk <= 1e-6 && mk <= 1e-9) exact = fmt::format(" (scan {} is)", k);
+      if (!off(k)) exact = fmt::format(" (scan {} is)", k);
     spdlog::warn("register: the fixed scan {} is {:.3f} deg {:.1f} mm off its true pose ({}): the model keeps that "
                  "offset from the truth's frame and its test views; fix a scan without pose error{}",
                  f, deg, 1e3 * m, file.string(), exact);

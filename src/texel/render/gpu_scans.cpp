@@ -297,9 +297,10 @@ Mat4d GpuScans::gpu_from_world() const {
 
 GpuScans::GpuScans(const TexelModel& model, const std::vector<int>& no_evidence) {
   StageTimer timer("upload scans");
-  // Near the origin float is exact enough (1 mm at 1e4 m) and the coordinates stay as they are.
-  if (model.bounds.reach() > 1e4)
-    origin_ = model.bounds.center();
+  // Always from the model's centre: float's precision is relative to the coordinates, so a
+  // threshold on the distance from the origin would let a small scene a few km out shred (a 6 cm
+  // room at 9 km rendered at 20 dB against the same room at the origin, before this).
+  if (!model.bounds.empty()) origin_ = model.bounds.center();
   const FreeSpace free_space(model, no_evidence);
   const size_t n = model.scans.size();
   static_assert(static_cast<int>(DepthModel::Pinhole) == 0 && static_cast<int>(DepthModel::Spherical) == 1 &&

@@ -354,6 +354,7 @@ struct Renderer::Impl {
     if (composite && !one_pass_composite) defines.push_back("COMPOSITE");  // else g2 holds the result
     if (opts.mode == Mode::Blend) defines.push_back("BLEND");
     if (opts.mode == Mode::Xray) defines.push_back("XRAY");
+    if (opts.mode == Mode::ScanId) defines.push_back("LABELS");
     const gpu::Program& resolve = shaders.get({"fullscreen.vert.glsl", "resolve.frag.glsl"}, defines);
     const GLuint inputs[4] = {targets.g0.id(), targets.g1.id(), targets.g2.id(), targets.accum.id()};
     glBindTextures(4, 4, inputs);
