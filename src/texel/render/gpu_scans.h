@@ -91,10 +91,9 @@ class GpuScans {
   // between coloured samples may leave it), so it needs the per-fragment test; undistorted scans
   // are clipped to their colour frustum's four planes instead (scan.vert.glsl).
   bool needs_color_test() const { return uncoloured_ && distorted_; }
-  // The world point the GPU's coordinates are relative to: the model's centre when the model
-  // reaches beyond 1e4 m from the world's origin (UTM, ECEF), else the origin itself. Scans and
-  // frames are uploaded as offsets from it, computed in double, so that a far model renders as
-  // sharply as a near one.
+  // The world point the GPU's coordinates are relative to: the model's centre (the origin for a
+  // model without a point). Scans and frames are uploaded as offsets from it, computed in double,
+  // so that a model anywhere (UTM, ECEF, a few km out) renders as sharply as one at the origin.
   const Vec3d& render_origin() const { return origin_; }
   // Maps world coordinates to the GPU's (a translation by -render_origin()).
   Mat4d gpu_from_world() const;
