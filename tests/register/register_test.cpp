@@ -95,12 +95,35 @@ void check_accuracy(DepthType type, reg::Method method, double noise_scale = 1, 
 // the 2 mm reached on `texel synth` scenes (register_gltest). Tolerances here are what it reaches.
 TEST(Register, AnalyticRoomRange) { check_accuracy(DepthType::Range, reg::Method::PointToPlane, 1, 0.1, 0.008); }
 TEST(Register, AnalyticRoomExact) { check_accuracy(DepthType::Range, reg::Method::PointToPlane, 0, 0.01, 0.012); }
-// Noise-free, from the true poses: the method's own noise-free bias on this scene, 0.78 mm as in
-// AnalyticRoomExact (docs/REGISTER.md); before session 5's crease test the refinement was rejected
-// here (the loss did not fall) and the poses stayed exactly put.
-TEST(Register, TruePosesStayPut) { check_accuracy(DepthType::Range, reg::Method::PointToPlane, 0, 0.01, 0.001, 1e-3); }
+// Noise-free, from the true poses: the method's own noise-free bias on this scene, 1.07 mm (0.78
+// mm before session 25's curvature correction, docs/REGISTER.md "Curved surfaces"; the far scans
+// are held along one axis by the sphere alone, 1-sigma 0.66 mm); before session 5's crease test
+// the refinement was rejected here (the loss did not fall) and the poses stayed exactly put.
+TEST(Register, TruePosesStayPut) { check_accuracy(DepthType::Range, reg::Method::PointToPlane, 0, 0.01, 0.0015, 1e-3); }
 TEST(Register, AnalyticRoomZ) { check_accuracy(DepthType::Z, reg::Method::PointToPlane, 1, 0.1, 0.008); }
 TEST(Register, AnalyticRoomColored) { check_accuracy(DepthType::Range, reg::Method::Colored, 1, 0.2, 0.012); }
+
+// Exact scans of the room under a declared range noise (2 mm + 1.5 mm/m^2), from the true poses:
+// the windows' mean planes lie inside the sphere by their sagitta, which differs between scans at
+// other distances; the quadric fit puts the points back on the surface (docs/REGISTER.md "Curved
+// surfaces").
+TEST(Register, ACurvedSurfaceUnderDeclaredNoiseIsNotBiased) {
+  AnalyticOptions o;
+  o.sigma0 = o.sigma1 = 0;
+  AnalyticScene sc = make_analytic_scene(o);
+  for (TexelImage& s : sc.model.scans) {
+    s.noise.sigma0 = 0.002;
+    s.noise.sigma1 = 0.0015;
+  }
+  reg::RegisterOptions ro;
+  ro.progress = false;
+  const reg::RegisterReport r = reg::register_model(sc.model, ro);
+  const auto [deg, m] = worst_error(poses_of(sc.model), sc.truth);
+  std::printf("exact room, declared noise, from the truth: worst %.4f deg %.2f mm (%s)\n", deg, 1e3 * m,
+              r.refined ? "refined" : "unchanged");
+  EXPECT_LT(m, 0.0015);
+  EXPECT_LT(deg, 0.02);
+}
 
 TEST(Register, FixedScanIsTheAnchor) {
   AnalyticOptions o;

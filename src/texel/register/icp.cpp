@@ -74,6 +74,47 @@ bool ScanCloud::nearest(const Vec3d& q, uint32_t& index, double& dist2, double m
   return true;
 }
 
+// The surface's offset along n from the plane (mean, n) at p, from a least-squares quadric
+// z = a + b x + c y + d x^2 + e x y + f y^2 over the window's samples that `same_surface` keeps
+// (tangent axes about the mean), shrunk by its variance: max(0, 1 - 4 var / z0^2) z0. 0 when the
+// fit is not determined (fewer than 10 samples, or a singular system).
+template <typename Keep>
+double curvature_offset(const TexelImage& s, int u, int v, int k, const Vec3d& n, const Vec3d& mean, const Vec3d& p,
+                        Keep&& same_surface) {
+  const Vec3d t1 = n.unitOrthogonal(), t2 = n.cross(t1);
+  Eigen::Matrix<double, 6, 6> ata = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> atz = Eigen::Matrix<double, 6, 1>::Zero();
+  std::vector<std::pair<Eigen::Matrix<double, 6, 1>, double>> rows;
+  for (int dv = -k; dv <= k; ++dv)
+    for (int du = -k; du <= k; ++du) {
+      const int uj = u + du, vj = v + dv;
+      if (uj < 0 || vj < 0 || uj >= s.grid.w || vj >= s.grid.h || !s.valid(uj, vj) || !same_surface(uj, vj)) continue;
+      const Vec3d q = s.point_sensor(uj, vj) - mean;
+      const double x = t1.dot(q), y = t2.dot(q), z = n.dot(q);
+      Eigen::Matrix<double, 6, 1> a;
+      a << 1, x, y, x * x, x * y, y * y;
+      ata += a * a.transpose();
+      atz += a * z;
+      rows.emplace_back(a, z);
+    }
+  if (rows.size() < 10) return 0;
+  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(ata);
+  if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-12)) return 0;
+  const Eigen::Matrix<double, 6, 1> coef = ldlt.solve(atz);
+  const Vec3d q = p - mean;
+  const double x = t1.dot(q), y = t2.dot(q);
+  Eigen::Matrix<double, 6, 1> a0;
+  a0 << 1, x, y, x * x, x * y, y * y;
+  // The plane's own part (z = 0 at p) is what the mean already gives: the offset is the fit at p.
+  const double z0 = coef.dot(a0);
+  double rss = 0;
+  for (const auto& [a, z] : rows) rss += (z - coef.dot(a)) * (z - coef.dot(a));
+  const double noise_var = rss / static_cast<double>(rows.size() - 6);
+  const double var = noise_var * a0.dot(ldlt.solve(a0));
+  if (!std::isfinite(z0) || !std::isfinite(var)) return 0;
+  return std::max(0.0, 1 - 4 * var / (z0 * z0 + 1e-300)) * z0;
+}
+
 ScanCloud make_cloud(const TexelImage& s, int stride, bool with_intensity) {
   stride = std::max(1, stride);
   const int w = s.grid.w, h = s.grid.h;
@@ -165,7 +206,19 @@ ScanCloud make_cloud(const TexelImage& s, int stride, bool with_intensity) {
       const Vec3d ray = s.unit_ray(u, v);
       const double along = n.dot(ray);
       // The centre ray's intersection with the local plane (mean, n); the raw sample at grazing angles.
-      const Vec3d p = std::abs(along) > 0.2 ? Vec3d(ray * (n.dot(mean) / along)) : s.point_sensor(u, v);
+      Vec3d p = std::abs(along) > 0.2 ? Vec3d(ray * (n.dot(mean) / along)) : s.point_sensor(u, v);
+      // On a curved surface the window's mean lies off the surface by its sagitta (h^2 / 3R for a
+      // window of half-width h on a sphere of radius R), and scans that see the surface from other
+      // distances get other offsets, which pull their poses apart: a quadric fitted over the window
+      // gives the surface's offset from the plane at the point, kept as far as it stands out of the
+      // fit's noise, so that a plane stays the plane (kept only beyond twice its standard error,
+      // shrunk by 1 - 4 var / z0^2). Boundary points are neither sources nor kept targets; without
+      // range noise nothing is fitted (docs/REGISTER.md "Curved surfaces").
+      if (!boundary && sensor_sigma > 0 && std::abs(along) > 0.2) p += ray * (curvature_offset(s, u, v, k, n, mean, p, [&](int uj, int vj) {
+                                               const Vec3d nj = normals[s.index(uj, vj)].cast<double>();
+                                               return nj.squaredNorm() >= 0.5 && nj.dot(n0) >= 0.5 &&
+                                                      !jump(u, v, uj, vj, r, sigma);
+                                             }) / along);
       grid_to_cloud[i] = static_cast<int>(c.p.size());
       c.p.push_back(p);
       c.n.push_back(n);
