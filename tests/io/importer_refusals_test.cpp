@@ -9,6 +9,7 @@
 
 #include "io/importer_fixtures.h"
 #include "support/test_support.h"
+#include "texel/io/atomic_file.h"
 #include "texel/io/dataset.h"
 #include "texel/io/image_io.h"
 
@@ -16,11 +17,6 @@ using namespace texel;
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(f), {}};
-}
 
 void replace_once(std::string& s, const std::string& from, const std::string& to) {
   const size_t at = s.find(from);
@@ -43,7 +39,7 @@ TEST(ImporterRefusals, StanfordVertexBeyondFloatsRepeatedScanAndFarPose) {
     return dir;
   };
   const fs::path vertex = copy("vertex");
-  std::string ply = slurp(vertex / "bun045.ply");
+  std::string ply = read_file(vertex / "bun045.ply");
   const size_t body = ply.find("end_header\n") + 11;
   ply.replace(body, ply.find('\n', body) - body, "1e39 0 0");  // inf as a float
   std::ofstream(vertex / "bun045.ply") << ply;
@@ -54,7 +50,7 @@ TEST(ImporterRefusals, StanfordVertexBeyondFloatsRepeatedScanAndFarPose) {
   expect_error(twice, "lists bun045.ply again (first at line 3)");
 
   const fs::path far = copy("far");
-  std::string conf = slurp(far / "bun.conf");
+  std::string conf = read_file(far / "bun.conf");
   replace_once(conf, "bmesh bun045.ply -0.0520211", "bmesh bun045.ply 1e300");
   std::ofstream(far / "bun.conf") << conf;
   expect_error(far, "bun.conf:3: translation 1e+300");
@@ -74,7 +70,7 @@ TEST(ImporterRefusals, TumCrowdedStampsAndOneImageAtTwoStamps) {
 
   const auto twice = test::make_tum_fixture(tmp / "twice", {"frame-000200", "frame-000210"});
   // The second frame's stamps (and ground truth) now list the first frame's images.
-  std::string rgb = slurp(twice.dir / "rgb.txt"), depth = slurp(twice.dir / "depth.txt");
+  std::string rgb = read_file(twice.dir / "rgb.txt"), depth = read_file(twice.dir / "depth.txt");
   replace_once(rgb, "rgb/1305031102.500000.jpg", "rgb/1305031102.000000.jpg");
   replace_once(depth, "depth/1305031102.508000.png", "depth/1305031102.008000.png");
   std::ofstream(twice.dir / "rgb.txt") << rgb;
@@ -90,19 +86,19 @@ TEST(ImporterRefusals, RedwoodRepeatedImageSkewAndWrappedWidth) {
     return dir;
   };
   const fs::path twice = copy("twice");
-  std::string match = slurp(twice / "rgbd.match");
+  std::string match = read_file(twice / "rgbd.match");
   replace_once(match, "depth/00001.png color/00001.jpg", "depth/00000.png color/00000.jpg");
   std::ofstream(twice / "rgbd.match") << match;
   expect_error(twice, "rgbd.match:2: lists depth/00000.png again (first at line 1)");
 
   const fs::path skew = copy("skew");
-  std::string k = slurp(skew / "camera_primesense.json");
+  std::string k = read_file(skew / "camera_primesense.json");
   replace_once(k, "\t\t0,\n\t\t525.0", "\t\t50,\n\t\t525.0");  // column-major: the 4th number is the skew
   std::ofstream(skew / "camera_primesense.json") << k;
   expect_error(skew, "camera_primesense.json: 'intrinsic_matrix' has a skew of 50");
 
   const fs::path wide = copy("wide");
-  k = slurp(wide / "camera_primesense.json");
+  k = read_file(wide / "camera_primesense.json");
   replace_once(k, "\"width\" : 640", "\"width\" : 4294967936");  // 640 + 2^32
   std::ofstream(wide / "camera_primesense.json") << k;
   expect_error(wide, "camera_primesense.json: 'width' must be a positive integer (at most 1000000), not 4294967936");
