@@ -63,7 +63,10 @@ void main() {
   float alpha = float(covered) / float(u_ss * u_ss);
   vec3 c = label;
   f_depth = covered > 0 ? depth / float(covered) : 0.0;
-  if (u_opaque == 1) alpha = 2 * covered >= u_ss * u_ss ? 1.0 : 0.0;  // a label or the background, unmixed
+  if (u_opaque == 1) {  // a label or the background, unmixed
+    alpha = 2 * covered >= u_ss * u_ss ? 1.0 : 0.0;
+    if (alpha == 0.0) f_depth = 0.0;
+  }
 #else
   for (int y = 0; y < u_ss; ++y)
     for (int x = 0; x < u_ss; ++x) {

@@ -121,8 +121,8 @@ TEST(Register, ACurvedSurfaceUnderDeclaredNoiseIsNotBiased) {
   const auto [deg, m] = worst_error(poses_of(sc.model), sc.truth);
   std::printf("exact room, declared noise, from the truth: worst %.4f deg %.2f mm (%s)\n", deg, 1e3 * m,
               r.refined ? "refined" : "unchanged");
-  EXPECT_LT(m, 0.0015);
-  EXPECT_LT(deg, 0.02);
+  EXPECT_LT(m, 0.0005);  // 4.4 mm before the curvature fit
+  EXPECT_LT(deg, 0.01);
 }
 
 TEST(Register, FixedScanIsTheAnchor) {

@@ -70,10 +70,16 @@ TEST(Golden, EveryMode) {
     // Same driver, same image; the thresholds leave room for another rasterizer's rounding.
     check_golden(render::to_string(mode), res.rgba, 40.0, 48);
     if (mode == Mode::ScanId) {  // labels, also where the supersamples of a pixel disagree: never a mean
-      std::set<std::array<uint8_t, 3>> labels;
+      const auto rgb = [&](size_t i) {
+        return std::array<uint8_t, 3>{res.rgba.data[i], res.rgba.data[i + 1], res.rgba.data[i + 2]};
+      };
+      std::set<std::array<uint8_t, 3>> labels;  // the colours of fully covered pixels
       for (size_t i = 0; i < res.rgba.data.size(); i += 4)
-        if (res.rgba.data[i + 3] > 0) labels.insert({res.rgba.data[i], res.rgba.data[i + 1], res.rgba.data[i + 2]});
+        if (res.rgba.data[i + 3] == 255) labels.insert(rgb(i));
       EXPECT_LE(labels.size(), m.scans.size()) << "scan-id shows colours that are no scan's label";
+      size_t odd = 0;
+      for (size_t i = 0; i < res.rgba.data.size(); i += 4) odd += res.rgba.data[i + 3] > 0 && !labels.count(rgb(i));
+      EXPECT_EQ(odd, 0u) << "pixels at an edge show a colour no fully covered pixel shows";
     }
   }
 }

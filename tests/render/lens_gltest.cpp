@@ -1,6 +1,8 @@
 // The eye through a distorting lens (render/lens_warp.h): a scan seen from its own distorted colour
 // camera shows its colour image pixel for pixel, which a pinhole eye cannot.
+#include <array>
 #include <cmath>
+#include <set>
 
 #include "render/render_support.h"
 #include "texel/io/dataset.h"
@@ -131,3 +133,24 @@ TEST(Lens, FoldedLensLeavesTheCornersUncoveredAndOptionsAreChecked_gltest) {
 }
 
 }  // namespace
+
+// scan-id through the lens at 4 samples: each output pixel takes its block's majority label (the
+// warp's box average made colours of no scan where two scans z-fight on one plane).
+TEST(Lens, ScanIdThroughTheLensShowsOnlyLabels_gltest) {
+  const TexelModel one = distorted_plane({-0.25, 0.05, 0, 0, 0.002, -0.001});
+  TexelImage a = one.scans[0], b = one.scans[0];
+  b.name = "second";
+  b.world_from_color(0, 3) += 0.05;
+  const TexelModel m = make_model({a, b});
+  const ImageU8 r = render_with(m, m.scan_view(0), Mode::ScanId, Compositor::Passes, 4).rgba;
+  std::set<std::array<uint8_t, 3>> labels;  // the colours of fully covered pixels
+  for (int y = 0; y < r.h; ++y)
+    for (int x = 0; x < r.w; ++x)
+      if (r.at(x, y, 3) == 255) labels.insert({r.at(x, y, 0), r.at(x, y, 1), r.at(x, y, 2)});
+  EXPECT_EQ(labels.size(), 2u);
+  size_t odd = 0;
+  for (int y = 0; y < r.h; ++y)
+    for (int x = 0; x < r.w; ++x)
+      odd += r.at(x, y, 3) > 0 && !labels.count({r.at(x, y, 0), r.at(x, y, 1), r.at(x, y, 2)});
+  EXPECT_EQ(odd, 0u) << "pixels show colours that are no scan's label";
+}

@@ -50,7 +50,7 @@ TEST(RealCapture, SevenScenesLeaveOneOutBestAndBlendBeatDefault) {
 // A capture far from its world's origin (UTM-like coordinates, 5e6 m) renders as it does near
 // it: the GPU's coordinates are offsets from the model's centre, computed in double. In float
 // world coordinates the vertices would snap to 0.5 m there. So does one a few km out (the offsets
-// were once taken only beyond 1e4 m, and a room at 9990 m rendered at about 42 dB).
+// were once taken only beyond 1e4 m, and this capture at 9990 m rendered at 28.7 dB).
 TEST(RealCapture, FarFromTheWorldOriginRendersAsNearIt) {
   const TexelModel near = load_dataset(data_dir() / "open3d-icl-livingroom-5");
   for (const Vec3d& offset : {Vec3d(451234.5, 5201234.25, 312.0), Vec3d(9990, 9990, 9990)}) {

@@ -111,8 +111,37 @@ ImageF warp_image(const LensWarp& warp, const ImageF& canvas, bool nearest) {
   cv::remap(src, dst, mx, my, nearest ? cv::INTER_NEAREST : cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
   TEXEL_CHECK(dst.data == reinterpret_cast<uchar*>(out.data.data()), "lens warp: cv::remap reallocated its output");
   if (warp.oversample == 1) return out;
-  // INTER_AREA at an integer factor is the exact box average of each o x o block.
   ImageF pixels(warp.output.w, warp.output.h, canvas.c);
+  if (nearest && canvas.c == 4) {
+    // Labels (premultiplied colour, coverage): the colour most covered sub-samples of the block
+    // show (the first of them on a tie), at the block's mean coverage; a mean would be no label.
+    const int o = warp.oversample, n = o * o;
+    std::vector<std::array<float, 3>> label(static_cast<size_t>(n));
+    std::vector<char> covered(static_cast<size_t>(n));
+    for (int y = 0; y < pixels.h; ++y)
+      for (int x = 0; x < pixels.w; ++x) {
+        float coverage = 0;
+        for (int k = 0; k < n; ++k) {
+          const float* in = &out.data[4 * (static_cast<size_t>(y * o + k / o) * w + static_cast<size_t>(x * o + k % o))];
+          coverage += in[3];
+          covered[k] = in[3] > 0;
+          for (int c = 0; c < 3; ++c) label[k][c] = covered[k] ? in[c] / in[3] : 0.0f;
+        }
+        int best = -1, votes = 0;
+        for (int k = 0; k < n; ++k) {
+          if (!covered[k]) continue;
+          int count = 0;
+          for (int j = 0; j < n; ++j) count += covered[j] && label[j] == label[k];
+          if (count > votes) best = k, votes = count;
+        }
+        float* px = &pixels.data[4 * (static_cast<size_t>(y) * pixels.w + x)];
+        const float a = coverage / static_cast<float>(n);
+        for (int c = 0; c < 3; ++c) px[c] = best >= 0 ? label[best][c] * a : 0.0f;
+        px[3] = a;
+      }
+    return pixels;
+  }
+  // INTER_AREA at an integer factor is the exact box average of each o x o block.
   cv::Mat small(pixels.h, pixels.w, CV_32FC(canvas.c), pixels.data.data());
   cv::resize(dst, small, small.size(), 0, 0, cv::INTER_AREA);
   TEXEL_CHECK(small.data == reinterpret_cast<uchar*>(pixels.data.data()), "lens warp: cv::resize reallocated its output");

@@ -31,7 +31,9 @@ LensWarp plan_lens_warp(const Intrinsics& distorted, int oversample = 1, double 
 
 // Resamples a canvas-sized float image (any channel count up to 4) into the distorted view:
 // bilinear, or nearest (values that must not mix, such as depth at an edge or scan-id colours);
-// 0 where the lens has no undistorted ray or it falls outside the canvas.
+// 0 where the lens has no undistorted ray or it falls outside the canvas. Oversampled blocks are
+// averaged, except a nearest 4-channel image (premultiplied labels and coverage): each block
+// shows its covered sub-samples' majority label at the block's mean coverage.
 ImageF warp_image(const LensWarp& warp, const ImageF& canvas, bool nearest = false);
 
 }  // namespace texel

@@ -1,6 +1,7 @@
 #include "texel/register/icp.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -82,34 +83,45 @@ template <typename Keep>
 double curvature_offset(const TexelImage& s, int u, int v, int k, const Vec3d& n, const Vec3d& mean, const Vec3d& p,
                         Keep&& same_surface) {
   const Vec3d t1 = n.unitOrthogonal(), t2 = n.cross(t1);
+  // Tangent coordinates in units of the window's half-width, so that the conditioning test means
+  // the same at any sample spacing (in metres a 1 mm spacing gave rcond 1e-12).
+  const double half = std::max(1e-300, s.range[s.index(u, v)] * s.theta * k);
+  constexpr int kMaxRows = 81;  // a window of k <= 4
+  std::array<Eigen::Matrix<double, 6, 1>, kMaxRows> a_rows;
+  std::array<double, kMaxRows> z_rows;
+  int rows = 0;
   Eigen::Matrix<double, 6, 6> ata = Eigen::Matrix<double, 6, 6>::Zero();
   Eigen::Matrix<double, 6, 1> atz = Eigen::Matrix<double, 6, 1>::Zero();
-  std::vector<std::pair<Eigen::Matrix<double, 6, 1>, double>> rows;
   for (int dv = -k; dv <= k; ++dv)
     for (int du = -k; du <= k; ++du) {
       const int uj = u + du, vj = v + dv;
-      if (uj < 0 || vj < 0 || uj >= s.grid.w || vj >= s.grid.h || !s.valid(uj, vj) || !same_surface(uj, vj)) continue;
+      if (rows == kMaxRows || uj < 0 || vj < 0 || uj >= s.grid.w || vj >= s.grid.h || !s.valid(uj, vj) ||
+          !same_surface(uj, vj))
+        continue;
       const Vec3d q = s.point_sensor(uj, vj) - mean;
-      const double x = t1.dot(q), y = t2.dot(q), z = n.dot(q);
-      Eigen::Matrix<double, 6, 1> a;
+      const double x = t1.dot(q) / half, y = t2.dot(q) / half, z = n.dot(q);
+      Eigen::Matrix<double, 6, 1>& a = a_rows[static_cast<size_t>(rows)];
       a << 1, x, y, x * x, x * y, y * y;
+      z_rows[static_cast<size_t>(rows++)] = z;
       ata += a * a.transpose();
       atz += a * z;
-      rows.emplace_back(a, z);
     }
-  if (rows.size() < 10) return 0;
+  if (rows < 10) return 0;
   const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(ata);
-  if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-12)) return 0;
+  if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-8)) return 0;
   const Eigen::Matrix<double, 6, 1> coef = ldlt.solve(atz);
   const Vec3d q = p - mean;
-  const double x = t1.dot(q), y = t2.dot(q);
+  const double x = t1.dot(q) / half, y = t2.dot(q) / half;
   Eigen::Matrix<double, 6, 1> a0;
   a0 << 1, x, y, x * x, x * y, y * y;
   // The plane's own part (z = 0 at p) is what the mean already gives: the offset is the fit at p.
   const double z0 = coef.dot(a0);
   double rss = 0;
-  for (const auto& [a, z] : rows) rss += (z - coef.dot(a)) * (z - coef.dot(a));
-  const double noise_var = rss / static_cast<double>(rows.size() - 6);
+  for (int i = 0; i < rows; ++i) {
+    const double e = z_rows[static_cast<size_t>(i)] - coef.dot(a_rows[static_cast<size_t>(i)]);
+    rss += e * e;
+  }
+  const double noise_var = rss / static_cast<double>(rows - 6);
   const double var = noise_var * a0.dot(ldlt.solve(a0));
   if (!std::isfinite(z0) || !std::isfinite(var)) return 0;
   return std::max(0.0, 1 - 4 * var / (z0 * z0 + 1e-300)) * z0;

@@ -658,7 +658,8 @@ void compare_with_truth(const std::filesystem::path& in, const std::vector<Mat4d
   // Exact up to double rounding, which grows with the distance from the origin (2e-9 m at 1e7 m).
   auto off = [&](size_t k) {
     const auto [deg, m] = absolute(k);
-    return deg > 1e-6 || m > std::max(1e-9, 1e-12 * truth[k].block<3, 1>(0, 3).norm());
+    // acos near 1 turns one ulp of the trace into 1.2e-6 degrees: 1e-5 is rounding, too.
+    return deg > 1e-5 || m > std::max(1e-9, 1e-12 * truth[k].block<3, 1>(0, 3).norm());
   };
   if (off(f)) {
     const auto [deg, m] = absolute(f);
