@@ -97,12 +97,11 @@ void check_world_extent(const TexelModel& m, const fs::path& path) {
       const double reach = s.sensor_origin().cwiseAbs().maxCoeff() + static_cast<double>(far);
       if (!(reach <= kMaxWorldCoordinate))
         failf(s.depth_path.empty() ? path / s.name : s.depth_path,
-              "points reach {:.3g} m from the origin (sensor at {:.3g} m, ranges up to {:.3g} m), beyond the {:.0g} m "
-              "that texel accepts (the GPU's float coordinates)",
-              reach, s.sensor_origin().cwiseAbs().maxCoeff(), far, kMaxWorldCoordinate);
+              "points reach {:.3g} m from the origin (sensor at {:.3g} m, ranges up to {:.3g} m), {}",
+              reach, s.sensor_origin().cwiseAbs().maxCoeff(), far, beyond_world());
     }
-    failf(path, "points reach {:.3g} m from the origin, beyond the {:.0g} m that texel accepts (the GPU's float coordinates)",
-          widest, kMaxWorldCoordinate);
+    failf(path, "points reach {:.3g} m from the origin, {}",
+          widest, beyond_world());
   }
   // Far from the origin (UTM's 5e6 m) the renderer stays exact: its GPU coordinates are offsets
   // from the model's centre (GpuScans::render_origin). The PLY export's float vertices are not.

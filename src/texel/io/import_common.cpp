@@ -100,8 +100,7 @@ Mat4d opengl_pose_from_opencv(const Mat4d& t, const fs::path& file, std::string_
   // Named here, at the pose: beyond it the points would overflow the floats, and the extent check
   // after loading would name the scan's depth image.
   if (!(t.block<3, 1>(0, 3).cwiseAbs().maxCoeff() <= kMaxWorldCoordinate))
-    failf(file, "{}: the pose places the camera at {:.3g} {:.3g} {:.3g} m, beyond the {:.0g} m that texel accepts (the GPU's "
-          "float coordinates)", what, t(0, 3), t(1, 3), t(2, 3), kMaxWorldCoordinate);
+    failf(file, "{}: the pose places the camera at {:.3g} {:.3g} {:.3g} m, {}", what, t(0, 3), t(1, 3), t(2, 3), beyond_world());
   // 1e-3 accepts poses printed with 4 to 6 digits; anything worse is a broken or scaled matrix.
   if (!is_rigid(t, 1e-3))
     failf(file, "{}: pose is not a rigid transform (rotation must be orthonormal with det +1, last row 0 0 0 1)", what);

@@ -109,8 +109,7 @@ Mat4d parse_matrix(const json& j, const Keys& k, const char* key) {
   if (!m.allFinite()) bad("holds NaN or infinite values (not finite)");
   const double far = m.block<3, 1>(0, 3).cwiseAbs().maxCoeff();
   if (far > kMaxWorldCoordinate)
-    bad(fmt::format("places the sensor {:.3g} m from the origin, beyond the {:.0g} m that texel accepts (the GPU's float "
-                    "coordinates)", far, kMaxWorldCoordinate));
+    bad(fmt::format("places the sensor {:.3g} m from the origin, {}", far, beyond_world()));
   // The most specific reason first, so the message says what is wrong with the matrix.
   constexpr double tol = 1e-3;
   const Mat3d r = m.block<3, 3>(0, 0);

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "texel/core/camera.h"
@@ -15,6 +16,10 @@ namespace texel {
 // The farthest a sensor or point may lie from the world origin, in metres, on any axis: the GPU
 // works in float world coordinates (ECEF and UTM coordinates, up to ~1e7 m, fit).
 inline constexpr double kMaxWorldCoordinate = 1e8;
+// The end of every message about a coordinate beyond it (one wording for every loader).
+inline std::string beyond_world() {
+  return fmt::format("beyond the {:.0g} m that texel accepts (the GPU's float coordinates)", kMaxWorldCoordinate);
+}
 
 // One-sigma range noise: sigma0 + sigma1 r^2, plus the sampling term r theta / sqrt(12).
 struct RangeNoise {
