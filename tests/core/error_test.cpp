@@ -11,3 +11,13 @@ TEST(Error, KeepsWhatFollowsANul) {
   EXPECT_EQ(std::string(e.what()), "pose.txt: '\xff\\x00\x01' is not a number");
   EXPECT_EQ(std::string(texel::Error("first line\nsecond").what()), "first line\nsecond");
 }
+
+// Sweep 26: a line break in a file's name ended the CLI's printed message at it ("nl").
+TEST(Error, AFileNamesControlBytesAreShown) {
+  try {
+    texel::fail("nl\nx/transforms.json", "malformed JSON");
+    FAIL() << "fail() returned";
+  } catch (const texel::Error& e) {
+    EXPECT_EQ(std::string(e.what()), "nl\\x0ax/transforms.json: malformed JSON");
+  }
+}

@@ -121,6 +121,16 @@ TEST_F(BadInput, TruncatedImagesEveryFormat) {
   }
 }
 
+// Sweep 26: a PFM with rows beyond those its header gives loaded (the header's size is likely wrong).
+TEST_F(BadInput, PfmWithMoreRowsThanItsHeaderIsRefused) {
+  frame(0)["depth_file_path"] = "depth/c.pfm";
+  write_json();
+  write_text("depth/c.pfm", pfm(2.0f));
+  ASSERT_EQ(info().code, 0) << info().err;
+  write_text("depth/c.pfm", pfm(2.0f) + std::string(16 * 4, '\0'));
+  expect_refused(info(), "c.pfm", {"bytes after the 16x12 pixels"});
+}
+
 TEST_F(BadInput, CorruptPixelDataIsOneLine) {
   // Intact headers and end markers, garbage in between: the codec fails, quietly.
   std::string png = read("images/a.png");
@@ -236,8 +246,15 @@ TEST_F(BadInput, PixelLimitIsConfigurable) {
   ASSERT_EQ(r.code, 0);
   setenv("TEXEL_MAX_IMAGE_PIXELS", "100", 1);
   const auto limited = test::run_cli("info " + test::shell_quote(dir_.string()));
+  // 1e2 is 100 as well (it was read as 1); a value that is no count is an error, not ignored.
+  setenv("TEXEL_MAX_IMAGE_PIXELS", "1e2", 1);
+  const auto exponent = test::run_cli("info " + test::shell_quote(dir_.string()));
+  setenv("TEXEL_MAX_IMAGE_PIXELS", "abc", 1);
+  const auto bad = test::run_cli("info " + test::shell_quote(dir_.string()));
   unsetenv("TEXEL_MAX_IMAGE_PIXELS");
   expect_refused(limited, "a.png", {"limit of 100"});
+  expect_refused(exponent, "a.png", {"limit of 100 "});
+  expect_refused(bad, "TEXEL_MAX_IMAGE_PIXELS", {"'abc' is not a pixel count"});
 }
 
 TEST_F(BadInput, FailingCommandPrintsOnlyItsErrorUnlessVerbose) {

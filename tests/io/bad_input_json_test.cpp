@@ -9,6 +9,7 @@
 #include "bad_input_fixture.h"
 #include "texel/io/dataset.h"
 #include "texel/io/image_io.h"
+#include "texel/io/json_parse.h"
 
 using namespace texel;
 using test::BadInput;
@@ -46,6 +47,30 @@ TEST_F(BadInput, TopLevelNotAnObject) {
 TEST_F(BadInput, DeeplyNestedJsonNeitherCrashesNorHangs) {
   write_text("transforms.json", "{\"frames\": " + std::string(200000, '[') + std::string(200000, ']') + "}");
   expect_refused(info(), "transforms.json", {"frame"});
+}
+
+// Sweep 26: nlohmann keeps a repeated key's last value, so which fl_x counted was silent.
+TEST_F(BadInput, RepeatedKeyIsRefused) {
+  std::string text = j_.dump(2);
+  text.replace(text.find("\"fl_x\": "), 0, "\"fl_x\": 50, ");
+  write_text("transforms.json", text);
+  expect_refused(info(), "transforms.json", {"fl_x' is given twice"});
+  // The same key in two objects is no repeat.
+  write_text("transforms.json", j_.dump(2));
+  EXPECT_EQ(info().code, 0);
+}
+
+// Sweep 26: a 100 MB array ran the parse out of memory ("out of memory", no file named); its
+// values are counted before nlohmann builds the tree.
+TEST_F(BadInput, TooManyJsonValuesAreRefusedBeforeParsing) {
+  std::string zeros;
+  zeros.reserve(2 * (kMaxJsonValues + 10));
+  for (size_t i = 0; i <= kMaxJsonValues; ++i) zeros += "0,";
+  j_["extra"] = "X";
+  std::string text = j_.dump();
+  text.replace(text.find("\"X\""), 3, "[" + zeros + "0]");
+  write_text("transforms.json", text);
+  expect_refused(info(), "transforms.json", {"more than 2097152 JSON values", "'extra["});
 }
 
 TEST_F(BadInput, NaNTextIsMalformed) {
@@ -363,6 +388,14 @@ TEST_F(BadTestViews, TestViewsFileAsTheDatasetIsRefused) {
   const auto ok = test::run_cli("info --json " + test::shell_quote((dir_ / "transforms.json").string()));
   ASSERT_EQ(ok.code, 0) << ok.err;
   EXPECT_EQ(json::parse(ok.out)["test_views"].size(), 1u);
+}
+
+// Sweep 26: a broken link in place of transforms_test.json read as "no test views", and eval
+// then evaluated leave-one-out without a word.
+TEST_F(BadTestViews, BrokenLinkIsAnErrorNotAbsent) {
+  fs::remove(dir_ / "transforms_test.json");
+  fs::create_symlink(dir_ / "nowhere.json", dir_ / "transforms_test.json");
+  expect_refused(info(), "transforms_test.json", {"broken symbolic link"});
 }
 
 TEST_F(BadTestViews, Malformed) {

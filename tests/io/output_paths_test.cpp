@@ -54,6 +54,24 @@ TEST(OutputPaths, RegularFileReplacedKeepingItsMode) {
   EXPECT_TRUE(others(dir, {"o.txt"}).empty());
 }
 
+// Sweep 26: names of 244-255 bytes, valid, were refused as "File name too long": the temporary
+// ".NAME.tmp-PID-N.ext" went over the limit. Its NAME part is now cut to fit.
+TEST(OutputPaths, NamesUpToTheLimitGetATemporary) {
+  const fs::path dir = test::temp_dir();
+  const std::string file = std::string(251, 'a') + ".png", folder(255, 'b');
+  write_file_atomic(dir / file, "new");
+  EXPECT_EQ(slurp(dir / file), "new");
+  write_file_atomic(dir / file, "newer");  // replacing it too
+  EXPECT_EQ(slurp(dir / file), "newer");
+  for (int pass = 0; pass < 2; ++pass) {  // creating, then replacing (the old one is moved aside)
+    AtomicDir d(dir / folder);
+    write_text(d.path() / "x", "x");
+    d.commit();
+  }
+  EXPECT_EQ(slurp(dir / folder / "x"), "x");
+  EXPECT_EQ(others(dir, {file.c_str(), folder.c_str()}), std::vector<std::string>{});
+}
+
 TEST(OutputPaths, CharacterDeviceIsWrittenInPlaceNotReplaced) {
   const fs::path dir = test::temp_dir();
   const fs::path node = dir / "null";

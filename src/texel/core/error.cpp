@@ -18,7 +18,9 @@ Error::Error(const std::string& what) : std::runtime_error(nul_escaped(with_path
 
 void fail(const std::filesystem::path& file, const std::string& message) {
   if (file.empty()) throw Error(message);
-  throw Error(fmt::format("{}: {}", file.string(), message));
+  // A line break in the file's name would end the printed message at it (main.cpp keeps the
+  // first line), so the name's control bytes are shown as \xNN here.
+  throw Error(fmt::format("{}: {}", escape_control(file.string()), message));
 }
 
 void internal_error(const char* file, int line, const std::string& message) {

@@ -108,6 +108,9 @@ std::unique_ptr<Context> try_display(EGLDisplay display, const std::string& how)
 std::unique_ptr<Context> create_headless_context() {
   const char* force_c = std::getenv("TEXEL_EGL_DEVICE");
   const std::string force = force_c ? force_c : "";
+  if (!force.empty() && force != "software" && force != "hardware" && force != "surfaceless" &&
+      force.find_first_not_of("0123456789") != std::string::npos)
+    throw Error(fmt::format("TEXEL_EGL_DEVICE: '{}' is not software, hardware, surfaceless or a device index", force));
   const bool has_client_ext = epoxy_has_egl_extension(EGL_NO_DISPLAY, "EGL_EXT_device_enumeration") ||
                               epoxy_has_egl_extension(EGL_NO_DISPLAY, "EGL_EXT_device_base");
   std::vector<std::pair<EGLDeviceEXT, bool>> devices;  // (device, is software)

@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <string>
 
@@ -79,7 +80,8 @@ Limits query_limits() {
     const double mib = std::strtod(cap, &end);
     if (end == cap || *end != '\0' || !(mib >= 0))
       throw Error(fmt::format("TEXEL_GPU_MEMORY_MIB: '{}' is not a number of MiB", cap));
-    const auto bytes = static_cast<int64_t>(mib * kMiB);
+    // Beyond 2^43 MiB the bytes overflow an int64: such a cap caps nothing.
+    const auto bytes = mib * kMiB >= 9e18 ? std::numeric_limits<int64_t>::max() : static_cast<int64_t>(mib * kMiB);
     l.free_bytes = l.free_bytes ? std::min(*l.free_bytes, bytes) : bytes;
   }
   return l;

@@ -29,6 +29,15 @@ std::string unique_tag() {
 
 std::string errno_text(int e) { return std::strerror(e); }
 
+// ".NAME" + suffix (".tmp-PID-N.png"), NAME cut so that the whole stays within the 255 bytes a
+// file name may have: an output whose own name is near that limit must still get a temporary.
+std::string hidden_name(std::string name, const std::string& suffix) {
+  constexpr size_t kNameMax = 255;
+  const size_t room = kNameMax - 1 - std::min(suffix.size(), kNameMax - 2);
+  if (name.size() > room) name.resize(room);
+  return "." + name + suffix;
+}
+
 // "out/" -> "out" (a folder named with its separator); "/" and "" stay.
 fs::path without_trailing_separator(const fs::path& p) {
   if (p.has_filename() || !p.has_parent_path() || p == p.root_path()) return p;
@@ -62,7 +71,7 @@ void check_file_name(const fs::path& target) {
 
 fs::path temp_sibling(const fs::path& target) {
   fs::path dir = target.parent_path();
-  std::string name = "." + target.stem().string() + ".tmp-" + unique_tag() + target.extension().string();
+  const std::string name = hidden_name(target.stem().string(), ".tmp-" + unique_tag() + target.extension().string());
   return dir.empty() ? fs::path(name) : dir / name;
 }
 
@@ -275,7 +284,7 @@ AtomicDir::AtomicDir(fs::path target) : target_(std::move(target)) {
   std::error_code ec;
   fs::create_directories(parent, ec);
   if (ec) failf(target_, "cannot create the folder {}: {}", parent.string(), ec.message());
-  tmp_ = parent / ("." + resolved_.filename().string() + ".tmp-" + unique_tag());
+  tmp_ = parent / hidden_name(resolved_.filename().string(), ".tmp-" + unique_tag());
   registration_ = std::make_unique<TempRegistration>(tmp_);
   shown_ = std::make_unique<ShowPathAs>(tmp_.string(), target_.string());
   fs::create_directories(tmp_, ec);
@@ -297,7 +306,7 @@ void AtomicDir::commit() {
   if (fs::exists(st)) {
     // Checked again: something may have appeared there while the output was being written.
     if (!fs::is_directory(st)) fail(target_, "exists and is not a folder");
-    old = resolved_.parent_path() / ("." + resolved_.filename().string() + ".old-" + unique_tag());
+    old = resolved_.parent_path() / hidden_name(resolved_.filename().string(), ".old-" + unique_tag());
     fs::rename(resolved_, old, ec);
     if (ec) fail(target_, "cannot replace existing output: " + ec.message());
   }

@@ -9,6 +9,8 @@
 
 #include <fmt/format.h>
 
+#include "texel/core/error.h"
+
 namespace texel {
 
 const char* to_string(ImageFormat f) {
@@ -25,8 +27,11 @@ const char* to_string(ImageFormat f) {
 int64_t max_image_pixels() {
   static const int64_t limit = [] {
     if (const char* s = std::getenv("TEXEL_MAX_IMAGE_PIXELS")) {
-      const long long v = std::atoll(s);
-      if (v > 0) return static_cast<int64_t>(v);
+      char* end = nullptr;
+      const double v = std::strtod(s, &end);  // 1e9 as well as 1000000000
+      if (end == s || *end || !(v >= 1 && v <= 9e18))
+        throw Error(fmt::format("TEXEL_MAX_IMAGE_PIXELS: '{}' is not a pixel count >= 1", s));
+      return static_cast<int64_t>(v);
     }
     return static_cast<int64_t>(1) << 28;
   }();
@@ -126,6 +131,10 @@ bool probe_pfm(const unsigned char* d, size_t n, ImageHeader& h, std::string& er
   const size_t header = static_cast<size_t>(consumed) + 1;
   const long double need = static_cast<long double>(w) * hh * h.channels * 4 + header;
   if (need > n) return err = "truncated PFM (fewer pixels than the header says)", false;
+  // A row or more beyond the pixels: the header's size is likely wrong (a taller grid read short).
+  if (n - need >= static_cast<long double>(w) * h.channels * 4)
+    return err = fmt::format("PFM has {} bytes after the {}x{} pixels its header gives (a wrong size in the header?)",
+                             static_cast<long double>(n) - need, w, hh), false;
   return true;
 }
 

@@ -250,7 +250,7 @@ bool detect_redwood(const fs::path& dir) {
 
 TexelModel load_redwood(const fs::path& dir, const LoadOptions& opts) {
   std::error_code ec;
-  const std::vector<Pair> pairs = fs::exists(dir / "rgbd.match", ec) ? read_match(dir) : sorted_pairs(dir);
+  const std::vector<Pair> pairs = importer::present(dir / "rgbd.match") ? read_match(dir) : sorted_pairs(dir);
   if (pairs.empty()) fail(dir, "no frames (color/ is empty)");
   const fs::path traj = choose_trajectory(dir, opts);
   const std::vector<LogEntry> log = read_log(traj);

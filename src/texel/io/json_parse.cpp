@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <string>
+#include <unordered_set>
 #include <vector>
 
 #include "texel/core/error.h"
@@ -21,6 +22,7 @@ struct Level {
   bool expect_key = false;  // objects: the next string is a key
   std::string key;          // objects: the current member's key
   size_t index = 0;         // arrays: the current element's index
+  std::unordered_set<std::string> keys;  // objects: the keys so far (a repeated one is refused)
 };
 
 // "frames[0].transform_matrix[1][2]"; long paths keep their first and last components.
@@ -56,11 +58,20 @@ int line_at(std::string_view text, size_t pos) {
   return line;
 }
 
-// A light scan of the text ahead of nlohmann (which reports syntax errors): nesting depth and
-// numbers that overflow a double. Tolerant of anything it does not understand.
+// A light scan of the text ahead of nlohmann (which reports syntax errors): nesting depth, the
+// number of values (nlohmann's tree takes 30-40 times a small value's text: a 100 MB array ran a
+// process out of memory), a key given twice in one object (nlohmann keeps the last, so which
+// value counts would be silent) and numbers that overflow a double. Tolerant of anything it does
+// not understand.
 void prescan(std::string_view text, const fs::path& file) {
   std::vector<Level> stack;
   std::string last_string;
+  size_t values = 1;  // the top level; then one per container and per comma (an upper bound)
+  auto count_value = [&](size_t at) {
+    if (++values > kMaxJsonValues)
+      failf(file, "too large: more than {} JSON values (at line {}, in {})", kMaxJsonValues, line_at(text, at),
+            describe(stack));
+  };
   const size_t n = text.size();
   for (size_t i = 0; i < n; ++i) {
     const char c = text[i];
@@ -70,10 +81,15 @@ void prescan(std::string_view text, const fs::path& file) {
         if (text[i] == '\\') ++i;
       last_string.assign(text.substr(start, std::min(i, n) - start));
       if (!stack.empty() && stack.back().object && stack.back().expect_key) {
-        stack.back().key = last_string;
-        stack.back().expect_key = false;
+        Level& l = stack.back();
+        l.key = last_string;
+        l.expect_key = false;
+        if (!l.keys.insert(last_string).second)
+          failf(file, "malformed JSON: {} is given twice in one object (line {}); which value counts would be "
+                      "a guess", describe(stack), line_at(text, start));
       }
     } else if (c == '{' || c == '[') {
+      count_value(i);
       if (static_cast<int>(stack.size()) >= kMaxJsonDepth)
         failf(file, "malformed JSON: nested deeper than {} levels at line {} (in {})", kMaxJsonDepth, line_at(text, i),
               describe(stack));
@@ -84,6 +100,7 @@ void prescan(std::string_view text, const fs::path& file) {
     } else if (c == '}' || c == ']') {
       if (!stack.empty()) stack.pop_back();
     } else if (c == ',') {
+      count_value(i);
       if (!stack.empty()) {
         if (stack.back().object) stack.back().expect_key = true;
         else ++stack.back().index;

@@ -12,8 +12,13 @@ namespace texel {
 // Deepest nesting of arrays/objects accepted (nerfstudio files need about 5).
 constexpr int kMaxJsonDepth = 100;
 
+// Most values (scalars, arrays, objects) in one file: 50,000 frames of 40 values each. Beyond it
+// the parsed tree alone would take gigabytes.
+constexpr size_t kMaxJsonValues = size_t(1) << 21;
+
 // Parses `text` (the contents of `file`); throws texel::Error "FILE: ..." on malformed or
-// truncated JSON, nesting deeper than kMaxJsonDepth, or a number too large for a double.
+// truncated JSON, nesting deeper than kMaxJsonDepth, more than kMaxJsonValues values, a key
+// repeated within an object, or a number too large for a double.
 nlohmann::json parse_json_text(std::string_view text, const std::filesystem::path& file);
 
 }  // namespace texel
