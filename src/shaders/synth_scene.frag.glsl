@@ -2,6 +2,7 @@
 // surface point) or, with SYNTH_RANGE defined, linear metric range and z of the sample.
 in vec3 v_pos_sensor;
 in vec2 v_uv;
+in vec4 v_color;
 
 uniform vec4 u_base_color;     // linear RGB factor and alpha
 uniform sampler2D u_texture;   // sRGB texture: sampling returns linear light
@@ -11,7 +12,7 @@ uniform float u_alpha_cutoff;  // glTF MASK; < 0 = opaque
 layout(location = 0) out vec4 f_out;
 
 void main() {
-  vec4 c = u_base_color;
+  vec4 c = u_base_color * v_color;  // glTF: factor x texture x COLOR_0
   if (u_has_texture != 0) c *= texture(u_texture, v_uv);
   if (c.a < u_alpha_cutoff) discard;
 #ifdef SYNTH_RANGE

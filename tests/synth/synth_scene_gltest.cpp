@@ -12,6 +12,7 @@
 #include "support/test_support.h"
 #include "synth/synth_support.h"
 #include "texel/core/error.h"
+#include "texel/core/srgb.h"
 #include "texel/gpu/context.h"
 #include "texel/io/atomic_file.h"
 #include "texel/io/dataset.h"
@@ -90,6 +91,62 @@ fs::path write_gltf_fixture(const fs::path& dir, float u0 = 0) {
   return p;
 }
 
+// Two unit quads side by side in z = 0 (left x in -1..0, right 0..1), one mesh of two primitives
+// whose COLOR_0 multiplies the material's factor (0.5, 1, 1): the left's is float RGBA red, the
+// right's normalized unsigned-byte RGBA green.
+fs::path write_vertex_colour_fixture(const fs::path& dir) {
+  std::string buf;
+  auto put = [&](const auto& v) { buf.append(reinterpret_cast<const char*>(&v), sizeof v); };
+  const float left[4][3] = {{-1, -0.5f, 0}, {0, -0.5f, 0}, {0, 0.5f, 0}, {-1, 0.5f, 0}};
+  const float right[4][3] = {{0, -0.5f, 0}, {1, -0.5f, 0}, {1, 0.5f, 0}, {0, 0.5f, 0}};
+  const float red[4][4] = {{1, 0, 0, 1}, {1, 0, 0, 1}, {1, 0, 0, 1}, {1, 0, 0, 1}};
+  const uint8_t green[4][4] = {{0, 255, 0, 255}, {0, 255, 0, 255}, {0, 255, 0, 255}, {0, 255, 0, 255}};
+  const uint16_t idx[6] = {0, 1, 2, 0, 2, 3};
+  put(left);
+  put(right);
+  put(red);
+  put(green);
+  put(idx);
+  const std::string gltf = R"({
+  "asset": {"version": "2.0"},
+  "scene": 0, "scenes": [{"nodes": [0]}],
+  "nodes": [{"mesh": 0}],
+  "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "COLOR_0": 2}, "indices": 4, "material": 0},
+                             {"attributes": {"POSITION": 1, "COLOR_0": 3}, "indices": 4, "material": 0}]}],
+  "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.5, 1, 1, 1]}}],
+  "buffers": [{"byteLength": 188, "uri": "data:application/octet-stream;base64,)" + base64(buf) + R"("}],
+  "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 48},
+                  {"buffer": 0, "byteOffset": 96, "byteLength": 64}, {"buffer": 0, "byteOffset": 160, "byteLength": 16},
+                  {"buffer": 0, "byteOffset": 176, "byteLength": 12}],
+  "accessors": [
+    {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [-1, -0.5, 0], "max": [0, 0.5, 0]},
+    {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0, -0.5, 0], "max": [1, 0.5, 0]},
+    {"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC4"},
+    {"bufferView": 3, "componentType": 5121, "normalized": true, "count": 4, "type": "VEC4"},
+    {"bufferView": 4, "componentType": 5123, "count": 6, "type": "SCALAR"}]
+})";
+  const fs::path p = dir / "colours.gltf";
+  write_file_atomic(p, gltf);
+  return p;
+}
+
+// The linear colour the scene renderer gives the world point `w`, seen head-on from 3 m.
+Eigen::Vector3f colour_at(const Scene& scene, const Vec3d& w) {
+  auto ctx = gpu::create_headless_context();
+  SceneRenderer r(scene);
+  SynthOptions o;
+  o.color_w = 64, o.color_h = 48;
+  const Intrinsics k = o.color_intrinsics();
+  const Mat4d pose = look_at(Vec3d(0, 0, 3), Vec3d::Zero());
+  const ImageF img = r.color(k, pose, 1);
+  const auto px = k.project((pose.inverse() * w.homogeneous()).head<3>());
+  EXPECT_TRUE(px);
+  if (!px) return Eigen::Vector3f::Constant(-1);
+  const int u = static_cast<int>(px->x()), v = static_cast<int>(px->y());
+  EXPECT_FLOAT_EQ(img.at(u, v, 3), 1.0f);
+  return {img.at(u, v, 0), img.at(u, v, 1), img.at(u, v, 2)};
+}
+
 // The same quad (unscaled, at the origin) as OBJ + MTL + PNG texture; OBJ's vt has t up.
 fs::path write_obj_fixture(const fs::path& dir) {
   fs::create_directories(dir);
@@ -158,6 +215,42 @@ TEST(SynthScene, ObjWithMtlTextureKeepsOrientationAndSynthesises) {
   const TexelModel m = load_dataset(dir / "ds");
   EXPECT_EQ(m.scans.size(), 2u);
   EXPECT_GT(m.scans[0].valid_count(), 0u);
+}
+
+// Sweep 26: vertex colours were dropped, so a scene coloured only by them (a scanned mesh, a
+// glTF with COLOR_0) synthesised white scans. glTF's are linear and multiply the factor; OBJ's
+// "v x y z r g b" are sRGB. A texture on TEXCOORD_1 reads that set, not TEXCOORD_0.
+TEST(SynthScene, VertexColoursAndTheTexturesCoordinateSetShow) {
+  const fs::path dir = test::temp_dir();
+  const Scene s = load_scene(write_vertex_colour_fixture(dir));
+  const Eigen::Vector3f left = colour_at(s, Vec3d(-0.5, 0, 0)), right = colour_at(s, Vec3d(0.5, 0, 0));
+  EXPECT_TRUE(left.isApprox(Eigen::Vector3f(0.5f, 0, 0), 1e-3)) << left.transpose();
+  EXPECT_TRUE(right.isApprox(Eigen::Vector3f(0, 1, 0), 1e-3)) << right.transpose();
+  {  // an integer COLOR_0 without "normalized" would read 0..255
+    nlohmann::json j = nlohmann::json::parse(read_file(dir / "colours.gltf"));
+    j["accessors"][3].erase("normalized");
+    write_file_atomic(dir / "unnormalized.gltf", j.dump());
+    const std::string e = test::error_of([&] { load_scene(dir / "unnormalized.gltf"); });
+    EXPECT_NE(e.find("mesh 0 primitive 1 COLOR_0 is accessor 3 of integers without"), std::string::npos) << e;
+  }
+  fs::create_directories(dir / "obj");
+  write_file_atomic(dir / "obj" / "grey.obj",
+                    "v -0.5 -0.5 0 0.5 0.5 0.5\nv 0.5 -0.5 0 0.5 0.5 0.5\nv 0.5 0.5 0 0.5 0.5 0.5\nv -0.5 0.5 0 0.5 0.5 0.5\n"
+                    "f 1 2 3 4\n");
+  const Eigen::Vector3f grey = colour_at(load_scene(dir / "obj" / "grey.obj"), Vec3d::Zero());
+  EXPECT_NEAR(grey[0], srgb_to_linear(0.5f), 2e-3) << grey.transpose();  // 0.214, not 0.5 nor white
+  {  // the quadrant texture through TEXCOORD_1; TEXCOORD_0 then reads the positions' first 32
+     // bytes as coordinates, which put other quadrants at the probes
+    fs::create_directories(dir / "uv1");
+    nlohmann::json j = nlohmann::json::parse(read_file(write_gltf_fixture(dir / "uv1")));
+    j["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 32}});
+    j["accessors"].push_back({{"bufferView", 3}, {"componentType", 5126}, {"count", 4}, {"type", "VEC2"}});
+    j["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = 3;
+    j["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_1"] = 1;
+    j["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["texCoord"] = 1;
+    write_file_atomic(dir / "uv1" / "quad.gltf", j.dump());
+    expect_quadrants(load_scene(dir / "uv1" / "quad.gltf"), Vec3d(10, 0, 0), 2.0);
+  }
 }
 
 // The bundled Khronos BoxTextured (a 1 m cube with the Cesium logo, REPEAT-wrapped).

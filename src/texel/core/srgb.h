@@ -13,4 +13,7 @@ inline uint8_t linear_to_srgb8(float linear) {
   return static_cast<uint8_t>(std::lround(s * 255));
 }
 
+// An sRGB value in [0, 1] to linear light (the standard piecewise curve's inverse).
+inline float srgb_to_linear(float v) { return v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f); }
+
 }  // namespace texel

@@ -20,10 +20,7 @@ Mat4d clip_from_camera(const Intrinsics& k, double near) {
 
 Eigen::Vector3f srgb_to_linear(const Eigen::Vector3f& c) {
   Eigen::Vector3f out;
-  for (int i = 0; i < 3; ++i) {
-    const float v = c[i];
-    out[i] = v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
-  }
+  for (int i = 0; i < 3; ++i) out[i] = texel::srgb_to_linear(c[i]);
   return out;
 }
 

@@ -1,7 +1,7 @@
 #pragma once
 // A scene for the synthesiser: triangle meshes in world coordinates (metres, +Y up) with unlit,
-// view-independent base colour (factor times an sRGB texture), so ground truth is one function
-// of the surface point. Made in code (the built-in room corner) or imported with assimp.
+// view-independent base colour (factor times an sRGB texture times the vertex colours, as glTF
+// defines it), so ground truth is one function of the surface point. Made in code (the built-in room corner) or imported with assimp.
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -20,11 +20,13 @@ struct Material {
   Eigen::Vector4f base_color = Eigen::Vector4f::Ones();  // linear RGB factor, alpha
   int texture = -1;                                      // index into Scene::textures, -1 = none
   float alpha_cutoff = -1;                               // glTF MASK: discard below; < 0 = opaque
+  int uv_set = 0;                                        // the texture's coordinate set (TEXCOORD_n)
 };
 
 struct Mesh {
   std::vector<float> positions;  // xyz per vertex, world frame
   std::vector<float> uvs;        // st per vertex (t down, glTF convention); empty = no texture
+  std::vector<float> colors;     // linear RGBA per vertex (glTF COLOR_0, PLY/OBJ colours); empty = white
   std::vector<uint32_t> indices; // triangles
   int material = 0;
 };

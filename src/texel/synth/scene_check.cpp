@@ -220,6 +220,17 @@ class GltfChecker {
           if (a["componentType"] != 5126 && a.value("normalized", false) != true)
             failf(file_, "{} {} is accessor {} of integers without \"normalized\": true", where, name, v.get<size_t>());
         }
+        else if (name.rfind("COLOR_", 0) == 0) {
+          // Vertex colours multiply the base colour: VEC3 or VEC4, floats or normalized integers.
+          const size_t i = index(v, "accessors", where + " " + name);
+          const json& a = j_["accessors"][i];
+          const int64_t ct = a["componentType"].get<int64_t>();
+          if ((a["type"] != "VEC3" && a["type"] != "VEC4") || (ct != 5126 && ct != 5121 && ct != 5123))
+            failf(file_, "{} {} is accessor {} of type {} and componentType {}; glTF requires VEC3 or VEC4 of 5126, "
+                         "5121 or 5123", where, name, i, a["type"].dump(), ct);
+          if (ct != 5126 && a.value("normalized", false) != true)
+            failf(file_, "{} {} is accessor {} of integers without \"normalized\": true", where, name, i);
+        }
         else index(v, "accessors", where + " " + name);
       }
       if (prim.contains("indices")) check_role(prim["indices"], "indices", where, "SCALAR", {5121, 5123, 5125});

@@ -21,6 +21,7 @@
 
 #include "texel/core/error.h"
 #include "texel/core/lower_case.h"
+#include "texel/core/srgb.h"
 #include "texel/io/atomic_file.h"
 #include "texel/io/image_io.h"
 #include "texel/synth/scene_check.h"
@@ -191,7 +192,10 @@ ImageU8 decode_embedded(const aiTexture& t, const std::string& ref, const fs::pa
 
 class SceneBuilder {
  public:
-  SceneBuilder(const aiScene& ai, fs::path file) : ai_(ai), file_(std::move(file)) {}
+  SceneBuilder(const aiScene& ai, fs::path file) : ai_(ai), file_(std::move(file)) {
+    const std::string ext = lower_case(file_.extension().string());
+    linear_colors_ = ext == ".gltf" || ext == ".glb";
+  }
 
   Scene build() {
     for (unsigned i = 0; i < ai_.mNumMaterials; ++i) scene_.materials.push_back(material(*ai_.mMaterials[i], i));
@@ -234,6 +238,11 @@ class SceneBuilder {
     if (aiGetMaterialColor(&am, AI_MATKEY_BASE_COLOR, &c) == AI_SUCCESS ||
         aiGetMaterialColor(&am, AI_MATKEY_COLOR_DIFFUSE, &c) == AI_SUCCESS) {
       m.base_color = Eigen::Vector4f(c.r, c.g, c.b, c.a);
+      // assimp's stand-in for a file without materials (an OBJ without MTL) is 0.6 grey: white
+      // here, so that the file's own vertex colours show as they are.
+      if (am.GetName() == aiString(AI_DEFAULT_MATERIAL_NAME) && c.r == 0.6f && c.g == 0.6f && c.b == 0.6f &&
+          am.GetTextureCount(aiTextureType_DIFFUSE) == 0 && am.GetTextureCount(aiTextureType_BASE_COLOR) == 0)
+        m.base_color = Eigen::Vector4f::Ones();
       if (!m.base_color.allFinite())
         failf(file_, "{}: base colour is not finite ({} {} {} {})", name(), c.r, c.g, c.b, c.a);
     }
@@ -247,8 +256,11 @@ class SceneBuilder {
     for (const aiTextureType type : {aiTextureType_BASE_COLOR, aiTextureType_DIFFUSE}) {
       aiString path;
       aiTextureMapMode map_mode[2] = {aiTextureMapMode_Wrap, aiTextureMapMode_Wrap};
-      if (aiGetMaterialTexture(&am, type, 0, &path, nullptr, nullptr, nullptr, nullptr, map_mode) != AI_SUCCESS) continue;
+      unsigned uv_set = 0;
+      if (aiGetMaterialTexture(&am, type, 0, &path, nullptr, &uv_set, nullptr, nullptr, map_mode) != AI_SUCCESS) continue;
       m.texture = texture(path.C_Str(), map_mode[0] != aiTextureMapMode_Clamp);
+      if (uv_set >= AI_MAX_NUMBER_OF_TEXTURECOORDS) failf(file_, "{}: texture coordinate set {} does not exist", name(), uv_set);
+      m.uv_set = static_cast<int>(uv_set);
       break;
     }
     return m;
@@ -298,16 +310,33 @@ class SceneBuilder {
       for (int c = 0; c < 3; ++c) m.positions.push_back(pf[c]);
     }
     vertices_seen_ += am.mNumVertices;
-    if (am.HasTextureCoords(0)) {
+    // The coordinate set the material's texture names (glTF texCoord); set 0 where the mesh lacks it.
+    const unsigned uv_set = static_cast<unsigned>(scene_.materials[static_cast<size_t>(m.material)].uv_set);
+    const unsigned set = am.HasTextureCoords(uv_set) ? uv_set : 0;
+    if (am.HasTextureCoords(set)) {
       m.uvs.reserve(2 * am.mNumVertices);
       for (unsigned i = 0; i < am.mNumVertices; ++i) {
-        const aiVector3D& t = am.mTextureCoords[0][i];
+        const aiVector3D& t = am.mTextureCoords[set][i];
         // A NaN texture coordinate samples NaN (black) over its triangles.
         if (!std::isfinite(t.x) || !std::isfinite(t.y))
           failf(file_, "texture coordinate of vertex {} is not finite ({} {})", vertices_seen_ - am.mNumVertices + i + 1, t.x,
                 t.y);
         m.uvs.push_back(t.x);
         m.uvs.push_back(t.y);
+      }
+    }
+    // Vertex colours multiply the material's colour (glTF: base colour = factor x texture x
+    // COLOR_0). glTF's are linear; PLY's and OBJ's are the file's 0..1 sRGB values.
+    if (am.HasVertexColors(0)) {
+      m.colors.reserve(4 * am.mNumVertices);
+      for (unsigned i = 0; i < am.mNumVertices; ++i) {
+        const aiColor4D& c = am.mColors[0][i];
+        if (!std::isfinite(c.r) || !std::isfinite(c.g) || !std::isfinite(c.b) || !std::isfinite(c.a))
+          failf(file_, "colour of vertex {} is not finite ({} {} {} {})", vertices_seen_ - am.mNumVertices + i + 1, c.r,
+                c.g, c.b, c.a);
+        for (const float v : {c.r, c.g, c.b})
+          m.colors.push_back(linear_colors_ ? std::clamp(v, 0.0f, 1.0f) : srgb_to_linear(std::clamp(v, 0.0f, 1.0f)));
+        m.colors.push_back(std::clamp(c.a, 0.0f, 1.0f));
       }
     }
     for (unsigned f = 0; f < am.mNumFaces; ++f) {
@@ -323,6 +352,7 @@ class SceneBuilder {
   Scene scene_;
   std::map<std::string, int> textures_;
   size_t vertices_seen_ = 0;
+  bool linear_colors_ = false;  // vertex colours are linear (glTF) rather than sRGB
 };
 
 }  // namespace

@@ -28,7 +28,7 @@ namespace {
 
 struct GpuMesh {
   gpu::VertexArray vao;
-  gpu::Buffer positions, uvs, indices;
+  gpu::Buffer positions, uvs, colors, indices;
   GLsizei count = 0;
   int material = 0;
 };
@@ -123,6 +123,15 @@ struct SceneRenderer::Impl {
       glVertexArrayAttribBinding(g.vao.id(), 1, 1);
       glEnableVertexArrayAttrib(g.vao.id(), 1);
     }
+    if (!m.colors.empty()) {  // else attribute 2 is the constant white set in draw()
+      TEXEL_CHECK(m.colors.size() / 4 == m.positions.size() / 3, "colour count differs from vertex count");
+      g.colors = gpu::make_buffer();
+      glNamedBufferStorage(g.colors.id(), static_cast<GLsizeiptr>(m.colors.size() * sizeof(float)), m.colors.data(), 0);
+      glVertexArrayVertexBuffer(g.vao.id(), 2, g.colors.id(), 0, 4 * sizeof(float));
+      glVertexArrayAttribFormat(g.vao.id(), 2, 4, GL_FLOAT, GL_FALSE, 0);
+      glVertexArrayAttribBinding(g.vao.id(), 2, 2);
+      glEnableVertexArrayAttrib(g.vao.id(), 2);
+    }
     g.indices = gpu::make_buffer();
     glNamedBufferStorage(g.indices.id(), static_cast<GLsizeiptr>(m.indices.size() * sizeof(uint32_t)), m.indices.data(), 0);
     glVertexArrayElementBuffer(g.vao.id(), g.indices.id());
@@ -155,6 +164,7 @@ struct SceneRenderer::Impl {
     glClearNamedFramebufferfv(target.fbo.id(), GL_COLOR, 0, zero);
     glClearNamedFramebufferfv(target.fbo.id(), GL_DEPTH, 0, &far_depth);
     program.use();
+    glVertexAttrib4f(2, 1, 1, 1, 1);  // the colour of meshes without vertex colours
     for (const GpuMesh& m : meshes) {
       const Material& mat = scene.materials.at(static_cast<size_t>(m.material));
       const bool textured = mat.texture >= 0 && m.uvs;
