@@ -535,3 +535,16 @@ TEST(SynthCli, MissingMaterialFileIsWarnedAbout) {
             std::string::npos)
       << r.err;
 }
+
+// A texture transform that is used but not required falls back on the untransformed texture:
+// the scans would show it misplaced, so synth says so.
+TEST(SynthCli, AnUnappliedTextureTransformIsWarnedAbout) {
+  const auto dir = test::temp_dir();
+  nlohmann::json j = nlohmann::json::parse(read_file(write_gltf_fixture(dir)));
+  j["extensionsUsed"] = nlohmann::json::array({"KHR_texture_transform"});
+  write_file_atomic(dir / "quad.gltf", j.dump());
+  const auto r = test::run_cli("synth --scene " + test::shell_quote((dir / "quad.gltf").string()) + " --out " +
+                               test::shell_quote((dir / "x").string()) + " --scans 1 --color-size 16x12 --depth-size 8x6");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("quad.gltf: uses KHR_texture_transform, which texel does not apply"), std::string::npos) << r.err;
+}

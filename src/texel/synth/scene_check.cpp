@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
 
 #include "texel/core/error.h"
 #include "texel/core/lower_case.h"
@@ -27,6 +28,15 @@ namespace {
 // texel takes geometry and base colour only, so material extensions (shading) and lights, which
 // it ignores anyway, are no obstacle.
 void check_required_extensions(const json& j, const fs::path& file) {
+  // Used but not required: the file falls back on core glTF, which for a texture transform is the
+  // untransformed texture. Said, since the scans would show the texture misplaced.
+  const bool required = j.contains("extensionsRequired") && j["extensionsRequired"].is_array() &&
+                        j["extensionsRequired"].dump().find("\"KHR_texture_transform\"") != std::string::npos;
+  if (!required && j.contains("extensionsUsed") && j["extensionsUsed"].is_array())
+    for (const json& e : j["extensionsUsed"])
+      if (e == "KHR_texture_transform")
+        spdlog::warn("{}: uses KHR_texture_transform, which texel does not apply: its textures show untransformed",
+                     file.string());
   if (!j.contains("extensionsRequired")) return;
   const json& req = j["extensionsRequired"];
   if (!req.is_array()) fail(file, "'extensionsRequired' must be an array of names");
