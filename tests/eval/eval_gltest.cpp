@@ -175,6 +175,14 @@ TEST(Eval, LeaveOneOutWithoutColourImagesIsRefused) {
   // which the importer warns about in one line.
   EXPECT_LE(std::count(r.err.begin(), r.err.end(), '\n'), 2) << r.err;
   EXPECT_EQ(r.err.find("error:"), r.err.rfind("error:")) << r.err;
+  // Converted, the placeholders are files, and still placeholders (sweep 26: eval scored renders
+  // against the grey, 5.6 dB, without a word).
+  const fs::path converted = temp_dir() / "bunny";
+  ASSERT_EQ(run_cli("convert " + shell_quote((data_dir() / "stanford-bunny-range").string()) + " " +
+                    shell_quote(converted.string())).code, 0);
+  const auto c = run_cli("eval " + shell_quote(converted.string()) + " --samples 1");
+  EXPECT_EQ(c.code, 1) << c.err;
+  EXPECT_NE(c.err.find("nothing to evaluate"), std::string::npos) << c.err;
 }
 
 TEST(Eval, NoiseFreeBlendReproducesTheTestViews) {

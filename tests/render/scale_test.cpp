@@ -136,6 +136,12 @@ TEST(ScanSelect, LevelGrowsWithDistanceAndRespectsLodPixels) {
   // Seen as the scan itself (cells of about one pixel), level 0; with lod off always 0.
   const CameraView own = make_view(look_at({0.1, 0.05, 3}, {0, 0, 0}, Vec3d(0, 1, 0)), 256, 192, 70);
   EXPECT_EQ(render::select_scans(b, own, o, true)[0].level, 0);
+  // Non-square pixels (sweep 26): a cell spans more pixels across with fl_x = 4 fl_y, so the level
+  // is the one of a camera with fl_y = fl_x, not of fl_y alone.
+  CameraView wide = make_view(look_at({0, 0, 12}, {0, 0, 0}, Vec3d(0, 1, 0)), 256, 192, 70);
+  const int square = render::select_scans(b, wide, o, true)[0].level;
+  wide.intrinsics.fy /= 4;
+  EXPECT_EQ(render::select_scans(b, wide, o, true)[0].level, square);
   o.lod = false;
   const CameraView far = make_view(look_at({0, 0, 48}, {0, 0, 0}, Vec3d(0, 1, 0)), 256, 192, 70);
   EXPECT_EQ(render::select_scans(b, far, o, true)[0].level, 0);

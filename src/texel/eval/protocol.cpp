@@ -48,7 +48,7 @@ std::vector<EvalCase> make_cases(const TexelModel& model, Protocol protocol, int
     size_t without = 0;
     for (size_t k = 0; k < model.scans.size(); k += every) {
       const TexelImage& s = model.scans[k];
-      if (s.color_path.empty()) {
+      if (s.color_path.empty() || s.color_placeholder) {
         ++without;
         continue;
       }

@@ -253,6 +253,7 @@ TexelImage make_scan(const std::string& name, const fs::path& path, const RangeS
   sensor_in_scan(2, 3) = standoff;
   s.world_from_color = world_from_scan * sensor_in_scan;
   s.color = ImageU8(2, 2, 3, kGrey);
+  s.color_placeholder = true;
   s.color_intrinsics.w = s.color_intrinsics.h = 2;
   s.color_intrinsics.cx = s.color_intrinsics.cy = 1.0;
   // Every point projects inside the 2x2 image, so texture coordinates stay in [0, 1].

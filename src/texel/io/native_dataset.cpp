@@ -30,7 +30,8 @@ constexpr const char* kTestMetadataKey = "texel_test_metadata";
 const std::set<std::string> kFrameKeys = {
     "file_path", "depth_file_path", "transform_matrix", "mask_path", "fl_x", "fl_y", "cx", "cy", "w", "h",
     "camera_angle_x", "camera_angle_y", "camera_model", "k1", "k2", "k3", "k4", "p1", "p2",
-    "depth_unit_scale_factor", "depth_type", "depth_model", "depth_intrinsics", "depth_to_color", "range_noise"};
+    "depth_unit_scale_factor", "depth_type", "depth_model", "depth_intrinsics", "depth_to_color", "range_noise",
+    "texel_color_placeholder"};
 
 // Key lookup with per-frame precedence over the top level (and then a fallback object).
 struct Keys {
@@ -462,6 +463,10 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
     s.color_intrinsics = color_intrinsics(k, s.color.w, s.color.h, s.color_path);
     if (const json* d2c = k.find("depth_to_color")) s.color_from_depth = parse_matrix(*d2c, k, "depth_to_color");
     s.noise = range_noise(k);
+    if (f.contains("texel_color_placeholder")) {
+      if (!f["texel_color_placeholder"].is_boolean()) k.bad("'texel_color_placeholder' must be true or false");
+      s.color_placeholder = f["texel_color_placeholder"].get<bool>();
+    }
     for (auto e = f.begin(); e != f.end(); ++e)
       if (!kFrameKeys.count(e.key())) s.extra[e.key()] = e.value();
     load_depth_into(s, k, base);
@@ -644,6 +649,7 @@ void write_native_dataset(const TexelModel& model, const fs::path& out, const st
     f["depth_model"] = to_string(s.grid.model);
     if (!s.color_from_depth.isIdentity(0)) f["depth_to_color"] = matrix_to_json(s.color_from_depth);
     f["range_noise"] = {{"sigma0", s.noise.sigma0}, {"sigma1", s.noise.sigma1}};
+    if (s.color_placeholder || s.color_path.empty()) f["texel_color_placeholder"] = true;
     save_png(root / "images" / (name + ".png"), s.color);
     if (s.grid.model == DepthModel::Xyz) {
       ImageF d(s.grid.w, s.grid.h, 3, std::numeric_limits<float>::quiet_NaN());

@@ -47,6 +47,10 @@ struct TexelImage {
 
   std::filesystem::path color_path, depth_path;  // where it came from (for info)
   std::filesystem::path mask_path;               // native datasets: its mask_path, if any
+  // `color` is a stand-in (a range-only capture's grey), not an image of the scene: nothing to
+  // compare renders with. Empty color_path says the same for imported scans; a native dataset
+  // keeps it as texel_color_placeholder (texel convert).
+  bool color_placeholder = false;
   std::string no_returns_reason;  // why a loader left it without returns, when it knows (the depth scale)
   nlohmann::json extra = nlohmann::json::object();  // per-frame keys texel does not use
 

@@ -187,6 +187,9 @@ std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, cons
   const double near = near_plane(bounds);
   const Frustum frustum(k, 0.02 * std::max(k.w, k.h), near);
   const double f_eye = k.fy > 0 ? k.fy : 1.0;
+  // A cell's size in output pixels along the axis with more pixels per radian: with fl_x > fl_y
+  // a cell spans more pixels across than down, and fl_y alone let LOD coarsen past its limit.
+  const double f_cell = std::max(f_eye, k.fx > 0 ? k.fx : 0.0);
   for (size_t i = 0; i < bounds.size(); ++i) {
     const ScanBounds& b = bounds[i];
     ScanChoice& c = out[i];
@@ -231,7 +234,7 @@ std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, cons
       const Vec3d pw = b.samples[j].cast<double>();
       const Vec3d pc = (cam_from_world * pw.homogeneous()).head<3>();
       if (!(-pc.z() > near)) continue;
-      const double px = b.cell[j] * f_eye / -pc.z();
+      const double px = b.cell[j] * f_cell / -pc.z();
       px_front.push_back(px);
       if (frustum.contains(pc)) {
         px_in_view.push_back(px);
