@@ -84,13 +84,13 @@ Eigen::Vector3f parse_background(const std::string& s) {
     for (float x : v)
       if (x != std::floor(x))
         throw Error(fmt::format("--background: '{}' mixes scales: give 0..1 values, or whole numbers 0..255", s));
-  // 1,1,2: the 2 makes it bytes, so the 1s are 1/255, not full: say so rather than guess.
-  if (bytes && (v[0] == 1 || v[1] == 1 || v[2] == 1))
-    spdlog::warn("--background {}: read as whole numbers 0..255 (a component is above 1), so 1 is 1/255 there", s);
   Eigen::Vector3f c(v[0], v[1], v[2]);
   if (bytes) c /= 255.0f;
   if (!(c.minCoeff() >= 0 && c.maxCoeff() <= 1))
     throw Error(fmt::format("--background: '{}' is outside 0..1 (or 0..255)", s));
+  // 1,1,2: the 2 makes it bytes, so the 1s are 1/255, not full: say so rather than guess.
+  if (bytes && (v[0] == 1 || v[1] == 1 || v[2] == 1))
+    spdlog::warn("--background {}: read as whole numbers 0..255 (a component is above 1), so 1 is 1/255 there", s);
   return c;
 }
 

@@ -1,6 +1,9 @@
 // The headless GL layer: a 4.5 core context, embedded shaders, readable compile errors.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#include <string>
+
 #include "texel/core/error.h"
 #include "texel/gpu/context.h"
 #include "texel/gpu/limits.h"
@@ -17,6 +20,23 @@ TEST(GpuContext, HeadlessGl45Core) {
   EXPECT_GE(major * 10 + minor, 45);
   EXPECT_FALSE(ctx->info().renderer.empty());
   std::printf("GL renderer: %s (%s)\n", ctx->info().renderer.c_str(), ctx->info().egl_device.c_str());
+}
+
+// Sweep 26: a TEXEL_EGL_DEVICE that names no device fell back on software rendering silently.
+TEST(GpuContext, AnEglDeviceThatIsNotThereIsAnError) {
+  struct Unset {
+    ~Unset() { unsetenv("TEXEL_EGL_DEVICE"); }
+  } unset;
+  for (const char* v : {"99", "abc", "99999999999999999999999"}) {
+    setenv("TEXEL_EGL_DEVICE", v, 1);
+    std::string what;
+    try {
+      gpu::create_headless_context();
+    } catch (const Error& e) {
+      what = e.what();
+    }
+    EXPECT_EQ(what.rfind("TEXEL_EGL_DEVICE: ", 0), 0u) << v << ": " << what;
+  }
 }
 
 // Contexts share their EGL display: destroying one (synth's, say) must not terminate the display

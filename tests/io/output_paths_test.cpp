@@ -63,13 +63,16 @@ TEST(OutputPaths, NamesUpToTheLimitGetATemporary) {
   EXPECT_EQ(slurp(dir / file), "new");
   write_file_atomic(dir / file, "newer");  // replacing it too
   EXPECT_EQ(slurp(dir / file), "newer");
+  const std::string long_ext = "x." + std::string(250, 'e');  // the extension alone near the limit
+  write_file_atomic(dir / long_ext, "ext");
+  EXPECT_EQ(slurp(dir / long_ext), "ext");
   for (int pass = 0; pass < 2; ++pass) {  // creating, then replacing (the old one is moved aside)
     AtomicDir d(dir / folder);
     write_text(d.path() / "x", "x");
     d.commit();
   }
   EXPECT_EQ(slurp(dir / folder / "x"), "x");
-  EXPECT_EQ(others(dir, {file.c_str(), folder.c_str()}), std::vector<std::string>{});
+  EXPECT_EQ(others(dir, {file.c_str(), folder.c_str(), long_ext.c_str()}), std::vector<std::string>{});
 }
 
 TEST(OutputPaths, CharacterDeviceIsWrittenInPlaceNotReplaced) {

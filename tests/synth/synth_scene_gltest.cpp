@@ -226,6 +226,15 @@ TEST(SynthScene, VertexColoursAndTheTexturesCoordinateSetShow) {
   const Eigen::Vector3f left = colour_at(s, Vec3d(-0.5, 0, 0)), right = colour_at(s, Vec3d(0.5, 0, 0));
   EXPECT_TRUE(left.isApprox(Eigen::Vector3f(0.5f, 0, 0), 1e-3)) << left.transpose();
   EXPECT_TRUE(right.isApprox(Eigen::Vector3f(0, 1, 0), 1e-3)) << right.transpose();
+  {  // a VEC3 COLOR_0 (no alpha) under alphaMode MASK: opaque, not discarded (assimp gives alpha 0)
+    nlohmann::json j = nlohmann::json::parse(read_file(dir / "colours.gltf"));
+    j["accessors"][2]["type"] = "VEC3";
+    j["bufferViews"][2]["byteStride"] = 16;
+    j["materials"][0]["alphaMode"] = "MASK";
+    write_file_atomic(dir / "vec3.gltf", j.dump());
+    const Eigen::Vector3f rgb = colour_at(load_scene(dir / "vec3.gltf"), Vec3d(-0.5, 0, 0));
+    EXPECT_TRUE(rgb.isApprox(Eigen::Vector3f(0.5f, 0, 0), 1e-3)) << rgb.transpose();
+  }
   {  // an integer COLOR_0 without "normalized" would read 0..255
     nlohmann::json j = nlohmann::json::parse(read_file(dir / "colours.gltf"));
     j["accessors"][3].erase("normalized");

@@ -20,7 +20,8 @@ void fail(const std::filesystem::path& file, const std::string& message) {
   if (file.empty()) throw Error(message);
   // A line break in the file's name would end the printed message at it (main.cpp keeps the
   // first line), so the name's control bytes are shown as \xNN here.
-  throw Error(fmt::format("{}: {}", escape_control(file.string()), message));
+  // (The staging folder shown as the output first: its raw name is what with_paths_shown knows.)
+  throw Error(fmt::format("{}: {}", escape_control(with_paths_shown(file.string())), message));
 }
 
 void internal_error(const char* file, int line, const std::string& message) {

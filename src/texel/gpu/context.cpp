@@ -2,6 +2,7 @@
 
 #include <malloc.h>
 
+#include <charconv>
 #include <cstdlib>
 #include <cstring>
 #include <map>
@@ -132,16 +133,20 @@ std::unique_ptr<Context> create_headless_context() {
     if (!devices[i].second && force != "software") order.emplace_back(devices[i].first, fmt::format("hardware device {}", i));
   for (size_t i = 0; i < devices.size(); ++i)
     if (devices[i].second && force != "hardware") order.emplace_back(devices[i].first, fmt::format("software device {}", i));
-  if (!force.empty() && std::isdigit(static_cast<unsigned char>(force[0]))) {
-    const size_t k = static_cast<size_t>(std::atoi(force.c_str()));
+  const bool index = !force.empty() && std::isdigit(static_cast<unsigned char>(force[0]));
+  if (index) {
+    size_t k = 0;
+    const auto [end, ec] = std::from_chars(force.data(), force.data() + force.size(), k);
+    if (ec != std::errc() || end != force.data() + force.size() || k >= devices.size())
+      throw Error(fmt::format("TEXEL_EGL_DEVICE: there is no EGL device {} ({} enumerated)", force, devices.size()));
     order.clear();
-    if (k < devices.size()) order.emplace_back(devices[k].first, fmt::format("device {}", k));
+    order.emplace_back(devices[k].first, fmt::format("device {}", k));
   }
   for (auto& [dev, how] : order) {
     EGLDisplay d = eglGetPlatformDisplayEXT(EGL_PLATFORM_DEVICE_EXT, dev, nullptr);
     if (auto ctx = try_display(d, how)) return ctx;
   }
-  if (force != "hardware") {
+  if (force != "hardware" && !index) {
     EGLDisplay d = eglGetPlatformDisplayEXT(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
     if (auto ctx = try_display(d, "surfaceless")) return ctx;
   }

@@ -35,7 +35,9 @@ std::string hidden_name(std::string name, const std::string& suffix) {
   constexpr size_t kNameMax = 255;
   const size_t room = kNameMax - 1 - std::min(suffix.size(), kNameMax - 2);
   if (name.size() > room) name.resize(room);
-  return "." + name + suffix;
+  std::string out = "." + name + suffix;
+  if (out.size() > kNameMax) out.resize(kNameMax);  // an extension of 250 bytes: the tag still unique
+  return out;
 }
 
 // "out/" -> "out" (a folder named with its separator); "/" and "" stay.

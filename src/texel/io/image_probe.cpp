@@ -29,7 +29,7 @@ int64_t max_image_pixels() {
     if (const char* s = std::getenv("TEXEL_MAX_IMAGE_PIXELS")) {
       char* end = nullptr;
       const double v = std::strtod(s, &end);  // 1e9 as well as 1000000000
-      if (end == s || *end || !(v >= 1 && v <= 9e18))
+      if (end == s || *end || !(v >= 1 && v <= 9e18) || v != std::floor(v))
         throw Error(fmt::format("TEXEL_MAX_IMAGE_PIXELS: '{}' is not a pixel count >= 1", s));
       return static_cast<int64_t>(v);
     }

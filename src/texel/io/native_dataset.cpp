@@ -649,7 +649,7 @@ void write_native_dataset(const TexelModel& model, const fs::path& out, const st
     f["depth_model"] = to_string(s.grid.model);
     if (!s.color_from_depth.isIdentity(0)) f["depth_to_color"] = matrix_to_json(s.color_from_depth);
     f["range_noise"] = {{"sigma0", s.noise.sigma0}, {"sigma1", s.noise.sigma1}};
-    if (s.color_placeholder || s.color_path.empty()) f["texel_color_placeholder"] = true;
+    if (s.color_placeholder) f["texel_color_placeholder"] = true;
     save_png(root / "images" / (name + ".png"), s.color);
     if (s.grid.model == DepthModel::Xyz) {
       ImageF d(s.grid.w, s.grid.h, 3, std::numeric_limits<float>::quiet_NaN());

@@ -234,10 +234,11 @@ std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, cons
       const Vec3d pw = b.samples[j].cast<double>();
       const Vec3d pc = (cam_from_world * pw.homogeneous()).head<3>();
       if (!(-pc.z() > near)) continue;
-      const double px = b.cell[j] * f_cell / -pc.z();
-      px_front.push_back(px);
+      const double px_level = b.cell[j] * f_cell / -pc.z();
+      const double px = b.cell[j] * f_eye / -pc.z();  // the ranking's resolution term, as before
+      px_front.push_back(px_level);
       if (frustum.contains(pc)) {
-        px_in_view.push_back(px);
+        px_in_view.push_back(px_level);
         const Vec3d to_sensor = (b.origin - pw).normalized(), to_eye = (eye - pw).normalized();
         const double a_p = std::pow(pov_confidence(to_sensor.dot(to_eye)), beta);
         const double a_res = px > 1 ? 1 / px : 1.0;  // the scan samples finer than the eye's pixels: no gain

@@ -313,6 +313,10 @@ class SceneBuilder {
     // The coordinate set the material's texture names (glTF texCoord); set 0 where the mesh lacks it.
     const unsigned uv_set = static_cast<unsigned>(scene_.materials[static_cast<size_t>(m.material)].uv_set);
     const unsigned set = am.HasTextureCoords(uv_set) ? uv_set : 0;
+    if (set != uv_set && scene_.materials[static_cast<size_t>(m.material)].texture >= 0 && !warned_uv_set_) {
+      warned_uv_set_ = true;
+      spdlog::warn("{}: a texture reads coordinate set {}, which a mesh lacks: set 0 is used there", file_.string(), uv_set);
+    }
     if (am.HasTextureCoords(set)) {
       m.uvs.reserve(2 * am.mNumVertices);
       for (unsigned i = 0; i < am.mNumVertices; ++i) {
@@ -329,14 +333,23 @@ class SceneBuilder {
     // COLOR_0). glTF's are linear; PLY's and OBJ's are the file's 0..1 sRGB values.
     if (am.HasVertexColors(0)) {
       m.colors.reserve(4 * am.mNumVertices);
+      // assimp leaves alpha 0 where the file has no alpha (a glTF VEC3 COLOR_0): a mesh whose every
+      // vertex has alpha 0 is taken as opaque, or a MASK material would discard all of it.
+      bool any_alpha = false, above_one = false;
+      for (unsigned i = 0; i < am.mNumVertices; ++i) any_alpha = any_alpha || am.mColors[0][i].a != 0;
       for (unsigned i = 0; i < am.mNumVertices; ++i) {
         const aiColor4D& c = am.mColors[0][i];
         if (!std::isfinite(c.r) || !std::isfinite(c.g) || !std::isfinite(c.b) || !std::isfinite(c.a))
           failf(file_, "colour of vertex {} is not finite ({} {} {} {})", vertices_seen_ - am.mNumVertices + i + 1, c.r,
                 c.g, c.b, c.a);
+        above_one = above_one || c.r > 1 || c.g > 1 || c.b > 1;
         for (const float v : {c.r, c.g, c.b})
           m.colors.push_back(linear_colors_ ? std::clamp(v, 0.0f, 1.0f) : srgb_to_linear(std::clamp(v, 0.0f, 1.0f)));
-        m.colors.push_back(std::clamp(c.a, 0.0f, 1.0f));
+        m.colors.push_back(any_alpha ? std::clamp(c.a, 0.0f, 1.0f) : 1.0f);
+      }
+      if (above_one && !warned_above_one_) {
+        warned_above_one_ = true;
+        spdlog::warn("{}: vertex colours above 1 are taken as 1 (colours are 0..1; 0..255 values?)", file_.string());
       }
     }
     for (unsigned f = 0; f < am.mNumFaces; ++f) {
@@ -353,6 +366,7 @@ class SceneBuilder {
   std::map<std::string, int> textures_;
   size_t vertices_seen_ = 0;
   bool linear_colors_ = false;  // vertex colours are linear (glTF) rather than sRGB
+  bool warned_above_one_ = false, warned_uv_set_ = false;  // once per file
 };
 
 }  // namespace

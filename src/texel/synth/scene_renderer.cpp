@@ -164,8 +164,8 @@ struct SceneRenderer::Impl {
     glClearNamedFramebufferfv(target.fbo.id(), GL_COLOR, 0, zero);
     glClearNamedFramebufferfv(target.fbo.id(), GL_DEPTH, 0, &far_depth);
     program.use();
-    glVertexAttrib4f(2, 1, 1, 1, 1);  // the colour of meshes without vertex colours
     for (const GpuMesh& m : meshes) {
+      if (!m.colors) glVertexAttrib4f(2, 1, 1, 1, 1);  // the colour of a mesh without vertex colours
       const Material& mat = scene.materials.at(static_cast<size_t>(m.material));
       const bool textured = mat.texture >= 0 && m.uvs;
       program.set("u_base_color", mat.base_color);
