@@ -24,6 +24,7 @@
 #include <spdlog/spdlog.h>
 
 #include "texel/core/error.h"
+#include "texel/core/log.h"
 #include "texel/core/lower_case.h"
 #include "texel/io/atomic_file.h"
 #include "texel/model/texel_image.h"
@@ -448,8 +449,7 @@ std::string output_codec(const fs::path& p) {
 
 void check_color_output_name(const fs::path& p) {
   if (output_codec(p).empty())
-    throw Error(fmt::format("{}: cannot write '{}' images (use .png, .jpg, .jpeg, .bmp, .tif or .tiff)", p.string(),
-                            p.extension().string()));
+    failf(p, "cannot write '{}' images (use .png, .jpg, .jpeg, .bmp, .tif or .tiff)", escape_control(p.extension().string()));
 }
 
 bool color_output_keeps_alpha(const fs::path& p) {
@@ -472,7 +472,7 @@ std::string encode_color_for(const fs::path& p, const ImageU8& img) {
   else bgr = m;
   std::vector<uchar> buf;
   const std::vector<int> params = codec == ".jpg" ? std::vector<int>{cv::IMWRITE_JPEG_QUALITY, 95} : std::vector<int>{};
-  if (!cv::imencode(codec, bgr, buf, params)) throw Error(fmt::format("{}: image encoding failed", p.string()));
+  if (!cv::imencode(codec, bgr, buf, params)) fail(p, "image encoding failed");
   return {reinterpret_cast<const char*>(buf.data()), buf.size()};
 }
 

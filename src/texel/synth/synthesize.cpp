@@ -395,8 +395,7 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
   } catch (const Error& e) {
     // The message names `out`, not the staging folder (texel::Error shows it so).
     const std::string why = e.what();
-    throw Error(fmt::format("{}: these options give a dataset that texel cannot use, so nothing was written: {}",
-                            out.string(), why));
+    fail(out, "these options give a dataset that texel cannot use, so nothing was written: " + why);
   }
   dir.commit();
   spdlog::info("synth: wrote {}", out.string());
