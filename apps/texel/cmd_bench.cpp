@@ -18,7 +18,8 @@ Runner add_bench(CLI::App& app, Global&) {
   auto o = std::make_shared<Opts>();
   app.add_option("DATASET", o->dataset, "Dataset folder or transforms.json")->required();
   app.add_option("--view", o->b.view, "scan:K or test:K (default: test:0 when there are test views, else scan:0)");
-  app.add_option("--width", o->b.width, "Frame width (keeps the vertical field of view; 0 = the view's, or from --height at the view's aspect)");
+  app.add_option("--width", o->b.width,
+                 "Frame width (keeps the vertical field of view; 0 = the view's, or from --height at the view's aspect)");
   app.add_option("--height", o->b.height, "Frame height (0 = the view's, or from --width at the view's aspect)");
   app.add_option("--frames", o->b.frames,
                  fmt::format("Timed frames per mode and compositor (median reported), 1..{}", eval::BenchOptions::kMaxFrames))

@@ -22,9 +22,11 @@ Runner add_info(CLI::App& app, Global&) {
   // The frame's options mean nothing without --gpu: CLI11 refuses them alone ("... requires --gpu").
   app.add_option("--view", o->frame.view, "--gpu: the frame's view, scan:K or test:K (default: test:0 when there are "
                                           "test views, else scan:0)")->needs(gpu);
-  app.add_option("--width", o->frame.width, "--gpu: frame width (keeps the vertical field of view; 0 = the view's, or from --height at its aspect)")
+  app.add_option("--width", o->frame.width,
+                 "--gpu: frame width (keeps the vertical field of view; 0 = the view's, or from --height at its aspect)")
       ->needs(gpu);
-  app.add_option("--height", o->frame.height, "--gpu: frame height (0 = the view's, or from --width at its aspect)")->needs(gpu);
+  app.add_option("--height", o->frame.height, "--gpu: frame height (0 = the view's, or from --width at its aspect)")
+      ->needs(gpu);
   app.add_option("--samples", o->frame.samples, "--gpu: anti-aliasing samples per pixel: 1, 4, 9 or 16")
       ->capture_default_str()->needs(gpu);
   app.add_option("--layer-budget", o->frame.layer_budget_mib, "--gpu: passes' per-scan layer memory limit, MiB")

@@ -35,7 +35,8 @@ Runner add_render(CLI::App& app, Global&) {
                  "JSON file holding one frame object (transform_matrix + intrinsics keys) to render from")
       ->check(non_empty())
       ->excludes(app.get_option("--view"));
-  app.add_option("--width", o->width, "Output width (keeps the vertical field of view; 0 = the view's, or from --height at the view's aspect)");
+  app.add_option("--width", o->width,
+                 "Output width (keeps the vertical field of view; 0 = the view's, or from --height at the view's aspect)");
   app.add_option("--height", o->height, "Output height (0 = the view's, or from --width at the view's aspect)");
   app.add_option("--depth-out", o->depth_out, "Also write the z-depth (metres, 0 = uncovered) as float EXR")->check(non_empty());
   auto args = add_render_options(app);

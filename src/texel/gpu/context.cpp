@@ -7,6 +7,7 @@
 #include <cstring>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <vector>
 
 #include <epoxy/egl.h>
@@ -109,9 +110,15 @@ std::unique_ptr<Context> try_display(EGLDisplay display, const std::string& how)
 std::unique_ptr<Context> create_headless_context() {
   const char* force_c = std::getenv("TEXEL_EGL_DEVICE");
   const std::string force = force_c ? force_c : "";
-  if (!force.empty() && force != "software" && force != "hardware" && force != "surfaceless" &&
-      force.find_first_not_of("0123456789") != std::string::npos)
-    throw Error(fmt::format("TEXEL_EGL_DEVICE: '{}' is not software, hardware, surfaceless or a device index", force));
+  // A device index, or one of the three words; anything else is no setting.
+  std::optional<size_t> index;
+  if (!force.empty() && force != "software" && force != "hardware" && force != "surfaceless") {
+    size_t k = 0;
+    const auto [end, ec] = std::from_chars(force.data(), force.data() + force.size(), k);
+    if (ec != std::errc() || end != force.data() + force.size())
+      throw Error(fmt::format("TEXEL_EGL_DEVICE: '{}' is not software, hardware, surfaceless or a device index", force));
+    index = k;
+  }
   const bool has_client_ext = epoxy_has_egl_extension(EGL_NO_DISPLAY, "EGL_EXT_device_enumeration") ||
                               epoxy_has_egl_extension(EGL_NO_DISPLAY, "EGL_EXT_device_base");
   std::vector<std::pair<EGLDeviceEXT, bool>> devices;  // (device, is software)
@@ -133,14 +140,11 @@ std::unique_ptr<Context> create_headless_context() {
     if (!devices[i].second && force != "software") order.emplace_back(devices[i].first, fmt::format("hardware device {}", i));
   for (size_t i = 0; i < devices.size(); ++i)
     if (devices[i].second && force != "hardware") order.emplace_back(devices[i].first, fmt::format("software device {}", i));
-  const bool index = !force.empty() && std::isdigit(static_cast<unsigned char>(force[0]));
   if (index) {
-    size_t k = 0;
-    const auto [end, ec] = std::from_chars(force.data(), force.data() + force.size(), k);
-    if (ec != std::errc() || end != force.data() + force.size() || k >= devices.size())
-      throw Error(fmt::format("TEXEL_EGL_DEVICE: there is no EGL device {} ({} enumerated)", force, devices.size()));
+    if (*index >= devices.size())
+      throw Error(fmt::format("TEXEL_EGL_DEVICE: there is no EGL device {} ({} enumerated)", *index, devices.size()));
     order.clear();
-    order.emplace_back(devices[k].first, fmt::format("device {}", k));
+    order.emplace_back(devices[*index].first, fmt::format("device {}", *index));
   }
   for (auto& [dev, how] : order) {
     EGLDisplay d = eglGetPlatformDisplayEXT(EGL_PLATFORM_DEVICE_EXT, dev, nullptr);

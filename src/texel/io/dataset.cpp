@@ -100,8 +100,7 @@ void check_world_extent(const TexelModel& m, const fs::path& path) {
               "points reach {:.3g} m from the origin (sensor at {:.3g} m, ranges up to {:.3g} m), {}",
               reach, s.sensor_origin().cwiseAbs().maxCoeff(), far, beyond_world());
     }
-    failf(path, "points reach {:.3g} m from the origin, {}",
-          widest, beyond_world());
+    failf(path, "points reach {:.3g} m from the origin, {}", widest, beyond_world());
   }
   // Far from the origin (UTM's 5e6 m) the renderer stays exact: its GPU coordinates are offsets
   // from the model's centre (GpuScans::render_origin). The PLY export's float vertices are not.

@@ -64,8 +64,7 @@ std::vector<ConfEntry> read_conf(const fs::path& p) {
     m.block<3, 3>(0, 0) = q.normalized().toRotationMatrix().transpose();
     m.block<3, 1>(0, 3) = Vec3d(v[0], v[1], v[2]);
     if (!(m.block<3, 1>(0, 3).cwiseAbs().maxCoeff() <= kMaxWorldCoordinate))
-      failf(where, "translation {} {} {} lies {}", v[0],
-            v[1], v[2], beyond_world());
+      failf(where, "translation {} {} {} lies {}", v[0], v[1], v[2], beyond_world());
     // A scan listed twice would be two scans of one capture at two poses, one of them wrong.
     if (const auto [it, fresh] = listed.emplace(fs::path(r.tokens[1]).lexically_normal().string(), r.line); !fresh)
       failf(where, "lists {} again (first at line {})", r.tokens[1], it->second);
@@ -185,9 +184,8 @@ RangeScan read_range_ply(const fs::path& p) {
         // Beyond float range a coordinate would become inf and every derived number NaN.
         for (int c : {ix, iy, iz})
           if (!(std::abs(row[static_cast<size_t>(c)]) <= kMaxWorldCoordinate))
-            failf(p, "vertex {} ({} {} {}) lies {}", i,
-                  row[static_cast<size_t>(ix)], row[static_cast<size_t>(iy)], row[static_cast<size_t>(iz)],
-                  beyond_world());
+            failf(p, "vertex {} ({} {} {}) lies {}", i, row[static_cast<size_t>(ix)], row[static_cast<size_t>(iy)],
+                  row[static_cast<size_t>(iz)], beyond_world());
         pt = Vec3f(static_cast<float>(row[static_cast<size_t>(ix)]), static_cast<float>(row[static_cast<size_t>(iy)]),
                    static_cast<float>(row[static_cast<size_t>(iz)]));
       }

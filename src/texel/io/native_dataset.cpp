@@ -476,9 +476,8 @@ TexelModel load_native(const fs::path& path, const LoadOptions& opts) {
   }
 
   const fs::path test_file = base / "transforms_test.json";
-  std::error_code ec;
   // A broken symbolic link is there and gives its error (read_file), not "no test views".
-  if (opts.load_test_views && fs::exists(fs::symlink_status(test_file, ec))) {
+  if (opts.load_test_views && importer::present(test_file)) {
     const json ttop = parse_json_file(test_file);
     const json& tframes = frames_of(ttop, test_file);
     spdlog::info("{}: {} test views", test_file.string(), tframes.size());

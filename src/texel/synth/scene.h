@@ -1,7 +1,8 @@
 #pragma once
 // A scene for the synthesiser: triangle meshes in world coordinates (metres, +Y up) with unlit,
 // view-independent base colour (factor times an sRGB texture times the vertex colours, as glTF
-// defines it), so ground truth is one function of the surface point. Made in code (the built-in room corner) or imported with assimp.
+// defines it), so ground truth is one function of the surface point. Made in code (the built-in
+// room corner) or imported with assimp.
 #include <filesystem>
 #include <string>
 #include <vector>

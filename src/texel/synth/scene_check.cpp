@@ -28,17 +28,7 @@ namespace {
 // texel takes geometry and base colour only, so material extensions (shading) and lights, which
 // it ignores anyway, are no obstacle.
 void check_required_extensions(const json& j, const fs::path& file) {
-  // Used but not required: the file falls back on core glTF, which for a texture transform is the
-  // untransformed texture. Said, since the scans would show the texture misplaced.
-  const bool required = j.contains("extensionsRequired") && j["extensionsRequired"].is_array() &&
-                        j["extensionsRequired"].dump().find("\"KHR_texture_transform\"") != std::string::npos;
-  if (!required && j.contains("extensionsUsed") && j["extensionsUsed"].is_array())
-    for (const json& e : j["extensionsUsed"])
-      if (e == "KHR_texture_transform")
-        spdlog::warn("{}: uses KHR_texture_transform, which texel does not apply: its textures show untransformed",
-                     file.string());
-  if (!j.contains("extensionsRequired")) return;
-  const json& req = j["extensionsRequired"];
+  const json& req = j.contains("extensionsRequired") ? j["extensionsRequired"] : json::array();
   if (!req.is_array()) fail(file, "'extensionsRequired' must be an array of names");
   for (const json& e : req) {
     if (!e.is_string()) fail(file, "'extensionsRequired' must be an array of names");
@@ -51,6 +41,14 @@ void check_required_extensions(const json& j, const fs::path& file) {
     failf(file, "requires the glTF extension {}, which texel does not read (it reads core glTF 2.0 geometry and base colour)",
           name);
   }
+  // Used but not required (a required one failed above): the file falls back on core glTF, which
+  // for a texture transform is the untransformed texture. Said, since the scans would show the
+  // texture misplaced.
+  if (j.contains("extensionsUsed") && j["extensionsUsed"].is_array())
+    for (const json& e : j["extensionsUsed"])
+      if (e == "KHR_texture_transform")
+        spdlog::warn("{}: uses KHR_texture_transform, which texel does not apply: its textures show untransformed",
+                     file.string());
 }
 
 
