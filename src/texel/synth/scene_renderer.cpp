@@ -108,30 +108,22 @@ struct SceneRenderer::Impl {
     g.material = m.material;
     g.count = static_cast<GLsizei>(m.indices.size());
     g.vao = gpu::make_vertex_array();
-    g.positions = gpu::make_buffer();
-    glNamedBufferStorage(g.positions.id(), static_cast<GLsizeiptr>(m.positions.size() * sizeof(float)), m.positions.data(), 0);
-    glVertexArrayVertexBuffer(g.vao.id(), 0, g.positions.id(), 0, 3 * sizeof(float));
-    glVertexArrayAttribFormat(g.vao.id(), 0, 3, GL_FLOAT, GL_FALSE, 0);
-    glVertexArrayAttribBinding(g.vao.id(), 0, 0);
-    glEnableVertexArrayAttrib(g.vao.id(), 0);
-    if (!m.uvs.empty()) {
-      TEXEL_CHECK(m.uvs.size() / 2 == m.positions.size() / 3, "uv count differs from vertex count");
-      g.uvs = gpu::make_buffer();
-      glNamedBufferStorage(g.uvs.id(), static_cast<GLsizeiptr>(m.uvs.size() * sizeof(float)), m.uvs.data(), 0);
-      glVertexArrayVertexBuffer(g.vao.id(), 1, g.uvs.id(), 0, 2 * sizeof(float));
-      glVertexArrayAttribFormat(g.vao.id(), 1, 2, GL_FLOAT, GL_FALSE, 0);
-      glVertexArrayAttribBinding(g.vao.id(), 1, 1);
-      glEnableVertexArrayAttrib(g.vao.id(), 1);
-    }
-    if (!m.colors.empty()) {  // else attribute 2 is the constant white set in draw()
-      TEXEL_CHECK(m.colors.size() / 4 == m.positions.size() / 3, "colour count differs from vertex count");
-      g.colors = gpu::make_buffer();
-      glNamedBufferStorage(g.colors.id(), static_cast<GLsizeiptr>(m.colors.size() * sizeof(float)), m.colors.data(), 0);
-      glVertexArrayVertexBuffer(g.vao.id(), 2, g.colors.id(), 0, 4 * sizeof(float));
-      glVertexArrayAttribFormat(g.vao.id(), 2, 4, GL_FLOAT, GL_FALSE, 0);
-      glVertexArrayAttribBinding(g.vao.id(), 2, 2);
-      glEnableVertexArrayAttrib(g.vao.id(), 2);
-    }
+    // One float attribute per vertex at `location` (its own buffer and binding), `n` components;
+    // an empty array leaves it off (the shader then reads the generic value set in draw()).
+    const size_t vertices = m.positions.size() / 3;
+    auto attribute = [&](gpu::Buffer& buffer, GLuint location, int n, const std::vector<float>& data) {
+      if (data.empty()) return;
+      TEXEL_CHECK(data.size() == vertices * static_cast<size_t>(n), "attribute count differs from vertex count");
+      buffer = gpu::make_buffer();
+      glNamedBufferStorage(buffer.id(), static_cast<GLsizeiptr>(data.size() * sizeof(float)), data.data(), 0);
+      glVertexArrayVertexBuffer(g.vao.id(), location, buffer.id(), 0, n * static_cast<GLsizei>(sizeof(float)));
+      glVertexArrayAttribFormat(g.vao.id(), location, n, GL_FLOAT, GL_FALSE, 0);
+      glVertexArrayAttribBinding(g.vao.id(), location, location);
+      glEnableVertexArrayAttrib(g.vao.id(), location);
+    };
+    attribute(g.positions, 0, 3, m.positions);
+    attribute(g.uvs, 1, 2, m.uvs);
+    attribute(g.colors, 2, 4, m.colors);
     g.indices = gpu::make_buffer();
     glNamedBufferStorage(g.indices.id(), static_cast<GLsizeiptr>(m.indices.size() * sizeof(uint32_t)), m.indices.data(), 0);
     glVertexArrayElementBuffer(g.vao.id(), g.indices.id());
