@@ -13,14 +13,13 @@ struct LayerRank {
 };
 
 // Ranks the layers [layer_base, layer_base + count), draw-list entries list_offset.., at px, whose
-// eye ray is dir (unit; z_per_m: z-depth per metre along it).
-LayerRank rank_layers(ivec2 px, Front front, vec3 dir, float z_per_m, int list_offset, int layer_base, int count) {
-  vec3 eye = u_frame.eye.xyz;
+// eye ray is `ray`.
+LayerRank rank_layers(ivec2 px, Front front, ViewRay ray, int list_offset, int layer_base, int count) {
   LayerRank r = LayerRank(0.0, -1, vec3(0.0), 0u, 0.0, 0.0, vec3(0.0));
   // composite.glsl's competing_weight in the form that reuses what a layer has: every point on the
   // eye ray sees the eye along -dir, and each layer's range and sigma serve both its compliance and
   // its terms (llvmpipe runs a layer's body for a whole block of supersamples if one needs it).
-  vec3 v = -dir;
+  vec3 v = -ray.dir;
   // Two loops per 32 layers: the first finds the layers that comply with the front (a bit each),
   // the second ranks only those. llvmpipe runs a loop's body while any supersample of a block
   // needs it, so the heavy part runs as often as the most layers that comply, not once per layer.
@@ -30,9 +29,10 @@ LayerRank rank_layers(ivec2 px, Front front, vec3 dir, float z_per_m, int list_o
     for (int k = 0; k < n; ++k) {
       float depth = texelFetch(u_layer_depth, ivec3(px, layer_base + base + k), 0).r;
       if (!(depth > 0.0)) continue;
-      float t = frame_near() / depth;
+      float s = depth_past_near(depth);
+      float t = depth_near() + s;
       int id = u_draw_list[list_offset + base + k];
-      vec3 q = eye + dir * (t / z_per_m);
+      vec3 q = ray_point(ray, s);
       float sigma = scan_sigma(id, length(u_scans[id].origin.xyz - q));  // as the second loop
       if (range_compliant_sigma(front, sigma, t)) complying |= 1u << uint(k);
     }
@@ -40,9 +40,10 @@ LayerRank rank_layers(ivec2 px, Front front, vec3 dir, float z_per_m, int list_o
       int k = findLSB(complying);
       complying &= complying - 1u;
       int layer = layer_base + base + k;
-      float t = frame_near() / texelFetch(u_layer_depth, ivec3(px, layer), 0).r;
+      float s = depth_past_near(texelFetch(u_layer_depth, ivec3(px, layer), 0).r);
+      float t = depth_near() + s;
       int id = u_draw_list[list_offset + base + k];
-      vec3 q = eye + dir * (t / z_per_m);
+      vec3 q = ray_point(ray, s);
       vec3 to_scan = u_scans[id].origin.xyz - q;
       float range = length(to_scan);
       float sigma = scan_sigma(id, range);

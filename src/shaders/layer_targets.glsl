@@ -1,9 +1,9 @@
 // The passes compositor's per-scan layers as its full-screen passes read them (scan.frag.glsl
 // PASS_LAYER writes them: each drawn scan's nearest front-facing fragment per supersample,
-// reverse-z depth = near / t), and the eye ray of a supersample. Needs scan_common.glsl and
+// reverse-z depth), and the eye ray of a supersample. Needs scan_common.glsl and
 // octahedral.glsl.
 layout(binding = 10) uniform usampler2DArray u_layers;  // octahedral normal (snorm16 x 2), triangle
-layout(binding = 11) uniform sampler2DArray u_layer_depth;  // reverse z: near / t, 0 = no fragment
+layout(binding = 11) uniform sampler2DArray u_layer_depth;  // reverse z (depth_past_near), 0 = no fragment
 #include "view_ray.glsl"
 uniform vec2 u_target_size;      // supersampled target size
 
@@ -29,11 +29,8 @@ vec3 layer_normal(ivec2 px, int layer) {
 // The reach code a layer texel holds (scan_common.glsl kReachShift; 0: in no reach).
 uint layer_reach_code(uvec2 d) { return d.y == kAtOne ? 0u : d.y >> kReachShift; }
 
-// This supersample's eye ray: unit direction and z-depth per metre along it (to turn t into a point).
-void eye_ray(out vec3 dir, out float z_per_m) {
-  vec2 ndc = gl_FragCoord.xy / u_target_size * 2.0 - 1.0;
-  view_ray(ndc, dir, z_per_m);
-}
+// This supersample's eye ray (view_ray.glsl: to turn a layer's depth into a point).
+ViewRay eye_ray() { return view_ray(gl_FragCoord.xy / u_target_size * 2.0 - 1.0); }
 
 // The front of supersample px among the layers [0, count) (layer k = draw-list entry k): its
 // layer (-1 where no layer has a fragment), point and z-depth, and the eye ray.
@@ -41,16 +38,16 @@ struct LayerFront {
   int k;
   vec3 p;
   float t;
-  vec3 dir;
-  float z_per_m;
+  ViewRay ray;
 };
 
 LayerFront front_layer(ivec2 px, int count) {
   LayerFront f;
   float depth;
   f.k = nearest_layer(px, 0, count, depth);
-  eye_ray(f.dir, f.z_per_m);
-  f.t = frame_near() / max(depth, 1e-30);
-  f.p = u_frame.eye.xyz + f.dir * (f.t / f.z_per_m);
+  f.ray = eye_ray();
+  float s = depth_past_near(depth);
+  f.t = depth_near() + s;
+  f.p = ray_point(f.ray, s);
   return f;
 }

@@ -18,10 +18,8 @@ uniform int u_layer_base;  // the layer of entry u_list_offset
 void main() {
   ivec2 px = ivec2(gl_FragCoord.xy);
   Front front;
-  vec3 dir;
-  float z_per_m;
-  if (!read_front_ray(px, front, dir, z_per_m)) discard;
-  LayerRank r = rank_layers(px, front, dir, z_per_m, u_list_offset, u_layer_base, u_list_count);
+  if (!read_front(px, front)) discard;
+  LayerRank r = rank_layers(px, front, eye_ray(), u_list_offset, u_layer_base, u_list_count);
   vec3 best_c = vec3(0.0);
   if (r.best_id >= 0) best_c = best_color(r);  // the winner's colour alone
   write_accumulation(best_c, r.best_w, r.sum_c, r.sum_w);

@@ -25,7 +25,7 @@ void main() {
   float t = l.t;
   uvec2 d = texelFetch(u_layers, ivec3(px, l.k), 0).xy;
   Front front = make_front(p, t, oct_decode(unpackSnorm2x16(d.x)), id);
-  LayerRank r = rank_layers(px, front, l.dir, l.z_per_m, 0, 0, u_layer_count);
+  LayerRank r = rank_layers(px, front, l.ray, 0, 0, u_layer_count);
   // Where no fragment competes, the front fragment's colour (DESIGN.md §4), as the resolve does.
 #ifdef BLEND
   vec3 c = r.sum_w >= 1e-6 ? r.sum_c / r.sum_w : scan_color_at(id, reach_code_point(id, p, layer_reach_code(d)), t, false);

@@ -32,7 +32,8 @@ void main() {
   }
 #endif
   if (node == kEnd) discard;
-  // Insertion sort of the nearest LIST_MAX fragments by t.
+  // Insertion sort of the nearest LIST_MAX fragments by their z-depth past the near plane (the
+  // node's s: fragment_list.glsl).
   float ts[LIST_MAX];
   uint ids[LIST_MAX];
   int n = 0;
@@ -52,15 +53,12 @@ void main() {
   if (total > uint(LIST_MAX)) atomicAdd(u_truncated, 1u);
   atomicMax(u_max_fragments, total);
 
-  // The eye ray through this supersample's centre: t along the view axis gives the point.
-  vec2 ndc = gl_FragCoord.xy / u_target_size * 2.0 - 1.0;
+  // The eye ray through this supersample's centre: s along the view axis gives the point.
+  ViewRay ray = view_ray(gl_FragCoord.xy / u_target_size * 2.0 - 1.0);
   vec3 eye = u_frame.eye.xyz;
-  vec3 dir;
-  float z_per_m;
-  view_ray(ndc, dir, z_per_m);
 
 #ifdef XRAY
-  imageStore(u_xray_front, px, vec4(eye + dir * (ts[0] / z_per_m), ts[0]));
+  imageStore(u_xray_front, px, vec4(ray_point(ray, ts[0]), depth_near() + ts[0]));
 #ifdef XRAY_COMPLEXITY
   f_accum = vec4(false_color(log2(1.0 + float(total)) / log2(1.0 + float(LIST_MAX))), 1.0);
 #else
@@ -86,7 +84,7 @@ void main() {
   uvec2 met = uvec2(0u);  // scans 0..63 met so far, as bits; later scans by a search of scans[]
   for (int k = 0; k < n; ++k) {
     normals[k] = oct_decode(unpackSnorm2x16(imageLoad(u_nodes, int(ids[k])).y));
-    vec3 q = eye + dir * (ts[k] / z_per_m);
+    vec3 q = ray_point(ray, ts[k]);
     scans[k] = -1;
     if (!(dot(normals[k], eye - q) > 0.0)) continue;
     int id = int(imageLoad(u_links, int(ids[k])).y);
@@ -107,16 +105,16 @@ void main() {
     }
   }
   if (front_k < 0) discard;
-  Front front = make_front(eye + dir * (ts[front_k] / z_per_m), ts[front_k], normals[front_k], front_id);
+  Front front = make_front(ray_point(ray, ts[front_k]), depth_near() + ts[front_k], normals[front_k], front_id);
   float best_w = 0.0, sum_w = 0.0;
   int best_id = -1;
   vec3 best_c = vec3(0.0), sum_c = vec3(0.0);
   for (int k = 0; k < n; ++k) {
     int id = scans[k];
     if (id < 0) continue;
-    float t = ts[k];
+    float t = depth_near() + ts[k];
     uvec4 d = imageLoad(u_nodes, int(ids[k]));
-    vec3 q = eye + dir * (t / z_per_m);
+    vec3 q = ray_point(ray, ts[k]);
     vec2 b_at = unpackHalf2x16(d.w);
     float w = competing_weight(front, id, q, normals[k], t, b_at.y);
     if (!(w > 0.0)) continue;

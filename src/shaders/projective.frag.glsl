@@ -20,8 +20,15 @@ uniform int u_list_count;
 float g_best_w = 0.0, g_sum_w = 0.0;
 vec3 g_best_c = vec3(0.0), g_sum_c = vec3(0.0);
 
-// Where the eye ray (eye_s + s dir_s, sensor axes) crosses the triangle ps (sensor points):
-// false when the ray runs parallel or the crossing lies outside.
+// The walk's ray starts at the window's near end, just before the front point, not at the eye: a
+// far eye's position keeps only ~1e-7 of its distance (1 cm from 100 km), the front point that of
+// the model. Its z-depth (a crossing at ray parameter s lies at g_t0 + s z_per_m), and the
+// rounding of a crossing's s (the scale of the sensor coordinates it is computed from).
+float g_t0 = 0.0;
+float g_s_eps = 0.0;
+
+// Where the eye ray (eye_s + s dir_s, sensor axes; eye_s its walk's origin) crosses the triangle ps
+// (sensor points): false when the ray runs parallel or the crossing lies outside.
 bool cross_points(vec3 ps[3], vec3 eye_s, vec3 dir_s, out vec3 bary, out float s) {
   vec3 e1 = ps[1] - ps[0], e2 = ps[2] - ps[0];
   vec3 nrm = cross(e1, e2);
@@ -47,10 +54,10 @@ bool cross_points(vec3 ps[3], vec3 eye_s, vec3 dir_s, out vec3 bary, out float s
 // best so far); false when it is back-facing or has no colour (the passes' fragments would not be
 // drawn) and the walk goes on. `moved`: a corner of the triangle moved (drawn_point), so the
 // crossing may lie in its reach.
-bool consider(int id, Front front, vec3 eye, vec3 dir, float z_per_m, ivec2 c[3], vec3 ps[3], float r[3], vec3 bary,
-              float s, int drawn, float child_a_t, bool moved) {
-  vec3 q = eye + s * dir;
-  float t_q = s * z_per_m;
+bool consider(int id, Front front, vec3 origin, vec3 dir, float z_per_m, ivec2 c[3], vec3 ps[3], float r[3],
+              vec3 bary, float s, int drawn, float child_a_t, bool moved) {
+  vec3 q = origin + s * dir;
+  float t_q = g_t0 + s * z_per_m;
   // Beyond tau: so is every crossing after it (before the normal's fetches).
   if (!range_compliant(front, id, q, t_q)) return true;
 #if defined(COLOR_TEST) || defined(COLOR_CLIP)
@@ -59,7 +66,7 @@ bool consider(int id, Front front, vec3 eye, vec3 dir, float z_per_m, ivec2 c[3]
   vec3 n = normalize(mat3(u_scans[id].world_from_sensor) *
                      (bary.x * sample_normal_sensor(id, c[0]) + bary.y * sample_normal_sensor(id, c[1]) +
                       bary.z * sample_normal_sensor(id, c[2])));
-  if (dot(n, eye - q) <= 0.0) return false;  // back-facing, as the passes' layers
+  if (dot(n, u_frame.eye.xyz - q) <= 0.0) return false;  // back-facing, as the passes' layers
   // The cell bits already hold the discontinuity test (at this level's pitch); rho gives a_t.
   float longest = max(max(distance(ps[0], ps[1]), distance(ps[1], ps[2])), distance(ps[2], ps[0]));
   float rbar = (r[0] + r[1] + r[2]) / 3.0;
@@ -158,14 +165,14 @@ bool cross_cell(int id, CellCorners k, int tri, vec3 eye_s, vec3 dir_s, float s_
   return true;
 }
 
-bool consider_cell(int id, Front front, vec3 eye, vec3 dir, float z_per_m, CellCorners k, int tri, vec3 bary,
+bool consider_cell(int id, Front front, vec3 origin, vec3 dir, float z_per_m, CellCorners k, int tri, vec3 bary,
                    float s, int drawn, float child_a_t) {
   ivec2 c[3] = ivec2[3](TRI_A(tri, k.uv), TRI_B(tri, k.uv), TRI_C(tri, k.uv));
   vec3 own[3] = vec3[3](TRI_A(tri, k.own), TRI_B(tri, k.own), TRI_C(tri, k.own));
   float r[3] = float[3](TRI_A(tri, k.r), TRI_B(tri, k.r), TRI_C(tri, k.r));
   // The triangle's own corners, not the cell's: passes asks about a reach where one of them moved.
   bool moved = k.moved && (TRI_A(tri, k.p) != own[0] || TRI_B(tri, k.p) != own[1] || TRI_C(tri, k.p) != own[2]);
-  return consider(id, front, eye, dir, z_per_m, c, own, r, bary, s, drawn, child_a_t, moved);
+  return consider(id, front, origin, dir, z_per_m, c, own, r, bary, s, drawn, child_a_t, moved);
 }
 
 // The level a cell of level 0 is drawn at (the coarsest whole cell at or below `level`) and that
@@ -208,7 +215,7 @@ void nearer_crossing(int id, CellCorners k, uint bits, int l, vec3 eye_s, vec3 d
     float s;
     vec3 bary;
     if (!cross_cell(id, k, tri, eye_s, dir_s, s_lo, s_hi, z_lo, z_hi, located, box_lo, box_hi, s, bary)) continue;
-    if (s <= after + 1e-5 * abs(after) || !(c.s < 0.0 || s < c.s)) continue;
+    if (s <= after + 1e-5 * abs(after) + g_s_eps || !(c.s < 0.0 || s < c.s)) continue;
     c.s = s;
     c.bary = bary;
     c.tri = tri;
@@ -254,10 +261,11 @@ Crossing nearest_reached(int id, int level, ivec2 cell, uint mask, vec3 eye_s, v
 // neighbours (nearest_reached), and every cell counts only the crossings over itself.
 const int kMaxCells = 96;  // per scan and (sub)pixel; a longer window is cut
 
-void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_lo, float s_hi) {
+void walk_scan(int id, Front front, vec3 origin, vec3 dir, float z_per_m, float s_lo, float s_hi) {
   int level = u_scan_level[id];
   mat4 sensor_from_world = u_scans[id].sensor_from_world;
-  vec3 eye_s = (sensor_from_world * vec4(eye, 1.0)).xyz;
+  vec3 eye_s = (sensor_from_world * vec4(origin, 1.0)).xyz;
+  g_s_eps = 1e-5 * length(eye_s);
   vec3 dir_s = mat3(sensor_from_world) * dir;
   bool spherical = is_spherical(id);
   float inv_za = 0.0, inv_zb = 0.0;  // pinhole: 1 / depth at the window's ends (1 / depth is linear on the grid)
@@ -368,7 +376,7 @@ void walk_scan(int id, Front front, vec3 eye, vec3 dir, float z_per_m, float s_l
       stay = c.s >= 0.0;
       if (stay) {
         last_s = c.s;
-        if (consider_cell(id, front, eye, dir, z_per_m, c.k, c.tri, c.bary, c.s, c.level, c.child_a_t)) return;
+        if (consider_cell(id, front, origin, dir, z_per_m, c.k, c.tri, c.bary, c.s, c.level, c.child_a_t)) return;
         --visited;  // the same cell again, after this crossing: not another cell of the window
         continue;
       }
@@ -393,8 +401,6 @@ void main() {
   vec3 dir;
   float z_per_m;
   if (!read_front_ray(px, front, dir, z_per_m)) discard;
-  vec3 eye = u_frame.eye.xyz;
-  float s_front = front.t / z_per_m;
   for (int k = 0; k < u_list_count; ++k) {
     int id = u_draw_list[u_list_offset + k];
     // The window: |t - t_front| <= tau (DESIGN.md §4), tau taken with this scan's noise at the
@@ -403,8 +409,10 @@ void main() {
     float r_p = distance(u_scans[id].origin.xyz, front.p);
     float tau = range_tolerance_of(front.footprint, front.sigma, scan_sigma(id, r_p), frame_params());
     tau = range_tolerance_of(front.footprint, front.sigma, scan_sigma(id, r_p + tau / z_per_m), frame_params());
-    float margin = 1e-3 * tau + 1e-6 * s_front;
-    walk_scan(id, front, eye, dir, z_per_m, s_front - 0.05 * tau / z_per_m - margin, s_front + (tau * 1.01) / z_per_m + margin);
+    float margin = 1e-3 * tau + 1e-6 * r_p;
+    float lo = -0.05 * tau / z_per_m - margin, hi = (tau * 1.01) / z_per_m + margin;  // ray parameters from the front
+    g_t0 = front.t + lo * z_per_m;
+    walk_scan(id, front, front.p + lo * dir, dir, z_per_m, 0.0, hi - lo);
   }
   write_accumulation(g_best_c, g_best_w, g_sum_c, g_sum_w);
 }

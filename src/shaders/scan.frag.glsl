@@ -61,7 +61,8 @@ void main() {
   int id = f_in.scan;
   vec3 q = f_in.world;
   vec3 n = normalize(f_in.normal);
-  float t = -(u_frame.view_from_world * vec4(q, 1.0)).z;
+  float s = depth_past_near_of(q);  // precise far from the eye too (view_ray.glsl)
+  float t = depth_near() + s;
 #ifdef COLOR_TEST
   if (!scan_has_color(id, q)) discard;
 #endif
@@ -71,7 +72,8 @@ void main() {
   bool reach = false;
   vec3 color_q = q;
   if (a_t < 0.0) reach = reach_color_point(id, q, color_q);  // a branch: && on a call is evaluated whole (llvmpipe)
-  list_append(ivec2(gl_FragCoord.xy), t, n, scan_color_at(id, color_q, t, false), abs(a_t) * (reach ? kReachTrust : 1.0), id);
+  list_append(ivec2(gl_FragCoord.xy), s, n, scan_color_at(id, color_q, t, false),
+              abs(a_t) * (reach ? kReachTrust : 1.0), id);
 #elif defined(PASS_LAYER)
   // Every scan's fragments are shaded here (each layer has its own depth test), so a fragment
   // writes 12 bytes: the depth (t = near / depth) and this; a_t is fetched by the ranking, for

@@ -65,10 +65,26 @@ layout(std140, binding = 0) uniform Frame {
   vec4 rel_exp;            // alpha beta gamma delta
   vec4 rel_tau;            // k_tau c_tau, reliability term, near plane (frame_near)
   vec4 background;         // linear rgb, 1 = composite over it (window), 0 = straight alpha
+  vec4 depth;              // the depth planes: near, far - near, near (far - near)
+  vec4 lens;               // clip_from_camera (0,0), (1,1), (0,2), (1,2), supersampled
+  vec4 origin_view;        // the render origin in camera axes: x, y, and -near - z
 } u_frame;
 
-// The frame's near plane (metres; depth = near / z-depth): scan_select.h near_plane.
+// The model's near plane (metres; scan_select.h near_plane): the scale of a sensor's own near cut.
 float frame_near() { return u_frame.rel_tau.w; }
+
+// The depth buffer's near plane (scan_select.h depth_range: near the model when the eye is far).
+float depth_near() { return u_frame.depth.x; }
+
+// The z-depth past the near plane of reverse-z depth d = near (far - t) / (t (far - near)): to
+// ~1e-7 of far - near, where t itself keeps ~1e-7 of the eye's distance.
+float depth_past_near(float d) { return u_frame.depth.z * (1.0 - d) / (u_frame.depth.x + d * u_frame.depth.y); }
+
+// The same of world point q (relative to the render origin).
+float depth_past_near_of(vec3 q) {
+  mat4 v = u_frame.view_from_world;
+  return u_frame.origin_view.z - dot(vec3(v[0][2], v[1][2], v[2][2]), q);
+}
 
 ReliabilityParams frame_params() {
   return ReliabilityParams(u_frame.rel_exp.x, u_frame.rel_exp.y, u_frame.rel_exp.z, u_frame.rel_exp.w,

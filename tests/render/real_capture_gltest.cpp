@@ -113,3 +113,40 @@ TEST(RealCapture, AModelInAnyUnitRendersAsInMetres) {
       }
   }
 }
+
+// A telephoto view from 100 km (3e4 times the capture's size away, framed as scan 2's view frames
+// it) renders alike in every compositor: the depth planes hug the model and full-screen passes
+// rebuild points from the near plane, not from the eye, whose position keeps only ~1e-7 of its
+// distance. Rebuilt from the eye, passes and lists agreed to 30 dB on the synth room from there.
+TEST(RealCapture, ATelephotoViewFromFarAwayRendersAlikeInEveryCompositor) {
+  const TexelModel m = load_dataset(data_dir() / "open3d-icl-livingroom-5");
+  const CameraView near = render::resize_view(m.scan_view(2), 160, 120);
+  const Vec3d behind = near.world_from_camera.block<3, 1>(0, 2);  // camera +z: away from the view
+  const double d0 = ((m.bounds.lo + m.bounds.hi) / 2 - near.world_from_camera.block<3, 1>(0, 3)).dot(-behind);
+  ASSERT_GT(d0, 0.5);
+  auto far_view = [&](double distance) {
+    CameraView v = near;
+    v.world_from_camera.block<3, 1>(0, 3) += distance * behind;
+    v.intrinsics.fx *= (distance + d0) / d0;
+    v.intrinsics.fy *= (distance + d0) / d0;
+    return v;
+  };
+  const CameraView far = far_view(1e5);
+  for (const Mode mode : {Mode::Best, Mode::Blend}) {
+    const auto lists = render_with(m, far, mode, render::Compositor::Lists);
+    EXPECT_GT(eval::coverage(lists.rgba), 0.5) << render::to_string(mode);
+    for (const render::Compositor c : {render::Compositor::Passes, render::Compositor::Projective}) {
+      const auto b = render_with(m, far, mode, c);
+      const double p = psnr_rgb(lists.rgba, b.rgba);
+      std::printf("100 km, %s: %s against lists PSNR %.2f dB\n", render::to_string(mode), render::to_string(c), p);
+      // From the eye: 40.9 / 38.8 dB (best), 42.2 / 42.0 dB (blend).
+      EXPECT_GT(p, c == render::Compositor::Passes ? 55 : 50) << render::to_string(mode) << " " << render::to_string(c);
+    }
+    // And as from 10 km, where the view is as near orthographic (0.05 % apart in scale over the room).
+    const auto passes_far = render_with(m, far, mode, render::Compositor::Passes);
+    const auto passes_10km = render_with(m, far_view(1e4), mode, render::Compositor::Passes);
+    const double p = psnr_rgb(passes_10km.rgba, passes_far.rgba);
+    std::printf("%s, passes: 10 km against 100 km PSNR %.2f dB\n", render::to_string(mode), p);
+    EXPECT_GT(p, 55) << render::to_string(mode);  // from the eye: 41.0 / 42.2 dB
+  }
+}

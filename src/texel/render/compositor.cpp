@@ -94,7 +94,6 @@ void layer_pass(const Frame& f, const gpu::Program& p, int drawn) {
   glBindTextures(10, 2, layers);
   p.use();
   p.set("u_layer_count", drawn);
-  glProgramUniformMatrix4fv(p.id(), p.location("u_view_from_clip"), 1, GL_FALSE, f.view_from_clip);
   p.set("u_target_size", Eigen::Vector2f(float(f.targets.w * f.targets.ss), float(f.targets.h * f.targets.ss)));
   glBindVertexArray(f.vao);
   glDrawArrays(GL_TRIANGLES, 0, 3);
@@ -128,6 +127,7 @@ void composite_layers(const Frame& f, const GroupDraw& d, int first, int n, int 
   composite.set("u_list_offset", d.offset + first);
   composite.set("u_list_count", n);
   composite.set("u_layer_base", layer_base);
+  composite.set("u_target_size", Eigen::Vector2f(float(f.targets.w * f.targets.ss), float(f.targets.h * f.targets.ss)));
   glBindVertexArray(f.vao);
   glDrawArrays(GL_TRIANGLES, 0, 3);
 }

@@ -148,7 +148,6 @@ class ListsCompositor final : public CompositorPass {
     const gpu::Program& p = f.shaders.get({"fullscreen.vert.glsl", "lists.frag.glsl"}, defines);
     bind(p.id());
     p.use();
-    glUniformMatrix4fv(glGetUniformLocation(p.id(), "u_view_from_clip"), 1, GL_FALSE, f.view_from_clip);
     glUniform2f(glGetUniformLocation(p.id(), "u_target_size"), static_cast<float>(sw), static_cast<float>(sh));
     glUniform1f(glGetUniformLocation(p.id(), "u_xray_opacity"), f.opts.xray_opacity);
     // Xray's depth is its nearest fragment's, back-facing ones included (the front pass culls

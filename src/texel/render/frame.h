@@ -63,6 +63,9 @@ struct FrameTargets {
 struct FrameUniforms {
   float clip_from_world[16], view_from_world[16];
   float eye[4], view[4], rel_exp[4], rel_tau[4], background[4];
+  float depth[4];        // near, far - near, near (far - near), 0 (scan_select.h depth_range)
+  float lens[4];         // clip_from_camera's (0,0), (1,1), (0,2), (1,2) at the supersampled size
+  float origin_view[4];  // the render origin in camera axes, x and y, and -near - its z; 0
 };
 
 // A drawn scan's commands in the frame's indirect buffer: its triangles with a_t = 1 (part 0) and
@@ -109,7 +112,6 @@ struct Frame {
   GLuint vao = 0;       // empty (full-screen passes)
   GLuint commands = 0;  // the draws' DrawElementsCommands (bound as GL_DRAW_INDIRECT_BUFFER)
   FrameStats* stats = nullptr;  // what the frame did (compositors add theirs)
-  float view_from_clip[16] = {};  // inverse of the frame's clip_from_camera (column-major)
   bool layers_drawn = false;  // every drawn scan is in its layer (draw-list index), the front made from them
   int layers_fit = 1;  // best / blend: FrameTargets::layers_that_fit for this frame (queried once)
 };

@@ -168,11 +168,14 @@ struct Renderer::Impl {
     glNamedBufferSubData(buffer.id(), 0, static_cast<GLsizeiptr>(data.size() * sizeof(T)), data.data());
   }
 
-  void upload_frame(const CameraView& view, const RenderOptions& opts, int ss, double near) {
+  void upload_frame(const CameraView& view, const RenderOptions& opts, int ss) {
     const Intrinsics k = view.intrinsics.scaled_to(view.intrinsics.w * ss, view.intrinsics.h * ss);
-    // Relative to the render origin (GpuScans::render_origin), in double before the cast.
+    // Relative to the render origin (GpuScans::render_origin), in double before the cast: the
+    // clip matrix's depth row then holds far - (the origin's z-depth), of the model's size.
     const Mat4d view_from_world = view.world_from_camera.inverse() * scans->gpu_from_world().inverse();
-    const Mat4d clip = clip_from_camera(k, near) * view_from_world;
+    const DepthRange depth = depth_range(scans->bounds(), view.world_from_camera, opts.exclude_scans);
+    const Mat4d lens = render::clip_from_camera(k, depth.near, depth.far);
+    const Mat4d clip = lens * view_from_world;
     FrameUniforms u{};
     for (int c = 0; c < 4; ++c)
       for (int r = 0; r < 4; ++r) {
@@ -191,7 +194,19 @@ struct Renderer::Impl {
     u.rel_tau[0] = static_cast<float>(p.k_tau);
     u.rel_tau[1] = static_cast<float>(p.c_tau);
     u.rel_tau[2] = static_cast<float>(opts.reliability_term);
-    u.rel_tau[3] = static_cast<float>(near);
+    u.rel_tau[3] = static_cast<float>(near_plane(scans->bounds()));
+    // What full-screen passes need to rebuild a point from its depth near the model, not from the
+    // eye (view_ray.glsl): a far eye's position and z-depth keep only ~1e-7 of their size.
+    u.depth[0] = static_cast<float>(depth.near);
+    u.depth[1] = static_cast<float>(depth.far - depth.near);
+    u.depth[2] = static_cast<float>(depth.near * (depth.far - depth.near));
+    u.lens[0] = static_cast<float>(lens(0, 0));
+    u.lens[1] = static_cast<float>(lens(1, 1));
+    u.lens[2] = static_cast<float>(lens(0, 2));
+    u.lens[3] = static_cast<float>(lens(1, 2));
+    u.origin_view[0] = static_cast<float>(view_from_world(0, 3));
+    u.origin_view[1] = static_cast<float>(view_from_world(1, 3));
+    u.origin_view[2] = static_cast<float>(-depth.near - view_from_world(2, 3));
     const Eigen::Vector3f bg = srgb_to_linear(opts.background);
     for (int i = 0; i < 3; ++i) u.background[i] = bg[i];
     glNamedBufferSubData(frame_ubo.id(), 0, sizeof u, &u);
@@ -222,18 +237,10 @@ struct Renderer::Impl {
     const bool composite = opts.mode == Mode::Best || opts.mode == Mode::Blend || opts.mode == Mode::Xray;
     std::vector<GroupDraw> draws = plan(view, opts, composite);  // may upload the scans again: before *scans
     Frame f{*scans, shaders, targets, opts, std::move(draws), vao.id(), commands.id(), &stats};
-    const double near = near_plane(scans->bounds());
-    upload_frame(view, opts, ss, near);
-    {
-      const Intrinsics k = view.intrinsics.scaled_to(w * ss, h * ss);
-      // In camera axes, not the world's: a ray taken as the difference of two world points loses
-      // its precision when the eye is far from the render origin (a telephoto view from 2 km).
-      const Mat4d inv = clip_from_camera(k, near).inverse();
-      for (int c = 0; c < 4; ++c)
-        for (int r = 0; r < 4; ++r) f.view_from_clip[c * 4 + r] = static_cast<float>(inv(r, c));
-    }
+    upload_frame(view, opts, ss);
 
-    // Reverse z (depth 1 at the near plane, 0 at infinity) keeps float depth precise far away.
+    // Reverse z (depth 1 at the near plane, 0 at the far one, planes that hug the model): float
+    // depth keeps the model's depths precise however far the eye is.
     glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
     glDisable(GL_CULL_FACE);
     glDisable(GL_BLEND);

@@ -166,6 +166,34 @@ double near_plane(const std::vector<ScanBounds>& bounds) {
   return std::isfinite(extent) && extent > 0 ? std::min(kNearPlane, 1e-3 * extent) : kNearPlane;
 }
 
+DepthRange depth_range(const std::vector<ScanBounds>& bounds, const Mat4d& world_from_camera,
+                       const std::vector<int>& excluded) {
+  const double model_near = near_plane(bounds);
+  const Mat4d camera_from_world = world_from_camera.inverse();
+  double t_lo = std::numeric_limits<double>::infinity(), t_hi = -t_lo;
+  Vec3d lo = Vec3d::Constant(t_lo), hi = -lo;
+  for (size_t i = 0; i < bounds.size(); ++i) {
+    const ScanBounds& b = bounds[i];
+    if (b.empty || std::find(excluded.begin(), excluded.end(), static_cast<int>(i)) != excluded.end()) continue;
+    lo = lo.cwiseMin(b.box_min), hi = hi.cwiseMax(b.box_max);
+    for (int c = 0; c < 8; ++c) {
+      const Vec3d corner((c & 1) ? b.box_max.x() : b.box_min.x(), (c & 2) ? b.box_max.y() : b.box_min.y(),
+                         (c & 4) ? b.box_max.z() : b.box_min.z());
+      const double t = -(camera_from_world * corner.homogeneous()).z();
+      t_lo = std::min(t_lo, t), t_hi = std::max(t_hi, t);
+    }
+  }
+  const double extent = (hi - lo).norm();
+  if (!std::isfinite(extent) || !std::isfinite(t_hi)) return {model_near, model_near * 1e9};
+  // A margin of a tenth of the model's size: rounding in the boxes and in the vertex shader
+  // is far smaller, and depth's precision scales with far - near, so it costs nothing.
+  const double margin = 0.1 * extent + model_near;
+  DepthRange r;
+  r.near = std::max(model_near, t_lo - margin);
+  r.far = std::max(t_hi + margin, r.near + margin);
+  return r;
+}
+
 double expected_reliability(const ScanBounds& b, const Vec3d& eye, const Vec3d& target, double eye_cell) {
   const Vec3d to_sensor = b.origin - target, to_eye = eye - target;
   if (to_sensor.norm() < 1e-12 || to_eye.norm() < 1e-12) return 1.0;

@@ -68,6 +68,17 @@ struct ScanChoice {
 // Reverse z keeps depth equally precise at any near plane.
 double near_plane(const std::vector<ScanBounds>& bounds);
 
+// The depth planes of a view (camera z-depths, near < far): they hug the boxes of the scans not
+// excluded (which hold every drawn vertex, boundary moves included) with a margin, near no closer
+// than near_plane, so a scan left out changes no depth value. A
+// depth buffer spans only the model's depths then, so a point rebuilt from it is as precise from
+// 100 km away as from 10 m (DESIGN.md "Units and scale").
+struct DepthRange {
+  double near = 0, far = 0;
+};
+DepthRange depth_range(const std::vector<ScanBounds>& bounds, const Mat4d& world_from_camera,
+                       const std::vector<int>& excluded = {});
+
 // Per scan. composite: best / blend / xray (only there are back-facing scans invisible; the
 // default mode's plain z-buffer shows back faces).
 std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, const CameraView& view,

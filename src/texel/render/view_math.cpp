@@ -7,13 +7,16 @@
 
 namespace texel::render {
 
-Mat4d clip_from_camera(const Intrinsics& k, double near) {
+Mat4d clip_from_camera(const Intrinsics& k, double near, double far) {
   Mat4d m = Mat4d::Zero();
   m(0, 0) = 2 * k.fx / k.w;
   m(0, 2) = 1 - 2 * k.cx / k.w;
   m(1, 1) = 2 * k.fy / k.h;
   m(1, 2) = 2 * k.cy / k.h - 1;
-  m(2, 3) = near;
+  // z_clip = near (far - t) / (far - near) with t = -z, w_clip = t.
+  const bool finite = std::isfinite(far);
+  m(2, 2) = finite ? near / (far - near) : 0.0;
+  m(2, 3) = finite ? near * far / (far - near) : near;
   m(3, 2) = -1;
   return m;
 }

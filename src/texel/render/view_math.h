@@ -1,6 +1,7 @@
 #pragma once
 // Projection of a view for the GPU and small colour helpers.
 #include <Eigen/Core>
+#include <limits>
 
 #include "texel/core/camera.h"
 #include "texel/core/image.h"
@@ -8,11 +9,14 @@
 namespace texel::render {
 
 // clip_from_camera of pinhole intrinsics (OpenGL camera axes; image row 0 at the top of NDC),
-// reverse z with an infinite far plane for glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE):
-// depth = near / z, so pixel (u, v) centres land on (u + 0.5, v + 0.5) of DESIGN.md §3.
-// The near plane: scan_select.h near_plane (1 mm, less for a model a few millimetres across).
+// reverse z for glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE): depth = near (far - t) / (t (far -
+// near)) for z-depth t, 1 at the near plane and 0 at the far one (an infinite far plane gives near /
+// t), so pixel (u, v) centres land on (u + 0.5, v + 0.5) of DESIGN.md §3. The renderer's planes:
+// scan_select.h depth_range (they hug the model, so depth keeps t - near to ~1e-7 of the model's
+// depth however far the eye is).
 constexpr double kNearPlane = 1e-3;  // metres
-Mat4d clip_from_camera(const Intrinsics& k, double near = kNearPlane);
+Mat4d clip_from_camera(const Intrinsics& k, double near = kNearPlane,
+                       double far = std::numeric_limits<double>::infinity());
 
 // sRGB (0..1) to linear light, per component.
 Eigen::Vector3f srgb_to_linear(const Eigen::Vector3f& c);
