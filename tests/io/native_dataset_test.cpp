@@ -317,3 +317,25 @@ TEST(NativeDataset, ConvertKeepsTestMasksApartAndTestTopLevelKeys) {
   const TexelModel r = load_dataset(out);
   EXPECT_EQ(r.test_views.size(), 2u);
 }
+
+// A dataset whose images lie in an earlier output folder (by ../ paths) is not written over that
+// folder: replacing it whole deleted the images the input reads, and the command said nothing
+// (register, convert and eval replace folders; the input's own folder is refused before the load).
+TEST(NativeDataset, AnOutputFolderHoldingTheInputsFilesIsRefused) {
+  const fs::path dir = test::temp_dir();
+  write_native_dataset(two_scan_model(), dir / "BB");
+  std::ifstream in(dir / "BB" / "transforms.json");
+  nlohmann::json j = nlohmann::json::parse(in);
+  for (auto& f : j["frames"])
+    for (const char* key : {"file_path", "depth_file_path"}) f[key] = "../BB/" + f[key].get<std::string>();
+  fs::create_directories(dir / "AA");
+  std::ofstream(dir / "AA" / "transforms.json") << j.dump();
+  const TexelModel aa = load_dataset(dir / "AA");
+  const std::string e = test::error_of([&] { write_native_dataset(aa, dir / "BB"); });
+  EXPECT_NE(e.find("BB: holds "), std::string::npos) << e;
+  EXPECT_NE(e.find("a file of the dataset it reads"), std::string::npos) << e;
+  EXPECT_NO_THROW(load_dataset(dir / "AA"));  // its images are still there
+  EXPECT_EQ(test::error_of([&] { check_output_folder_not_input(aa, dir / "CC"); }), "");  // a new folder
+  write_native_dataset(aa, dir / "CC");
+  EXPECT_EQ(test::error_of([&] { check_output_folder_not_input(aa, dir / "CC"); }), "");  // holds none of them
+}

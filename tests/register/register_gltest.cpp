@@ -89,6 +89,9 @@ void check_synth(DepthType type, int depth_w = 0, int depth_h = 0, int scans = 0
   std::printf("RMS of translation error / reported sigma: %.2f\n", std::sqrt(ratio2));
   EXPECT_GT(std::sqrt(ratio2), 0.2);
   if (type == DepthType::Z) {
+    // Named by its transforms.json, the dataset is compared with the same truth (it was skipped).
+    const reg::RegisterReport by_file = reg::register_dataset(dir / "in" / "transforms.json", dir / "out1", ro);
+    EXPECT_TRUE(by_file.has_truth);
     // A true_poses.json that does not parse is only a skipped check, not an error.
     std::ofstream(dir / "in" / "true_poses.json") << "{\"frames\": [";
     const reg::RegisterReport again = reg::register_dataset(dir / "in", dir / "out2", ro);

@@ -49,6 +49,24 @@ TEST(OrbitCamera, ZoomPanFlyFrame) {
   EXPECT_NEAR(cam.pivot_distance(), std::sqrt(3.0) / std::sin(0.5), 1e-9);
 }
 
+// A huge zoom stops at the limits and comes back: 0.9^10000 is 0, which left the camera on its
+// pivot (a blank view) that no zoom could leave.
+TEST(OrbitCamera, ZoomIsClampedAndReversible) {
+  OrbitCamera cam;
+  Mat4d pose = Mat4d::Identity();
+  pose(2, 3) = 10;
+  cam.set_pose(pose, 10);
+  cam.zoom(10000);
+  EXPECT_NEAR(cam.pivot_distance(), OrbitCamera::kMinPivotDistance, 1e-12);
+  cam.zoom(-10000);
+  EXPECT_NEAR(cam.pivot_distance(), OrbitCamera::kMaxPivotDistance, 1e-3);
+  cam.zoom(-1e6);
+  EXPECT_TRUE(cam.world_from_camera().allFinite());
+  cam.zoom(std::log(OrbitCamera::kMaxPivotDistance / 10) / std::log(1 / 0.9));
+  EXPECT_NEAR(cam.pivot_distance(), 10, 1e-6);
+  EXPECT_NEAR(cam.world_from_camera()(2, 3), 10, 1e-6);  // still along its axis
+}
+
 TEST(OrbitCamera, LookRotatesAboutTheEye) {
   OrbitCamera cam;
   cam.set_pose(Mat4d::Identity(), 2);

@@ -14,6 +14,7 @@
 #include "texel/eval/metrics.h"
 #include "texel/eval/report_images.h"
 #include "texel/io/atomic_file.h"
+#include "texel/io/dataset.h"
 #include "texel/io/image_io.h"
 
 namespace texel::eval {
@@ -273,6 +274,7 @@ EvalReport evaluate(const TexelModel& model, const EvalOptions& opts, const fs::
 
 EvalReport evaluate_to_dir(const TexelModel& model, const EvalOptions& opts, const fs::path& out,
                            const std::function<void(const EvalReport&)>& before_commit) {
+  check_output_folder_not_input(model, out);  // its images would go with the old report
   AtomicDir dir(out);
   EvalReport rep = evaluate(model, opts, opts.images ? dir.path() : fs::path());
   write_file_atomic(dir.path() / "report.json", report_json(rep).dump(2) + "\n");

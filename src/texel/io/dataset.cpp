@@ -176,15 +176,10 @@ bool is_metadata_of(const std::string& format, const fs::path& file) {
   return false;  // kitti: calib/ and the frames, all on the model or below the top
 }
 
-void check_outputs_not_input(const TexelModel& model, const std::vector<fs::path>& outs, const std::string& option) {
-  // An output that does not exist yet replaces nothing: most calls end here, before any listing.
-  std::vector<std::pair<fs::path, fs::path>> existing;  // (as given, resolved)
-  for (const fs::path& out : outs) {
-    std::error_code ec;
-    if (out.empty() || out == "-" || !fs::exists(out, ec)) continue;
-    if (fs::path r = canonical_output(out); !r.empty()) existing.emplace_back(out, std::move(r));
-  }
-  if (existing.empty()) return;
+namespace {
+
+// Every file the model was read from (check_output_not_input).
+std::vector<fs::path> input_files(const TexelModel& model) {
   std::vector<fs::path> inputs;
   for (const TexelImage& s : model.scans)
     for (const fs::path* p : {&s.color_path, &s.depth_path, &s.mask_path})
@@ -198,13 +193,40 @@ void check_outputs_not_input(const TexelModel& model, const std::vector<fs::path
     std::error_code type_ec;
     if (it->is_regular_file(type_ec) && is_metadata_of(model.source_format, it->path())) inputs.push_back(it->path());
   }
+  return inputs;
+}
+
+}  // namespace
+
+void check_outputs_not_input(const TexelModel& model, const std::vector<fs::path>& outs, const std::string& option) {
+  // An output that does not exist yet replaces nothing: most calls end here, before any listing.
+  std::vector<std::pair<fs::path, fs::path>> existing;  // (as given, resolved)
+  for (const fs::path& out : outs) {
+    std::error_code ec;
+    if (out.empty() || out == "-" || !fs::exists(out, ec)) continue;
+    if (fs::path r = canonical_output(out); !r.empty()) existing.emplace_back(out, std::move(r));
+  }
+  if (existing.empty()) return;
   std::map<fs::path, fs::path> by_resolved;
-  for (const fs::path& in : inputs)
+  for (const fs::path& in : input_files(model))
     if (fs::path r = canonical_output(in); !r.empty()) by_resolved.emplace(std::move(r), in);
   for (const auto& [out, resolved] : existing)
     if (const auto it = by_resolved.find(resolved); it != by_resolved.end())
       failf(out, "{} names a file of the dataset it reads{}; it would be replaced: choose another name", option,
             it->second == out ? std::string() : " (" + it->second.string() + ")");
+}
+
+void check_output_folder_not_input(const TexelModel& model, const fs::path& out) {
+  std::error_code ec;
+  if (out.empty() || !fs::is_directory(out, ec)) return;  // a new folder replaces nothing
+  const fs::path folder = canonical_output(out);
+  if (folder.empty()) return;
+  for (const fs::path& in : input_files(model)) {
+    const fs::path r = canonical_output(in);
+    const auto [f, i] = std::mismatch(folder.begin(), folder.end(), r.begin(), r.end());
+    if (!r.empty() && (f == folder.end() || (f->empty() && std::next(f) == folder.end())))
+      failf(out, "holds {}, a file of the dataset it reads; it would be replaced: choose another folder", in.string());
+  }
 }
 
 TexelModel load_dataset(const fs::path& path, const LoadOptions& opts) {

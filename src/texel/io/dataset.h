@@ -39,6 +39,10 @@ TexelModel load_dataset(const std::filesystem::path& path, const LoadOptions& op
 void check_output_not_input(const TexelModel& model, const std::filesystem::path& out, const std::string& option);
 void check_outputs_not_input(const TexelModel& model, const std::vector<std::filesystem::path>& outs,
                              const std::string& option);
+// The same for an output folder, which is replaced whole: refuses one that holds any of those files
+// (a dataset whose images lie in an earlier output folder, by ../ or absolute paths).
+// check_output_folder's guard sees only the input's own folder, before the load.
+void check_output_folder_not_input(const TexelModel& model, const std::filesystem::path& out);
 
 // Writes a native dataset into `out` (atomically: a temporary folder renamed into place).
 // Depth is float32 EXR in the scan's source depth type (xyz: 3-channel), colour PNG;

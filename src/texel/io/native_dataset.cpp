@@ -608,15 +608,22 @@ void carry_true_poses(const TexelModel& model, const std::vector<std::string>& n
 
 json load_true_poses(const fs::path& file, const TexelModel& model) {
   json j = parse_json_file(file);
-  const json& frames = j.at("frames");
+  // Plain messages, not the JSON library's (its exception text names no key the user wrote).
+  if (!j.is_object() || !j.contains("frames") || !j["frames"].is_array()) throw std::runtime_error("no \"frames\" array");
+  const json& frames = j["frames"];
   if (frames.size() != model.scans.size()) throw std::runtime_error("a different number of frames");
-  for (size_t k = 0; k < frames.size(); ++k)
-    if (fs::path(frames[k].at("file_path").get<std::string>()).stem().string() != model.scans[k].name)
+  for (size_t k = 0; k < frames.size(); ++k) {
+    const json& f = frames[k];
+    if (!f.is_object() || !f.contains("file_path") || !f["file_path"].is_string())
+      throw std::runtime_error(fmt::format("frame {} has no file_path", k));
+    if (fs::path(f["file_path"].get<std::string>()).stem().string() != model.scans[k].name)
       throw std::runtime_error(fmt::format("frame {} is not scan {}", k, model.scans[k].name));
+  }
   return j;
 }
 
 void write_native_dataset(const TexelModel& model, const fs::path& out, const std::function<void()>& before_commit) {
+  check_output_folder_not_input(model, out);
   AtomicDir dir(out);
   const fs::path root = dir.path();
   fs::create_directories(root / "images");

@@ -620,12 +620,12 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
 
 namespace {
 
-// The pose errors against DATASET/true_poses.json when there is one that names the same scans in
-// the same order (`texel synth` datasets), relative to the fixed scan, before and after. A file
-// that does not match or parse is reported and skipped: it is only a check.
-void compare_with_truth(const std::filesystem::path& in, const std::vector<Mat4d>& before, const TexelModel& model,
-                        RegisterReport& r) {
-  const std::filesystem::path file = in / "true_poses.json";
+// The pose errors against the true_poses.json beside the dataset's transforms.json (model.root: the
+// dataset may be named by its folder or by that file) when it names the same scans in the same order
+// (`texel synth` datasets), relative to the fixed scan, before and after. A file that does not
+// match or parse is reported and skipped: it is only a check.
+void compare_with_truth(const std::vector<Mat4d>& before, const TexelModel& model, RegisterReport& r) {
+  const std::filesystem::path file = model.root / "true_poses.json";
   std::error_code ec;
   if (!std::filesystem::is_regular_file(file, ec) || r.fix_scan >= model.scans.size()) return;
   std::vector<Mat4d> truth;
@@ -633,11 +633,21 @@ void compare_with_truth(const std::filesystem::path& in, const std::vector<Mat4d
     const json j = load_true_poses(file, model);
     const json& frames = j.at("frames");
     for (size_t k = 0; k < frames.size(); ++k) {
-      const json& m = frames[k].at("transform_matrix_true");
+      const json* m = frames[k].is_object() && frames[k].contains("transform_matrix_true")
+                          ? &frames[k]["transform_matrix_true"] : nullptr;
+      if (!m) throw std::runtime_error(fmt::format("frame {} has no transform_matrix_true", k));
       Mat4d t;
-      for (int a = 0; a < 4; ++a)
-        for (int b = 0; b < 4; ++b) t(a, b) = m.at(a).at(b).get<double>();
-      if (!t.allFinite()) throw std::runtime_error("a matrix is not finite");
+      bool numbers = m->is_array() && m->size() == 4;
+      for (int a = 0; a < 4 && numbers; ++a) {
+        const json& row = (*m)[size_t(a)];
+        numbers = row.is_array() && row.size() == 4;
+        for (int b = 0; b < 4 && numbers; ++b) {
+          numbers = row[size_t(b)].is_number();
+          if (numbers) t(a, b) = row[size_t(b)].get<double>();
+        }
+      }
+      if (!numbers) throw std::runtime_error(fmt::format("frame {}: transform_matrix_true is not 4x4 numbers", k));
+      if (!t.allFinite()) throw std::runtime_error(fmt::format("frame {}: transform_matrix_true is not finite", k));
       truth.push_back(t);
     }
   } catch (const std::exception& e) {
@@ -772,10 +782,11 @@ RegisterReport register_dataset(const std::filesystem::path& in, const std::file
                                 const RegisterOptions& opts,
                                 const std::function<void(const RegisterReport&)>& before_commit) {
   TexelModel model = load_dataset(in);
+  check_output_folder_not_input(model, out);  // before the work, not only at the write
   std::vector<Mat4d> before;
   for (const TexelImage& s : model.scans) before.push_back(s.world_from_color);
   RegisterReport r = register_model(model, opts);
-  compare_with_truth(in, before, model, r);
+  compare_with_truth(before, model, r);
   model.metadata["texel_register"] = {{"method", r.method}, {"fix_scan", r.fix_scan}, {"refined", r.refined},
                                       {"message", r.message}};
   // The written dataset: every frame keeps the pose it came in with (the fixed scan's, and all of

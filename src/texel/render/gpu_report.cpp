@@ -101,7 +101,7 @@ std::string format_gpu_description(const nlohmann::json& j) {
                      e["name"].get<std::string>(), e["bytes"].get<double>() / kMiB,
                      e["textures"].get<double>() / kMiB, e["triangle_count"].get<size_t>(),
                      e["triangles"].get<double>() / kMiB);
-  s += fmt::format("total {:.1f} MiB for {} scans\n", j["total_bytes"].get<double>() / kMiB, j["scans"].size());
+  s += fmt::format("total {:.1f} MiB for {}\n", j["total_bytes"].get<double>() / kMiB, counted(j["scans"].size(), "scan"));
   const auto& f = j["frame"];
   const size_t n = j["scans"].size();
   const int drawn = f["scans_drawn"].get<int>();

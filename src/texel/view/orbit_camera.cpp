@@ -50,9 +50,9 @@ void OrbitCamera::pan(double dx, double dy) {
 }
 
 void OrbitCamera::zoom(double steps) {
-  const Vec3d eye = pose_.block<3, 1>(0, 3);
-  const double factor = std::pow(0.9, steps);
-  pose_.block<3, 1>(0, 3) = pivot_ + (eye - pivot_) * factor;
+  // The distance is clamped: 0.9^10000 is 0, and a camera left on its pivot could not zoom out again.
+  const double d = std::clamp(pivot_distance() * std::pow(0.9, steps), kMinPivotDistance, kMaxPivotDistance);
+  pose_.block<3, 1>(0, 3) = pivot_ + pose_.block<3, 1>(0, 2) * d;  // the pivot lies along -z
 }
 
 void OrbitCamera::fly(const Vec3d& move) {

@@ -17,7 +17,8 @@ class OrbitCamera {
 
   void orbit(double dx_rad, double dy_rad);   // yaw about `up` through the pivot, pitch about the camera's x
   void pan(double dx, double dy);             // in units of the pivot distance
-  void zoom(double steps);                    // > 0 moves towards the pivot (10 % per step)
+  void zoom(double steps);                    // > 0 moves towards the pivot (10 % per step), within the limits
+  static constexpr double kMinPivotDistance = 1e-6, kMaxPivotDistance = 1e9;  // metres
   void fly(const Vec3d& move_camera_axes);    // metres along camera x (right), y (up), -z (forward = -z)
   void look(double dx_rad, double dy_rad);    // rotate the camera about its own position (mouse look)
 
