@@ -345,7 +345,14 @@ TEST(RegisterReal, SevenScenesIsNotMadeWorse) {
   reg::RegisterOptions ro;
   ro.stride = 4;  // 60 s here; the automatic stride (2) takes 170 s for the same +1.1 dB (docs/REGISTER.md)
   const reg::RegisterReport r = reg::register_model(m, ro);
-  std::fputs(reg::format_report(r).c_str(), stdout);
+  const std::string text = reg::format_report(r);
+  std::fputs(text.c_str(), stdout);
+  // Its joint step's cost rises from the pose graph's solution while its moves shrink (0.02 mm at
+  // the last): the report says the poses went back, and warns of no slide (it did, of the moves undone).
+  if (r.joint_stalled) {
+    EXPECT_NE(text.find("its poses went back"), std::string::npos);
+  }
+  EXPECT_EQ(text.find("had not converged"), std::string::npos);
   if (sanitize_run()) {  // the 10 frames do overlap: not a vacuous pass
     EXPECT_TRUE(r.refined) << r.message;
   }

@@ -399,6 +399,11 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
   // scene's lambda_min does not, so its noise ratio falls as the noise grows: the noise ratio
   // decides only where the eigenvalue ratio is plane-like too (< degenerate_noise_eigen). The
   // anchor is checked too: the others' poses are relative to it.
+  // A scan far off its pose overlaps the others only where a plane of it happens to meet theirs (the
+  // synth room at 10 degrees / 20 cm, with the default 0.1 m): the message says what to try.
+  const std::string far_off = fmt::format("; or its poses are off by more than --max-correspondence-distance ({:g} m) "
+                                          "and the overlap found is only a part: try a larger one",
+                                          opts.max_correspondence_distance);
   for (size_t k = 0; k < n; ++k) {
     rep.scans[k].eigen_ratio = eigen_ratio(shape_sum[k]);
     const double sigma_n2 = gaps[k].median() / (4 * std::log(2.0));
@@ -406,13 +411,13 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     if (fixed[k] && k != opts.fix_scan) continue;  // not connected to the anchor: kept as it is
     if (rep.scans[k].eigen_ratio < opts.degenerate_ratio)
       return finish(fmt::format("nothing to refine: scan {} ({}) leaves a degree of freedom unconstrained (its overlap "
-                                "looks like a plane: eigenvalue ratio {:.2g} < {:.2g})",
-                                k, model.scans[k].name, rep.scans[k].eigen_ratio, opts.degenerate_ratio));
+                                "looks like a plane: eigenvalue ratio {:.2g} < {:.2g}){}",
+                                k, model.scans[k].name, rep.scans[k].eigen_ratio, opts.degenerate_ratio, far_off));
     if (rep.scans[k].noise_ratio < opts.degenerate_noise_ratio && rep.scans[k].eigen_ratio < opts.degenerate_noise_eigen)
       return finish(fmt::format("nothing to refine: scan {} ({}) leaves a degree of freedom unconstrained (its overlap "
                                 "looks like a plane: its weakest direction is held {:.2f} times as much as normal "
-                                "noise alone would, < {:.2f})",
-                                k, model.scans[k].name, rep.scans[k].noise_ratio, opts.degenerate_noise_ratio));
+                                "noise alone would, < {:.2f}){}",
+                                k, model.scans[k].name, rep.scans[k].noise_ratio, opts.degenerate_noise_ratio, far_off));
   }
 
   // Pairwise ICP (a moves onto b), then the pose graph over the results, then the joint step.
@@ -462,6 +467,8 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     joint = 0;
     StallGuard stall;  // as in pair_icp
     std::vector<Mat4d> best_pose = pose;
+    rep.joint_stalled = false;
+    rep.joint_best_iteration = 0;
     for (; joint < opts.max_iterations; ++joint) {
       JointSystem sys(n);
       double cost = 0;
@@ -475,8 +482,10 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
       }
       if (stall.improved(cost)) {
         best_pose = pose;
+        rep.joint_best_iteration = joint;
       } else if (stall.stalled()) {
         pose = best_pose;
+        rep.joint_stalled = true;
         break;
       }
       const std::vector<Vec6> step = sys.solve(fixed, prm);
@@ -487,7 +496,7 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
         biggest = std::max({biggest, step[k].head<3>().norm(), step[k].tail<3>().norm()});
       }
       progress.step();
-      spdlog::debug("joint iteration {}: largest step {:.3g} (rad or m)", joint + 1, biggest);
+      spdlog::debug("joint iteration {}: cost {:.9g} before it, largest step {:.3g} (rad or m)", joint + 1, cost, biggest);
       last_step = biggest;
       if (biggest < prm.convergence) {
         ++joint;
@@ -817,6 +826,8 @@ json report_json(const RegisterReport& r) {
   j["joint_iterations"] = r.joint_iterations;
   j["joint_converged"] = r.joint_converged;
   j["joint_last_step"] = r.joint_last_step;
+  j["joint_stalled"] = r.joint_stalled;
+  j["joint_best_iteration"] = r.joint_best_iteration;
   j["joint_moved_m"] = r.joint_moved_m;
   j["seconds"] = r.seconds;
   j["pairs"] = json::array();
@@ -894,7 +905,16 @@ std::string format_report(const RegisterReport& r) {
                      bd, 1e3 * bm, ad, 1e3 * am);
   }
   if (!r.refined && !r.pairs.empty()) s += "* what the refinement reached; not applied, the poses are unchanged\n";
-  if (r.refined && !r.joint_converged)
+  if (r.refined && r.joint_stalled)
+    s += fmt::format("note: the joint step's cost stopped falling, and its poses went back to those of its lowest cost: "
+                     "{}\n", r.joint_best_iteration == 0 ? std::string("the pose graph's solution")
+                                                          : fmt::format("after {} of its iterations", r.joint_best_iteration));
+  // A last move far inside every scan's 1-sigma cannot have carried a pose beyond it (7-Scenes:
+  // 0.02 mm per iteration against 3 mm); a drift of a fifth of it can (the one-face box: 0.6 mm).
+  double smallest_sigma = std::numeric_limits<double>::infinity();
+  for (const ScanReport& c : r.scans)
+    if (c.refined && c.sigma_m > 0) smallest_sigma = std::min(smallest_sigma, c.sigma_m);
+  if (r.refined && !r.joint_converged && !(r.joint_last_step < 0.05 * smallest_sigma))
     s += fmt::format("warning: the joint step had not converged after {} iterations (still moving {:.2g} m or rad per "
                      "iteration): the overlap leaves a direction weakly constrained, and the poses may have slid along "
                      "it further than their 1-sigma says\n",
