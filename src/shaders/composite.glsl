@@ -6,6 +6,7 @@ layout(binding = 5) uniform sampler2D u_g1;  // front normal (world), scan index
 struct Front {
   vec3 p;
   float t;
+  float s;         // its z-depth past the near plane (depth_past_near_of: precise far from the eye too)
   vec3 n;
   int scan;
   float sigma;     // sigma_i(r) of the front fragment's scan
@@ -17,6 +18,7 @@ Front make_front(vec3 p, float t, vec3 n, int scan) {
   Front f;
   f.p = p;
   f.t = t;
+  f.s = depth_past_near_of(p);
   f.n = n;
   f.scan = scan;
   f.sigma = scan_sigma(scan, distance(u_scans[scan].origin.xyz, p));
@@ -57,15 +59,16 @@ vec4 fragment_terms(int id, vec3 q, vec3 n) {
   return fragment_terms_at(n, normalize(u_frame.eye.xyz - q), to_scan, r, scan_sigma(id, r));
 }
 
-// Range compliance with the front surface of a fragment at eye z-depth t_q whose scan's range
-// noise there is sigma: within tau of the front (DESIGN.md §4).
-bool range_compliant_sigma(Front f, float sigma, float t_q) {
-  return !(abs(t_q - f.t) > range_tolerance_of(f.footprint, f.sigma, sigma, frame_params()));
+// Range compliance with the front surface of a fragment at z-depth s_q past the near plane (the
+// difference of two z-depths past it keeps its precision from far away, that of two z-depths does
+// not) whose scan's range noise there is sigma: within tau of the front (DESIGN.md §4).
+bool range_compliant_sigma(Front f, float sigma, float s_q) {
+  return !(abs(s_q - f.s) > range_tolerance_of(f.footprint, f.sigma, sigma, frame_params()));
 }
 
 // The same for scan `id`'s fragment at q. Needs no normal, so callers can test it before fetching one.
-bool range_compliant(Front f, int id, vec3 q, float t_q) {
-  return range_compliant_sigma(f, scan_sigma(id, distance(u_scans[id].origin.xyz, q)), t_q);
+bool range_compliant(Front f, int id, vec3 q, float s_q) {
+  return range_compliant_sigma(f, scan_sigma(id, distance(u_scans[id].origin.xyz, q)), s_q);
 }
 
 // w of a range-compliant fragment (unit normal n, triangle reliability a_t); -1 when back-facing.
@@ -75,9 +78,10 @@ float compliant_weight(int id, vec3 q, vec3 n, float a_t) {
   return reliability(terms.x, terms.y, terms.z, a_t, frame_params());
 }
 
-// w of scan `id`'s fragment at q (unit normal n, eye z-depth t_q, triangle reliability a_t) when it
-// competes with the front surface; -1 when it is back-facing or lies outside the tolerance tau.
-float competing_weight(Front f, int id, vec3 q, vec3 n, float t_q, float a_t) {
-  if (!range_compliant(f, id, q, t_q)) return -1.0;
+// w of scan `id`'s fragment at q (unit normal n, z-depth s_q past the near plane, triangle
+// reliability a_t) when it competes with the front surface; -1 when it is back-facing or lies
+// outside the tolerance tau.
+float competing_weight(Front f, int id, vec3 q, vec3 n, float s_q, float a_t) {
+  if (!range_compliant(f, id, q, s_q)) return -1.0;
   return compliant_weight(id, q, n, a_t);
 }

@@ -30,11 +30,10 @@ LayerRank rank_layers(ivec2 px, Front front, ViewRay ray, int list_offset, int l
       float depth = texelFetch(u_layer_depth, ivec3(px, layer_base + base + k), 0).r;
       if (!(depth > 0.0)) continue;
       float s = depth_past_near(depth);
-      float t = depth_near() + s;
       int id = u_draw_list[list_offset + base + k];
       vec3 q = ray_point(ray, s);
       float sigma = scan_sigma(id, length(u_scans[id].origin.xyz - q));  // as the second loop
-      if (range_compliant_sigma(front, sigma, t)) complying |= 1u << uint(k);
+      if (range_compliant_sigma(front, sigma, s)) complying |= 1u << uint(k);
     }
     while (complying != 0u) {
       int k = findLSB(complying);

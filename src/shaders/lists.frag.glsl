@@ -112,11 +112,10 @@ void main() {
   for (int k = 0; k < n; ++k) {
     int id = scans[k];
     if (id < 0) continue;
-    float t = depth_near() + ts[k];
     uvec4 d = imageLoad(u_nodes, int(ids[k]));
     vec3 q = ray_point(ray, ts[k]);
     vec2 b_at = unpackHalf2x16(d.w);
-    float w = competing_weight(front, id, q, normals[k], t, b_at.y);
+    float w = competing_weight(front, id, q, normals[k], ts[k], b_at.y);
     if (!(w > 0.0)) continue;
     vec3 col = vec3(unpackHalf2x16(d.z), b_at.x);
     // Ties go to the lower scan index (DESIGN.md §4), as projective and passes, which rank scans

@@ -59,7 +59,7 @@ bool consider(int id, Front front, vec3 origin, vec3 dir, float z_per_m, ivec2 c
   vec3 q = origin + s * dir;
   float t_q = g_t0 + s * z_per_m;
   // Beyond tau: so is every crossing after it (before the normal's fetches).
-  if (!range_compliant(front, id, q, t_q)) return true;
+  if (!range_compliant(front, id, q, depth_past_near_of(q))) return true;
 #if defined(COLOR_TEST) || defined(COLOR_CLIP)
   if (!scan_has_color(id, q)) return false;  // as the passes' fragments (clipped, or scan.frag.glsl)
 #endif
