@@ -246,11 +246,14 @@ bool probe_exr(const unsigned char* d, size_t n, ImageHeader& h, std::string& er
       }
       const size_t table = off + 1;
       if (table + static_cast<size_t>(chunks) * 8 > n) return err = "truncated EXR (chunk table beyond end of file)", false;
+      // An offset or size past the end: the file was cut, or its chunk table is damaged.
       for (int64_t i = 0; i < chunks; ++i) {
         uint64_t o = le32(d + table + 8 * i) | (uint64_t(le32(d + table + 8 * i + 4)) << 32);
-        if (o < table || o + chunk_header > n) return err = "truncated EXR (image data beyond end of file)", false;
+        if (o < table || o + chunk_header > n)
+          return err = "truncated or damaged EXR (a chunk offset points outside the file)", false;
         const uint32_t size = le32(d + o + chunk_header - 4);
-        if (o + chunk_header + size > n) return err = "truncated EXR (image data beyond end of file)", false;
+        if (o + chunk_header + size > n)
+          return err = "truncated or damaged EXR (a chunk's data runs beyond the end of the file)", false;
       }
       return true;
     }
