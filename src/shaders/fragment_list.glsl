@@ -6,7 +6,7 @@
 // (half floats), the scan and the next node. The world point is rebuilt from s on the eye ray.
 layout(binding = 0, offset = 0) uniform atomic_uint u_node_count;
 layout(binding = 0, r32ui) uniform coherent uimage2D u_heads;  // 0xffffffff = empty
-layout(binding = 1, rgba32ui) uniform coherent uimageBuffer u_nodes;  // t, normal, rg, b + a_t
+layout(binding = 1, rgba32ui) uniform coherent uimageBuffer u_nodes;  // s, normal, rg, b + a_t
 layout(binding = 2, rg32ui) uniform coherent uimageBuffer u_links;    // next, scan
 // Written by the sort: supersamples with more fragments than LIST_MAX, most fragments in one.
 layout(std430, binding = 6) buffer ListStats { uint u_truncated; uint u_max_fragments; };

@@ -34,13 +34,13 @@ void main() {
   if (node == kEnd) discard;
   // Insertion sort of the nearest LIST_MAX fragments by their z-depth past the near plane (the
   // node's s: fragment_list.glsl).
-  float ts[LIST_MAX];
+  float ts[LIST_MAX];  // z-depths past the near plane (s), nearest first
   uint ids[LIST_MAX];
   int n = 0;
   uint total = 0u;
   for (; node != kEnd && node < u_capacity; node = imageLoad(u_links, int(node)).x) {
     ++total;
-    float t = uintBitsToFloat(imageLoad(u_nodes, int(node)).x);
+    float t = uintBitsToFloat(imageLoad(u_nodes, int(node)).x);  // s
     if (n == LIST_MAX && !(t < ts[LIST_MAX - 1])) continue;
     int j = n < LIST_MAX ? n++ : LIST_MAX - 1;
     for (; j > 0 && ts[j - 1] > t; --j) {

@@ -282,7 +282,7 @@ void walk_scan(int id, Front front, vec3 origin, vec3 dir, float z_per_m, float 
   ivec2 size0 = u_scans[id].info.zw;
   int pieces = spherical ? 4 : 1;
   ivec3 last = ivec3(-1);
-  float last_s = -1.0;  // the last crossing considered
+  float last_s = -3.0e38;  // the last crossing considered (none yet: below every s, g_s_eps included)
   bool stay = false;    // the step considered a crossing in this cell: search it again
   int visited = 0;
   ivec2 zc_cell = ivec2(-1000000);

@@ -76,7 +76,7 @@ void main() {
               abs(a_t) * (reach ? kReachTrust : 1.0), id);
 #elif defined(PASS_LAYER)
   // Every scan's fragments are shaded here (each layer has its own depth test), so a fragment
-  // writes 12 bytes: the depth (t = near / depth) and this; a_t is fetched by the ranking, for
+  // writes 12 bytes: the depth (depth_past_near) and this; a_t is fetched by the ranking, for
   // the fragments that comply.
   if (dot(n, u_frame.eye.xyz - q) <= 0.0) discard;  // back-facing, as in the front pass
   uint a_t_index = triangle_a_t_index();

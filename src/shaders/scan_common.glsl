@@ -56,7 +56,7 @@ bool is_xyz(int id) {
 // The scans drawn this frame, group by group (a group's slice starts at u_list_offset).
 layout(std430, binding = 1) readonly buffer DrawList { int u_draw_list[]; };
 
-// Everything a frame's passes share (std140; src/texel/render/frame_uniforms.h mirrors it).
+// Everything a frame's passes share (std140; src/texel/render/frame.h FrameUniforms mirrors it).
 layout(std140, binding = 0) uniform Frame {
   mat4 clip_from_world;    // at the supersampled size
   mat4 view_from_world;

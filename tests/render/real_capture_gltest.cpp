@@ -135,17 +135,18 @@ TEST(RealCapture, ATelephotoViewFromFarAwayRendersAlikeInEveryCompositor) {
   for (const Mode mode : {Mode::Best, Mode::Blend}) {
     const auto lists = render_with(m, far, mode, render::Compositor::Lists);
     EXPECT_GT(eval::coverage(lists.rgba), 0.5) << render::to_string(mode);
+    ImageU8 passes_far;
     for (const render::Compositor c : {render::Compositor::Passes, render::Compositor::Projective}) {
       const auto b = render_with(m, far, mode, c);
+      if (c == render::Compositor::Passes) passes_far = b.rgba;
       const double p = psnr_rgb(lists.rgba, b.rgba);
       std::printf("100 km, %s: %s against lists PSNR %.2f dB\n", render::to_string(mode), render::to_string(c), p);
       // From the eye: 40.9 / 38.8 dB (best), 42.2 / 42.0 dB (blend).
       EXPECT_GT(p, c == render::Compositor::Passes ? 55 : 50) << render::to_string(mode) << " " << render::to_string(c);
     }
     // And as from 10 km, where the view is as near orthographic (0.05 % apart in scale over the room).
-    const auto passes_far = render_with(m, far, mode, render::Compositor::Passes);
     const auto passes_10km = render_with(m, far_view(1e4), mode, render::Compositor::Passes);
-    const double p = psnr_rgb(passes_10km.rgba, passes_far.rgba);
+    const double p = psnr_rgb(passes_10km.rgba, passes_far);
     std::printf("%s, passes: 10 km against 100 km PSNR %.2f dB\n", render::to_string(mode), p);
     EXPECT_GT(p, 55) << render::to_string(mode);  // from the eye: 41.0 / 42.2 dB
   }

@@ -120,10 +120,6 @@ void check_output_file(const fs::path& target) {
   if (!fs::is_directory(parent, ec)) failf(target, "cannot write there: {} is not an existing folder", parent.string());
 }
 
-namespace {
-bool is_within(const fs::path& p, const fs::path& ancestor);  // below
-}  // namespace
-
 void check_output_folder(const fs::path& target) {
   if (target.empty()) fail(target, "empty output folder name");
   const fs::path r = resolve_output_path(target);
@@ -147,7 +143,8 @@ fs::path input_folder(const fs::path& input) {
   return fs::weakly_canonical(f, ec);
 }
 
-// Whether `ancestor` is `p` or a folder above it (both canonical).
+}  // namespace
+
 bool is_within(const fs::path& p, const fs::path& ancestor) {
   auto a = ancestor.begin(), b = p.begin();
   for (; a != ancestor.end(); ++a, ++b) {
@@ -156,8 +153,6 @@ bool is_within(const fs::path& p, const fs::path& ancestor) {
   }
   return true;
 }
-
-}  // namespace
 
 void check_output_folder(const fs::path& target, const OutputFolderGuard& guard) {
   check_output_folder(target);

@@ -43,6 +43,9 @@ bool same_output(const std::filesystem::path& a, const std::filesystem::path& b)
 // Where an output really goes, absolute and normalised (links followed); empty when unresolvable.
 std::filesystem::path canonical_output(const std::filesystem::path& target);
 
+// Whether `ancestor` is `p` or a folder above it (both canonical: canonical_output).
+bool is_within(const std::filesystem::path& p, const std::filesystem::path& ancestor);
+
 // A folder output replaces the whole folder (AtomicDir), so commands also refuse, before any work,
 // a folder that would take with it what they read or what they did not write:
 //  - `target` is `input` (a dataset folder, or the folder of a transforms.json): written over

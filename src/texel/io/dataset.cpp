@@ -222,9 +222,7 @@ void check_output_folder_not_input(const TexelModel& model, const fs::path& out)
   const fs::path folder = canonical_output(out);
   if (folder.empty()) return;
   for (const fs::path& in : input_files(model)) {
-    const fs::path r = canonical_output(in);
-    const auto [f, i] = std::mismatch(folder.begin(), folder.end(), r.begin(), r.end());
-    if (!r.empty() && (f == folder.end() || (f->empty() && std::next(f) == folder.end())))
+    if (const fs::path r = canonical_output(in); !r.empty() && is_within(r, folder))
       failf(out, "holds {}, a file of the dataset it reads; it would be replaced: choose another folder", in.string());
   }
 }

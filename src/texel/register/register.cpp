@@ -911,10 +911,15 @@ std::string format_report(const RegisterReport& r) {
                                                           : fmt::format("after {} of its iterations", r.joint_best_iteration));
   // A last move far inside every scan's 1-sigma cannot have carried a pose beyond it (7-Scenes:
   // 0.02 mm per iteration against 3 mm); a drift of a fifth of it can (the one-face box: 0.6 mm).
+  // The move is the larger of a rotation (rad) and a translation (m): it is held to the smaller
+  // 1-sigma of the two kinds. A 1-sigma that is not there (0, NaN: a covariance that failed) keeps
+  // the warning.
   double smallest_sigma = std::numeric_limits<double>::infinity();
   for (const ScanReport& c : r.scans)
-    if (c.refined && c.sigma_m > 0) smallest_sigma = std::min(smallest_sigma, c.sigma_m);
-  if (r.refined && !r.joint_converged && !(r.joint_last_step < 0.05 * smallest_sigma))
+    for (const double sigma : {c.sigma_m, c.sigma_deg * M_PI / 180})
+      if (c.refined) smallest_sigma = std::isfinite(sigma) && sigma > 0 ? std::min(smallest_sigma, sigma) : 0.0;
+  const bool inside_sigma = std::isfinite(smallest_sigma) && r.joint_last_step < 0.05 * smallest_sigma;
+  if (r.refined && !r.joint_converged && !inside_sigma)
     s += fmt::format("warning: the joint step had not converged after {} iterations (still moving {:.2g} m or rad per "
                      "iteration): the overlap leaves a direction weakly constrained, and the poses may have slid along "
                      "it further than their 1-sigma says\n",

@@ -88,13 +88,18 @@ void draw_layers(const Frame& f, const GroupDraw& d, int first, int n, int layer
 
 namespace {
 
+// The supersampled target's size, for passes that turn gl_FragCoord into an eye ray (view_ray.glsl).
+Eigen::Vector2f target_size(const Frame& f) {
+  return {float(f.targets.w * f.targets.ss), float(f.targets.h * f.targets.ss)};
+}
+
 // A full-screen pass over the layers of every drawn scan (layer k = draw-list entry k).
 void layer_pass(const Frame& f, const gpu::Program& p, int drawn) {
   const GLuint layers[2] = {f.targets.layers.id(), f.targets.layers_depth.id()};
   glBindTextures(10, 2, layers);
   p.use();
   p.set("u_layer_count", drawn);
-  p.set("u_target_size", Eigen::Vector2f(float(f.targets.w * f.targets.ss), float(f.targets.h * f.targets.ss)));
+  p.set("u_target_size", target_size(f));
   glBindVertexArray(f.vao);
   glDrawArrays(GL_TRIANGLES, 0, 3);
 }
@@ -127,7 +132,7 @@ void composite_layers(const Frame& f, const GroupDraw& d, int first, int n, int 
   composite.set("u_list_offset", d.offset + first);
   composite.set("u_list_count", n);
   composite.set("u_layer_base", layer_base);
-  composite.set("u_target_size", Eigen::Vector2f(float(f.targets.w * f.targets.ss), float(f.targets.h * f.targets.ss)));
+  composite.set("u_target_size", target_size(f));
   glBindVertexArray(f.vao);
   glDrawArrays(GL_TRIANGLES, 0, 3);
 }

@@ -26,7 +26,7 @@ struct FrameTargets {
   gpu::Framebuffer geometry, color, accumulation, output;  // color: g2 alone (the colour pass)
   // The passes compositor's per-scan layers (compositor.cpp): each drawn scan's nearest
   // front-facing fragment per supersample: normal and triangle packed (RG32UI), and its own depth
-  // buffer, which gives t (reverse z: depth = near / t).
+  // buffer, which gives t (reverse z: scan_common.glsl depth_past_near).
   gpu::Texture layers, layers_depth;
   gpu::Framebuffer layer_fbo;
   int layer_count = 0;
@@ -67,6 +67,7 @@ struct FrameUniforms {
   float lens[4];         // clip_from_camera's (0,0), (1,1), (0,2), (1,2) at the supersampled size
   float origin_view[4];  // the render origin in camera axes, x and y, and -near - its z; 0
 };
+static_assert(sizeof(FrameUniforms) == 2 * 64 + 8 * 16, "the Frame block: 2 mat4 and 8 vec4, no padding");
 
 // A drawn scan's commands in the frame's indirect buffer: its triangles with a_t = 1 (part 0) and
 // the rest (part 1; TileSlice).

@@ -176,12 +176,8 @@ DepthRange depth_range(const std::vector<ScanBounds>& bounds, const Mat4d& world
     const ScanBounds& b = bounds[i];
     if (b.empty || std::find(excluded.begin(), excluded.end(), static_cast<int>(i)) != excluded.end()) continue;
     lo = lo.cwiseMin(b.box_min), hi = hi.cwiseMax(b.box_max);
-    for (int c = 0; c < 8; ++c) {
-      const Vec3d corner((c & 1) ? b.box_max.x() : b.box_min.x(), (c & 2) ? b.box_max.y() : b.box_min.y(),
-                         (c & 4) ? b.box_max.z() : b.box_min.z());
-      const double t = -(camera_from_world * corner.homogeneous()).z();
-      t_lo = std::min(t_lo, t), t_hi = std::max(t_hi, t);
-    }
+    for (const Vec3d& c : box_corners(b.box_min, b.box_max, camera_from_world))
+      t_lo = std::min(t_lo, -c.z()), t_hi = std::max(t_hi, -c.z());
   }
   const double extent = (hi - lo).norm();
   if (!std::isfinite(extent) || !std::isfinite(t_hi)) return {model_near, model_near * 1e9};

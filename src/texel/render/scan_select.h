@@ -64,13 +64,12 @@ struct ScanChoice {
 
 // The near plane of a model's views: 1 mm (view_math.h kNearPlane), or 1e-3 of the extent of the
 // scans' boxes where that is less (a model under a metre across), so that one a few millimetres
-// across is not clipped away; 1 mm above keeps the depth values, and so the z-buffer's ties, as they were.
-// Reverse z keeps depth equally precise at any near plane.
+// across is not clipped away. depth_range's near plane is never closer.
 double near_plane(const std::vector<ScanBounds>& bounds);
 
 // The depth planes of a view (camera z-depths, near < far): they hug the boxes of the scans not
 // excluded (which hold every drawn vertex, boundary moves included) with a margin, near no closer
-// than near_plane, so a scan left out changes no depth value. A
+// than near_plane; a model with scans left out renders as the model without them. A
 // depth buffer spans only the model's depths then, so a point rebuilt from it is as precise from
 // 100 km away as from 10 m (DESIGN.md "Units and scale").
 struct DepthRange {
