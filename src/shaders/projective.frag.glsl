@@ -22,9 +22,9 @@ vec3 g_best_c = vec3(0.0), g_sum_c = vec3(0.0);
 
 // The walk's ray starts at the window's near end, just before the front point, not at the eye: a
 // far eye's position keeps only ~1e-7 of its distance (1 cm from 100 km), the front point that of
-// the model. Its z-depth (a crossing at ray parameter s lies at g_t0 + s z_per_m), and the
-// rounding of a crossing's s (the scale of the sensor coordinates it is computed from).
-float g_t0 = 0.0;
+// the model. Its z-depth past the near plane (a crossing at ray parameter s lies at g_s0 + s
+// z_per_m), and the rounding of a crossing's s (the scale of the sensor coordinates it is computed from).
+float g_s0 = 0.0;
 float g_s_eps = 0.0;
 
 // Where the eye ray (eye_s + s dir_s, sensor axes; eye_s its walk's origin) crosses the triangle ps
@@ -57,9 +57,9 @@ bool cross_points(vec3 ps[3], vec3 eye_s, vec3 dir_s, out vec3 bary, out float s
 bool consider(int id, Front front, vec3 origin, vec3 dir, float z_per_m, ivec2 c[3], vec3 ps[3], float r[3],
               vec3 bary, float s, int drawn, float child_a_t, bool moved) {
   vec3 q = origin + s * dir;
-  float t_q = g_t0 + s * z_per_m;
+  float s_q = g_s0 + s * z_per_m;
   // Beyond tau: so is every crossing after it (before the normal's fetches).
-  if (!range_compliant(front, id, q, depth_past_near_of(q))) return true;
+  if (!range_compliant(front, id, q, s_q)) return true;
 #if defined(COLOR_TEST) || defined(COLOR_CLIP)
   if (!scan_has_color(id, q)) return false;  // as the passes' fragments (clipped, or scan.frag.glsl)
 #endif
@@ -81,7 +81,7 @@ bool consider(int id, Front front, vec3 origin, vec3 dir, float z_per_m, ivec2 c
 #ifdef BEST
   if (!(w > g_best_w)) return true;  // ties keep the lower scan index
 #endif
-  vec3 col = scan_color_at(id, color_q, t_q, false);
+  vec3 col = scan_color_at(id, color_q, depth_near() + s_q, false);
   g_best_w = w;
   g_best_c = col;
   g_sum_w += w;
@@ -411,7 +411,7 @@ void main() {
     tau = range_tolerance_of(front.footprint, front.sigma, scan_sigma(id, r_p + tau / z_per_m), frame_params());
     float margin = 1e-3 * tau + 1e-6 * r_p;
     float lo = -0.05 * tau / z_per_m - margin, hi = (tau * 1.01) / z_per_m + margin;  // ray parameters from the front
-    g_t0 = front.t + lo * z_per_m;
+    g_s0 = front.s + lo * z_per_m;
     walk_scan(id, front, front.p + lo * dir, dir, z_per_m, 0.0, hi - lo);
   }
   write_accumulation(g_best_c, g_best_w, g_sum_c, g_sum_w);

@@ -54,6 +54,9 @@ void write_native_dataset(const TexelModel& model, const std::filesystem::path& 
 // `texel synth`'s true_poses.json as parsed JSON, checked to name `model`'s scans in order (one frame
 // per scan, file_path stem = scan name). Throws std::exception with the reason otherwise.
 nlohmann::json load_true_poses(const std::filesystem::path& file, const TexelModel& model);
+// Its frames' transform_matrix_true, checked as a frame's transform_matrix is (texel::Error naming
+// the file and the frame).
+std::vector<Mat4d> load_true_pose_matrices(const std::filesystem::path& file, const TexelModel& model);
 
 // Native format (transforms.json).
 bool detect_native(const std::filesystem::path& dir);

@@ -622,6 +622,19 @@ json load_true_poses(const fs::path& file, const TexelModel& model) {
   return j;
 }
 
+std::vector<Mat4d> load_true_pose_matrices(const fs::path& file, const TexelModel& model) {
+  const json j = load_true_poses(file, model);
+  const json none = json::object();
+  std::vector<Mat4d> poses;
+  for (size_t k = 0; k < j["frames"].size(); ++k) {
+    const json& f = j["frames"][k];
+    const Keys keys{f, none, nullptr, file, fmt::format("frame {}", k)};
+    if (!f.contains("transform_matrix_true")) keys.bad("missing 'transform_matrix_true'");
+    poses.push_back(parse_matrix(f["transform_matrix_true"], keys, "transform_matrix_true"));
+  }
+  return poses;
+}
+
 void write_native_dataset(const TexelModel& model, const fs::path& out, const std::function<void()>& before_commit) {
   check_output_folder_not_input(model, out);
   AtomicDir dir(out);

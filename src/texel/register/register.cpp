@@ -639,26 +639,10 @@ void compare_with_truth(const std::vector<Mat4d>& before, const TexelModel& mode
   if (!std::filesystem::is_regular_file(file, ec) || r.fix_scan >= model.scans.size()) return;
   std::vector<Mat4d> truth;
   try {
-    const json j = load_true_poses(file, model);
-    const json& frames = j.at("frames");
-    for (size_t k = 0; k < frames.size(); ++k) {
-      const json* m = frames[k].is_object() && frames[k].contains("transform_matrix_true")
-                          ? &frames[k]["transform_matrix_true"] : nullptr;
-      if (!m) throw std::runtime_error(fmt::format("frame {} has no transform_matrix_true", k));
-      Mat4d t;
-      bool numbers = m->is_array() && m->size() == 4;
-      for (int a = 0; a < 4 && numbers; ++a) {
-        const json& row = (*m)[size_t(a)];
-        numbers = row.is_array() && row.size() == 4;
-        for (int b = 0; b < 4 && numbers; ++b) {
-          numbers = row[size_t(b)].is_number();
-          if (numbers) t(a, b) = row[size_t(b)].get<double>();
-        }
-      }
-      if (!numbers) throw std::runtime_error(fmt::format("frame {}: transform_matrix_true is not 4x4 numbers", k));
-      if (!t.allFinite()) throw std::runtime_error(fmt::format("frame {}: transform_matrix_true is not finite", k));
-      truth.push_back(t);
-    }
+    truth = load_true_pose_matrices(file, model);
+  } catch (const Error& e) {  // names the file already
+    spdlog::warn("{}; the poses are not compared with the truth", e.what());
+    return;
   } catch (const std::exception& e) {
     spdlog::warn("{}: not used, the poses are not compared with the truth ({})", file.string(), e.what());
     return;

@@ -194,7 +194,7 @@ struct Renderer::Impl {
     u.rel_tau[0] = static_cast<float>(p.k_tau);
     u.rel_tau[1] = static_cast<float>(p.c_tau);
     u.rel_tau[2] = static_cast<float>(opts.reliability_term);
-    u.rel_tau[3] = static_cast<float>(near_plane(scans->bounds()));
+    u.rel_tau[3] = static_cast<float>(depth.model_near);
     // What full-screen passes need to rebuild a point from its depth near the model, not from the
     // eye (view_ray.glsl): a far eye's position and z-depth keep only ~1e-7 of their size.
     u.depth[0] = static_cast<float>(depth.near);

@@ -180,11 +180,12 @@ DepthRange depth_range(const std::vector<ScanBounds>& bounds, const Mat4d& world
       t_lo = std::min(t_lo, -c.z()), t_hi = std::max(t_hi, -c.z());
   }
   const double extent = (hi - lo).norm();
-  if (!std::isfinite(extent) || !std::isfinite(t_hi)) return {model_near, model_near * 1e9};
+  if (!std::isfinite(extent) || !std::isfinite(t_hi)) return {model_near, model_near * 1e9, model_near};
   // A margin of a tenth of the model's size: rounding in the boxes and in the vertex shader
   // is far smaller, and depth's precision scales with far - near, so it costs nothing.
   const double margin = 0.1 * extent + model_near;
   DepthRange r;
+  r.model_near = model_near;
   r.near = std::max(model_near, t_lo - margin);
   r.far = std::max(t_hi + margin, r.near + margin);
   return r;

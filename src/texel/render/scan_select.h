@@ -74,6 +74,7 @@ double near_plane(const std::vector<ScanBounds>& bounds);
 // 100 km away as from 10 m (DESIGN.md "Units and scale").
 struct DepthRange {
   double near = 0, far = 0;
+  double model_near = 0;  // near_plane of all the scans (the scale of a sensor's own near cut)
 };
 DepthRange depth_range(const std::vector<ScanBounds>& bounds, const Mat4d& world_from_camera,
                        const std::vector<int>& excluded = {});
