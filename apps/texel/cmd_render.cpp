@@ -38,7 +38,7 @@ Runner add_render(CLI::App& app, Global&) {
   app.add_option("--width", o->width,
                  "Output width (keeps the vertical field of view; 0 = the view's, or from --height at the view's aspect)");
   app.add_option("--height", o->height, "Output height (0 = the view's, or from --width at the view's aspect)");
-  app.add_option("--depth-out", o->depth_out, "Also write the z-depth (metres, 0 = uncovered) as float EXR")->check(non_empty());
+  app.add_option("--depth-out", o->depth_out, "Also write the z-depth (metres, 0 = uncovered) of the surface shown as float EXR")->check(non_empty());
   auto args = add_render_options(app);
   return [o, args] {
     gpu::tune_allocator_for_rendering();

@@ -10,12 +10,13 @@ struct LayerRank {
   float best_t;
   float sum_w;
   vec3 sum_c;
+  float sum_wt;  // sum w t: blend's depth (DESIGN.md §4 "Depth")
 };
 
 // Ranks the layers [layer_base, layer_base + count), draw-list entries list_offset.., at px, whose
 // eye ray is `ray`.
 LayerRank rank_layers(ivec2 px, Front front, ViewRay ray, int list_offset, int layer_base, int count) {
-  LayerRank r = LayerRank(0.0, -1, vec3(0.0), 0u, 0.0, 0.0, vec3(0.0));
+  LayerRank r = LayerRank(0.0, -1, vec3(0.0), 0u, 0.0, 0.0, vec3(0.0), 0.0);
   // composite.glsl's competing_weight in the form that reuses what a layer has: every point on the
   // eye ray sees the eye along -dir, and each layer's range and sigma serve both its compliance and
   // its terms (llvmpipe runs a layer's body for a whole block of supersamples if one needs it).
@@ -62,6 +63,7 @@ LayerRank rank_layers(ivec2 px, Front front, ViewRay ray, int list_offset, int l
       if (!(w > 0.0)) continue;
 #ifdef BLEND
       r.sum_w += w;
+      r.sum_wt += w * t;
       r.sum_c += w * scan_color_at(id, reach_code_point(id, q, code), t, false);
 #else
       if (w > r.best_w) {  // ties keep the earlier scan, as the depth test on w across batches

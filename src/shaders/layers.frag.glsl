@@ -22,5 +22,5 @@ void main() {
   LayerRank r = rank_layers(px, front, eye_ray(), u_list_offset, u_layer_base, u_list_count);
   vec3 best_c = vec3(0.0);
   if (r.best_id >= 0) best_c = best_color(r);  // the winner's colour alone
-  write_accumulation(best_c, r.best_w, r.sum_c, r.sum_w);
+  write_accumulation(best_c, r.best_w, r.best_t, r.sum_c, r.sum_w, r.sum_wt);
 }

@@ -1,8 +1,8 @@
 // best / blend of a frame whose drawn scans are all in one group and all in their layers
 // (renderer.cpp): the front, its colour and the ranking in one full-screen pass per supersample,
 // instead of the front pass from the layers, the colour pass and the ranking pass with the
-// g-buffer and accumulation between them. Writes what the resolve reads: g0 (front point, t) and
-// g2 (the supersample's final colour). Defines: BEST or BLEND.
+// g-buffer and accumulation between them. Writes what the resolve reads: g0 (front point, the z-depth of
+// the surface shown) and g2 (the supersample's final colour). Defines: BEST or BLEND.
 #include "scan_common.glsl"
 #include "scan_textures.glsl"
 #include "composite.glsl"
@@ -30,8 +30,14 @@ void main() {
 #ifdef BLEND
   vec3 c = r.sum_w >= 1e-6 ? r.sum_c / r.sum_w : scan_color_at(id, reach_code_point(id, p, layer_reach_code(d)), t, false);
 #else
-  if (r.best_id < 0) r = LayerRank(0.0, id, p, layer_reach_code(d), t, 0.0, vec3(0.0));
+  if (r.best_id < 0) r = LayerRank(0.0, id, p, layer_reach_code(d), t, 0.0, vec3(0.0), 0.0);
   vec3 c = best_color(r);
+#endif
+  // The depth of the surface shown (DESIGN.md §4 "Depth"): the winner's, or blend's weighted mean.
+#ifdef BLEND
+  if (r.sum_w >= 1e-6) t = r.sum_wt / r.sum_w;
+#else
+  t = r.best_t;
 #endif
   f_g0 = vec4(p, t);
   f_color = vec4(c, 1.0);

@@ -59,6 +59,7 @@ void main() {
 
 #ifdef XRAY
   imageStore(u_xray_front, px, vec4(ray_point(ray, ts[0]), depth_near() + ts[0]));
+  f_accum_t = 0.0;  // the resolve takes xray's depth from the front (u_xray_front)
 #ifdef XRAY_COMPLEXITY
   f_accum = vec4(false_color(log2(1.0 + float(total)) / log2(1.0 + float(LIST_MAX))), 1.0);
 #else
@@ -106,7 +107,7 @@ void main() {
   }
   if (front_k < 0) discard;
   Front front = make_front(ray_point(ray, ts[front_k]), depth_near() + ts[front_k], normals[front_k], front_id);
-  float best_w = 0.0, sum_w = 0.0;
+  float best_w = 0.0, sum_w = 0.0, best_t = 0.0, sum_wt = 0.0;
   int best_id = -1;
   vec3 best_c = vec3(0.0), sum_c = vec3(0.0);
   for (int k = 0; k < n; ++k) {
@@ -124,10 +125,12 @@ void main() {
       best_w = w;
       best_id = id;
       best_c = col;
+      best_t = depth_near() + ts[k];
     }
     sum_w += w;
     sum_c += w * col;
+    sum_wt += w * (depth_near() + ts[k]);
   }
-  write_accumulation(best_c, best_w, sum_c, sum_w);
+  write_accumulation(best_c, best_w, best_t, sum_c, sum_w, sum_wt);
 #endif
 }

@@ -18,6 +18,7 @@ uniform int u_list_count;
 
 // What this group's scans add up to at the (sub)pixel.
 float g_best_w = 0.0, g_sum_w = 0.0;
+float g_best_t = 0.0, g_sum_wt = 0.0;  // the depth of the surface shown (accumulation_out.glsl)
 vec3 g_best_c = vec3(0.0), g_sum_c = vec3(0.0);
 
 // The walk's ray starts at the window's near end, just before the front point, not at the eye: a
@@ -81,11 +82,14 @@ bool consider(int id, Front front, vec3 origin, vec3 dir, float z_per_m, ivec2 c
 #ifdef BEST
   if (!(w > g_best_w)) return true;  // ties keep the lower scan index
 #endif
-  vec3 col = scan_color_at(id, color_q, depth_near() + s_q, false);
+  float t = depth_near() + s_q;
+  vec3 col = scan_color_at(id, color_q, t, false);
   g_best_w = w;
   g_best_c = col;
+  g_best_t = t;
   g_sum_w += w;
   g_sum_c += w * col;
+  g_sum_wt += w * t;
   return true;
 }
 
@@ -414,5 +418,5 @@ void main() {
     g_s0 = front.s + lo * z_per_m;
     walk_scan(id, front, front.p + lo * dir, dir, z_per_m, 0.0, hi - lo);
   }
-  write_accumulation(g_best_c, g_best_w, g_sum_c, g_sum_w);
+  write_accumulation(g_best_c, g_best_w, g_best_t, g_sum_c, g_sum_w, g_sum_wt);
 }

@@ -8,6 +8,7 @@
 layout(binding = 4) uniform sampler2D u_g0;     // front point, z-depth (0 = uncovered)
 layout(binding = 6) uniform sampler2D u_g2;     // direct colour / the front fragment's colour
 layout(binding = 7) uniform sampler2D u_accum;  // best: (colour, w); blend: (sum w c, sum w)
+layout(binding = 3) uniform sampler2D u_accum_t;  // best: the winner's z-depth; blend: sum w t
 
 uniform int u_ss;          // samples per axis
 uniform vec3 u_background; // linear rgb
@@ -76,10 +77,17 @@ void main() {
       vec3 c = texelFetch(u_g2, p, 0).rgb;
 #ifdef COMPOSITE
       vec4 a = texelFetch(u_accum, p, 0);
+      // The depth of the surface shown (DESIGN.md §4 "Depth"), as layers_composite.frag.glsl.
 #ifdef BLEND
-      if (a.w >= 1e-6) c = a.rgb / a.w;  // else: the front-most fragment's colour (DESIGN.md §4)
+      if (a.w >= 1e-6) {  // else: the front-most fragment's colour and depth (DESIGN.md §4)
+        c = a.rgb / a.w;
+        t = texelFetch(u_accum_t, p, 0).r / a.w;
+      }
 #else
-      if (a.w > 0.0) c = a.rgb;
+      if (a.w > 0.0) {
+        c = a.rgb;
+        t = texelFetch(u_accum_t, p, 0).r;
+      }
 #endif
 #endif
       sum += c;

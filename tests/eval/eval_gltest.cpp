@@ -75,6 +75,15 @@ TEST(Eval, BestOrBlendBeatsDefaultOnASyntheticScene) {
   std::printf("synthetic room, seed 7: default %.2f dB, best %.2f dB (%+.2f), blend %.2f dB (%+.2f)\n", def, best,
               best - def, blend, blend - def);
   EXPECT_GE(std::max(best, blend), def + 2.0);
+  // The depth of the surface shown (DESIGN.md §4 "Depth"): best's winner and blend's weighted mean
+  // against default's front, the nearest of the noisy scans, biased towards the eye.
+  const eval::ModeSummary &sd = summary_of(r, "default"), &sb = summary_of(r, "best"), &sl = summary_of(r, "blend");
+  std::printf("depth mean abs error / within 1 %%: default %.1f mm / %.3f, best %.1f mm / %.3f, blend %.1f mm / %.3f\n",
+              1e3 * sd.depth_mae, sd.depth_inliers, 1e3 * sb.depth_mae, sb.depth_inliers, 1e3 * sl.depth_mae,
+              sl.depth_inliers);
+  EXPECT_LT(sb.depth_mae, 0.85 * sd.depth_mae);
+  EXPECT_LT(sl.depth_mae, 0.8 * sd.depth_mae);
+  EXPECT_GT(sl.depth_inliers, sd.depth_inliers + 0.05);
   for (const auto& v : r.views) {
     EXPECT_GT(v.coverage, 0.98) << v.view << " " << v.mode;
     EXPECT_GT(v.ssim, 0.5) << v.view << " " << v.mode;
@@ -198,7 +207,7 @@ TEST(Eval, NoiseFreeBlendReproducesTheTestViews) {
   const double blend = summary_of(r, "blend").psnr;
   std::printf("noise-free blend: %.2f dB mean PSNR over %zu test views\n", blend, r.views.size());
   EXPECT_GE(blend, 30.0);
-  // The geometry too: the rendered front z against the views' true z (depth_test/*.exr). Exact
+  // The geometry too: the rendered z against the views' true z (depth_test/*.exr). Exact
   // ranges leave only the depth edges, where a pixel straddles two surfaces, off by more than 1 %.
   const eval::ModeSummary& s = summary_of(r, "blend");
   std::printf("noise-free blend depth: mean abs %.2f mm, RMS %.2f mm, %.4f within 1 %% (%zu views)\n", 1e3 * s.depth_mae,

@@ -278,7 +278,7 @@ TEST(RenderCli, ScaleOptionsAndGpuReport) {
   const size_t sw = fr["width"].get<size_t>() * 2, sh = fr["height"].get<size_t>() * 2;
   EXPECT_EQ(fr["samples"].get<int>(), 4);
   EXPECT_EQ(fr["layer_bytes_per_scan"].get<size_t>(), sw * sh * 12);
-  EXPECT_EQ(fr["target_bytes"].get<size_t>(), sw * sh * 56 + sw * sh / 4 * 8);
+  EXPECT_EQ(fr["target_bytes"].get<size_t>(), sw * sh * 60 + sw * sh / 4 * 8);
   EXPECT_TRUE(fr["one_geometry_pass"].get<bool>());
   const auto text = run_cli("info " + shell_quote(ds.string()) + " --gpu --view scan:1 --width 32 --samples 1");
   ASSERT_EQ(text.code, 0) << text.err;
@@ -310,7 +310,7 @@ TEST(RenderCli, ScaleOptionsAndGpuReport) {
   const auto tight_json = nlohmann::json::parse(run_cli(big + " --json").out)["frame"];
   unsetenv("TEXEL_GPU_MEMORY_MIB");
   ASSERT_EQ(tight.code, 0) << tight.err;
-  EXPECT_NE(tight.out.find("the frame's targets alone (646.6 MiB) exceed the 64.0 MiB free: render and bench refuse this frame"),
+  EXPECT_NE(tight.out.find("the frame's targets alone (692.4 MiB) exceed the 64.0 MiB free: render and bench refuse this frame"),
             std::string::npos)
       << tight.out;
   EXPECT_NE(tight.out.find("not even one within three quarters of the 64 MiB free"), std::string::npos) << tight.out;

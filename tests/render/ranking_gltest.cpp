@@ -124,6 +124,55 @@ TEST(Ranking, NearBeatsFar) {
   EXPECT_GT(c.covered, 50 * 38);
 }
 
+TEST(Ranking, TheDepthIsTheShownSurfacesNotTheFrontOne) {
+  // The far scan sees the floor 1 cm nearer the viewer than the near scan does (within tau): it is
+  // the front, and it loses to the near scan (range confidence). best's depth is the winner's and
+  // blend's the weighted mean, mostly the near scan's; default keeps the nearest (DESIGN.md §4
+  // "Depth"). Every compositor; with grids of two sizes (two groups) passes ranks its layers into
+  // the accumulation target instead of in its one composite pass.
+  Scene raised = floor_scene();
+  raised.rects[0].offset = 0.01;
+  const CameraView v = make_view(look_at({0, 0, 2.5}, {0, 0, 0}), 64, 48, 200);
+  // The mean z-depth over the central pixels (all covered by both scans).
+  auto mean_depth = [](const render::RenderResult& res) {
+    double sum = 0;
+    int n = 0;
+    for (int y = 8; y < res.depth.h - 8; ++y)
+      for (int x = 8; x < res.depth.w - 8; ++x) {
+        EXPECT_EQ(res.rgba.at(x, y, 3), 255);
+        sum += res.depth.at(x, y, 0);
+        ++n;
+      }
+    return sum / n;
+  };
+  for (const CameraSpec near_spec : {CameraSpec{80, 60, 70, 0, 2}, CameraSpec{96, 72, 84, 0, 2}}) {
+    const TexelModel m = make_model({scan_scene(raised, look_at({0, 0, 4.0}, {0, 0, 0}), {80, 60, 70, 0, 1}, &kBlue),
+                                     scan_scene(floor_scene(), look_at({0, 0, 1.0}, {0, 0, 0}), near_spec, &kRed)});
+    render::Renderer r(gl(), m);
+    std::printf("near scan %dx%d:\n", near_spec.w, near_spec.h);
+    render::RenderOptions o;
+    o.mode = Mode::Default;
+    const double front = mean_depth(r.render(v, o));
+    std::printf("  default: mean depth %.5f m (the front: 2.49)\n", front);
+    EXPECT_NEAR(front, 2.49, 5e-4);
+    for (Compositor c : {Compositor::Passes, Compositor::Projective, Compositor::Lists}) {
+      o.compositor = c;
+      for (Mode mode : {Mode::Best, Mode::Blend}) {
+        o.mode = mode;
+        const render::RenderResult res = r.render(v, o);
+        const double d = mean_depth(res);
+        std::printf("  %s (%s): mean depth %.5f m\n", render::to_string(mode), render::to_string(c), d);
+        EXPECT_EQ(count(res.rgba, kRed, kBlue, 8).b, 0) << "the near scan shows";
+        if (mode == Mode::Best) EXPECT_NEAR(d, 2.5, 5e-4);
+        else {
+          EXPECT_GT(d, 2.497);  // mostly the near scan's (a_r of the far one is about a quarter)
+          EXPECT_LT(d, 2.5 + 1e-4);
+        }
+      }
+    }
+  }
+}
+
 TEST(Ranking, PointOfViewFlipsTheWinner) {
   CameraSpec spec{80, 60, 70, 0.002, 5};
   const Vec3d ea(-2 * std::sin(30 * kDeg), 0, 2 * std::cos(30 * kDeg)), eb(2 * std::sin(30 * kDeg), 0, 2 * std::cos(30 * kDeg));

@@ -26,8 +26,9 @@ const char* kPsnrDefinition =
     "their own straight alpha (rounded to 8 bits) first, so render holes count as errors.";
 const char* kDepthDefinition =
     "for test views with a depth file (z along the view axis; a range file is converted along the pinhole ray), over "
-    "masked pixels with a true depth: the mean absolute and RMS error of the rendered front z where the render "
-    "covers them (depth_mae_m, depth_rmse_m, metres), and the fraction of them rendered within 1 % of the true z "
+    "masked pixels with a true depth: the mean absolute and RMS error of the rendered z (that of the surface the mode "
+    "shows: best's winner, blend's weighted mean, the front otherwise) where the render covers them (depth_mae_m, "
+    "depth_rmse_m, metres), and the fraction of them rendered within 1 % of the true z "
     "(depth_inliers, holes count as misses).";
 
 }  // namespace

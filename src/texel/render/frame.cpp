@@ -32,10 +32,10 @@ void check_complete(GLuint fbo, const char* what, const std::string& size) {
 }  // namespace
 
 int64_t FrameTargets::target_bytes(int width, int height, int samples_per_axis) {
-  // Bytes per supersample: g0 RGBA32F, g1 and g2 RGBA16F, depth, accum RGBA32F, accum depth; per
-  // output pixel: colour, depth.
+  // Bytes per supersample: g0 RGBA32F, g1 and g2 RGBA16F, depth, accum RGBA32F, accum_t R32F, accum
+  // depth; per output pixel: colour, depth.
   const int64_t sw = int64_t{width} * samples_per_axis, sh = int64_t{height} * samples_per_axis;
-  return sw * sh * (16 + 8 + 8 + 4 + 16 + 4) + int64_t{width} * height * (4 + 4);
+  return sw * sh * (16 + 8 + 8 + 4 + 16 + 4 + 4) + int64_t{width} * height * (4 + 4);
 }
 
 void FrameTargets::ensure(int width, int height, int samples_per_axis) {
@@ -63,6 +63,7 @@ void FrameTargets::ensure(int width, int height, int samples_per_axis) {
   g2 = target(GL_RGBA16F, sw, sh);
   depth = target(GL_DEPTH_COMPONENT32F, sw, sh);
   accum = target(GL_RGBA32F, sw, sh);
+  accum_t = target(GL_R32F, sw, sh);
   accum_depth = target(GL_DEPTH_COMPONENT32F, sw, sh);
   out_color = target(GL_RGBA8, width, height);
   out_depth = target(GL_R32F, width, height);
@@ -77,6 +78,8 @@ void FrameTargets::ensure(int width, int height, int samples_per_axis) {
   glNamedFramebufferTexture(color.id(), GL_COLOR_ATTACHMENT0, g2.id(), 0);
   accumulation = gpu::make_framebuffer();
   glNamedFramebufferTexture(accumulation.id(), GL_COLOR_ATTACHMENT0, accum.id(), 0);
+  glNamedFramebufferTexture(accumulation.id(), GL_COLOR_ATTACHMENT1, accum_t.id(), 0);
+  glNamedFramebufferDrawBuffers(accumulation.id(), 2, three);
   glNamedFramebufferTexture(accumulation.id(), GL_DEPTH_ATTACHMENT, accum_depth.id(), 0);
   output = gpu::make_framebuffer();
   glNamedFramebufferTexture(output.id(), GL_COLOR_ATTACHMENT0, out_color.id(), 0);

@@ -22,6 +22,7 @@ struct FrameTargets {
   int w = 0, h = 0, ss = 0;  // output size, samples per axis
   gpu::Texture g0, g1, g2, depth;  // front point + t, normal + scan, colour, depth (reverse z)
   gpu::Texture accum, accum_depth; // best: (colour, w) with depth = w; blend: (sum w c, sum w)
+  gpu::Texture accum_t;  // best: the winner's z-depth; blend: sum w t (the shown surface's depth)
   gpu::Texture out_color, out_depth;
   gpu::Framebuffer geometry, color, accumulation, output;  // color: g2 alone (the colour pass)
   // The passes compositor's per-scan layers (compositor.cpp): each drawn scan's nearest

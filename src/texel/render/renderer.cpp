@@ -337,6 +337,7 @@ struct Renderer::Impl {
 
     if (composite && !one_pass_composite) {
       glClearNamedFramebufferfv(targets.accumulation.id(), GL_COLOR, 0, zero);
+      glClearNamedFramebufferfv(targets.accumulation.id(), GL_COLOR, 1, zero);
       glClearNamedFramebufferfv(targets.accumulation.id(), GL_DEPTH, 0, &depth_far);
       glBindFramebuffer(GL_DRAW_FRAMEBUFFER, targets.accumulation.id());
       const GLuint front[2] = {targets.g0.id(), targets.g1.id()};
@@ -365,6 +366,7 @@ struct Renderer::Impl {
     const gpu::Program& resolve = shaders.get({"fullscreen.vert.glsl", "resolve.frag.glsl"}, defines);
     const GLuint inputs[4] = {targets.g0.id(), targets.g1.id(), targets.g2.id(), targets.accum.id()};
     glBindTextures(4, 4, inputs);
+    glBindTextureUnit(3, targets.accum_t.id());
     resolve.use();
     resolve.set("u_ss", ss);
     resolve.set("u_background", srgb_to_linear(opts.background));
