@@ -134,6 +134,28 @@ TEST(RegisterSynth, ZDepth) { check_synth(DepthType::Z); }
 // (docs/REGISTER.md), hence 4 mm here; the automatic stride (2 at 640x480) gives 1.6-2.2 mm.
 TEST(RegisterSynth, Vga640x480GridsAtStride4) { check_synth(DepthType::Range, 640, 480, 6, 0.004, 4); }
 
+// Out of --max-iterations while still moving, the joint step's last move was never weighed: on
+// 7-Scenes, whose joint cost rises from the pose graph's solution, the poses go back to that
+// solution (they kept the last step's, of a higher cost) and the report says so, with no slide warning.
+TEST(RegisterReal, OutOfIterationsTheLowestCostIsKept) {
+  TexelModel m = load_dataset(data_dir() / "7scenes-redkitchen-20");
+  m.scans.resize(10);
+  m.finalize();
+  reg::RegisterOptions ro;
+  ro.stride = 4;
+  ro.max_iterations = 2;
+  const reg::RegisterReport r = reg::register_model(m, ro);
+  const std::string text = reg::format_report(r);
+  std::fputs(text.c_str(), stdout);
+  ASSERT_TRUE(r.refined) << r.message;
+  EXPECT_EQ(r.joint_iterations, 2);
+  EXPECT_TRUE(r.joint_stalled);
+  EXPECT_EQ(r.joint_best_iteration, 0);
+  EXPECT_LT(r.joint_moved_m, 1e-12) << "the pose graph's solution";
+  EXPECT_NE(text.find("its poses went back"), std::string::npos);
+  EXPECT_EQ(text.find("had not converged"), std::string::npos);
+}
+
 // The anchor of the BoxTextured scans sees one face of the box, so the others can slide along it:
 // the checks at the input poses pass (noise ratio 1.10), the refined poses are 60-85 mm off, and
 // the joint step is still moving 0.6 mm per iteration at its limit. The report must say so rather

@@ -469,17 +469,24 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     std::vector<Mat4d> best_pose = pose;
     rep.joint_stalled = false;
     rep.joint_best_iteration = 0;
-    for (; joint < opts.max_iterations; ++joint) {
-      JointSystem sys(n);
+    // The joint cost at the current poses, and its system when asked.
+    auto joint_cost = [&](JointSystem* sys) {
       double cost = 0;
       for (const Edge& e : edges) {
         const double d = e.schedule.back();
         PairTerms ab = accumulate(clouds[e.a], pose[e.a], clouds[e.b], pose[e.b], d, prm);
         PairTerms ba = accumulate(clouds[e.b], pose[e.b], clouds[e.a], pose[e.a], d, prm);
         cost += ab.cost + ba.cost;
-        sys.add(e.a, e.b, ab);
-        sys.add(e.b, e.a, ba);
+        if (sys) {
+          sys->add(e.a, e.b, ab);
+          sys->add(e.b, e.a, ba);
+        }
       }
+      return cost;
+    };
+    for (; joint < opts.max_iterations; ++joint) {
+      JointSystem sys(n);
+      const double cost = joint_cost(&sys);
       if (stall.improved(cost)) {
         best_pose = pose;
         rep.joint_best_iteration = joint;
@@ -502,6 +509,13 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
         ++joint;
         break;
       }
+    }
+    // Out of iterations while still moving: the last step was never weighed, so keep it only if
+    // it lowered the cost (else the poses go back to the lowest cost, as a stall does).
+    if (!rep.joint_stalled && joint == opts.max_iterations && !(last_step < prm.convergence) &&
+        !stall.improved(joint_cost(nullptr))) {
+      pose = best_pose;
+      rep.joint_stalled = true;
     }
     phase("the joint step");
     // How far the joint step moved each scan from the pose graph's solution, as the largest
@@ -903,10 +917,12 @@ std::string format_report(const RegisterReport& r) {
     for (const double sigma : {c.sigma_m, c.sigma_deg * M_PI / 180})
       if (c.refined) smallest_sigma = std::isfinite(sigma) && sigma > 0 ? std::min(smallest_sigma, sigma) : 0.0;
   const bool inside_sigma = std::isfinite(smallest_sigma) && r.joint_last_step < 0.05 * smallest_sigma;
-  if (r.refined && !r.joint_converged && !inside_sigma)
+  // Poses that went back to the pose graph's solution did not slide in the joint step.
+  const bool undone = r.joint_stalled && r.joint_best_iteration == 0;
+  if (r.refined && !r.joint_converged && !inside_sigma && !undone)
     s += fmt::format("warning: the joint step had not converged after {} iterations (still moving {:.2g} m or rad per "
-                     "iteration): the overlap leaves a direction weakly constrained, and the poses may have slid along "
-                     "it further than their 1-sigma says\n",
+                     "iteration): more --max-iterations may settle it; if not, the overlap leaves a direction weakly "
+                     "constrained, and the poses may have slid along it further than their 1-sigma says\n",
                      r.joint_iterations, r.joint_last_step);
   return s;
 }
