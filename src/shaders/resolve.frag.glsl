@@ -1,11 +1,12 @@
 // The last pass: S x S supersamples per output pixel averaged in linear light over the covered
 // ones (alpha = coverage, straight), sRGB encoded; z-depth averaged over the covered samples.
-// Defines: COMPOSITE (best / blend: colour from the accumulation target) and BLEND; XRAY (the
+// Defines: COMPOSITE (best / blend: colour and depth from the accumulation target) and BLEND; XRAY (the
 // accumulation holds premultiplied colour and opacity, which is the coverage); LABELS (scan-id:
 // the majority colour, not the mean).
 #include "common.glsl"
 
-layout(binding = 4) uniform sampler2D u_g0;     // front point, z-depth (0 = uncovered)
+layout(binding = 4) uniform sampler2D u_g0;     // front point, z-depth (0 = uncovered; after the one composite
+                                                // pass, the shown surface's z-depth)
 layout(binding = 6) uniform sampler2D u_g2;     // direct colour / the front fragment's colour
 layout(binding = 7) uniform sampler2D u_accum;  // best: (colour, w); blend: (sum w c, sum w)
 layout(binding = 3) uniform sampler2D u_accum_t;  // best: the winner's z-depth; blend: sum w t

@@ -512,10 +512,13 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
     }
     // Out of iterations while still moving: the last step was never weighed, so keep it only if
     // it lowered the cost (else the poses go back to the lowest cost, as a stall does).
-    if (!rep.joint_stalled && joint == opts.max_iterations && !(last_step < prm.convergence) &&
-        !stall.improved(joint_cost(nullptr))) {
-      pose = best_pose;
-      rep.joint_stalled = true;
+    if (!rep.joint_stalled && joint == opts.max_iterations && !(last_step < prm.convergence)) {
+      if (stall.improved(joint_cost(nullptr))) {
+        rep.joint_best_iteration = joint;  // the final poses are the lowest cost
+      } else {
+        pose = best_pose;
+        rep.joint_stalled = true;
+      }
     }
     phase("the joint step");
     // How far the joint step moved each scan from the pose graph's solution, as the largest
@@ -917,8 +920,9 @@ std::string format_report(const RegisterReport& r) {
     for (const double sigma : {c.sigma_m, c.sigma_deg * M_PI / 180})
       if (c.refined) smallest_sigma = std::isfinite(sigma) && sigma > 0 ? std::min(smallest_sigma, sigma) : 0.0;
   const bool inside_sigma = std::isfinite(smallest_sigma) && r.joint_last_step < 0.05 * smallest_sigma;
-  // Poses that went back to the pose graph's solution did not slide in the joint step.
-  const bool undone = r.joint_stalled && r.joint_best_iteration == 0;
+  // Poses that went back to the pose graph's solution did not slide in the joint step (in a second
+  // round that solution started from the first round's joint step, which may have).
+  const bool undone = r.joint_stalled && r.joint_best_iteration == 0 && r.rounds == 1;
   if (r.refined && !r.joint_converged && !inside_sigma && !undone)
     s += fmt::format("warning: the joint step had not converged after {} iterations (still moving {:.2g} m or rad per "
                      "iteration): more --max-iterations may settle it; if not, the overlap leaves a direction weakly "

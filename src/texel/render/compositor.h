@@ -1,7 +1,7 @@
 #pragma once
 // Compositors (DESIGN.md §5): ways to find, for each pixel, the fragments of every scan that lie
 // on the front surface and rank them. Each one fills the accumulation target from the front
-// surface of the geometry pass; the resolve then turns it into best / blend colour. The `lists`
+// surface of the geometry pass; the resolve then turns it into best / blend colour and depth. The `lists`
 // compositor (issue 7) is another implementation of this interface.
 #include <memory>
 
@@ -17,7 +17,7 @@ class CompositorPass {
   virtual void accumulate(const Frame& f) = 0;
 };
 
-// Blend adds (w c, w); best keeps the largest w with a depth test on w.
+// Blend adds (w c, w) and w t; best keeps the largest w, and its t, with a depth test on w.
 void accumulation_state(Mode mode);
 
 // passes: a second pass over the geometry, into per-scan layers. projective: one full-screen pass per scan group

@@ -20,7 +20,9 @@ namespace texel::render {
 // the output size (the resolve).
 struct FrameTargets {
   int w = 0, h = 0, ss = 0;  // output size, samples per axis
-  gpu::Texture g0, g1, g2, depth;  // front point + t, normal + scan, colour, depth (reverse z)
+  // front point + t (after the one composite pass: the shown surface's t), normal + scan, colour,
+  // depth (reverse z)
+  gpu::Texture g0, g1, g2, depth;
   gpu::Texture accum, accum_depth; // best: (colour, w) with depth = w; blend: (sum w c, sum w)
   gpu::Texture accum_t;  // best: the winner's z-depth; blend: sum w t (the shown surface's depth)
   gpu::Texture out_color, out_depth;
