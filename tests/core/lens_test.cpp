@@ -68,4 +68,42 @@ TEST(Lens, CanvasCoversTheFieldAtLeastAtTheOutputDensity) {
   }
 }
 
+// synth's true depth through a lens (warp_range_z): on a tilted plane the z and range at each output
+// pixel's own ray, to float precision, where the nearest canvas pixel's are off by the plane's depth
+// gradient; across a step edge one side's value, never one in between.
+TEST(Lens, RangeAndZAtEachPixelsOwnRay) {
+  const Intrinsics k{200, 200, 80, 60, 160, 120, Distortion{0.3, -0.05}};
+  const LensWarp warp = plan_lens_warp(k);
+  const Intrinsics& p = warp.pinhole;
+  // The plane z = 2 / (1 - 0.5 x_n) (x_n = x / z): 1/z is affine in the image, as a plane's is.
+  auto z_at = [](double xn) { return 2 / (1 - 0.5 * xn); };
+  ImageF canvas(p.w, p.h, 2);
+  for (int v = 0; v < p.h; ++v)
+    for (int u = 0; u < p.w; ++u) {
+      const double xn = (u + 0.5 - p.cx) / p.fx, yn = (v + 0.5 - p.cy) / p.fy, z = z_at(xn);
+      canvas.at(u, v, 0) = static_cast<float>(z * std::sqrt(1 + xn * xn + yn * yn));
+      canvas.at(u, v, 1) = static_cast<float>(z);
+    }
+  const ImageF exact = warp_range_z(warp, canvas), nearest = warp_image(warp, canvas, true);
+  double worst = 0, worst_nearest = 0, worst_range = 0;
+  for (int y = 0; y < k.h; ++y)
+    for (int x = 0; x < k.w; ++x) {
+      const Vec2d xu = *k.distortion.undistort({(x + 0.5 - k.cx) / k.fx, (y + 0.5 - k.cy) / k.fy});
+      const double z = z_at(xu.x()), range = z * std::sqrt(1 + xu.squaredNorm());
+      worst = std::max(worst, std::abs(exact.at(x, y, 1) - z) / z);
+      worst_range = std::max(worst_range, std::abs(exact.at(x, y, 0) - range) / range);
+      worst_nearest = std::max(worst_nearest, std::abs(nearest.at(x, y, 1) - z) / z);
+    }
+  std::printf("relative z error: %.2g (nearest %.2g), range %.2g\n", worst, worst_nearest, worst_range);
+  EXPECT_LT(worst, 1e-5);
+  EXPECT_LT(worst_range, 1e-5);
+  EXPECT_GT(worst_nearest, 1e-3);  // the test tells the two apart
+  // A step: z 2 left of the canvas's centre column, 3 right of it.
+  for (int v = 0; v < p.h; ++v)
+    for (int u = 0; u < p.w; ++u) canvas.at(u, v, 1) = canvas.at(u, v, 0) = u < p.w / 2 ? 2.0f : 3.0f;
+  const ImageF step = warp_range_z(warp, canvas);
+  for (int y = 0; y < k.h; ++y)
+    for (int x = 0; x < k.w; ++x) EXPECT_TRUE(step.at(x, y, 1) == 2.0f || step.at(x, y, 1) == 3.0f) << step.at(x, y, 1);
+}
+
 }  // namespace

@@ -95,6 +95,19 @@ TEST(Lens, DepthThroughTheLensIsTheViewAxisDepth_gltest) {
     }
   EXPECT_GT(checked, 300);
   EXPECT_GT(worst_pinhole, 0.02);  // the test tells the two apart
+  // scan-id's colours are labels (nearest), its depth is not: the same depth as every other mode's
+  // at each pixel's own ray (the nearest canvas pixel's is off by its depth gradient).
+  for (int samples : {1, 4}) {
+    const render::RenderResult d = render_with(m, v, Mode::Default, Compositor::Passes, samples);
+    const render::RenderResult s = render_with(m, v, Mode::ScanId, Compositor::Passes, samples);
+    double worst = 0;
+    for (int y = 0; y < d.depth.h; ++y)
+      for (int x = 0; x < d.depth.w; ++x)
+        if (d.rgba.at(x, y, 3) == 255 && s.rgba.at(x, y, 3) == 255)
+          worst = std::max(worst, double(std::abs(d.depth.at(x, y) - s.depth.at(x, y))));
+    std::printf("%d samples: scan-id's depth against default's: largest difference %.2g m\n", samples, worst);
+    EXPECT_LT(worst, 1e-5);
+  }
 }
 
 // A lens that barely bends takes the canvas path with sub-samples on canvas pixel centres: the

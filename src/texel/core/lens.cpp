@@ -99,6 +99,32 @@ LensWarp plan_lens_warp(const Intrinsics& distorted, int oversample, double max_
   return warp;
 }
 
+ImageF warp_range_z(const LensWarp& warp, const ImageF& canvas) {
+  TEXEL_CHECK(canvas.w == warp.pinhole.w && canvas.h == warp.pinhole.h && canvas.c == 2 && warp.oversample == 1,
+              "lens warp: a range and z canvas of the warp's size, one sample per pixel");
+  const ImageF nearest = warp_image(warp, canvas, true);
+  const Intrinsics& p = warp.pinhole;
+  ImageF out = nearest;
+  const size_t n = static_cast<size_t>(out.w) * out.h;
+  for (size_t i = 0; i < n; ++i) {
+    const float mx = warp.map_x[i], my = warp.map_y[i];  // cv::remap units: centres at integers
+    const int x0 = static_cast<int>(std::floor(mx)), y0 = static_cast<int>(std::floor(my));
+    if (x0 < 0 || y0 < 0 || x0 + 1 >= canvas.w || y0 + 1 >= canvas.h) continue;
+    const float z[4] = {canvas.at(x0, y0, 1), canvas.at(x0 + 1, y0, 1), canvas.at(x0, y0 + 1, 1),
+                        canvas.at(x0 + 1, y0 + 1, 1)};
+    const float lo = std::min({z[0], z[1], z[2], z[3]}), hi = std::max({z[0], z[1], z[2], z[3]});
+    if (!(lo > 0) || hi > 1.05f * lo) continue;  // a hole or a depth edge: the nearest pixel's
+    const double fx = mx - x0, fy = my - y0;
+    const double q = (1 - fy) * ((1 - fx) / z[0] + fx / z[1]) + fy * ((1 - fx) / z[2] + fx / z[3]);
+    const double zi = 1 / q;
+    // The output pixel's undistorted ray through the canvas position (camera.h: centres at +0.5).
+    const double xu = (mx + 0.5 - p.cx) / p.fx, yu = (my + 0.5 - p.cy) / p.fy;
+    out.data[2 * i] = static_cast<float>(zi * std::sqrt(1 + xu * xu + yu * yu));
+    out.data[2 * i + 1] = static_cast<float>(zi);
+  }
+  return out;
+}
+
 ImageF warp_image(const LensWarp& warp, const ImageF& canvas, bool nearest) {
   TEXEL_CHECK(canvas.w == warp.pinhole.w && canvas.h == warp.pinhole.h && canvas.c >= 1 && canvas.c <= 4,
               "lens warp: the canvas image has another size than the warp's canvas");

@@ -18,16 +18,18 @@ RenderResult apply_lens_warp(const LensWarp& warp, const RenderResult& pinhole, 
               "lens warp: the pinhole render has another size than its canvas");
   std::array<float, 256> linear{};
   for (int i = 0; i < 256; ++i) linear[i] = srgb_to_linear(Eigen::Vector3f::Constant(i / 255.0f))[0];
-  // Premultiplied linear colour, coverage, and depth times coverage.
-  ImageF src(pk.w, pk.h, 4), src_depth(pk.w, pk.h, 1);
-  for (size_t i = 0; i < src_depth.data.size(); ++i) {
+  // Premultiplied linear colour, coverage, and depth times coverage with its own coverage: depth is
+  // no label, so it is resampled bilinearly at every sub-sample's ray in every mode.
+  ImageF src(pk.w, pk.h, 4), src_depth(pk.w, pk.h, 2);
+  for (size_t i = 0; i < pinhole.depth.data.size(); ++i) {
     const uint8_t* in = &pinhole.rgba.data[4 * i];
     const float a = in[3] / 255.0f;
     for (int c = 0; c < 3; ++c) src.data[4 * i + c] = linear[in[c]] * a;
     src.data[4 * i + 3] = a;
-    src_depth.data[i] = pinhole.depth.data[i] * a;
+    src_depth.data[2 * i] = pinhole.depth.data[i] * a;
+    src_depth.data[2 * i + 1] = a;
   }
-  const ImageF color = warp_image(warp, src, nearest), depth = warp_image(warp, src_depth, nearest);
+  const ImageF color = warp_image(warp, src, nearest), depth = warp_image(warp, src_depth);
   const int w = warp.output.w, h = warp.output.h;
   TEXEL_CHECK(color.w == w && color.h == h, "lens warp: output size");
   RenderResult r;
@@ -47,7 +49,8 @@ RenderResult apply_lens_warp(const LensWarp& warp, const RenderResult& pinhole, 
     }
     for (int c = 0; c < 3; ++c) out[c] = linear_to_srgb8(in[c] / a);
     out[3] = static_cast<uint8_t>(a8);
-    r.depth.data[i] = depth.data[i] / a;
+    const float da = depth.data[2 * i + 1];
+    r.depth.data[i] = da > 0 ? depth.data[2 * i] / da : 0.0f;
   }
   return r;
 }

@@ -250,11 +250,11 @@ class LensCamera {
     return std::max({c.w * s, c.h * s, d.w, d.h});
   }
   bool has_lens() const { return color_warp_.has_value(); }
-  // Range and z at each pixel centre; through a lens from the nearest canvas pixel (no mixing
-  // across depth edges; the canvas is as dense as the image, or up to 2x denser for pincushion).
+  // Range and z at each pixel centre; through a lens at the pixel's own ray, from the canvas pixels
+  // around it on one surface or the nearest at a depth edge (warp_range_z: no mixing across edges).
   ImageF range(const Mat4d& pose) const {
     if (!depth_warp_) return renderer_.range(k_, pose);
-    return warp_image(*depth_warp_, renderer_.range(depth_warp_->pinhole, pose), true);
+    return warp_range_z(*depth_warp_, renderer_.range(depth_warp_->pinhole, pose));
   }
 
  private:
