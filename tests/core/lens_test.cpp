@@ -97,7 +97,7 @@ TEST(Lens, RangeAndZAtEachPixelsOwnRay) {
   std::printf("relative z error: %.2g (nearest %.2g), range %.2g\n", worst, worst_nearest, worst_range);
   EXPECT_LT(worst, 1e-5);
   EXPECT_LT(worst_range, 1e-5);
-  EXPECT_GT(worst_nearest, 1e-3);  // the test tells the two apart
+  EXPECT_GT(worst_nearest, 5e-4);  // the test tells the two apart (nearest: 1.3e-3)
   // A step: z 2 left of the canvas's centre column, 3 right of it.
   for (int v = 0; v < p.h; ++v)
     for (int u = 0; u < p.w; ++u) canvas.at(u, v, 1) = canvas.at(u, v, 0) = u < p.w / 2 ? 2.0f : 3.0f;

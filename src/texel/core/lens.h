@@ -40,8 +40,9 @@ ImageF warp_image(const LensWarp& warp, const ImageF& canvas, bool nearest = fal
 // ray (oversample 1): where the four canvas pixels around its position hit one surface (z within
 // 5 % of each other) 1/z is interpolated bilinearly, which is exact on a plane (1/z is affine in
 // the image), and the range follows from z along the ray; elsewhere (a depth edge, a hole) the
-// nearest canvas pixel's, so no value lies in mid-air. Nearest alone is off by up to half a canvas
-// pixel's depth gradient (millimetres on an oblique wall).
+// nearest canvas pixel's, so no value lies in mid-air between surfaces more than 5 % apart (closer
+// ones blend across their edge, by up to 5 % of the depth). Nearest alone is off by up to half a
+// canvas pixel's depth gradient (millimetres on an oblique wall).
 ImageF warp_range_z(const LensWarp& warp, const ImageF& canvas);
 
 }  // namespace texel

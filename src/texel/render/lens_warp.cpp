@@ -13,8 +13,8 @@ namespace texel::render {
 RenderResult apply_lens_warp(const LensWarp& warp, const RenderResult& pinhole, const Eigen::Vector3f& background,
                              bool nearest) {
   const Intrinsics& pk = warp.pinhole;
-  TEXEL_CHECK(pinhole.rgba.w == pk.w && pinhole.rgba.h == pk.h && pinhole.rgba.c == 4 && pinhole.depth.w == pk.w &&
-                  pinhole.depth.h == pk.h,
+  TEXEL_CHECK(pinhole.rgba.w == pk.w && pinhole.rgba.h == pk.h && pinhole.rgba.c == 4 && pinhole.depth.c == 1 &&
+                  pinhole.depth.w == pk.w && pinhole.depth.h == pk.h,
               "lens warp: the pinhole render has another size than its canvas");
   std::array<float, 256> linear{};
   for (int i = 0; i < 256; ++i) linear[i] = srgb_to_linear(Eigen::Vector3f::Constant(i / 255.0f))[0];
