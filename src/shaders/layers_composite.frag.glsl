@@ -26,17 +26,19 @@ void main() {
   uvec2 d = texelFetch(u_layers, ivec3(px, l.k), 0).xy;
   Front front = make_front(p, t, oct_decode(unpackSnorm2x16(d.x)), id);
   LayerRank r = rank_layers(px, front, l.ray, 0, 0, u_layer_count);
-  // Where no fragment competes, the front fragment's colour (DESIGN.md §4), as the resolve does.
+  // The colour and depth of the surface shown (DESIGN.md §4 "Best", "Blend", "Depth"): the winner's,
+  // or blend's weighted means; where no fragment competes, the front fragment's, as the resolve does.
 #ifdef BLEND
-  vec3 c = r.sum_w >= 1e-6 ? r.sum_c / r.sum_w : scan_color_at(id, reach_code_point(id, p, layer_reach_code(d)), t, false);
+  vec3 c;
+  if (r.sum_w >= 1e-6) {
+    c = r.sum_c / r.sum_w;
+    t = r.sum_wt / r.sum_w;
+  } else {
+    c = scan_color_at(id, reach_code_point(id, p, layer_reach_code(d)), t, false);
+  }
 #else
   if (r.best_id < 0) r = LayerRank(0.0, id, p, layer_reach_code(d), t, 0.0, vec3(0.0), 0.0);
   vec3 c = best_color(r);
-#endif
-  // The depth of the surface shown (DESIGN.md §4 "Depth"): the winner's, or blend's weighted mean.
-#ifdef BLEND
-  if (r.sum_w >= 1e-6) t = r.sum_wt / r.sum_w;
-#else
   t = r.best_t;
 #endif
   f_g0 = vec4(p, t);

@@ -119,17 +119,18 @@ void main() {
     float w = competing_weight(front, id, q, normals[k], ts[k], b_at.y);
     if (!(w > 0.0)) continue;
     vec3 col = vec3(unpackHalf2x16(d.z), b_at.x);
+    float t = depth_near() + ts[k];  // its z-depth: the shown surface's depth (accumulation_out.glsl)
     // Ties go to the lower scan index (DESIGN.md §4), as projective and passes, which rank scans
     // in index order: the list runs in depth order, so the index decides, not the nearer fragment.
     if (w > best_w || (w == best_w && id < best_id)) {
       best_w = w;
       best_id = id;
       best_c = col;
-      best_t = depth_near() + ts[k];
+      best_t = t;
     }
     sum_w += w;
     sum_c += w * col;
-    sum_wt += w * (depth_near() + ts[k]);
+    sum_wt += w * t;
   }
   write_accumulation(best_c, best_w, best_t, sum_c, sum_w, sum_wt);
 #endif
