@@ -357,6 +357,13 @@ TEST(Importers, StanfordRangeGridsAsXyzScans) {
           ASSERT_TRUE(px->x() > 0 && px->x() < 2 && px->y() > 0 && px->y() < 2) << px->transpose();
         }
   }
+  // --view scan:K of a range-only scan renders at the grid's height with the stand-in camera's
+  // field of view (it was 2x2 pixels): the same point lands on the same spot of the image.
+  const CameraView v = m.scan_view(0);
+  EXPECT_EQ(v.intrinsics.h, 400);
+  EXPECT_EQ(v.intrinsics.w, 400);
+  EXPECT_NEAR(v.intrinsics.fy / v.intrinsics.h, s.color_intrinsics.fy / s.color_intrinsics.h, 1e-12);
+  EXPECT_NEAR(v.intrinsics.cx / v.intrinsics.w, s.color_intrinsics.cx / s.color_intrinsics.w, 1e-12);
 }
 
 TEST(Importers, StanfordBrokenInputNamesTheFile) {

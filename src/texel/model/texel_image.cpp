@@ -89,6 +89,13 @@ CameraView TexelModel::scan_view(size_t k) const {
   CameraView v;
   v.name = s.name;
   v.intrinsics = s.color_intrinsics;
+  // A range-only scan's stand-in camera is 2x2 (it only has to see every point): its view is
+  // rendered at the range grid's height instead, with the same field of view (DESIGN.md §3 rule).
+  if (s.color_placeholder && s.grid.h > v.intrinsics.h) {
+    const int h = s.grid.h;
+    const int w = std::max(1, static_cast<int>(std::lround(static_cast<double>(h) * v.intrinsics.w / v.intrinsics.h)));
+    v.intrinsics = v.intrinsics.resized_keep_vfov(w, h);
+  }
   v.world_from_camera = s.world_from_color;
   v.color_path = s.color_path;
   return v;
