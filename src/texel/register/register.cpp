@@ -484,6 +484,7 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
       }
       return cost;
     };
+    std::vector<double> steps;  // the largest move of each joint iteration
     for (; joint < opts.max_iterations; ++joint) {
       JointSystem sys(n);
       const double cost = joint_cost(&sys);
@@ -505,21 +506,27 @@ RegisterReport register_model(TexelModel& model, const RegisterOptions& opts) {
       progress.step();
       spdlog::debug("joint iteration {}: cost {:.9g} before it, largest step {:.3g} (rad or m)", joint + 1, cost, biggest);
       last_step = biggest;
+      steps.push_back(biggest);
       if (biggest < prm.convergence) {
         ++joint;
         break;
       }
     }
     // Out of iterations while still moving: the last step was never weighed, so keep it only if
-    // it lowered the cost (else the poses go back to the lowest cost, as a stall does).
-    if (!rep.joint_stalled && joint == opts.max_iterations && !(last_step < prm.convergence)) {
-      if (stall.improved(joint_cost(nullptr))) {
-        rep.joint_best_iteration = joint;  // the final poses are the lowest cost
+    // it lowered the cost (else the poses go back to the lowest cost, as a stall does). A converged
+    // loop keeps its last poses unweighed: its cost is summed over other correspondences than the
+    // best's (the dropout test's poses are nearer the truth kept than sent back).
+    // joint_best_iteration counts the moves in the poses kept.
+    if (!rep.joint_stalled && joint > 0) {
+      if (last_step < prm.convergence || stall.improved(joint_cost(nullptr))) {
+        rep.joint_best_iteration = joint;
       } else {
         pose = best_pose;
         rep.joint_stalled = true;
       }
     }
+    // The last move of the poses kept (none for the pose graph's solution), not of a move undone.
+    if (rep.joint_stalled) last_step = rep.joint_best_iteration > 0 ? steps[static_cast<size_t>(rep.joint_best_iteration - 1)] : 0.0;
     phase("the joint step");
     // How far the joint step moved each scan from the pose graph's solution, as the largest
     // displacement of its points: a refinement stays well inside the correspondence gate (rooms and

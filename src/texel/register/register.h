@@ -103,8 +103,9 @@ struct RegisterReport {
   bool joint_converged = true;
   double joint_last_step = 0;  // largest rotation (rad) or translation (m) of that last move
   // The joint step's cost stopped falling (StallGuard), or its last step at --max-iterations raised
-  // it, and its poses went back to those of its lowest cost, after joint_best_iteration of its moves
-  // (0: the pose graph's solution, which 7-Scenes keeps).
+  // it, and its poses went back to those of its lowest cost. joint_best_iteration: the moves in the poses
+  // kept (0: the pose graph's solution, which 7-Scenes keeps; joint_iterations when the last
+  // poses are kept). joint_last_step is then the last of those moves.
   bool joint_stalled = false;
   int joint_best_iteration = 0;
   double joint_moved_m = 0;    // largest displacement of a scan's points by the joint step (m)
