@@ -4,6 +4,7 @@
 
 #include "commands.h"
 #include "render_options.h"
+#include "texel/io/json_write.h"
 #include "texel/core/error.h"
 #include "texel/eval/bench.h"
 #include "texel/io/atomic_file.h"
@@ -40,8 +41,8 @@ Runner add_bench(CLI::App& app, Global&) {
     o->b.modes = parse_mode_list(o->modes);
     const nlohmann::ordered_json j = eval::run_bench(o->dataset, o->b);
     std::fputs(eval::format_bench(j).c_str(), stderr);
-    if (o->json == "-") std::printf("%s\n", j.dump(2).c_str());
-    else if (!o->json.empty()) write_file_atomic(o->json, j.dump(2) + "\n");
+    if (o->json == "-") std::printf("%s\n", report_json_text(j).c_str());
+    else if (!o->json.empty()) write_file_atomic(o->json, report_json_text(j) + "\n");
     return 0;
   };
 }

@@ -6,6 +6,7 @@
 #include "commands.h"
 #include "stdout_check.h"
 #include "render_options.h"
+#include "texel/io/json_write.h"
 #include "texel/core/error.h"
 #include "texel/core/plural.h"
 #include "texel/core/log.h"
@@ -57,7 +58,7 @@ Runner add_eval(CLI::App& app, Global&) {
     // --json goes out before the folder is committed: if stdout cannot take it (a full disk), the
     // command fails and leaves no report behind.
     const eval::EvalReport r = eval::evaluate_to_dir(model, e, o->out, [&](const eval::EvalReport& rep) {
-      if (o->json) print_to_stdout_checked(eval::report_json(rep).dump(2) + "\n");
+      if (o->json) print_to_stdout_checked(report_json_text(eval::report_json(rep)) + "\n");
     });
     for (const eval::ModeSummary& s : r.summary) std::fprintf(stderr, "%s\n", eval::summary_line(s).c_str());
     std::fprintf(stderr, "wrote %s/report.md\n", o->out.c_str());

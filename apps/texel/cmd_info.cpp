@@ -1,6 +1,7 @@
 #include <cstdio>
 
 #include "commands.h"
+#include "texel/io/json_write.h"
 #include "texel/io/dataset.h"
 #include "texel/io/dataset_info.h"
 #include "texel/render/gpu_report.h"
@@ -45,13 +46,13 @@ Runner add_info(CLI::App& app, Global&) {
         for (size_t i = 0; i < g["scans"].size() && i < info["scans"].size(); ++i)
           for (auto it = info["scans"][i].begin(); it != info["scans"][i].end(); ++it)
             if (!g["scans"][i].contains(it.key())) g["scans"][i][it.key()] = it.value();
-        std::printf("%s\n", g.dump(2).c_str());
+        std::printf("%s\n", report_json_text(g).c_str());
       } else {
         std::fputs(render::format_gpu_description(g).c_str(), stdout);
       }
       return 0;
     }
-    if (o->json) std::printf("%s\n", info.dump(2).c_str());
+    if (o->json) std::printf("%s\n", report_json_text(info).c_str());
     else std::fputs(format_model_description(info).c_str(), stdout);
     return 0;
   };

@@ -2,6 +2,7 @@
 
 #include "commands.h"
 #include "stdout_check.h"
+#include "texel/io/json_write.h"
 #include "texel/io/atomic_file.h"
 #include "texel/register/register.h"
 
@@ -48,7 +49,7 @@ Runner add_register(CLI::App& app, Global&) {
     reg::register_dataset(o->dataset, o->out, ro, [&](const reg::RegisterReport& r) {
       // "Nothing to refine" is not an error: the output holds the unchanged poses, exit 0.
       if (!r.refined) std::fprintf(stderr, "texel register: %s\n", r.message.c_str());
-      print_to_stdout_checked(o->json ? reg::report_json(r).dump(2) + "\n" : reg::format_report(r));
+      print_to_stdout_checked(o->json ? report_json_text(reg::report_json(r)) + "\n" : reg::format_report(r));
     });
     return 0;
   };

@@ -12,6 +12,7 @@
 
 #include "bad_input_fixture.h"
 #include "texel/io/dataset.h"
+#include "texel/io/json_write.h"
 
 using namespace texel;
 using test::BadInput;
@@ -210,6 +211,16 @@ TEST_F(BadInput, AbsurdIntrinsicsAreRefused) {
     const CmdResult r = info();
     expect_refused(r, "transforms.json", {message});
   }
+  // A focal length from an angle a hair under pi is named by the angle the file gives (sweep 29:
+  // the message named fl_x, a key the file does not have).
+  j_ = original;
+  for (auto& f : j_["frames"]) {
+    f.erase("fl_x");
+    f.erase("fl_y");
+    f["camera_angle_x"] = M_PI - 1e-8;
+  }
+  write_json();
+  expect_refused(info(), "transforms.json", {"'camera_angle_x' 3.14159264 (radians): focal length fl_x"});
   // Wide and narrow lenses that exist still load: a 170-degree fisheye as pinhole, a 0.5-degree telephoto.
   for (const double f : {16 / (2 * std::tan(85 * M_PI / 180)), 16 / (2 * std::tan(0.25 * M_PI / 180))}) {
     j_ = original;
@@ -387,4 +398,34 @@ TEST_F(BadInput, CommandLineErrorsAreOneLineWithTheCommand) {
   EXPECT_EQ(run_cli("-vv info " + ds).code, 0);
   EXPECT_EQ(run_cli("--verbose info " + ds).code, 0);
   EXPECT_EQ(run_cli("--help").code, 0);
+}
+
+// Sweep 29: a Linux path may hold bytes that are not UTF-8, which JSON cannot. A report that
+// names such a folder writes U+FFFD for them (info --json and eval failed with nlohmann's "invalid
+// UTF-8 byte", as an internal error); a dataset file that would have to store such a name as a
+// path is refused in one line naming the file.
+TEST_F(BadInput, PathsThatAreNotUtf8) {
+  const fs::path odd = dir_.parent_path() / "odd\xff" "data";
+  fs::copy(dir_, odd, fs::copy_options::recursive);
+  const CmdResult r = run_cli("info " + shell_quote(odd.string()) + " --json");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);  // throws on text that is not JSON
+  EXPECT_NE(j.dump().find("odd\xef\xbf\xbd" "data"), std::string::npos) << j.dump().substr(0, 200);
+  const fs::path report = dir_.parent_path() / "report";
+  const CmdResult e = run_cli("eval " + shell_quote(odd.string()) + " --protocol leave-one-out --no-images --out " +
+                              shell_quote(report.string()));
+  EXPECT_EQ(e.code, 0) << e.err;
+  EXPECT_TRUE(nlohmann::json::parse(std::ifstream(report / "report.json")).is_object());
+
+  nlohmann::json ds = {{"frames", {{{"file_path", "images/a\xff.png"}}}}};
+  try {
+    (void)dataset_json_text(ds, "out/transforms.json");
+    ADD_FAILURE() << "not refused";
+  } catch (const Error& err) {
+    const std::string what = err.what();
+    EXPECT_NE(what.find("out/transforms.json"), std::string::npos) << what;
+    EXPECT_NE(what.find("not UTF-8"), std::string::npos) << what;
+  }
+  ds["frames"][0]["file_path"] = "images/a.png";
+  EXPECT_EQ(dataset_json_text(ds, "out/transforms.json"), ds.dump(2));
 }

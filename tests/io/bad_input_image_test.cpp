@@ -183,12 +183,12 @@ TEST_F(BadInput, MultiChannelDepth) {
     frame(0)["depth_file_path"] = rel;
     write_json();
     write_text(rel, bytes);
-    expect_refused(info(), fs::path(rel).filename().string(), {"3 channels"});
+    expect_refused(info(), fs::path(rel).filename().string(), {"3 channels; range or z-depth needs 1"});
   }
   SetUp();  // and the converse: a one-channel file for depth_model xyz
   frame(0)["depth_model"] = "xyz";
   write_json();
-  expect_refused(info(), "a.exr", {"1 channel"});
+  expect_refused(info(), "a.exr", {"1 channel; depth_model 'xyz' needs 3 (x, y, z)"});
 }
 
 TEST_F(BadInput, MaskSizeDisagrees) {

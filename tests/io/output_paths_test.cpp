@@ -167,6 +167,21 @@ TEST(OutputPaths, StagedFilesCommitTogetherOrNotAtAll) {
   EXPECT_EQ(slurp(dir / "o.png"), "new png");
   EXPECT_EQ(slurp(dir / "d.exr"), "exr");
   EXPECT_TRUE(others(dir, {"o.png", "d.exr"}).empty());
+  // A rename that fails at the commit (sweep 29: an immutable d.exr; here a folder that appeared
+  // there after the staging): the renames before it are undone, the old o.png put back and a
+  // new p.png removed (render wrote the PNG and then failed on the EXR, keeping the new one).
+  {
+    StagedFile png(dir / "o.png", "newer png");
+    StagedFile fresh(dir / "p.png", "fresh");
+    StagedFile exr(dir / "d.exr", "newer exr");
+    fs::remove(dir / "d.exr");
+    fs::create_directories(dir / "d.exr" / "inside");
+    const std::string e = error_of([&] { commit_together({&png, &fresh, &exr}); });
+    EXPECT_NE(e.find("d.exr: cannot rename into place"), std::string::npos) << e;
+  }
+  EXPECT_EQ(slurp(dir / "o.png"), "new png");
+  EXPECT_FALSE(fs::exists(dir / "p.png"));
+  EXPECT_TRUE(others(dir, {"o.png", "d.exr"}).empty()) << "a temporary or a backup was left";
 }
 
 TEST(OutputPaths, FolderOutputNeverReplacesAFile) {

@@ -207,7 +207,7 @@ TEST(RenderCli, ClearOneLineErrors) {
       {" --exclude-scan 1 --exclude-scan 0 --exclude-scan 1", "--exclude-scan leaves out all 2 scans"},
       {" --width 16384 --height 16384 --samples 16", "exceeds the GPU limit"},
       {" --view scan:5", "the dataset has 2 scans"},
-      {" --view test:0", "the dataset has 0 test views"},
+      {" --view test:0", "the dataset has no test views"},
       {" --background 1,2", "three components"},
       {" --beta -1", "--beta must be an exponent in 0..100"},
       {" --beta 1e308", "--beta must be an exponent in 0..100"},

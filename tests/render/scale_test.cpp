@@ -126,6 +126,7 @@ TEST(ScanSelect, LevelGrowsWithDistanceAndRespectsLodPixels) {
   const TexelImage s = step_scan(256, 192);
   const std::vector<render::ScanBounds> b{bounds_of(s)};
   render::RenderOptions o;
+  o.lod_min_triangles = 0;  // the pixel rule alone (a scan this small is drawn whole by default)
   int previous = -1;
   for (double dist : {3.0, 12.0, 48.0}) {
     const CameraView v = make_view(look_at({0, 0, dist}, {0, 0, 0}, Vec3d(0, 1, 0)), 256, 192, 70);
@@ -145,6 +146,32 @@ TEST(ScanSelect, LevelGrowsWithDistanceAndRespectsLodPixels) {
   o.lod = false;
   const CameraView far = make_view(look_at({0, 0, 48}, {0, 0, 0}, Vec3d(0, 1, 0)), 256, 192, 70);
   EXPECT_EQ(render::select_scans(b, far, o, true)[0].level, 0);
+}
+
+// A frame whose drawn scans hold at most lod_min_triangles triangles at full resolution draws
+// level 0 (too few to be worth coarsening: the Avocado at 80x60 was 30 dB from full resolution);
+// the count is the frame's, over the scans it draws.
+TEST(ScanSelect, AFrameOfFewTrianglesIsDrawnAtFullResolution) {
+  const TexelImage s = step_scan(256, 192);
+  const std::vector<render::ScanBounds> one{bounds_of(s)}, two{bounds_of(s), bounds_of(s)};
+  const size_t n = one[0].full_triangles;
+  EXPECT_GE(n, build_lod(s)[0].indices.size() / 3);  // at most two per cell, none left out
+  EXPECT_LE(n, size_t(2) * 255 * 191);
+  EXPECT_LE(n, render::RenderOptions{}.lod_min_triangles);
+  const CameraView far = make_view(look_at({0, 0, 48}, {0, 0, 0}, Vec3d(0, 1, 0)), 256, 192, 70);
+  render::RenderOptions o;
+  o.lod_min_triangles = n;
+  EXPECT_EQ(render::select_scans(one, far, o, true)[0].level, 0);
+  const auto both = render::select_scans(two, far, o, true);
+  EXPECT_GT(both[0].level, 0);
+  EXPECT_EQ(both[0].level, both[1].level);
+  o.exclude_scans = {1};  // one drawn again: under the floor
+  EXPECT_EQ(render::select_scans(two, far, o, true)[0].level, 0);
+  o.exclude_scans.clear();
+  o.lod_min_triangles = n - 1;
+  EXPECT_GT(render::select_scans(one, far, o, true)[0].level, 0);
+  // The default floor keeps a scan of this size whole.
+  EXPECT_EQ(render::select_scans(one, far, render::RenderOptions{}, true)[0].level, 0);
 }
 
 TEST(ScanSelect, TopKKeepsTheScansNearestInDirection) {

@@ -1,3 +1,4 @@
+#include "texel/io/json_write.h"
 #include "texel/eval/demo.h"
 
 #include <functional>
@@ -31,7 +32,7 @@ void name_final_paths(const fs::path& report_dir, const AtomicDir& staged) {
       for (auto& e : v) walk(e);
   };
   walk(j);
-  write_file_atomic(report_dir / "report.json", j.dump(2) + "\n");
+  write_file_atomic(report_dir / "report.json", report_json_text(j) + "\n");
   write_file_atomic(report_dir / "report.md", moved(read_file(report_dir / "report.md"), from, to));
 }
 

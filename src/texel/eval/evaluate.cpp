@@ -1,3 +1,4 @@
+#include "texel/io/json_write.h"
 #include "texel/eval/evaluate.h"
 
 #include <algorithm>
@@ -277,7 +278,7 @@ EvalReport evaluate_to_dir(const TexelModel& model, const EvalOptions& opts, con
   check_output_folder_not_input(model, out);  // its images would go with the old report
   AtomicDir dir(out);
   EvalReport rep = evaluate(model, opts, opts.images ? dir.path() : fs::path());
-  write_file_atomic(dir.path() / "report.json", report_json(rep).dump(2) + "\n");
+  write_file_atomic(dir.path() / "report.json", report_json_text(report_json(rep)) + "\n");
   write_file_atomic(dir.path() / "report.md", report_markdown(rep));
   if (before_commit) before_commit(rep);
   dir.commit();

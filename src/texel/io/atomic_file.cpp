@@ -258,8 +258,46 @@ void commit_together(const std::vector<StagedFile*>& files) {
   throw_if_interrupted();  // once: a group is committed whole or not at all
   for (StagedFile* f : files)
     if (f && f->tmp_.empty()) f->commit_unchecked();
-  for (StagedFile* f : files)
-    if (f) f->commit_unchecked();
+  // The renames. Each file they replace stays reachable under a hard link until every rename is
+  // done, so a rename that fails (a file that cannot be replaced) puts back what the earlier ones
+  // replaced and removes what they created: the group is in place whole, or the old files are.
+  struct Undo {
+    fs::path target, backup;
+    bool existed = false, renamed = false;
+    std::unique_ptr<TempRegistration> registration;  // a forced exit removes the backup
+  };
+  std::vector<Undo> done;
+  try {
+    for (StagedFile* f : files) {
+      if (!f || f->committed_) continue;
+      Undo u;
+      u.target = f->resolved_;
+      std::error_code ec;
+      if (fs::is_regular_file(fs::symlink_status(u.target, ec))) {
+        u.existed = true;
+        const fs::path b = u.target.parent_path() / hidden_name(u.target.filename().string(), ".old-" + unique_tag());
+        fs::create_hard_link(u.target, b, ec);
+        if (!ec) {
+          u.backup = b;
+          u.registration = std::make_unique<TempRegistration>(b);
+        }
+      }
+      done.push_back(std::move(u));
+      f->commit_unchecked();
+      done.back().renamed = true;
+    }
+  } catch (...) {
+    std::error_code ec;
+    for (auto it = done.rbegin(); it != done.rend(); ++it) {
+      if (it->renamed && !it->backup.empty()) fs::rename(it->backup, it->target, ec);
+      else if (it->renamed && !it->existed) fs::remove(it->target, ec);
+      else if (!it->backup.empty()) fs::remove(it->backup, ec);
+    }
+    throw;
+  }
+  std::error_code ec;
+  for (const Undo& u : done)
+    if (!u.backup.empty()) fs::remove(u.backup, ec);
 }
 
 void commit_together(std::initializer_list<StagedFile*> files) { commit_together(std::vector<StagedFile*>(files)); }

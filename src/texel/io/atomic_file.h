@@ -84,8 +84,10 @@ class StagedFile {
 };
 
 // Commits several staged outputs: the in-place ones first (a failure there leaves every file
-// untouched), then the renames; an interrupt is checked once, before the first. Null entries are
-// skipped.
+// untouched), then the renames, each replaced file kept under a hard link until all are done: a
+// rename that fails puts the replaced files back and removes the created ones, so the group is
+// in place whole or not at all (in-place outputs excepted). An interrupt is checked once, before
+// the first. Null entries are skipped.
 void commit_together(const std::vector<StagedFile*>& files);
 void commit_together(std::initializer_list<StagedFile*> files);
 

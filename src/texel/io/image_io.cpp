@@ -307,13 +307,19 @@ ImageU8 load_color(const fs::path& p, bool rgba) {
   return img;
 }
 
+// 1 channel for a range or z-depth image, 3 (x, y, z) for depth_model "xyz" (FORMAT.md).
+static std::string depth_channels_text(int has, int needs) {
+  return fmt::format("depth image has {} {}; {} needs {}", has, has == 1 ? "channel" : "channels",
+                     needs == 3 ? "depth_model 'xyz'" : "range or z-depth", needs == 3 ? "3 (x, y, z)" : "1");
+}
+
 static void check_depth_header(const fs::path& p, const ImageHeader& h, int channels) {
   if (h.format == ImageFormat::Jpeg) fail(p, "depth cannot be JPEG (lossy, 8-bit); use 16-bit PNG, EXR, PFM or TIFF");
   if (!h.is_float && h.bit_depth != 16)
     failf(p, "{}-bit depth image; depth must be 16-bit integer or 32-bit float", h.bit_depth);
   // Checked on the header (0 = the header does not say) so nothing is decoded in vain.
   if (h.channels != 0 && h.channels != channels)
-    failf(p, "depth image has {} channels, expected {}", h.channels, channels);
+    fail(p, depth_channels_text(h.channels, channels));
 }
 
 ImageHeader probe_depth_file(const fs::path& p, int channels) {
@@ -340,7 +346,7 @@ DepthImage load_depth(const fs::path& p, std::optional<double> scale, int channe
     }
   }
   cv::Mat m = decode(p, l, cv::IMREAD_UNCHANGED);
-  if (m.channels() != channels) failf(p, "depth image has {} channels, expected {}", m.channels(), channels);
+  if (m.channels() != channels) fail(p, depth_channels_text(m.channels(), channels));
   DepthImage d;
   d.format = h.format;
   double s;

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <utility>
 
@@ -232,7 +233,15 @@ Intrinsics color_intrinsics(const Keys& k, int img_w, int img_h, const fs::path&
     }
   }
   if (!(in.fx > 0) || !(in.fy > 0)) k.bad(fmt::format("focal length must be > 0 (fl_x {}, fl_y {})", in.fx, in.fy));
-  if (const std::string why = implausible_intrinsics(in); !why.empty()) k.bad(why);
+  if (const std::string why = implausible_intrinsics(in); !why.empty()) {
+    // A focal length from an angle is named by the angle the file gives (one a hair under pi
+    // makes fl_x 1e-7).
+    if (!c.number("fl_x") && c.number("camera_angle_x"))
+      k.bad(fmt::format("'camera_angle_x' {:.9g}{} (radians): {}", *c.number("camera_angle_x"),
+                        c.number("camera_angle_y") ? fmt::format(", 'camera_angle_y' {:.9g}", *c.number("camera_angle_y")) : "",
+                        why));
+    k.bad(why);
+  }
   const std::string model = k.string("camera_model").value_or("PINHOLE");
   if (model == "OPENCV") {
     in.distortion.k1 = distortion_coefficient(k, "k1");
@@ -405,7 +414,11 @@ fs::path find_scans_json(const fs::path& path) {
   std::error_code ec;
   if (fs::is_regular_file(path, ec)) return path;
   for (const char* n : {"transforms.json", "transforms_train.json"})
-    if (fs::exists(fs::symlink_status(path / n, ec))) return path / n;  // a broken one is named by its reader
+    if (fs::exists(fs::symlink_status(path / n, ec))) {  // a broken one is named by its reader
+      if (n == std::string_view("transforms.json") && fs::exists(fs::symlink_status(path / "transforms_train.json", ec)))
+        spdlog::warn("{}: both transforms.json and transforms_train.json; reading transforms.json", path.string());
+      return path / n;
+    }
   fail(path, "no transforms.json");
 }
 
@@ -598,7 +611,7 @@ void carry_true_poses(const TexelModel& model, const std::vector<std::string>& n
     json j = load_true_poses(file, model);
     json& frames = j.at("frames");
     for (size_t k = 0; k < frames.size(); ++k) frames[k]["file_path"] = "images/" + names[k] + ".png";
-    write_file_atomic(root / "true_poses.json", j.dump(2));
+    write_file_atomic(root / "true_poses.json", dataset_json_text(j, root / "true_poses.json"));
   } catch (const std::exception& e) {
     spdlog::warn("{}: not carried to the output ({})", file.string(), e.what());
   }
@@ -702,7 +715,7 @@ void write_native_dataset(const TexelModel& model, const fs::path& out, const st
     top["frames"].push_back(f);
     progress.step();
   }
-  write_file_atomic(root / "transforms.json", top.dump(2));
+  write_file_atomic(root / "transforms.json", dataset_json_text(top, root / "transforms.json"));
   carry_true_poses(model, names, root);
 
   if (!model.test_views.empty()) {
@@ -741,7 +754,7 @@ void write_native_dataset(const TexelModel& model, const fs::path& out, const st
       put_intrinsics(f, v.intrinsics);
       tt["frames"].push_back(f);
     }
-    write_file_atomic(root / "transforms_test.json", tt.dump(2));
+    write_file_atomic(root / "transforms_test.json", dataset_json_text(tt, root / "transforms_test.json"));
   }
   if (before_commit) before_commit();
   dir.commit();
@@ -798,6 +811,43 @@ json matrix_to_json(const Mat4d& m) {
   json rows = json::array();
   for (int r = 0; r < 4; ++r) rows.push_back({m(r, 0), m(r, 1), m(r, 2), m(r, 3)});
   return rows;
+}
+
+std::string report_json_text(const json& j, int indent) {
+  return j.dump(indent, ' ', false, json::error_handler_t::replace);
+}
+std::string report_json_text(const nlohmann::ordered_json& j, int indent) {
+  return j.dump(indent, ' ', false, json::error_handler_t::replace);
+}
+
+namespace {
+// The first string (a key or a value) in j that is not UTF-8, shown with U+FFFD for its bad bytes.
+std::optional<std::string> first_non_utf8(const json& j) {
+  auto bad = [](const std::string& s) -> std::optional<std::string> {
+    try {
+      (void)json(s).dump();
+      return std::nullopt;
+    } catch (const json::type_error&) {
+      return json(s).dump(-1, ' ', false, json::error_handler_t::replace);
+    }
+  };
+  if (j.is_string()) return bad(j.get_ref<const std::string&>());
+  if (j.is_object())
+    for (const auto& [key, value] : j.items()) {
+      if (auto b = bad(key)) return b;
+      if (auto b = first_non_utf8(value)) return b;
+    }
+  if (j.is_array())
+    for (const json& e : j)
+      if (auto b = first_non_utf8(e)) return b;
+  return std::nullopt;
+}
+}  // namespace
+
+std::string dataset_json_text(const json& j, const fs::path& file) {
+  if (const auto b = first_non_utf8(j))
+    failf(file, "cannot be written: {} is not UTF-8 text, which JSON needs (rename that file or folder)", *b);
+  return j.dump(2);
 }
 
 void put_intrinsics(json& f, const Intrinsics& k) {

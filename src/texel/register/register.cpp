@@ -787,7 +787,7 @@ bool write_beside_native(const fs::path& in, const fs::path& out, const TexelMod
     if (ec) failf(out, "cannot write {} (a copy of {}): {}", rel.string(), (root / rel).string(), ec.message());
     progress.step();
   }
-  write_file_atomic(staged.path() / "transforms.json", top.dump(2));
+  write_file_atomic(staged.path() / "transforms.json", dataset_json_text(top, out / "transforms.json"));
   if (before_commit) before_commit();
   staged.commit();
   return true;

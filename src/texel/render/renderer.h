@@ -39,6 +39,9 @@ struct RenderOptions {
   // stay under lod_pixels output pixels where it is nearest to the eye.
   bool lod = true;
   double lod_pixels = 1.5;
+  // ... except in a frame whose drawn scans have at most this many triangles at full resolution
+  // (scan_select.cpp: too few to be worth coarsening), which draws them all at level 0.
+  size_t lod_min_triangles = size_t(1) << 17;
   int max_scans = 0;                            // keep the K most reliable scans per view; 0 = all
   // xray (on the lists): every fragment front to back at this opacity, or the number of
   // fragments per pixel in false colour.

@@ -29,6 +29,7 @@ struct ScanBounds {
   RangeNoise noise;                  // the scan's range noise (the compliance window's length)
   DepthModel model = DepthModel::Pinhole;
   int levels = 1;                    // LOD levels uploaded
+  size_t full_triangles = 0;         // at level 0: two per grid cell whose four corners have returns (at most)
   bool empty = true;                 // no sample with a return
   // Tiles of kTileCells x kTileCells grid cells (the last row and column may be smaller): the
   // world AABB of the samples on each tile's cells, border samples included, so that it holds

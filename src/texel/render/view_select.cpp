@@ -29,6 +29,9 @@ CameraView select_view(const TexelModel& model, const std::string& spec) {
       fail(model.root, fmt::format("--view {}: the dataset has {} (0-based)", spec, counted(model.scans.size(), "scan")));
     return model.scan_view(static_cast<size_t>(k));
   }
+  if (model.test_views.empty())
+    fail(model.root, fmt::format("--view {}: the dataset has no test views (no transforms_test.json, or one without "
+                                 "frames); use scan:K", spec));
   if (static_cast<size_t>(k) >= model.test_views.size())
     fail(model.root, fmt::format("--view {}: the dataset has {} (0-based)", spec, counted(model.test_views.size(), "test view")));
   return model.test_views[static_cast<size_t>(k)];

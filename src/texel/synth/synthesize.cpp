@@ -384,9 +384,9 @@ void synthesize(const Scene& scene, const SynthOptions& opts, const fs::path& ou
     progress.step();
   }
 
-  write_file_atomic(root / "transforms.json", top.dump(2));
-  write_file_atomic(root / "transforms_test.json", tests.dump(2));
-  write_file_atomic(root / "true_poses.json", truth.dump(2));
+  write_file_atomic(root / "transforms.json", dataset_json_text(top, root / "transforms.json"));
+  write_file_atomic(root / "transforms_test.json", dataset_json_text(tests, root / "transforms_test.json"));
+  write_file_atomic(root / "true_poses.json", dataset_json_text(truth, root / "true_poses.json"));
   // Read back as any command would, before it replaces --out: options that leave no valid depth
   // (a range limit below the scene, noise that throws every return away) or poses beyond float
   // range are refused here rather than by the next command.

@@ -1,3 +1,4 @@
+#include "texel/io/json_write.h"
 #include "texel/view/viewer.h"
 
 #include <algorithm>
@@ -586,7 +587,7 @@ int run_viewer(const TexelModel& model, const ViewerOptions& opts) {
     // --frames and a script's "frame" count; a pass with nothing new to draw renders nothing).
     nlohmann::json j = {{"frames", st.frame_ms.size()}, {"passes", frame},      {"frame_ms", st.frame_ms},
                         {"interval_ms", st.interval_ms}, {"scale", st.scale}, {"scans", st.scans}};
-    write_file_atomic(opts.stats, j.dump(2));
+    write_file_atomic(opts.stats, report_json_text(j));
   }
   if (!failure.empty()) throw Error(failure);
   return 0;
