@@ -68,6 +68,23 @@ TEST(Lens, CanvasCoversTheFieldAtLeastAtTheOutputDensity) {
   }
 }
 
+// A tiny view (sweep 29: --width 2 --height 2 through a barrel lens rendered nothing): the canvas's
+// 2-pixel margins once outgrew its size cap, which then shrank its focal length sevenfold.
+TEST(Lens, ATinyViewKeepsItsCanvasAtTheOutputDensity) {
+  for (const auto& [width, n] : {std::pair{1, 1}, {2, 2}, {3, 2}, {8, 6}}) {
+    const Intrinsics big{138.56, 138.56, 80, 60, 160, 120, Distortion{-0.2, 0.05}};
+    const Intrinsics k = big.resized_keep_vfov(width, n);
+    const LensWarp w = plan_lens_warp(k);
+    EXPECT_DOUBLE_EQ(w.pinhole.fx, k.fx) << n;
+    for (size_t i = 0; i < w.map_x.size(); ++i) {
+      EXPECT_GE(w.map_x[i], 1.0) << n;  // inside the margin: bilinear support on canvas pixels
+      EXPECT_LE(w.map_x[i], w.pinhole.w - 2.0) << n;
+      EXPECT_GE(w.map_y[i], 1.0) << n;
+      EXPECT_LE(w.map_y[i], w.pinhole.h - 2.0) << n;
+    }
+  }
+}
+
 // synth's true depth through a lens (warp_range_z): on a tilted plane the z and range at each output
 // pixel's own ray, to float precision, where the nearest canvas pixel's are off by the plane's depth
 // gradient; across a step edge one side's value, never one in between.

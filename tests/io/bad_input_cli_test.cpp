@@ -118,7 +118,8 @@ TEST_F(BadInput, FileOutputsNeverReplaceTheDatasetsFiles) {
   std::ofstream(out / "poses.json") << R"({"frames": [{"transform_matrix": [[1,0,0,0],[0,1,0,0],[0,0,1,3],[0,0,0,1]]}]})";
   const CmdResult p = run_cli("synth --color-size 16x12 --depth-size 8x6 --poses " + shell_quote((out / "poses.json").string()) +
                               " --out " + shell_quote(out.string()));
-  expect_refused(p, "synth", {"is the folder of the input"});
+  // (The earlier output's list of what it wrote, .texel-output, also names the pose file as not its own.)
+  expect_refused(p, "synth", {"is the folder of the input", "holds poses.json, which the earlier output there did not write"});
   EXPECT_TRUE(fs::exists(out / "poses.json"));
 }
 

@@ -272,3 +272,29 @@ TEST(OutputPaths, FolderOutputNeverReplacesItsInputOrAForeignFolder) {
   EXPECT_EQ(refused(dir / "mine", eval), "");
   EXPECT_NE(refused(dir / "mine", convert).find("holds no transforms.json"), std::string::npos);
 }
+
+// Sweep 29: a folder output replaces the whole folder, and what someone added to an earlier output
+// (notes, a copied dataset) went with it. Every folder output now lists what it holds
+// (.texel-output), and an earlier output that holds anything else is not replaced.
+TEST(OutputPaths, AnEarlierOutputWithAddedFilesIsNotReplaced) {
+  const fs::path dir = test::temp_dir(), target = dir / "rep";
+  const OutputFolderGuard guard{"report.json", {}};
+  auto write_output = [&] {
+    check_output_folder(target, guard);
+    AtomicDir d(target);
+    write_text(d.path() / "report.json", R"({"texel_version": "test"})");
+    fs::create_directories(d.path() / "images");
+    d.commit();
+  };
+  write_output();
+  EXPECT_TRUE(fs::is_regular_file(target / kOutputList));
+  EXPECT_EQ(slurp(target / kOutputList).find("notes.txt"), std::string::npos);
+  write_output();  // its own earlier output: replaced
+  write_text(target / "notes.txt", "mine");
+  const std::string e = error_of(write_output);
+  EXPECT_NE(e.find("rep: holds notes.txt, which the earlier output there did not write"), std::string::npos) << e;
+  EXPECT_EQ(slurp(target / "notes.txt"), "mine");
+  fs::remove(target / "notes.txt");
+  write_output();
+  EXPECT_TRUE(others(target, {"report.json", "images", kOutputList}).empty());
+}

@@ -55,7 +55,7 @@ TEST(SynthDataset, SameSeedSameBytesDifferentSeedDifferentNoise) {
   o.seed = 2;
   synthesize(o, dir / "c");
   const auto a = read_tree(dir / "a"), b = read_tree(dir / "b"), c = read_tree(dir / "c");
-  ASSERT_EQ(a.size(), 2u * 2 + 2u * 1 + 3);  // 2 scans (colour + depth), 1 test view, 3 JSON files
+  ASSERT_EQ(a.size(), 2u * 2 + 2u * 1 + 3 + 1);  // 2 scans (colour + depth), 1 test view, 3 JSON files, .texel-output
   for (const auto& [name, bytes] : a) {
     ASSERT_TRUE(b.count(name)) << name;
     EXPECT_TRUE(bytes == b.at(name)) << name << " differs between two runs with the same seed";

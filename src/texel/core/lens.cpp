@@ -73,7 +73,10 @@ LensWarp plan_lens_warp(const Intrinsics& distorted, int oversample, double max_
   auto size = [&](double scale, double f, double lo, double hi) {  // in double: the box may be huge
     return std::ceil((hi - lo) * f * scale + 2 * kMargin);
   };
-  const double cap = max_scale * max_scale * static_cast<double>(n);
+  // At least 256 x 256 pixels: the 2-pixel margins alone outgrew max_scale^2 times a tiny view's
+  // sub-samples (a 2x2 view's 16), and the shrink then drew its canvas at a seventh of its focal
+  // length, leaving the view uncovered (sweep 29).
+  const double cap = std::max(max_scale * max_scale * static_cast<double>(n), 65536.0);
   for (int it = 0; it < 8; ++it) {
     const double cw = size(s, k.fx, xmin, xmax), ch = size(s, k.fy, ymin, ymax);
     const double shrink = std::min({1.0, std::sqrt(cap / (cw * ch)), kMaxCanvas / cw, kMaxCanvas / ch});

@@ -23,7 +23,8 @@ struct LensWarp {
 // The canvas covers every sub-sample's undistorted ray (plus a 2-pixel margin) at the output's
 // focal length times `oversample`, raised where the lens magnifies (pincushion: neighbouring
 // sub-samples less than 0.9 canvas pixels apart) up to max_scale, and lowered (below the output's
-// density) where the canvas would exceed max_scale^2 times the sub-sample count or 16384 pixels
+// density) where the canvas would exceed max_scale^2 times the sub-sample count (and 256 x 256
+// pixels) or 16384 pixels
 // along an axis. With oversample o,
 // each output pixel is the box average of o x o bilinear samples: the canvas's anti-aliasing
 // carries over instead of the blur of one bilinear sample (synth's images use 2).

@@ -6,11 +6,14 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <set>
+#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -184,6 +187,31 @@ void check_output_folder(const fs::path& target, const OutputFolderGuard& guard)
   if (!(j.is_object() && (j.contains("texel_version") || j.contains("texel_synth"))))
     failf(target, "holds a {} that texel did not write (no 'texel_version' key), so not an earlier output of this "
           "command; it is not replaced: remove it or choose another folder", guard.marker);
+  check_only_texel_wrote(target, out);
+}
+
+void check_only_texel_wrote(const fs::path& target, const fs::path& folder) {
+  // An earlier output lists what it wrote (AtomicDir::commit); anything else in it (notes, a
+  // copied dataset) would go with the folder. Outputs of texel before session 29 have no list.
+  std::error_code ec;
+  const fs::path list = folder / kOutputList;
+  if (!fs::is_regular_file(list, ec)) return;
+  std::set<std::string> wrote;
+  {
+    std::istringstream in(read_file(list, size_t(1) << 24));
+    for (std::string line; std::getline(in, line);)
+      if (!line.empty()) wrote.insert(line);
+  }
+  std::vector<std::string> other;
+  for (const auto& e : fs::directory_iterator(folder, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name != kOutputList && !wrote.count(name)) other.push_back(name);
+  }
+  std::sort(other.begin(), other.end());
+  if (!other.empty())
+    failf(target, "holds {}{}, which the earlier output there did not write; the folder is replaced whole: move {} "
+          "away or choose another folder", other.front(), other.size() > 1 ? fmt::format(" and {} more", other.size() - 1) : "",
+          other.size() > 1 ? "them" : "it");
 }
 
 StagedFile::StagedFile(fs::path target, std::string_view bytes) : target_(std::move(target)) {
@@ -337,6 +365,16 @@ void AtomicDir::commit() {
   std::error_code ec;
   fs::path old;
   throw_if_interrupted();  // the last moment to stop without leaving a new output
+  {
+    // What this output holds, so that a later run can tell it from what someone added to it.
+    std::vector<std::string> names;  // sorted: the same output gives the same bytes
+    for (const auto& e : fs::directory_iterator(tmp_, ec)) names.push_back(e.path().filename().string());
+    std::sort(names.begin(), names.end());
+    std::ofstream list(tmp_ / kOutputList, std::ios::binary);
+    for (const std::string& n : names) list << n << '\n';
+    list.close();
+    if (!list) fail(target_, "cannot write the list of what it holds (disk full?)");
+  }
   const fs::file_status st = fs::symlink_status(resolved_, ec);
   if (fs::exists(st)) {
     // Checked again: something may have appeared there while the output was being written.

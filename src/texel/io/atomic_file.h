@@ -54,11 +54,18 @@ bool is_within(const std::filesystem::path& p, const std::filesystem::path& ance
 //  - `target` is a folder above `input`;
 //  - `target` exists, is not empty and holds no `marker` (the file every output of this kind has:
 //    transforms.json for a dataset, report.json for an evaluation), so it is not an earlier output.
+//  - `target` is an earlier output that holds entries it did not write (check_only_texel_wrote).
 struct OutputFolderGuard {
   std::string marker;
   std::filesystem::path input;
 };
 void check_output_folder(const std::filesystem::path& target, const OutputFolderGuard& guard);
+
+// Every folder output lists its top-level entries in this file (AtomicDir::commit).
+inline constexpr const char* kOutputList = ".texel-output";
+// Throws texel::Error naming `target` when `folder` (its canonical path) holds a list of what an
+// earlier output wrote and also something else, which replacing the folder would delete.
+void check_only_texel_wrote(const std::filesystem::path& target, const std::filesystem::path& folder);
 
 // One file output, staged: the constructor writes the bytes to a temporary sibling (or, for a
 // target that is not a regular file, keeps them to write in place); commit() puts them in place.
