@@ -149,7 +149,7 @@ TEST(ScanSelect, LevelGrowsWithDistanceAndRespectsLodPixels) {
 }
 
 // A frame whose drawn scans hold at most lod_min_triangles triangles at full resolution draws
-// level 0 (too few to be worth coarsening: the Avocado at 80x60 was 30 dB from full resolution);
+// level 0 (too few to be worth coarsening: the Avocado at 80x60 was 32 dB from full resolution);
 // the count is the frame's, over the scans it draws.
 TEST(ScanSelect, AFrameOfFewTrianglesIsDrawnAtFullResolution) {
   const TexelImage s = step_scan(256, 192);

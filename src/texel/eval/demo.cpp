@@ -1,4 +1,3 @@
-#include "texel/io/json_write.h"
 #include "texel/eval/demo.h"
 
 #include <functional>
@@ -6,6 +5,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "texel/io/json_write.h"
 #include "texel/core/error.h"
 #include "texel/io/atomic_file.h"
 #include "texel/io/dataset.h"

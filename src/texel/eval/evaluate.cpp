@@ -1,4 +1,3 @@
-#include "texel/io/json_write.h"
 #include "texel/eval/evaluate.h"
 
 #include <algorithm>
@@ -9,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "texel/io/json_write.h"
 #include "texel/core/plural.h"
 #include "texel/core/error.h"
 #include "texel/core/log.h"

@@ -157,6 +157,34 @@ bool is_within(const fs::path& p, const fs::path& ancestor) {
   return true;
 }
 
+namespace {
+// Refuses (naming `target`) an earlier output folder that lists what it wrote and also holds
+// something else, which replacing the folder would delete.
+void check_only_texel_wrote(const fs::path& target, const fs::path& folder) {
+  // An earlier output lists what it wrote (AtomicDir::commit); anything else in it (notes, a
+  // copied dataset) would go with the folder. Outputs of texel before session 29 have no list.
+  std::error_code ec;
+  const fs::path list = folder / kOutputList;
+  if (!fs::is_regular_file(list, ec)) return;
+  std::set<std::string> wrote;
+  {
+    std::istringstream in(read_file(list, size_t(1) << 24));
+    for (std::string line; std::getline(in, line);)
+      if (!line.empty()) wrote.insert(line);
+  }
+  std::vector<std::string> other;
+  for (const auto& e : fs::directory_iterator(folder, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name != kOutputList && !wrote.count(name)) other.push_back(name);
+  }
+  std::sort(other.begin(), other.end());
+  if (!other.empty())
+    failf(target, "holds {}{}, which the earlier output there did not write; the folder is replaced whole: move {} "
+          "away or choose another folder", other.front(), other.size() > 1 ? fmt::format(" and {} more", other.size() - 1) : "",
+          other.size() > 1 ? "them" : "it");
+}
+}  // namespace
+
 void check_output_folder(const fs::path& target, const OutputFolderGuard& guard) {
   check_output_folder(target);
   std::error_code ec;
@@ -190,29 +218,6 @@ void check_output_folder(const fs::path& target, const OutputFolderGuard& guard)
   check_only_texel_wrote(target, out);
 }
 
-void check_only_texel_wrote(const fs::path& target, const fs::path& folder) {
-  // An earlier output lists what it wrote (AtomicDir::commit); anything else in it (notes, a
-  // copied dataset) would go with the folder. Outputs of texel before session 29 have no list.
-  std::error_code ec;
-  const fs::path list = folder / kOutputList;
-  if (!fs::is_regular_file(list, ec)) return;
-  std::set<std::string> wrote;
-  {
-    std::istringstream in(read_file(list, size_t(1) << 24));
-    for (std::string line; std::getline(in, line);)
-      if (!line.empty()) wrote.insert(line);
-  }
-  std::vector<std::string> other;
-  for (const auto& e : fs::directory_iterator(folder, ec)) {
-    const std::string name = e.path().filename().string();
-    if (name != kOutputList && !wrote.count(name)) other.push_back(name);
-  }
-  std::sort(other.begin(), other.end());
-  if (!other.empty())
-    failf(target, "holds {}{}, which the earlier output there did not write; the folder is replaced whole: move {} "
-          "away or choose another folder", other.front(), other.size() > 1 ? fmt::format(" and {} more", other.size() - 1) : "",
-          other.size() > 1 ? "them" : "it");
-}
 
 StagedFile::StagedFile(fs::path target, std::string_view bytes) : target_(std::move(target)) {
   check_file_name(target_);

@@ -63,9 +63,6 @@ void check_output_folder(const std::filesystem::path& target, const OutputFolder
 
 // Every folder output lists its top-level entries in this file (AtomicDir::commit).
 inline constexpr const char* kOutputList = ".texel-output";
-// Throws texel::Error naming `target` when `folder` (its canonical path) holds a list of what an
-// earlier output wrote and also something else, which replacing the folder would delete.
-void check_only_texel_wrote(const std::filesystem::path& target, const std::filesystem::path& folder);
 
 // One file output, staged: the constructor writes the bytes to a temporary sibling (or, for a
 // target that is not a regular file, keeps them to write in place); commit() puts them in place.

@@ -18,8 +18,11 @@ void put_intrinsics(nlohmann::json& frame, const Intrinsics& k);
 
 // The text of a report (info, eval, bench, register --json, the viewer's stats): bytes that are
 // not UTF-8 (a Linux path may hold any) are written as U+FFFD, which JSON can hold.
-std::string report_json_text(const nlohmann::json& j, int indent = 2);
-std::string report_json_text(const nlohmann::ordered_json& j, int indent = 2);  // keys in their order (bench)
+// Any nlohmann JSON type (bench's ordered_json keeps its keys' order).
+template <class Json>
+std::string report_json_text(const Json& j, int indent = 2) {
+  return j.dump(indent, ' ', false, Json::error_handler_t::replace);
+}
 
 // The text of a dataset's JSON file: a string in it that is not UTF-8 (an imported file's name)
 // cannot be stored as the path it is, so it is refused, naming `file` and the string.

@@ -211,6 +211,7 @@ Intrinsics color_intrinsics(const Keys& k, int img_w, int img_h, const fs::path&
   const Keys c{*level, none, nullptr, k.file, k.where};
   in.cx = in.w / 2.0;  // camera_angle_x: the centre (FORMAT.md)
   in.cy = in.h / 2.0;
+  std::string angles;  // the angles a focal length came from, to name in a refusal
   if (auto fx = c.number("fl_x")) {
     in.fx = *fx;
     // fl_y from the nearest level up to the one that gives fl_x: a frame's own fl_y with an
@@ -227,21 +228,18 @@ Intrinsics color_intrinsics(const Keys& k, int img_w, int img_h, const fs::path&
   } else if (auto a = c.number("camera_angle_x")) {
     if (!(*a > 0 && *a < M_PI)) k.bad(fmt::format("'camera_angle_x' must be in (0, pi), got {}", *a));
     in.fx = in.fy = in.w / (2 * std::tan(*a / 2));
+    angles = fmt::format("'camera_angle_x' {:.9g}", *a);
     if (auto ay = c.number("camera_angle_y")) {
       if (!(*ay > 0 && *ay < M_PI)) k.bad(fmt::format("'camera_angle_y' must be in (0, pi), got {}", *ay));
       in.fy = in.h / (2 * std::tan(*ay / 2));
+      angles += fmt::format(", 'camera_angle_y' {:.9g}", *ay);
     }
   }
   if (!(in.fx > 0) || !(in.fy > 0)) k.bad(fmt::format("focal length must be > 0 (fl_x {}, fl_y {})", in.fx, in.fy));
-  if (const std::string why = implausible_intrinsics(in); !why.empty()) {
-    // A focal length from an angle is named by the angle the file gives (one a hair under pi
-    // makes fl_x 1e-7).
-    if (!c.number("fl_x") && c.number("camera_angle_x"))
-      k.bad(fmt::format("'camera_angle_x' {:.9g}{} (radians): {}", *c.number("camera_angle_x"),
-                        c.number("camera_angle_y") ? fmt::format(", 'camera_angle_y' {:.9g}", *c.number("camera_angle_y")) : "",
-                        why));
-    k.bad(why);
-  }
+  // A focal length from an angle is named by the angle the file gives (one a hair under pi makes
+  // fl_x 1e-7).
+  if (const std::string why = implausible_intrinsics(in); !why.empty())
+    k.bad(angles.empty() ? why : fmt::format("{} (radians): {}", angles, why));
   const std::string model = k.string("camera_model").value_or("PINHOLE");
   if (model == "OPENCV") {
     in.distortion.k1 = distortion_coefficient(k, "k1");
@@ -413,12 +411,12 @@ const json& frames_of(const json& j, const fs::path& file) {
 fs::path find_scans_json(const fs::path& path) {
   std::error_code ec;
   if (fs::is_regular_file(path, ec)) return path;
-  for (const char* n : {"transforms.json", "transforms_train.json"})
-    if (fs::exists(fs::symlink_status(path / n, ec))) {  // a broken one is named by its reader
-      if (n == std::string_view("transforms.json") && fs::exists(fs::symlink_status(path / "transforms_train.json", ec)))
-        spdlog::warn("{}: both transforms.json and transforms_train.json; reading transforms.json", path.string());
-      return path / n;
-    }
+  // The entries, not what they point to: a broken one is named by its reader.
+  const bool main = fs::exists(fs::symlink_status(path / "transforms.json", ec));
+  const bool train = fs::exists(fs::symlink_status(path / "transforms_train.json", ec));
+  if (main && train) spdlog::warn("{}: both transforms.json and transforms_train.json; reading transforms.json", path.string());
+  if (main) return path / "transforms.json";
+  if (train) return path / "transforms_train.json";
   fail(path, "no transforms.json");
 }
 
@@ -813,13 +811,6 @@ json matrix_to_json(const Mat4d& m) {
   return rows;
 }
 
-std::string report_json_text(const json& j, int indent) {
-  return j.dump(indent, ' ', false, json::error_handler_t::replace);
-}
-std::string report_json_text(const nlohmann::ordered_json& j, int indent) {
-  return j.dump(indent, ' ', false, json::error_handler_t::replace);
-}
-
 namespace {
 // The first string (a key or a value) in j that is not UTF-8, shown with U+FFFD for its bad bytes.
 std::optional<std::string> first_non_utf8(const json& j) {
@@ -845,9 +836,12 @@ std::optional<std::string> first_non_utf8(const json& j) {
 }  // namespace
 
 std::string dataset_json_text(const json& j, const fs::path& file) {
-  if (const auto b = first_non_utf8(j))
-    failf(file, "cannot be written: {} is not UTF-8 text, which JSON needs (rename that file or folder)", *b);
-  return j.dump(2);
+  try {
+    return j.dump(2);
+  } catch (const json::type_error&) {  // only text that is not UTF-8 fails to dump; find which
+    failf(file, "cannot be written: {} is not UTF-8 text, which JSON needs (rename that file or folder)",
+          first_non_utf8(j).value_or("a string"));
+  }
 }
 
 void put_intrinsics(json& f, const Intrinsics& k) {

@@ -117,15 +117,13 @@ ScanBounds scan_bounds(const TexelImage& s, const std::vector<Vec3f>& normals, i
         b.tile_hi[t] = b.tile_hi[t].cwiseMax(p_hi);
       }
   };
-  for (int v = 0; v + 1 < h; ++v)
-    for (int u = 0; u + 1 < w; ++u)
-      b.full_triangles += 2 * (s.valid(u, v) && s.valid(u + 1, v) && s.valid(u, v + 1) && s.valid(u + 1, v + 1));
   b.cells_per_sample = double(su) * sv;
   b.noise = s.noise;
   b.model = s.grid.model;
   for (int v = 0; v < h; ++v)
     for (int u = 0; u < w; ++u) {
       if (!s.valid(u, v)) continue;
+      if (u + 1 < w && v + 1 < h && s.valid(u + 1, v) && s.valid(u, v + 1) && s.valid(u + 1, v + 1)) b.full_triangles += 2;
       const Vec3d p = (wfs * s.point_sensor(u, v).homogeneous()).head<3>();
       const size_t i = s.index(u, v);
       // A boundary vertex is drawn up to half a cell (diagonally) from its sample (model/boundary.h);
@@ -319,7 +317,7 @@ std::vector<ScanChoice> select_scans(const std::vector<ScanBounds>& bounds, cons
   // Level of detail saves vertex work; a frame whose drawn scans hold few triangles at full
   // resolution has little to save (131072 triangles are about 12 ms on llvmpipe, 88 ns each) and
   // would only lose detail: it draws every scan at level 0. Small objects at small sizes were
-  // 30 dB from their full-resolution renders (the Avocado's 28 k triangles at 80x60).
+  // 32 dB from their full-resolution renders (the Avocado's 26 k triangles at 80x60, DESIGN.md §6).
   if (opts.lod) {
     size_t total = 0;
     for (size_t i = 0; i < out.size(); ++i)
